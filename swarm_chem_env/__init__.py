@@ -1,0 +1,37 @@
+"""swarm_chem_env: chemistry-inspired pattern formation with robotic swarms.
+
+Physics and bond rules (numpy/numba) live in this package's core modules; the PettingZoo and
+Gymnasium adapters are imported lazily (``swarm_chem_env.parallel_env``, ``swarm_chem_env.env``)
+so that the core never imports them.
+"""
+
+from __future__ import annotations
+
+from .config import (
+    ConfigError,
+    ControllerConfig,
+    Species,
+    SwarmConfig,
+    WorldConfig,
+    from_reference_yaml,
+    load_config,
+)
+from .presets import PRESETS
+from .simulator import RunResult, Simulator, StepMetrics, run_swarm
+from .state import SwarmState, load_state, save_state
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConfigError", "ControllerConfig", "Species", "SwarmConfig", "WorldConfig",
+    "from_reference_yaml", "load_config", "PRESETS", "RunResult", "Simulator", "StepMetrics",
+    "run_swarm", "SwarmState", "load_state", "save_state", "parallel_env", "env", "__version__",
+]
+
+
+def __getattr__(name):
+    if name in ("parallel_env", "env", "raw_env"):
+        from .envs import parallel as _p
+
+        return getattr(_p, name)
+    raise AttributeError(f"module 'swarm_chem_env' has no attribute {name!r}")

@@ -1,0 +1,542 @@
+"""Configuration: species, world and controller, as frozen dataclasses that validate themselves.
+
+A swarm is described by a tuple of :class:`Species` (index ``k`` in the tuple is the species'
+*type index*, the index its ``orbitals`` and everyone else's ``orbitals[k]`` refer to), a
+:class:`WorldConfig` (arena, sensing, time step) and a :class:`ControllerConfig` (the Gibbs
+random field potential and the Metropolis–Hastings sampler of the paper, Sec. III-B/III-C, with
+every constant the paper leaves out set as the authors' code sets it; see
+``shared/spec/reference-model.md`` §2.4–§2.6).
+
+Where the paper's text and the authors' code differ (spec §7), a switch selects the variant; the
+default is always the code's behaviour, because that is what produced the paper's numbers:
+
+====================  ==========================  ==========================================
+switch                default (code)              alternative (paper text)
+====================  ==========================  ==========================================
+``velocity_bound``    ``"linf"`` per-axis clip     ``"l2"``: Euclidean norm clip ‖v‖ ≤ v_max
+``precedence``        ``"index"``: type index,     ``"charge"``: partner types by decreasing
+                      highest first                charge (ties: higher index first)
+``kinetic``           ``"band"``: consensus only   ``"bonded"``: consensus over the robot's
+                      for safezone < d < λ         bond partition (Eq. of E_k in Sec. III-B)
+``interaction``       ``"code"``: H rule, −0.5,    ``"paper"``: non-bonded +|c_i c_j| repel,
+                      ×5/3 bonded rule             bonded −|c_i c_j| attract
+====================  ==========================  ==========================================
+
+Configs load from our own YAML (``to_dict`` / ``from_dict`` round-trip), from the authors' YAML
+format unchanged (:func:`from_reference_yaml`), or by preset name (:mod:`swarm_chem_env.presets`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "ConfigError",
+    "Species",
+    "WorldConfig",
+    "ControllerConfig",
+    "SwarmConfig",
+    "load_config",
+    "from_reference_yaml",
+]
+
+# Chemical symbols for the species names the paper uses; others default to a capitalised prefix.
+_KNOWN_SYMBOLS = {"hydrogen": "H", "oxygen": "O", "nitrogen": "N", "carbon": "C", "anchor": "X"}
+
+# The authors' viewer draws a robot of YAML radius r as a disc of r * 0.0018 metres.
+AUTHORS_RADIUS_TO_METRES = 0.0018
+
+
+class ConfigError(ValueError):
+    """A configuration value is invalid; the message names the field, expectation and finding."""
+
+
+def _fail(where: str, expected: str, found: Any, fix: str | None = None) -> ConfigError:
+    msg = f"{where}: expected {expected}, found {found!r}"
+    if fix:
+        msg += f"; {fix}"
+    return ConfigError(msg)
+
+
+def _number(where: str, value: Any, *, positive=False, nonneg=False, integer=False) -> Any:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        kind = "an integer" if integer else "a number"
+        raise _fail(where, kind, value, "write a plain numeric value")
+    if integer:
+        if isinstance(value, float) and not value.is_integer():
+            raise _fail(where, "an integer", value)
+        value = int(value)
+    else:
+        value = float(value)
+        if not math.isfinite(value):
+            raise _fail(where, "a finite number", value)
+    if positive and not value > 0:
+        raise _fail(where, "a value > 0", value)
+    if nonneg and value < 0:
+        raise _fail(where, "a value >= 0", value)
+    return value
+
+
+def _check_keys(where: str, given: Mapping, allowed: Sequence[str]) -> None:
+    unknown = [k for k in given if k not in allowed]
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown key(s) {sorted(map(str, unknown))}; valid keys are {sorted(allowed)}"
+        )
+
+
+@dataclass(frozen=True)
+class Species:
+    """One robot species ("atom"), in the authors' YAML shape.
+
+    ``orbitals[k]`` is the most bonds one robot of this species may hold with robots of type
+    ``k``; ``bound`` is its total capacity B^max (its valence). ``radius`` (metres) is for drawing
+    only. ``anchor`` robots never move (the paper's bridge experiment, Sec. IV-C).
+    """
+
+    name: str
+    mass: float
+    charge: float
+    count: int
+    bound: int
+    orbitals: tuple[int, ...]
+    radius: float = 0.1
+    anchor: bool = False
+    symbol: str = ""
+
+    def __post_init__(self) -> None:
+        where = f"species {self.name!r}"
+        if not isinstance(self.name, str) or not self.name:
+            raise _fail("species name", "a non-empty string", self.name)
+        set_ = object.__setattr__
+        set_(self, "mass", _number(f"{where}: mass", self.mass, positive=True))
+        set_(self, "charge", _number(f"{where}: charge", self.charge))
+        set_(self, "radius", _number(f"{where}: radius", self.radius, positive=True))
+        set_(self, "count", _number(f"{where}: count", self.count, integer=True))
+        if self.count < 0:
+            raise _fail(f"{where}: count", "a count >= 0", self.count, "use 0 for an unused type")
+        set_(self, "bound", _number(f"{where}: bound", self.bound, integer=True))
+        if self.bound < 1:
+            raise _fail(f"{where}: bound", "a total bond capacity >= 1", self.bound)
+        if isinstance(self.orbitals, (str, bytes)) or not isinstance(self.orbitals, Sequence):
+            raise _fail(f"{where}: orbitals", "a list of integers", self.orbitals)
+        orbs = tuple(
+            _number(f"{where}: orbitals[{k}]", o, integer=True) for k, o in enumerate(self.orbitals)
+        )
+        if any(o < 0 for o in orbs):
+            raise _fail(f"{where}: orbitals", "non-negative capacities", list(orbs))
+        set_(self, "orbitals", orbs)
+        if self.bound > sum(orbs):
+            raise ConfigError(
+                f"{where}: bound={self.bound} exceeds the sum of its orbitals ({sum(orbs)}); "
+                "lower bound or raise an orbital"
+            )
+        if not isinstance(self.anchor, bool):
+            raise _fail(f"{where}: anchor", "true or false", self.anchor)
+        if not self.symbol:
+            set_(self, "symbol", _KNOWN_SYMBOLS.get(self.name.lower(), self.name[:2].capitalize()))
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Arena and sensing. The arena is the square [-half_width, half_width]^2 (spec §2.1: W = 5)."""
+
+    half_width: float = 5.0  # metres; walls at x = ±W, y = ±W (act only through the potential)
+    sensing: float = 0.8  # λ, metres: neighbourhood radius (sim.yaml `sensing`)
+    safezone: float = 0.8  # metres (sim.yaml `safezone`); sets the wall radius and kinetic band
+    v_max: float = 1.0  # m/s (sim.yaml `velocity`)
+    dt: float = 0.02  # s, explicit Euler step
+    init_spread: float = 0.9  # initial positions uniform in ±init_spread·W (spec §2.1)
+    init_velocity_spread: float | None = None  # velocities uniform in ±this·W; None: = init_spread
+    dim: int = 2
+
+    def __post_init__(self) -> None:
+        for f in ("half_width", "sensing", "safezone", "v_max", "dt", "init_spread"):
+            object.__setattr__(self, f, _number(f"world.{f}", getattr(self, f), positive=True))
+        if self.init_velocity_spread is not None:
+            object.__setattr__(self, "init_velocity_spread", _number(
+                "world.init_velocity_spread", self.init_velocity_spread, nonneg=True))
+        object.__setattr__(self, "dim", _number("world.dim", self.dim, integer=True))
+        if self.dim != 2:
+            raise _fail("world.dim", "2 (the simulator is planar)", self.dim)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """The GRF potential and MH sampler (paper Sec. III-B, III-C; constants from spec §2.6)."""
+
+    mh_iterations: int = 100  # proposals per step (chain has mh_iterations + 1 states)
+    burn_in: float = 0.6  # fraction of chain states discarded: floor(0.6 * 101) = 60
+    proposal_sigma: float = 0.2  # m/s per axis, proposals centred on the current velocity
+    temperature: float = 1.0
+    epsilon: float = 0.04  # Buckingham ε
+    epsilon0: float = 0.04  # Coulomb ε0
+    r0: float = 0.8  # Buckingham r0
+    alpha: float = 1.0  # Buckingham α (the "exponential" is e^α (1 - r/r0), linear in r)
+    pair_scale: float = 0.7  # pair distances are multiplied by this
+    wall_scale: float = 0.5  # wall distances are multiplied by this
+    wall_radius_factor: float = 0.8  # walls sampled on a circle of radius factor * safezone
+    wall_step: float = 0.1  # metres between sampled wall points
+    wall_charge: float = 16.0  # charge product of a wall point (repulsive)
+    nonbonded_strength: float = -0.5  # I for non-bonded pairs (negative: repulsive)
+    hydrogen_strength: float = 7.0  # I for non-bonded pairs involving hydrogen
+    hydrogen_type: int | None = 0  # type index of the H-like species; None disables the rule
+    bonded_factor: float = 5.0 / 3.0  # I = c_i c_j * factor when both bounded flags agree
+    out_of_range_penalty: float = 1.0e4
+    velocity_bound: str = "linf"
+    precedence: str = "index"
+    kinetic: str = "band"
+    interaction: str = "code"
+
+    _CHOICES = {
+        "velocity_bound": ("linf", "l2"),
+        "precedence": ("index", "charge"),
+        "kinetic": ("band", "bonded"),
+        "interaction": ("code", "paper"),
+    }
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "mh_iterations", _number("controller.mh_iterations", self.mh_iterations,
+                                            integer=True))
+        if self.mh_iterations < 1:
+            raise _fail("controller.mh_iterations", "an integer >= 1", self.mh_iterations)
+        b = _number("controller.burn_in", self.burn_in, nonneg=True)
+        if not b < 1.0:
+            raise _fail("controller.burn_in", "a fraction in [0, 1)", b)
+        set_(self, "burn_in", b)
+        for f in ("proposal_sigma", "temperature", "epsilon0", "r0", "pair_scale", "wall_scale",
+                  "wall_radius_factor", "wall_step"):
+            set_(self, f, _number(f"controller.{f}", getattr(self, f), positive=True))
+        for f in ("epsilon", "alpha", "wall_charge", "nonbonded_strength", "hydrogen_strength",
+                  "bonded_factor", "out_of_range_penalty"):
+            set_(self, f, _number(f"controller.{f}", getattr(self, f)))
+        if self.alpha == 6.0:
+            raise _fail("controller.alpha", "a value other than 6 (Φ divides by α − 6)", 6.0)
+        if self.hydrogen_type is not None:
+            set_(self, "hydrogen_type", _number("controller.hydrogen_type", self.hydrogen_type,
+                                                integer=True))
+        for f, choices in self._CHOICES.items():
+            if getattr(self, f) not in choices:
+                raise _fail(f"controller.{f}", f"one of {list(choices)}", getattr(self, f))
+
+    @property
+    def burn_in_index(self) -> int:
+        """First chain state averaged: ⌊burn_in · (mh_iterations + 1)⌋ (60 of 101)."""
+        return int(self.burn_in * (self.mh_iterations + 1))
+
+
+_SWARM_KEYS = ("name", "species", "world", "controller", "seed", "spawn_order")
+
+
+@dataclass(frozen=True)
+class SwarmConfig:
+    """A whole experiment: species table, world, controller and seed.
+
+    ``spawn_order="name"`` creates robots species block by species block in alphabetical order
+    of the species names, as the authors' node does (spec §2.1: carbon, hydrogen, nitrogen,
+    oxygen); ``"index"`` creates them in type-index order.
+    """
+
+    species: tuple[Species, ...]
+    world: WorldConfig = field(default_factory=WorldConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    seed: int = 1
+    name: str = "custom"
+    spawn_order: str = "name"
+
+    def __post_init__(self) -> None:
+        if isinstance(self.species, Mapping) or not isinstance(self.species, Sequence):
+            raise _fail("species", "a sequence of Species", type(self.species).__name__)
+        sp = tuple(self.species)
+        if not sp:
+            raise _fail("species", "at least one species", [], "add a species with count > 0")
+        for s in sp:
+            if not isinstance(s, Species):
+                raise _fail("species", "Species instances", type(s).__name__)
+        object.__setattr__(self, "species", sp)
+        names = [s.name for s in sp]
+        if len(set(names)) != len(names):
+            raise _fail("species", "unique names", names)
+        if not isinstance(self.world, WorldConfig):
+            raise _fail("world", "a WorldConfig", type(self.world).__name__)
+        if not isinstance(self.controller, ControllerConfig):
+            raise _fail("controller", "a ControllerConfig", type(self.controller).__name__)
+        object.__setattr__(self, "seed", _number("seed", self.seed, integer=True))
+        if not 0 <= self.seed < 2**63:
+            raise _fail("seed", "an integer in [0, 2**63)", self.seed)
+        if self.spawn_order not in ("name", "index"):
+            raise _fail("spawn_order", "'name' or 'index'", self.spawn_order)
+        S = len(sp)
+        for s in sp:
+            if len(s.orbitals) != S:
+                raise ConfigError(
+                    f"species {s.name!r}: orbitals has length {len(s.orbitals)}, expected {S} "
+                    f"(one capacity per species type, in the order {names})"
+                )
+        if sum(s.count for s in sp) == 0:
+            raise _fail("species", "a swarm with at least one robot", "all counts 0",
+                        "set count > 0 for some species")
+        for i, s in enumerate(sp):
+            if s.count == 0:
+                continue
+            partners = [
+                k for k, t in enumerate(sp)
+                if s.orbitals[k] > 0 and t.orbitals[i] > 0
+                and (t.count >= 2 if k == i else t.count >= 1)
+            ]
+            if not partners:
+                raise ConfigError(
+                    f"species {s.name!r}: can bond with nothing (orbitals {list(s.orbitals)}; "
+                    "a bond needs a present partner type with capacity towards it as well); "
+                    "give it an orbital towards a present species that has one back"
+                )
+        h = self.controller.hydrogen_type
+        if h is not None and not 0 <= h < S:
+            raise _fail("controller.hydrogen_type", f"a type index in [0, {S}) or null", h)
+
+    # ---- derived values -------------------------------------------------------------------
+    @property
+    def n_species(self) -> int:
+        return len(self.species)
+
+    @property
+    def n_robots(self) -> int:
+        return sum(s.count for s in self.species)
+
+    @property
+    def species_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.species)
+
+    @property
+    def symbols(self) -> tuple[str, ...]:
+        return tuple(s.symbol for s in self.species)
+
+    @property
+    def max_orbital(self) -> int:
+        return max(1, max(max(s.orbitals) for s in self.species))
+
+    @property
+    def spawn_blocks(self) -> tuple[int, ...]:
+        """Type indices in robot-creation order (ids are assigned block by block)."""
+        idx = range(self.n_species)
+        if self.spawn_order == "name":
+            return tuple(sorted(idx, key=lambda k: self.species[k].name))
+        return tuple(idx)
+
+    @property
+    def precedence_order(self) -> tuple[int, ...]:
+        """Partner types from highest to lowest bond precedence (spec §2.3, §7.5)."""
+        idx = range(self.n_species)
+        if self.controller.precedence == "charge":
+            return tuple(sorted(idx, key=lambda k: (self.species[k].charge, k), reverse=True))
+        return tuple(reversed(idx))
+
+    def __getattr__(self, name: str) -> Any:
+        # Flat read access to world/controller fields: config.sensing, config.dt, ...
+        if name.startswith("_"):
+            raise AttributeError(name)
+        for part in ("world", "controller"):
+            sub = object.__getattribute__(self, part)
+            if name in {f.name for f in fields(sub)} or hasattr(type(sub), name):
+                return getattr(sub, name)
+        raise AttributeError(f"SwarmConfig has no attribute {name!r}")
+
+    def replace(self, **changes: Any) -> SwarmConfig:
+        """A copy with fields changed; world/controller fields may be given flat."""
+        top, world, ctrl = {}, {}, {}
+        wf = {f.name for f in fields(WorldConfig)}
+        cf = {f.name for f in fields(ControllerConfig)}
+        for k, v in changes.items():
+            if k in _SWARM_KEYS:
+                top[k] = v
+            elif k in wf:
+                world[k] = v
+            elif k in cf:
+                ctrl[k] = v
+            else:
+                raise ConfigError(
+                    f"replace(): unknown field {k!r}; valid fields are "
+                    f"{sorted(set(_SWARM_KEYS) | wf | cf)}"
+                )
+        if world:
+            top["world"] = dataclasses.replace(top.get("world", self.world), **world)
+        if ctrl:
+            top["controller"] = dataclasses.replace(top.get("controller", self.controller), **ctrl)
+        return dataclasses.replace(self, **top)
+
+    def with_counts(self, **counts: int) -> SwarmConfig:
+        """A copy with species counts changed by name, e.g. ``with_counts(hydrogen=12)``."""
+        names = self.species_names
+        for k in counts:
+            if k not in names:
+                raise ConfigError(f"with_counts(): unknown species {k!r}; species are {names}")
+        sp = tuple(dataclasses.replace(s, count=counts.get(s.name, s.count)) for s in self.species)
+        return dataclasses.replace(self, species=sp)
+
+    # ---- serialisation --------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form (our YAML format); ``SwarmConfig.from_dict(c.to_dict()) == c``."""
+        return {
+            "name": self.name,
+            "seed": self.seed,
+            "spawn_order": self.spawn_order,
+            "species": [
+                {**dataclasses.asdict(s), "orbitals": list(s.orbitals)} for s in self.species
+            ],
+            "world": dataclasses.asdict(self.world),
+            "controller": dataclasses.asdict(self.controller),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, where: str = "config") -> SwarmConfig:
+        if not isinstance(data, Mapping):
+            raise _fail(where, "a mapping", type(data).__name__)
+        if "robots" in data:
+            return _from_reference_dicts(data, None, name=str(data.get("name", "custom")))
+        _check_keys(where, data, _SWARM_KEYS)
+        if "species" not in data:
+            raise _fail(where, "a 'species' list", "no 'species' key")
+        raw_species = data["species"]
+        if isinstance(raw_species, Mapping):  # {name: {...}} is accepted too
+            raw_species = [{"name": k, **v} for k, v in raw_species.items()]
+        if isinstance(raw_species, (str, bytes)) or not isinstance(raw_species, Sequence):
+            raise _fail(f"{where}.species", "a list of species mappings", raw_species)
+        sf = [f.name for f in fields(Species)]
+        species = []
+        for i, s in enumerate(raw_species):
+            if not isinstance(s, Mapping):
+                raise _fail(f"{where}.species[{i}]", "a mapping", s)
+            _check_keys(f"{where}.species[{i}]", s, sf)
+            species.append(Species(**s))
+        kw: dict[str, Any] = {"species": tuple(species)}
+        for part, klass in (("world", WorldConfig), ("controller", ControllerConfig)):
+            sub = data.get(part, {}) or {}
+            if not isinstance(sub, Mapping):
+                raise _fail(f"{where}.{part}", "a mapping", sub)
+            _check_keys(f"{where}.{part}", sub, [f.name for f in fields(klass)])
+            kw[part] = klass(**sub)
+        for k in ("seed", "name", "spawn_order"):
+            if k in data:
+                kw[k] = data[k]
+        return cls(**kw)
+
+    def to_yaml(self, path: str | Path | None = None) -> str:
+        import yaml
+
+        text = yaml.safe_dump(self.to_dict(), sort_keys=False)
+        if path is not None:
+            Path(path).write_text(text)
+        return text
+
+
+# ---- the authors' format ------------------------------------------------------------------
+_REF_ROBOT_KEYS = ("type", "mass", "radius", "charge", "amount", "bound", "orbitals")
+# sim.yaml scalars: the ones the node reads, and the GUI/logging ones it reads but we ignore.
+_REF_SIM_MAP = {"sensing": "sensing", "safezone": "safezone", "velocity": "v_max", "dt": "dt",
+                "worldsize": "half_width"}
+_REF_SIM_IGNORED = ("gui", "show_velocity", "show_sensing", "show_id", "show_obstacles",
+                    "show_bounding", "babystep", "log", "iterations", "world")
+
+
+def _from_reference_dicts(species_doc: Mapping, sim_doc: Mapping | None, name: str) -> SwarmConfig:
+    where = "robots"
+    robots = species_doc.get("robots")
+    if not isinstance(robots, Mapping) or not robots:
+        raise _fail(where, "a non-empty mapping of species name -> parameters", robots)
+    extra = [k for k in species_doc if k != "robots"]
+    sim = dict(sim_doc or {})
+    if sim_doc is None and extra:  # a single file holding both tables
+        sim = {k: species_doc[k] for k in extra if k != "name"}
+    entries = []
+    for sname, params in robots.items():
+        w = f"robots.{sname}"
+        if not isinstance(params, Mapping):
+            raise _fail(w, "a mapping of type, mass, radius, charge, amount, bound, orbitals",
+                        params)
+        _check_keys(w, params, _REF_ROBOT_KEYS + ("anchor",))
+        missing = [k for k in _REF_ROBOT_KEYS if k not in params]
+        if missing:
+            raise _fail(w, f"keys {list(_REF_ROBOT_KEYS)}", f"missing {missing}")
+        t = _number(f"{w}.type", params["type"], integer=True)
+        entries.append((t, str(sname), params))
+    types = sorted(t for t, _, _ in entries)
+    if types != list(range(len(entries))):
+        raise _fail("robots.*.type", f"type indices 0..{len(entries) - 1}, each once", types)
+    species = []
+    for _t, sname, p in sorted(entries, key=lambda e: e[0]):
+        species.append(Species(
+            name=sname, mass=p["mass"], charge=p["charge"], count=p["amount"], bound=p["bound"],
+            orbitals=tuple(p["orbitals"]) if isinstance(p["orbitals"], list) else p["orbitals"],
+            radius=_number(f"robots.{sname}.radius", p["radius"], positive=True)
+            * AUTHORS_RADIUS_TO_METRES,
+            anchor=bool(p.get("anchor", False)),
+        ))
+    _check_keys("sim.yaml", sim, tuple(_REF_SIM_MAP) + _REF_SIM_IGNORED + ("seed",))
+    world = {_REF_SIM_MAP[k]: v for k, v in sim.items() if k in _REF_SIM_MAP}
+    seed = sim.get("seed", 1)
+    return SwarmConfig(species=tuple(species), world=WorldConfig(**world), seed=seed, name=name)
+
+
+def from_reference_yaml(species_path: str | Path, sim_path: str | Path | None = None,
+                        *, name: str | None = None) -> SwarmConfig:
+    """Load the authors' YAML files unchanged (spec §3).
+
+    ``species_path`` holds the ``robots:`` table (type, mass, radius, charge, amount, bound,
+    orbitals); ``sim_path`` the flat ``sim.yaml`` scalars (sensing, safezone, velocity, dt, seed).
+    As in the authors' node, ``world: 10`` is ignored (the node reads ``worldsize``, so W = 5),
+    ``radius`` is converted from drawing units to metres, and controller constants are the code's.
+    """
+    species_path = Path(species_path)
+    sdoc = _read_yaml(species_path)
+    simdoc = _read_yaml(Path(sim_path)) if sim_path is not None else None
+    return _from_reference_dicts(sdoc, simdoc, name or species_path.stem)
+
+
+def _read_yaml(path: Path) -> Any:
+    import yaml
+
+    if not path.is_file():
+        raise ConfigError(f"config file {str(path)!r}: expected an existing YAML file, found none")
+    try:
+        return yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config file {str(path)!r}: not valid YAML ({exc})") from None
+
+
+def load_config(spec: str | Path | SwarmConfig | Mapping, **overrides: Any) -> SwarmConfig:
+    """A :class:`SwarmConfig` from a preset name, a YAML path (ours or the authors'), a mapping
+    or a config; keyword ``overrides`` go through :meth:`SwarmConfig.replace`."""
+    from . import presets
+
+    if isinstance(spec, SwarmConfig):
+        cfg = spec
+    elif isinstance(spec, Mapping):
+        cfg = SwarmConfig.from_dict(spec)
+    elif isinstance(spec, (str, Path)):
+        s = str(spec)
+        if s in presets.PRESETS:
+            cfg = presets.get(s)
+        elif s.endswith((".yaml", ".yml")) or Path(s).exists():
+            doc = _read_yaml(Path(s))
+            if isinstance(doc, Mapping) and "robots" in doc:
+                sim = Path(s).with_name("sim.yaml")
+                cfg = _from_reference_dicts(doc, _read_yaml(sim) if sim.is_file() else None,
+                                            Path(s).stem)
+            else:
+                cfg = SwarmConfig.from_dict(doc, where=s)
+        else:
+            raise ConfigError(
+                f"config {s!r}: expected a preset name {sorted(presets.PRESETS)} or a YAML file, "
+                "found neither"
+            )
+    else:
+        raise _fail("config", "a preset name, YAML path, mapping or SwarmConfig",
+                    type(spec).__name__)
+    return cfg.replace(**overrides) if overrides else cfg

@@ -1,0 +1,276 @@
+"""The paper's controller: Gibbs random field potential + Metropolis–Hastings velocity sampler.
+
+Paper Sec. III-B (potential H_i = unary wall term + pairwise Coulomb–Buckingham terms + kinetic
+term) and Sec. III-C / Algorithm 2 (sampler), with the authors' code's constants and rules
+(spec §2.4, §2.5):
+
+* each candidate velocity u is scored on one-step predictions p = q_i + u·dt and
+  p_j = q_j + v_j·dt;
+* pair term Φ(0.7·(‖p − p_j‖ + 1e-9); −I_ij) per neighbour, or a flat 10⁴ if an attracting
+  neighbour would end up beyond λ;
+* wall term Σ Φ(‖p − o‖/2; +16) over wall points o sampled every 0.1 m on the walls' chords
+  inside a circle of radius 0.8·safezone around p;
+* kinetic term ½M(‖sat(V_rel, 1)‖² + 1e-9) + ½M(v_max − ‖u‖²), where V_rel, M gather the
+  neighbours in the consensus band (empty for the shipped safezone = λ);
+* 100 proposals u = sat(v_i + 0.2·n), n ~ N(0, I), all centred on the current velocity; accept if
+  ΔE < 0 or U < exp(−ΔE/T); the new velocity is sat(mean of chain states 60…100, v_max).
+
+Because the proposals do not depend on the chain, the 101 energies are computed first, with the
+inner loop running over the proposals of one robot against one neighbour (SIMD-friendly), and
+the chain is run afterwards.
+
+The kernel reads robots' **observation rows** (:mod:`swarm_chem_env.observation`) only: the
+simulator's built-in controller and :class:`agents.gibbs.GibbsPolicy` are two callers of
+:func:`gibbs_velocities`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .potential import buckingham_coefficients
+from .rng import STREAM_MH, robot_key, uniform
+
+__all__ = ["ControllerParams", "controller_params", "gibbs_velocities"]
+
+# float parameter vector
+(F_DT, F_VMAX, F_SIGMA, F_TEMP, F_A, F_B, F_C, F_K, F_PAIR_SCALE, F_WALL_SCALE, F_WALL_R,
+ F_WALL_STEP, F_WALL_Q, F_NONBONDED, F_H_STRENGTH, F_BONDED_FACTOR, F_PENALTY, F_LAMBDA,
+ F_SAFEZONE, F_SIZE) = range(20)
+# int parameter vector
+I_ITER, I_BURN, I_HTYPE, I_INTERACTION, I_KINETIC, I_VBOUND, I_SIZE = range(7)
+
+
+class ControllerParams(tuple):
+    """``(fparams, iparams, mass, charge)`` arrays for :func:`gibbs_velocities`."""
+
+
+def controller_params(config) -> ControllerParams:
+    """Pack a :class:`~swarm_chem_env.config.SwarmConfig` into the kernel's parameter arrays."""
+    w, c = config.world, config.controller
+    a, b, cc, k = buckingham_coefficients(c.epsilon, c.epsilon0, c.r0, c.alpha)
+    f = np.zeros(F_SIZE)
+    f[F_DT], f[F_VMAX], f[F_SIGMA], f[F_TEMP] = w.dt, w.v_max, c.proposal_sigma, c.temperature
+    f[F_A], f[F_B], f[F_C], f[F_K] = a, b, cc, k
+    f[F_PAIR_SCALE], f[F_WALL_SCALE] = c.pair_scale, c.wall_scale
+    f[F_WALL_R], f[F_WALL_STEP], f[F_WALL_Q] = c.wall_radius_factor * w.safezone, c.wall_step, \
+        c.wall_charge
+    f[F_NONBONDED], f[F_H_STRENGTH], f[F_BONDED_FACTOR] = c.nonbonded_strength, \
+        c.hydrogen_strength, c.bonded_factor
+    f[F_PENALTY], f[F_LAMBDA], f[F_SAFEZONE] = c.out_of_range_penalty, w.sensing, w.safezone
+    i = np.zeros(I_SIZE, np.int64)
+    i[I_ITER], i[I_BURN] = c.mh_iterations, c.burn_in_index
+    i[I_HTYPE] = -1 if c.hydrogen_type is None else c.hydrogen_type
+    i[I_INTERACTION] = 1 if c.interaction == "paper" else 0
+    i[I_KINETIC] = 1 if c.kinetic == "bonded" else 0
+    i[I_VBOUND] = 1 if c.velocity_bound == "l2" else 0
+    mass = np.array([s.mass for s in config.species], np.float64)
+    charge = np.array([s.charge for s in config.species], np.float64)
+    return ControllerParams((f, i, mass, charge))
+
+
+@numba.njit(cache=True, inline="always")
+def _saturate(x, y, a, l2):
+    """sat(v, a): per-axis L∞ box clip keeping direction (code), or Euclidean clip (l2)."""
+    if l2:
+        nrm = math.sqrt(x * x + y * y)
+        if nrm > a:
+            s = a / nrm
+            return x * s, y * s
+        return x, y
+    m = max(abs(x), abs(y))
+    if m > a:
+        s = a / m
+        return x * s, y * s
+    return x, y
+
+
+@numba.njit(cache=True, inline="always")
+def _phi(d, q, A, B, C, K):
+    inv = 1.0 / d
+    inv2 = inv * inv
+    return A + B * d + C * (inv2 * inv2 * inv2) + q * K * inv
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _wall_energy(off, vel_axis, ux_or_uy, dt, r, step, A, B, C, K, wq, wscale, E):
+    """Add the wall term of one wall (signed offset ``off`` along its normal) to E[k]."""
+    r2 = r * r
+    for k in range(E.shape[0]):
+        h = off - ux_or_uy[k] * dt
+        h2 = h * h
+        if h2 < r2:
+            s = math.sqrt(r2 - h2)
+            dc = math.sqrt(h2 + s * s) + 1.0e-9  # the two chord ends
+            acc = 2.0 * _phi(dc * wscale, wq, A, B, C, K)
+            t = -s + step
+            while t < s:
+                dd = math.sqrt(h2 + t * t) + 1.0e-9
+                acc += _phi(dd * wscale, wq, A, B, C, K)
+                t += step
+            E[k] += acc
+
+
+@numba.njit(cache=True, error_model="numpy")
+def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, mass, charge):
+    """New velocities (n, 2) float64 from observation rows (n, obs_size) float32.
+
+    ``robot_ids`` and ``step`` key each robot's random draws (with ``seed``), so a robot's new
+    velocity depends only on its own row, its id, the step and the seed.
+    """
+    n = obs.shape[0]
+    S = n_species
+    nb = 3 + 3 * S + 8
+    stride = 7 + S
+    k_slots = (obs.shape[1] - nb) // stride
+    dt = fparams[F_DT]
+    vmax = fparams[F_VMAX]
+    sigma = fparams[F_SIGMA]
+    temp = fparams[F_TEMP]
+    A = fparams[F_A]
+    B = fparams[F_B]
+    C = fparams[F_C]
+    K = fparams[F_K]
+    pscale = fparams[F_PAIR_SCALE]
+    lam = fparams[F_LAMBDA]
+    safez = fparams[F_SAFEZONE]
+    n_iter = iparams[I_ITER]
+    burn = iparams[I_BURN]
+    h_type = iparams[I_HTYPE]
+    paper = iparams[I_INTERACTION] == 1
+    kin_bonded = iparams[I_KINETIC] == 1
+    l2 = iparams[I_VBOUND] == 1
+    band_possible = safez < lam
+    n1 = n_iter + 1
+    ux = np.empty(n1)
+    uy = np.empty(n1)
+    E = np.empty(n1)
+    pen = np.empty(n1)
+    vrx = np.empty(n1)
+    vry = np.empty(n1)
+    msum = np.empty(n1)
+    out = np.empty((n, 2))
+    for i in range(n):
+        row = obs[i]
+        vx = np.float64(row[0])
+        vy = np.float64(row[1])
+        ti = 0
+        for k in range(S):
+            if row[2 + k] > 0.5:
+                ti = k
+        sat_i = row[2 + 3 * S] > 0.5
+        mi = mass[ti]
+        ci = charge[ti]
+        key = robot_key(seed, STREAM_MH, step, robot_ids[i])
+        # chain state 0 is the current velocity as stored; proposals centred on it
+        ux[0] = vx
+        uy[0] = vy
+        for k in range(1, n1):
+            d0 = 3 * (k - 1)
+            u1 = 1.0 - uniform(key, d0)
+            u2 = uniform(key, d0 + 1)
+            rad = math.sqrt(-2.0 * math.log(u1))
+            px, py = _saturate(vx + sigma * rad * math.cos(2.0 * math.pi * u2),
+                               vy + sigma * rad * math.sin(2.0 * math.pi * u2), vmax, l2)
+            ux[k] = px
+            uy[k] = py
+        E[:] = 0.0
+        pen[:] = 0.0
+        vrx[:] = 0.0
+        vry[:] = 0.0
+        msum[:] = mi
+        for s in range(k_slots):
+            b = nb + s * stride
+            if row[b] < 0.5:
+                break
+            tj = 0
+            for k in range(S):
+                if row[b + 5 + k] > 0.5:
+                    tj = k
+            bonded = row[b + 5 + S] > 0.5
+            sat_j = row[b + 6 + S] > 0.5
+            cj = charge[tj]
+            if paper:
+                I = abs(ci * cj) if bonded else -abs(ci * cj)
+            elif bonded:
+                I = ci * cj * (fparams[F_BONDED_FACTOR] if sat_j == sat_i else 1.0)
+            elif h_type >= 0 and (ti == h_type or tj == h_type):
+                I = fparams[F_H_STRENGTH]
+            else:
+                I = fparams[F_NONBONDED]
+            # p − p_j = (q_i − q_j) + (u − v_j)·dt, with q_j − q_i and v_j − v_i observed
+            vjx = vx + np.float64(row[b + 3])
+            vjy = vy + np.float64(row[b + 4])
+            cx = -np.float64(row[b + 1]) - vjx * dt
+            cy = -np.float64(row[b + 2]) - vjy * dt
+            q = -I
+            for k in range(n1):  # vectorised over proposals
+                dx = cx + ux[k] * dt
+                dy = cy + uy[k] * dt
+                d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
+                E[k] += _phi(d, q, A, B, C, K)
+            if I > 0.0:
+                for k in range(n1):
+                    dx = cx + ux[k] * dt
+                    dy = cy + uy[k] * dt
+                    d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
+                    pen[k] = 1.0 if d > lam else pen[k]
+            if kin_bonded:
+                if bonded:
+                    mj = mass[tj]
+                    for k in range(n1):
+                        vrx[k] += vjx - ux[k]
+                        vry[k] += vjy - uy[k]
+                        msum[k] += mj
+            elif band_possible and I > 0.0:
+                mj = mass[tj]
+                for k in range(n1):
+                    dx = cx + ux[k] * dt
+                    dy = cy + uy[k] * dt
+                    d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
+                    inband = (d < lam) and (d > safez)
+                    vrx[k] += (vjx - ux[k]) if inband else 0.0
+                    vry[k] += (vjy - uy[k]) if inband else 0.0
+                    msum[k] += mj if inband else 0.0
+        for k in range(n1):
+            gx, gy = _saturate(vrx[k], vry[k], 1.0, l2)
+            m = msum[k]
+            E[k] += 0.5 * m * (gx * gx + gy * gy + 1.0e-9) + \
+                0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
+            if pen[k] > 0.0:
+                E[k] = fparams[F_PENALTY]
+        # wall term (added after the pair sum, as H = U_s + U_st)
+        wb = 3 + 3 * S
+        for w in range(4):
+            if row[wb + 4 + w] > 0.5:
+                off = np.float64(row[wb + w])
+                _wall_energy(off, 0.0, ux if w < 2 else uy, dt, fparams[F_WALL_R],
+                             fparams[F_WALL_STEP], A, B, C, K, fparams[F_WALL_Q],
+                             fparams[F_WALL_SCALE], E)
+        # Metropolis–Hastings chain over the precomputed energies
+        cur_x = ux[0]
+        cur_y = uy[0]
+        cur_e = E[0]
+        sx = 0.0
+        sy = 0.0
+        if burn == 0:
+            sx += cur_x
+            sy += cur_y
+        for k in range(1, n1):
+            dE = E[k] - cur_e
+            u = uniform(key, 3 * (k - 1) + 2)
+            if dE < 0.0 or u < math.exp(-dE / temp):
+                cur_x = ux[k]
+                cur_y = uy[k]
+                cur_e = E[k]
+            if k >= burn:
+                sx += cur_x
+                sy += cur_y
+        cnt = n1 - burn
+        nx, ny = _saturate(sx / cnt, sy / cnt, vmax, l2)
+        out[i, 0] = nx
+        out[i, 1] = ny
+    return out

@@ -1,0 +1,446 @@
+"""Swarm metrics of Rezeck & Chaimowicz, computed exactly as the authors' code computes them.
+
+The paper (Section "Experiments and Results", subsection "Diversity of patterns", and the caption
+of its analysis figure) evaluates every run with three per-iteration metrics: "the average
+velocity error for each group of robots, the number of remaining bonds, and molecules formed by
+the swarm", where "a molecule [is] a group of robots that bonds together and has no remaining
+bonds". The paper gives no formulas; this module follows what the authors' code does, as written
+down in spec §4 (``reference-model.md``, "Metric definitions"):
+
+1. **Average velocity error** (``consensus_metric``). For robot i let G_i = [i] + every id in i's
+   bond lists (all partner types, in list order). With the mean velocity v̄_i over G_i,
+   e_i = (1/|G_i|) Σ_{k∈G_i} ‖v_k − v̄_i‖ (Euclidean norms), and the metric is (1/n) Σ_i e_i over
+   **all** robots. An unbonded robot has G_i = [i], hence e_i = 0, but it still counts in n.
+   It measures deviation from the *local bond-group* mean, not from a species mean.
+2. **Remaining bonds** (``miss_bounding_metric``): Σ_i (bound_i − |B_i|), counted per robot.
+3. **Number of molecules** (``number_of_molecules_metric``): repeatedly take the lowest-id
+   unvisited robot and grow a set by following **outgoing** bond lists only, adding robots not
+   yet visited. The visited set is global, so a later start that reaches a robot visited by an
+   earlier start neither adds it nor merges with that earlier set. A set counts as one molecule
+   iff every member is ``bounded`` (saturated).
+
+Directed-bond subtleties. The bond rule (spec §2.3) builds each robot's lists independently, so
+bonds are directed: i may list j while j does not list i. The metrics take the lists as they
+are:
+
+- A bond that should be mutual but is missing on both sides counts **twice** in remaining bonds
+  (once per robot); a one-sided bond i → j leaves j's slot open and counts once.
+- The molecule traversal follows directed edges, so the groups are not the connected components
+  of the undirected bond graph. A saturated robot whose outgoing partners were all visited by
+  earlier starts forms a singleton group that *counts as a molecule* (a robot with no bonds at
+  all is never saturated, because bound >= 1). At iteration 0 every neighbour "has room"
+  (all previous partitions are empty), so many one-sided H→H and H→O bonds saturate their
+  owners. That is why water reports about 70 "molecules" at iteration 0 (spec §4 quotes 72,
+  §6 a 4-seed mean of 67.5), more than its maximum of 60; the count collapses at iteration 1.
+- For the (essentially mutual) bonds of a settled state, the count equals the number of
+  connected components of the bond graph whose members are all saturated.
+
+Public API:
+
+- :func:`swarm_metrics` -> ``(velocity_error, remaining_bonds, molecules)``, one compiled pass.
+- :func:`molecule_labels` -> each robot's group from the same traversal, plus which groups count.
+- :func:`census` -> saturated molecules counted per formula (Hill order), via :func:`formula`.
+- :func:`saturation_by_species`, :func:`bond_graph_is_mutual`: diagnostics.
+
+The wrappers validate their inputs (array layout of ``CONTRACT.md``: bonds ``(n, S, M)`` padded
+with -1, bond_counts ``(n, S)``, bounded ``(n,)`` bool, bound ``(n,)``, velocities ``(n, 2)``)
+and raise one ``ValueError`` saying what was expected, what was found and how to fix it. The
+``*_kernel`` functions skip validation; callers in a hot loop may use them with contiguous
+arrays of the exact dtypes (float64 velocities, int32 bonds/bond_counts/bound, bool bounded).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Mapping, Sequence
+
+import numba
+import numpy as np
+
+__all__ = [
+    "bond_graph_is_mutual",
+    "census",
+    "formula",
+    "molecule_labels",
+    "molecule_labels_kernel",
+    "saturation_by_species",
+    "swarm_metrics",
+    "swarm_metrics_kernel",
+]
+
+
+# --------------------------------------------------------------------------------------------
+# Compiled kernels (no validation: exact dtypes, C-contiguous)
+# --------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _traverse(bonds, bond_counts, bounded, labels, is_molecule, stack):
+    """Directed, globally-visited traversal of spec §4.3; fills ``labels``/``is_molecule``.
+
+    ``labels`` must be pre-filled with -1 (= unvisited). Returns the number of groups; group g's
+    flag is ``is_molecule[g]``. Each robot is pushed at most once, so the cost is O(n * S * M).
+    """
+    n = bonds.shape[0]
+    n_types = bonds.shape[1]
+    n_groups = 0
+    for start in range(n):
+        if labels[start] >= 0:
+            continue
+        g = n_groups
+        n_groups += 1
+        labels[start] = g
+        all_saturated = True
+        top = 0
+        stack[top] = start
+        top += 1
+        while top > 0:
+            top -= 1
+            u = stack[top]
+            if not bounded[u]:
+                all_saturated = False
+            for k in range(n_types):
+                for m in range(bond_counts[u, k]):
+                    v = bonds[u, k, m]
+                    # Visited by this start or an earlier one: never re-added, never merged.
+                    if labels[v] < 0:
+                        labels[v] = g
+                        stack[top] = v
+                        top += 1
+        is_molecule[g] = all_saturated
+    return n_groups
+
+
+@numba.njit(cache=True)
+def molecule_labels_kernel(bonds, bond_counts, bounded):
+    """Unvalidated core of :func:`molecule_labels`: ``(labels int32 (n,), is_molecule (g,))``."""
+    n = bonds.shape[0]
+    labels = np.full(n, -1, dtype=np.int32)
+    is_molecule = np.zeros(n, dtype=np.bool_)
+    stack = np.empty(n, dtype=np.int32)
+    n_groups = _traverse(bonds, bond_counts, bounded, labels, is_molecule, stack)
+    return labels, is_molecule[:n_groups].copy()
+
+
+@numba.njit(cache=True)
+def swarm_metrics_kernel(velocities, bonds, bond_counts, bounded, bound):
+    """Unvalidated core of :func:`swarm_metrics`: ``(velocity_error, remaining, molecules)``."""
+    n = bonds.shape[0]
+    n_types = bonds.shape[1]
+
+    # 1. Average velocity error over bond groups G_i = [i] + B_i (duplicates kept, as the code).
+    error_sum = 0.0
+    for i in range(n):
+        size = 1
+        mx = velocities[i, 0]
+        my = velocities[i, 1]
+        for k in range(n_types):
+            for m in range(bond_counts[i, k]):
+                j = bonds[i, k, m]
+                mx += velocities[j, 0]
+                my += velocities[j, 1]
+                size += 1
+        mx /= size
+        my /= size
+        e = np.sqrt((velocities[i, 0] - mx) ** 2 + (velocities[i, 1] - my) ** 2)
+        for k in range(n_types):
+            for m in range(bond_counts[i, k]):
+                j = bonds[i, k, m]
+                e += np.sqrt((velocities[j, 0] - mx) ** 2 + (velocities[j, 1] - my) ** 2)
+        error_sum += e / size
+    velocity_error = error_sum / n if n > 0 else 0.0
+
+    # 2. Remaining bonds, per robot (a missing mutual bond counts on both sides).
+    remaining = 0
+    for i in range(n):
+        held = 0
+        for k in range(n_types):
+            held += bond_counts[i, k]
+        remaining += bound[i] - held
+
+    # 3. Molecules: directed traversal, groups whose members are all saturated.
+    labels = np.full(n, -1, dtype=np.int32)
+    is_molecule = np.zeros(n, dtype=np.bool_)
+    stack = np.empty(n, dtype=np.int32)
+    n_groups = _traverse(bonds, bond_counts, bounded, labels, is_molecule, stack)
+    molecules = 0
+    for g in range(n_groups):
+        if is_molecule[g]:
+            molecules += 1
+    return velocity_error, remaining, molecules
+
+
+@numba.njit(cache=True)
+def _mutual_counts(bonds, bond_counts):
+    """(number of directed bonds, number whose reverse exists in any of the partner's lists)."""
+    n = bonds.shape[0]
+    n_types = bonds.shape[1]
+    total = 0
+    mutual = 0
+    for i in range(n):
+        for k in range(n_types):
+            for m in range(bond_counts[i, k]):
+                j = bonds[i, k, m]
+                total += 1
+                found = False
+                for kk in range(n_types):
+                    for mm in range(bond_counts[j, kk]):
+                        if bonds[j, kk, mm] == i:
+                            found = True
+                            break
+                    if found:
+                        break
+                if found:
+                    mutual += 1
+    return total, mutual
+
+
+# --------------------------------------------------------------------------------------------
+# Input validation
+# --------------------------------------------------------------------------------------------
+
+
+def _as_int_array(name: str, a, ndim: int, layout: str) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.ndim != ndim:
+        raise ValueError(
+            f"{name}: expected a {ndim}-D integer array of shape {layout}, found shape "
+            f"{arr.shape}; fix: pass the array in the layout of CONTRACT.md ({layout})."
+        )
+    if arr.dtype.kind not in "iub":
+        raise ValueError(
+            f"{name}: expected an integer array of shape {layout}, found dtype {arr.dtype}; "
+            f"fix: pass integer ids/counts (e.g. arr.astype(np.int32))."
+        )
+    return np.ascontiguousarray(arr, dtype=np.int32)
+
+
+def _check_bonds(bonds, bond_counts) -> tuple[np.ndarray, np.ndarray]:
+    """Validate and convert ``bonds (n, S, M)`` and ``bond_counts (n, S)`` to contiguous int32."""
+    b = _as_int_array("bonds", bonds, 3, "(n, S, M)")
+    c = _as_int_array("bond_counts", bond_counts, 2, "(n, S)")
+    n, s, m = b.shape
+    if c.shape != (n, s):
+        raise ValueError(
+            f"bond_counts: expected shape (n, S) = ({n}, {s}) to match bonds {b.shape}, found "
+            f"{c.shape}; fix: bond_counts[i, k] is the number of valid entries in bonds[i, k]."
+        )
+    if c.size and (c.min() < 0 or c.max() > m):
+        bad = np.argwhere((c < 0) | (c > m))[0]
+        raise ValueError(
+            f"bond_counts: expected values in [0, M={m}], found bond_counts[{bad[0]}, {bad[1]}] = "
+            f"{c[bad[0], bad[1]]}; fix: counts cannot exceed the bond-list width bonds.shape[2]."
+        )
+    valid = np.arange(m)[None, None, :] < c[:, :, None]
+    ids = b[valid]
+    if ids.size and (ids.min() < 0 or ids.max() >= n):
+        bad = np.argwhere(valid & ((b < 0) | (b >= n)))[0]
+        raise ValueError(
+            f"bonds: expected robot ids in [0, n={n}) in the first bond_counts[i, k] entries of "
+            f"bonds[i, k], found bonds[{bad[0]}, {bad[1]}, {bad[2]}] = {b[tuple(bad)]}; fix: "
+            f"keep -1 padding after the valid entries and make bond_counts match the lists."
+        )
+    return b, c
+
+
+def _check_per_robot(name: str, a, n: int, kind: str) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.shape != (n,):
+        raise ValueError(
+            f"{name}: expected shape (n,) = ({n},) with one entry per robot (n from bonds), "
+            f"found {arr.shape}; fix: pass a 1-D array indexed by robot id."
+        )
+    if kind == "bool":
+        if arr.dtype.kind == "b":
+            return np.ascontiguousarray(arr, dtype=np.bool_)
+        if arr.dtype.kind in "iu" and np.all((arr == 0) | (arr == 1)):
+            return np.ascontiguousarray(arr, dtype=np.bool_)
+        raise ValueError(
+            f"{name}: expected a boolean array (saturated flags), found dtype {arr.dtype}; "
+            f"fix: pass bond_counts.sum(axis=1) == bound."
+        )
+    if arr.dtype.kind not in "iub":
+        raise ValueError(
+            f"{name}: expected an integer array of shape ({n},), found dtype {arr.dtype}; "
+            f"fix: convert with .astype(np.int32)."
+        )
+    return np.ascontiguousarray(arr, dtype=np.int32)
+
+
+def _check_velocities(velocities, n: int) -> np.ndarray:
+    v = np.asarray(velocities)
+    if v.shape != (n, 2):
+        raise ValueError(
+            f"velocities: expected shape (n, 2) = ({n}, 2) (n from bonds), found {v.shape}; "
+            f"fix: pass one 2-D velocity row per robot, in robot-id order."
+        )
+    if v.dtype.kind not in "fiu":
+        raise ValueError(
+            f"velocities: expected a real-valued array, found dtype {v.dtype}; "
+            f"fix: convert with .astype(np.float64)."
+        )
+    return np.ascontiguousarray(v, dtype=np.float64)
+
+
+def _check_species(species, n: int, n_types: int) -> np.ndarray:
+    sp = _check_per_robot("species", species, n, "int")
+    if n and (sp.min() < 0 or sp.max() >= n_types):
+        bad = int(np.flatnonzero((sp < 0) | (sp >= n_types))[0])
+        raise ValueError(
+            f"species: expected type indices in [0, {n_types}), found species[{bad}] = "
+            f"{sp[bad]}; fix: species[i] indexes the species table (bonds.shape[1] types)."
+        )
+    return sp
+
+
+# --------------------------------------------------------------------------------------------
+# Public wrappers
+# --------------------------------------------------------------------------------------------
+
+
+def swarm_metrics(velocities, bonds, bond_counts, bounded, bound) -> tuple[float, int, int]:
+    """The paper's three per-iteration metrics, exactly as the authors' code (spec §4).
+
+    Args:
+        velocities: ``(n, 2)`` float, m/s.
+        bonds: ``(n, S, M)`` int, bond lists per partner type, padded with -1.
+        bond_counts: ``(n, S)`` int, valid entries per list.
+        bounded: ``(n,)`` bool, saturated flags.
+        bound: ``(n,)`` int, per-robot total capacity.
+
+    Returns:
+        ``(velocity_error, remaining_bonds, molecules)`` as ``(float, int, int)``.
+    """
+    b, c = _check_bonds(bonds, bond_counts)
+    n = b.shape[0]
+    v = _check_velocities(velocities, n)
+    sat = _check_per_robot("bounded", bounded, n, "bool")
+    cap = _check_per_robot("bound", bound, n, "int")
+    if n and cap.min() < 0:
+        raise ValueError(
+            f"bound: expected non-negative capacities, found min {cap.min()}; "
+            f"fix: bound[i] is config.species[species[i]].bound."
+        )
+    err, remaining, molecules = swarm_metrics_kernel(v, b, c, sat, cap)
+    return float(err), int(remaining), int(molecules)
+
+
+def molecule_labels(bonds, bond_counts, bounded) -> tuple[np.ndarray, np.ndarray]:
+    """Groups of the molecule traversal (spec §4.3), for census and rendering.
+
+    Returns:
+        ``labels``: ``(n,)`` int32, robot i's group index; groups are numbered in the order of
+        their starting robot (lowest unvisited id first), so ``labels[0] == 0``.
+        ``is_molecule``: ``(n_groups,)`` bool, whether every member of the group is saturated.
+        ``is_molecule.sum()`` equals the ``molecules`` of :func:`swarm_metrics`.
+    """
+    b, c = _check_bonds(bonds, bond_counts)
+    sat = _check_per_robot("bounded", bounded, b.shape[0], "bool")
+    return molecule_labels_kernel(b, c, sat)
+
+
+def formula(counts_by_symbol: Mapping[str, int]) -> str:
+    """Molecular formula in Hill order.
+
+    With carbon present: C first, then H, then the other symbols alphabetically; without carbon,
+    all symbols alphabetically. A count of 1 is written without the digit; zero counts are
+    dropped. ``{"H": 2, "O": 1}`` -> ``"H2O"``, ``{"C": 1, "H": 4}`` -> ``"CH4"``.
+    """
+    items: dict[str, int] = {}
+    for sym, cnt in counts_by_symbol.items():
+        if not isinstance(sym, str) or not sym:
+            raise ValueError(
+                f"formula: expected non-empty chemical symbols as keys, found {sym!r}; "
+                f"fix: use e.g. {{'H': 2, 'O': 1}}."
+            )
+        if int(cnt) != cnt or cnt < 0:
+            raise ValueError(
+                f"formula: expected non-negative integer counts, found {sym!r}: {cnt!r}; "
+                f"fix: pass atom counts such as {{'H': 2, 'O': 1}}."
+            )
+        if cnt:
+            items[sym] = items.get(sym, 0) + int(cnt)
+    if not items:
+        raise ValueError(
+            f"formula: expected at least one positive count, found {dict(counts_by_symbol)!r}; "
+            f"fix: pass the atom counts of a non-empty molecule."
+        )
+    if "C" in items:
+        order = ["C"] + (["H"] if "H" in items else [])
+        order += sorted(s for s in items if s not in ("C", "H"))
+    else:
+        order = sorted(items)
+    return "".join(s if items[s] == 1 else f"{s}{items[s]}" for s in order)
+
+
+def census(species, bonds, bond_counts, bounded, symbols: Sequence[str]) -> dict[str, int]:
+    """Saturated molecules (the groups counted by the molecule metric) per formula.
+
+    Args:
+        species: ``(n,)`` int type index per robot.
+        bonds, bond_counts, bounded: as in :func:`swarm_metrics`.
+        symbols: chemical symbol per species type, ``len(symbols) == S`` (e.g.
+            ``("H", "O", "N", "C")``); types sharing a symbol are pooled.
+
+    Returns:
+        ``{formula: count}`` in Hill order (:func:`formula`), sorted by decreasing count, then
+        formula. The counts sum to the ``molecules`` of :func:`swarm_metrics`.
+    """
+    b, c = _check_bonds(bonds, bond_counts)
+    n, n_types, _ = b.shape
+    sat = _check_per_robot("bounded", bounded, n, "bool")
+    sp = _check_species(species, n, n_types)
+    syms = list(symbols)
+    if len(syms) != n_types or not all(isinstance(s, str) and s for s in syms):
+        raise ValueError(
+            f"symbols: expected {n_types} non-empty chemical symbols, one per species type "
+            f"(bonds.shape[1]), found {syms!r}; fix: pass tuple(s.symbol for s in "
+            f"config.species)."
+        )
+    labels, is_molecule = molecule_labels_kernel(b, c, sat)
+    n_groups = is_molecule.shape[0]
+    # per-group composition by type index: (n_groups, S)
+    comp = np.bincount(labels.astype(np.int64) * n_types + sp, minlength=n_groups * n_types)
+    comp = comp.reshape(n_groups, n_types)
+    tally: Counter[str] = Counter()
+    for g in np.flatnonzero(is_molecule):
+        atoms: dict[str, int] = {}
+        for k in np.flatnonzero(comp[g]):
+            atoms[syms[k]] = atoms.get(syms[k], 0) + int(comp[g, k])
+        tally[formula(atoms)] += 1
+    return dict(sorted(tally.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+def saturation_by_species(species, bounded, n_species: int) -> np.ndarray:
+    """Fraction of robots of each type that are saturated: ``(n_species,)`` float64.
+
+    A type with no robots gives ``nan``.
+    """
+    sat = np.asarray(bounded)
+    if sat.ndim != 1:
+        raise ValueError(
+            f"bounded: expected shape (n,), found {sat.shape}; fix: pass one flag per robot."
+        )
+    n = sat.shape[0]
+    sat = _check_per_robot("bounded", sat, n, "bool")
+    if int(n_species) != n_species or n_species < 1:
+        raise ValueError(
+            f"n_species: expected a positive integer, found {n_species!r}; "
+            f"fix: pass config.n_species."
+        )
+    sp = _check_species(species, n, int(n_species))
+    total = np.bincount(sp, minlength=n_species).astype(np.float64)
+    done = np.bincount(sp, weights=sat.astype(np.float64), minlength=n_species)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(total > 0, done / np.where(total > 0, total, 1.0), np.nan)
+
+
+def bond_graph_is_mutual(bonds, bond_counts) -> float:
+    """Fraction of directed bonds i -> j such that j also lists i (in any of its lists).
+
+    1.0 means the bond graph is symmetric; ``nan`` when there are no bonds at all. A settled
+    state of the authors' model is essentially 1.0 (spec §6); iteration 0 is far below.
+    """
+    b, c = _check_bonds(bonds, bond_counts)
+    total, mutual = _mutual_counts(b, c)
+    return float(mutual) / total if total else float("nan")

@@ -1,0 +1,168 @@
+"""``swarm-chem reproduce`` and ``swarm-chem summarize``: the paper's Sec. IV-A campaign.
+
+The lead's ``swarm_chem_env.cli`` calls :func:`add_parsers` on its subparsers; each subcommand
+sets ``func`` to a handler ``handler(args) -> int`` (exit status). ``python -m
+swarm_chem_env.reproduce`` runs the same two subcommands stand-alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+from pathlib import Path
+
+from .runner import (
+    DEFAULT_OUT,
+    DEFAULT_SEED,
+    PAPER_EXPERIMENTS,
+    PAPER_RUNS,
+    PAPER_STEPS,
+)
+from .store import ReproduceError
+
+__all__ = ["add_parsers", "cmd_reproduce", "cmd_summarize", "main"]
+
+
+def _int_at_least(lo: int):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
+        if v < lo:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {lo}, found {v}")
+        return v
+
+    return parse
+
+
+def add_parsers(subparsers) -> None:
+    """Register the ``reproduce`` and ``summarize`` subcommands on an argparse subparsers."""
+    p = subparsers.add_parser(
+        "reproduce",
+        help="run the paper's Sec. IV-A campaign (100 seeded runs per experiment), resumably",
+        description=(
+            "Run R seeded swarms of T iterations per experiment, in parallel, and report the "
+            "last-iteration mean ± 99 %% t-interval half-width next to the paper's values. Run r "
+            "uses seed S + r, so `swarm-chem simulate EXP --seed S+r --steps T` re-runs it alone. "
+            "Each finished run is stored atomically in DIR/<experiment>/run_<r>/; running the "
+            "same command again resumes (finished runs are skipped)."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("experiments", nargs="*", metavar="EXPERIMENT",
+                   default=list(PAPER_EXPERIMENTS),
+                   help="preset names or YAML config paths (default: the paper's four)")
+    p.add_argument("--runs", "-R", type=_int_at_least(1), default=PAPER_RUNS,
+                   help="runs per experiment")
+    p.add_argument("--steps", "-T", type=_int_at_least(1), default=PAPER_STEPS,
+                   help="iterations per run")
+    p.add_argument("--seed", "-S", type=_int_at_least(0), default=DEFAULT_SEED,
+                   help="base seed: run r uses seed S + r")
+    p.add_argument("--out", "-o", type=Path, default=Path(DEFAULT_OUT),
+                   help="output directory DIR")
+    p.add_argument("--workers", "-W", type=_int_at_least(1), default=os.cpu_count() or 1,
+                   help="parallel single-threaded workers")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local process pool, or Ray tasks (pip install 'swarm_chem_env[ray]')")
+    p.add_argument("--ray-address", default=None, metavar="ADDR",
+                   help="address of a running Ray cluster (default: start a local Ray with "
+                        "--workers CPUs); DIR must be on a filesystem every node shares")
+    p.add_argument("--overwrite", action="store_true",
+                   help="delete the stored runs of these experiments in DIR and run them again "
+                        "(to resume an interrupted sweep, leave this out)")
+    p.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="skip fig_metrics.png and fig_snapshots.png")
+    p.add_argument("--video", action="store_true",
+                   help="also write DIR/video_<experiment>_run000.gif of run 0 of the first "
+                        "experiment (re-simulated; needs imageio)")
+    p.set_defaults(func=cmd_reproduce)
+
+    s = subparsers.add_parser(
+        "summarize",
+        help="rebuild the reproduce table and figures from stored runs",
+        description="Rebuild summary.csv, summary.md, fig_metrics.png and fig_snapshots.png "
+                    "from the runs stored in DIR, without running anything.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    s.add_argument("out", type=Path, metavar="DIR", help="a `swarm-chem reproduce --out` directory")
+    s.add_argument("--experiments", nargs="+", default=None, metavar="EXPERIMENT",
+                   help="only these experiments (default: all stored)")
+    s.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="skip the figures")
+    s.set_defaults(func=cmd_summarize)
+
+
+def _sigterm_to_interrupt(signum, frame):  # noqa: ARG001
+    raise KeyboardInterrupt
+
+
+def _err(msg: str) -> None:
+    print(f"error: {msg}", file=sys.stderr, flush=True)
+
+
+def _print_report(report) -> None:
+    print(report.table, flush=True)
+    for name, path in report.paths.items():
+        print(f"wrote {path}", file=sys.stderr) if name else None
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .report import summarize, write_run_video
+    from .runner import run_sweep
+
+    old = None
+    try:
+        old = signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
+    except ValueError:  # not the main thread
+        pass
+    try:
+        res = run_sweep(
+            args.experiments, runs=args.runs, steps=args.steps, seed=args.seed, out=args.out,
+            workers=args.workers, backend=args.backend, ray_address=args.ray_address,
+            overwrite=args.overwrite,
+        )
+        report = summarize(args.out, [e.name for e in res.experiments], range(args.runs),
+                           figures=args.figures)
+        _print_report(report)
+        if args.video:
+            e = res.experiments[0]
+            path = args.out / f"video_{e.name}_run000.gif"
+            write_run_video(e.config, args.seed, args.steps, path)
+            print(f"wrote {path}", file=sys.stderr)
+    except KeyboardInterrupt:
+        _err("interrupted; finished runs are stored, run the same command again to resume")
+        return 130
+    except (ReproduceError, ValueError, KeyError, FileNotFoundError, ImportError) as exc:
+        _err(str(exc).strip("'\""))
+        return 2 if not isinstance(exc, ReproduceError) or "failed" not in str(exc) else 1
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+    return 0
+
+
+def cmd_summarize(args: argparse.Namespace) -> int:
+    from .report import summarize
+
+    try:
+        report = summarize(args.out, args.experiments, figures=args.figures)
+    except (ReproduceError, ValueError, FileNotFoundError, ImportError) as exc:
+        _err(str(exc))
+        return 2
+    _print_report(report)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="swarm-chem", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_parsers(sub)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,427 @@
+"""Tables and figures of a reproduction sweep, side by side with the paper's numbers.
+
+The paper (Sec. IV-A, "Diversity of patterns", and its analysis figure, Fig. 4) reports, for each
+experiment, the mean over 100 runs with a 99 % confidence band per iteration, plotted from
+iteration 5, and quotes the last-iteration mean ± the half-width of that interval in the text.
+:func:`summarize` rebuilds exactly those quantities from the stored runs:
+
+- ``summary.csv`` / ``summary.md`` and a printed table: per experiment and metric, the
+  last-iteration mean ± 99 % t half-width (:func:`~swarm_chem_env.reproduce.stats.mean_ci`)
+  next to :data:`PAPER_VALUES`;
+- ``fig_metrics.png`` (like Fig. 4): experiments × metrics, mean line and shaded 99 % band;
+- ``fig_snapshots.png`` (like Fig. 3): the final state of the lowest-numbered run of each
+  experiment, bonds drawn, via :func:`swarm_chem_env.render.plot_snapshot`.
+
+matplotlib is imported lazily and only through its object API (``Figure`` + Agg canvas), so
+nothing here touches pyplot's global state or the user's backend.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import store
+from .stats import mean_ci
+from .store import ExperimentRuns, ReproduceError
+
+__all__ = [
+    "METRICS",
+    "METRIC_LABELS",
+    "PAPER_VALUES",
+    "PAPER_RUNS",
+    "PAPER_ITERATIONS",
+    "PLOT_START",
+    "SummaryRow",
+    "Report",
+    "summary_rows",
+    "format_table",
+    "to_markdown",
+    "write_summary_csv",
+    "plot_metrics",
+    "plot_snapshots",
+    "write_run_video",
+    "discover_experiments",
+    "summarize",
+]
+
+METRICS = ("velocity_error", "remaining_bonds", "molecules")
+METRIC_LABELS = {
+    "velocity_error": "velocity error (m/s)",
+    "remaining_bonds": "remaining bonds",
+    "molecules": "molecules",
+}
+
+# The paper's reported values: Rezeck & Chaimowicz, Sec. IV ("Experiments and Results"),
+# subsection "Diversity of patterns", text accompanying the analysis figure (Fig. 4 a-d).
+# Each is the last-iteration mean over 100 runs of 20000 iterations ± the half-width of the 99 %
+# confidence interval (spec reference-model.md §4, "Paper reporting"): (mean, half_width).
+PAPER_VALUES: dict[str, dict[str, tuple[float, float]]] = {
+    "water": {
+        "velocity_error": (0.18, 0.02),
+        "remaining_bonds": (0.07, 0.05),
+        "molecules": (59.96, 0.09),
+    },
+    "methane": {
+        "velocity_error": (0.21, 0.01),
+        "remaining_bonds": (0.27, 0.36),
+        "molecules": (35.86, 0.18),
+    },
+    "polyamines": {
+        "velocity_error": (0.19, 0.01),
+        "remaining_bonds": (2.20, 0.80),
+        "molecules": (13.96, 0.38),
+    },
+    "oxocarbon": {
+        "velocity_error": (0.33, 0.01),
+        "remaining_bonds": (1.37, 0.74),
+        "molecules": (16.75, 1.15),
+    },
+}
+PAPER_RUNS = 100
+PAPER_ITERATIONS = 20000
+PLOT_START = 5  # the paper's plots start at iteration 5 (iteration 0 over-counts molecules)
+
+
+# ---- table -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SummaryRow:
+    """Last-iteration statistics of one experiment."""
+
+    experiment: str
+    n_runs: int
+    steps: int
+    seeds: tuple[int, ...]
+    confidence: float
+    values: dict[str, tuple[float, float]]  # metric -> (mean, half_width)
+    paper: dict[str, tuple[float, float]] | None  # PAPER_VALUES entry, if any
+
+
+def summary_rows(exps: Sequence[ExperimentRuns], confidence: float = 0.99) -> list[SummaryRow]:
+    rows = []
+    for e in exps:
+        values = {m: mean_ci(e.column(m)[:, -1], confidence) for m in METRICS}
+        rows.append(SummaryRow(
+            experiment=e.experiment, n_runs=e.n_runs, steps=e.steps, seeds=e.seeds,
+            confidence=confidence, values=values, paper=PAPER_VALUES.get(e.experiment),
+        ))
+    return rows
+
+
+def _pm(v: tuple[float, float] | None, digits: int = 2) -> str:
+    if v is None:
+        return "—"
+    mean, hw = v
+    if math.isnan(hw):
+        return f"{mean:.{digits}f} ± n/a"
+    return f"{mean:.{digits}f} ± {hw:.{digits}f}"
+
+
+def _seed_range(seeds: Sequence[int]) -> str:
+    s = sorted(seeds)
+    if not s:
+        return ""
+    if s == list(range(s[0], s[-1] + 1)):
+        return f"{s[0]}–{s[-1]}" if len(s) > 1 else str(s[0])
+    return ",".join(map(str, s))
+
+
+def _table_cells(rows: Sequence[SummaryRow]) -> tuple[list[str], list[list[str]]]:
+    header = ["experiment", "runs", "steps", "seeds"]
+    for m in METRICS:
+        header += [METRIC_LABELS[m].split(" (")[0], "paper"]
+    body = []
+    for r in rows:
+        cells = [r.experiment, str(r.n_runs), str(r.steps), _seed_range(r.seeds)]
+        for m in METRICS:
+            cells += [_pm(r.values[m]), _pm(r.paper[m] if r.paper else None)]
+        body.append(cells)
+    return header, body
+
+
+def _notes(rows: Sequence[SummaryRow]) -> list[str]:
+    conf = rows[0].confidence if rows else 0.99
+    notes = [
+        f"Values: mean over runs at the last iteration ± half-width of the {conf:.0%} "
+        "Student-t interval, t.ppf((1+c)/2, n-1)·s/√n.",
+        f"Paper: Rezeck & Chaimowicz, Sec. IV-A, {PAPER_RUNS} runs at iteration "
+        f"{PAPER_ITERATIONS - 1}.",
+    ]
+    short = sorted({r.steps for r in rows if r.paper and r.steps != PAPER_ITERATIONS})
+    if short:
+        notes.append(
+            f"This sweep ran {', '.join(map(str, short))} steps, not the paper's "
+            f"{PAPER_ITERATIONS}: its values are not comparable with the paper's."
+        )
+    return notes
+
+
+def format_table(rows: Sequence[SummaryRow]) -> str:
+    """Plain-text table for the terminal."""
+    header, body = _table_cells(rows)
+    widths = [max(len(h), *(len(b[i]) for b in body)) if body else len(h)
+              for i, h in enumerate(header)]
+    def line(cells):
+        return "  ".join(c.rjust(w) if i else c.ljust(w) for i, (c, w) in
+                         enumerate(zip(cells, widths, strict=True)))
+    out = [line(header), line(["-" * w for w in widths])]
+    out += [line(b) for b in body]
+    out += [""] + _notes(rows)
+    return "\n".join(out)
+
+
+def to_markdown(rows: Sequence[SummaryRow]) -> str:
+    header, body = _table_cells(rows)
+    out = ["# Reproduction of the paper's Sec. IV-A results", ""]
+    out.append("| " + " | ".join(header) + " |")
+    out.append("|" + "|".join("---" if i == 0 else "---:" for i in range(len(header))) + "|")
+    out += ["| " + " | ".join(b) + " |" for b in body]
+    out += [""] + [f"- {n}" for n in _notes(rows)]
+    return "\n".join(out) + "\n"
+
+
+def write_summary_csv(rows: Sequence[SummaryRow], path: str | Path) -> Path:
+    path = Path(path)
+    header = ["experiment", "n_runs", "steps", "seed_first", "seed_last", "confidence"]
+    for m in METRICS:
+        header += [f"{m}_mean", f"{m}_ci", f"paper_{m}_mean", f"paper_{m}_ci"]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(header)
+        for r in rows:
+            cells: list[Any] = [r.experiment, r.n_runs, r.steps, min(r.seeds), max(r.seeds),
+                                r.confidence]
+            for m in METRICS:
+                mean, hw = r.values[m]
+                p = r.paper[m] if r.paper else ("", "")
+                cells += [repr(float(mean)), repr(float(hw)), *p]
+            w.writerow(cells)
+    return path
+
+
+# ---- figures -------------------------------------------------------------------------------
+def _figure(figsize):
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as exc:
+        raise ImportError("the figures need matplotlib: pip install matplotlib") from exc
+    fig = Figure(figsize=figsize, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def plot_metrics(
+    exps: Sequence[ExperimentRuns],
+    path: str | Path,
+    *,
+    start: int = PLOT_START,
+    confidence: float = 0.99,
+    dpi: int = 110,
+) -> Path:
+    """Fig. 4 analogue: one row per experiment, one column per metric, mean ± CI band."""
+    if not exps:
+        raise ReproduceError("plot_metrics: no experiments to plot")
+    fig = _figure((12.0, 2.5 * len(exps) + 0.6))
+    axes = fig.subplots(len(exps), len(METRICS), squeeze=False, sharex="row")
+    for i, e in enumerate(exps):
+        s0 = start if e.steps > start else 0
+        it = e.metrics[0, s0:, 0]
+        for j, m in enumerate(METRICS):
+            ax = axes[i, j]
+            mean, hw = mean_ci(e.column(m)[:, s0:], confidence, axis=0)
+            color = f"C{j}"
+            ax.plot(it, mean, color=color, linewidth=0.9, label=f"mean of {e.n_runs} runs")
+            if e.n_runs > 1:
+                ax.fill_between(it, mean - hw, mean + hw, color=color, alpha=0.3, linewidth=0,
+                                label=f"{confidence:.0%} CI")
+            paper = PAPER_VALUES.get(e.experiment, {}).get(m)
+            if paper is not None:
+                ax.axhline(paper[0], color="k", linestyle=":", linewidth=1.0,
+                           label=f"paper, iteration {PAPER_ITERATIONS - 1}")
+            ax.grid(True, alpha=0.3)
+            if i == 0:
+                ax.set_title(METRIC_LABELS[m])
+            if j == 0:
+                ax.set_ylabel(f"{e.experiment}\n(n = {e.n_runs})")
+            if i == len(exps) - 1:
+                ax.set_xlabel("iteration")
+            if i == 0 and j == len(METRICS) - 1:
+                ax.legend(fontsize="x-small", loc="best")
+    fig.suptitle(f"Swarm metrics: mean and {confidence:.0%} confidence band "
+                 f"(from iteration {start})")
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
+def _present_types(state: Mapping[str, np.ndarray]):
+    """Restrict the drawing to the species types present (presets keep absent types)."""
+    from ..render import species_colors
+
+    species = state["species"].astype(np.int64)
+    n_types = state["radii"].shape[0]
+    present = np.unique(species)
+    remap = np.full(n_types, -1, dtype=np.int64)
+    remap[present] = np.arange(present.size)
+    colors = np.array(species_colors(n_types), dtype=np.uint8)[present]
+    names = [str(n) for n in state["species_names"][present]]
+    return dict(
+        species=remap[species],
+        bonds=state["bonds"][:, present, :],
+        bond_counts=state["bond_counts"][:, present],
+        radii=state["radii"][present],
+        colors=colors,
+        species_names=names,
+    )
+
+
+def plot_snapshots(exps: Sequence[ExperimentRuns], path: str | Path, *, dpi: int = 110) -> Path:
+    """Fig. 3 analogue: final state of the lowest-numbered stored run of each experiment."""
+    from ..render import plot_snapshot
+
+    if not exps:
+        raise ReproduceError("plot_snapshots: no experiments to plot")
+    k = len(exps)
+    ncols = math.ceil(math.sqrt(k))
+    nrows = math.ceil(k / ncols)
+    fig = _figure((4.6 * ncols, 4.9 * nrows))
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    for ax in axes.flat[k:]:
+        ax.set_axis_off()
+    for ax, e in zip(axes.flat, exps, strict=False):
+        st = store.read_state(e.paths[0])
+        fin = e.finals[0]
+        view = _present_types(st)
+        plot_snapshot(
+            ax, st["positions"], view["species"], view["bonds"], view["bond_counts"],
+            half_width=float(st["half_width"]), radii=view["radii"], colors=view["colors"],
+            bounded=st["bounded"], species_names=view["species_names"],
+            title=f"{e.experiment}: run {e.runs[0]}, seed {e.seeds[0]}, "
+                  f"iteration {fin['final']['iteration']}",
+        )
+        f = fin["final"]
+        ax.set_xlabel(f"{f['molecules']} molecules, {f['remaining_bonds']} remaining bonds, "
+                      f"velocity error {f['velocity_error']:.3f}", fontsize="small")
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
+def write_run_video(
+    config: Any,
+    seed: int,
+    steps: int,
+    path: str | Path,
+    *,
+    frames: int = 200,
+    fps: float = 20.0,
+    size: tuple[int, int] = (480, 480),
+) -> Path:
+    """Re-simulate one run (config, seed, steps) and write ~``frames`` frames as a video.
+
+    Uses :class:`swarm_chem_env.simulator.Simulator` step by step and
+    :func:`swarm_chem_env.render.render_frame`; ``.gif`` needs imageio, ``.mp4`` also
+    imageio-ffmpeg (``pip install 'swarm_chem_env[media]'``).
+    """
+    from ..config import load_config
+    from ..render import render_frame, write_video
+    from ..simulator import Simulator
+
+    cfg = load_config(config)
+    sim = Simulator(cfg, seed=int(seed))
+    radii = np.array([s.radius for s in cfg.species], dtype=np.float64)
+    names = np.array(cfg.species_names, dtype=str)
+    every = max(1, int(steps) // max(1, int(frames)))
+
+    def frame(text: str) -> np.ndarray:
+        s = sim.state
+        view = _present_types({"species": np.asarray(s.species), "bonds": np.asarray(s.bonds),
+                               "bond_counts": np.asarray(s.bond_counts), "radii": radii,
+                               "species_names": names})
+        return render_frame(
+            s.positions, view["species"], view["bonds"], view["bond_counts"],
+            half_width=cfg.half_width, radii=view["radii"], colors=view["colors"],
+            bounded=s.bounded, step=s.step, text=text, size=size,
+            species_names=view["species_names"],
+        )
+
+    def gen():
+        yield frame(f"{cfg.name} seed {seed}")
+        for t in range(int(steps)):
+            m = sim.step()
+            if (t + 1) % every == 0 or t == int(steps) - 1:
+                yield frame(f"molecules {int(m.molecules)}  remaining {int(m.remaining_bonds)}")
+
+    return write_video(gen(), path, fps=fps)
+
+
+# ---- summarize -------------------------------------------------------------------------------
+@dataclass
+class Report:
+    """What :func:`summarize` produced."""
+
+    rows: list[SummaryRow]
+    table: str
+    paths: dict[str, Path] = field(default_factory=dict)
+
+
+def discover_experiments(out: str | Path) -> list[str]:
+    """Experiments stored in ``out``: the manifest's order first, then any other with runs."""
+    out = Path(out)
+    manifest = store.read_manifest(out) or {}
+    order = manifest.get("experiment_order") or list(manifest.get("experiments", {}))
+    names = [n for n in order if store.list_runs(out, n)]
+    if out.is_dir():
+        others = sorted(p.name for p in out.iterdir()
+                        if p.is_dir() and p.name not in names and store.list_runs(out, p.name))
+        names += others
+    return names
+
+
+def summarize(
+    out: str | Path,
+    experiments: Sequence[str] | None = None,
+    runs: Sequence[int] | None = None,
+    *,
+    figures: bool = True,
+    confidence: float = 0.99,
+    log: Callable[[str], None] | None = None,
+) -> Report:
+    """Rebuild the table, ``summary.csv``, ``summary.md`` and the figures from stored runs.
+
+    ``experiments`` defaults to every experiment stored in ``out``; ``runs`` (run indices)
+    defaults to every complete run of each.
+    """
+    log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    out = Path(out)
+    if not out.is_dir():
+        raise ReproduceError(f"{out}: expected a sweep directory, found nothing there")
+    names = list(experiments) if experiments is not None else discover_experiments(out)
+    if not names:
+        raise ReproduceError(
+            f"{out}: expected stored runs (<experiment>/run_000/ ...), found none; run "
+            "`swarm-chem reproduce --out DIR` first"
+        )
+    exps = [store.load_experiment(out, n, runs) for n in names]
+    rows = summary_rows(exps, confidence)
+    report = Report(rows=rows, table=format_table(rows))
+    report.paths["summary.csv"] = write_summary_csv(rows, out / "summary.csv")
+    md = out / "summary.md"
+    md.write_text(to_markdown(rows), encoding="utf-8")
+    report.paths["summary.md"] = md
+    if figures:
+        report.paths["fig_metrics.png"] = plot_metrics(exps, out / "fig_metrics.png",
+                                                       confidence=confidence)
+        try:
+            report.paths["fig_snapshots.png"] = plot_snapshots(exps, out / "fig_snapshots.png")
+        except ImportError as exc:
+            log(f"[summarize] skipped fig_snapshots.png: {exc}")
+    return report

@@ -1,0 +1,567 @@
+"""Running a reproduction sweep: many seeded swarms per experiment, in parallel, resumably.
+
+The paper's protocol (Sec. IV-A, "Diversity of patterns") is 100 runs of 20000 iterations for
+each of the four experiments water, methane, polyamines and oxocarbon. Here **run r of an
+experiment uses seed S + r** (S = ``--seed``, default 1), so any single run can be re-run on its
+own: ``swarm-chem simulate water --seed S+r --steps T`` gives the numbers stored in
+``DIR/water/run_<r>/``. The ``seed`` field inside a config is ignored by a sweep.
+
+Every run goes through one pure function, :func:`execute_run`, whatever the backend:
+
+- ``backend="local"``: a :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn``
+  context and ``workers`` processes (default ``os.cpu_count()``); each worker is single-threaded
+  (``NUMBA_NUM_THREADS=1``, ``OMP_NUM_THREADS=1``, set before numba is imported), so W workers use
+  W cores.
+- ``backend="ray"``: the same calls as Ray tasks, on ``ray.init(address=...)`` or a local
+  ``ray.init(num_cpus=workers)``. On a cluster the output directory must be on a filesystem that
+  all nodes share, and the package must be installed on every node.
+
+Both give byte-identical run files, because a run depends only on (config, seed, steps).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import re
+import shutil
+import signal
+import sys
+import time
+import traceback
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import store
+from .store import ReproduceError
+
+__all__ = [
+    "PAPER_EXPERIMENTS",
+    "PAPER_RUNS",
+    "PAPER_STEPS",
+    "DEFAULT_SEED",
+    "DEFAULT_OUT",
+    "SINGLE_THREAD_ENV",
+    "Experiment",
+    "RunTask",
+    "SweepResult",
+    "resolve_experiments",
+    "execute_run",
+    "run_sweep",
+    "package_version",
+]
+
+# The paper's protocol (Sec. IV-A): four experiments, 100 runs each, 20000 iterations.
+PAPER_EXPERIMENTS = ("water", "methane", "polyamines", "oxocarbon")
+PAPER_RUNS = 100
+PAPER_STEPS = 20000
+DEFAULT_SEED = 1
+DEFAULT_OUT = "runs/reproduce"
+
+# One thread per worker: the workers already use every core, and a run's result must not depend
+# on a thread count. Set before numba is imported (numba reads NUMBA_NUM_THREADS at import).
+SINGLE_THREAD_ENV = {
+    "NUMBA_NUM_THREADS": "1",
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+}
+
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
+_RAY_HINT = "pip install 'swarm_chem_env[ray]'"
+
+
+def package_version() -> str:
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+
+        return version("swarm_chem_env")
+    except PackageNotFoundError:
+        pass
+    try:
+        import swarm_chem_env
+
+        return str(getattr(swarm_chem_env, "__version__", "unknown"))
+    except Exception:  # noqa: BLE001 - a version string must never break a sweep
+        return "unknown"
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+# ---- experiments -----------------------------------------------------------------------
+@dataclass(frozen=True)
+class Experiment:
+    """One experiment of a sweep: its directory name, where it came from, and its config."""
+
+    name: str  # directory name under DIR (preset name or YAML file stem)
+    source: str  # what the user gave: a preset name or a YAML path
+    config: dict[str, Any]  # plain-data config (SwarmConfig.to_dict()), sent to the workers
+
+
+def resolve_experiments(specs: Sequence[Any]) -> list[Experiment]:
+    """Experiments from preset names, YAML paths, ``SwarmConfig`` objects or (name, config) pairs.
+
+    Every config is loaded and validated here, in the parent, so bad input fails with one clear
+    error before any worker starts.
+    """
+    from ..config import load_config
+
+    if isinstance(specs, (str, Path)):
+        specs = [specs]
+    if not specs:
+        raise ReproduceError("no experiments given; name presets (e.g. water) or YAML files")
+    out: list[Experiment] = []
+    for spec in specs:
+        if isinstance(spec, tuple) and len(spec) == 2:
+            name, cfg_spec = str(spec[0]), spec[1]
+            source = cfg_spec if isinstance(cfg_spec, (str, Path)) else name
+        elif isinstance(spec, (str, Path)):
+            s = str(spec)
+            is_file = s.endswith((".yaml", ".yml")) or Path(s).is_file()
+            name = Path(s).stem if is_file else s
+            cfg_spec, source = s, s
+        elif hasattr(spec, "to_dict"):
+            name, cfg_spec, source = str(getattr(spec, "name", "custom")), spec, "config"
+        else:
+            raise ReproduceError(
+                f"experiment {spec!r}: expected a preset name, a YAML path, a SwarmConfig or a "
+                "(name, config) pair"
+            )
+        cfg = load_config(cfg_spec)
+        if not _NAME_RE.match(name):
+            raise ReproduceError(
+                f"experiment name {name!r}: expected letters, digits, '_', '-', '.', '+' (it "
+                "names a directory); rename the YAML file"
+            )
+        out.append(Experiment(name=name, source=str(source), config=store.config_to_dict(cfg)))
+    names = [e.name for e in out]
+    dups = sorted({n for n in names if names.count(n) > 1})
+    if dups:
+        raise ReproduceError(
+            f"experiment names must be unique (they name directories), found {dups} more than "
+            "once; give each YAML file a different name"
+        )
+    return out
+
+
+# ---- one run ---------------------------------------------------------------------------
+def _run_index(out_dir: Path) -> int | None:
+    m = re.match(r"^run_(\d+)$", out_dir.name)
+    return int(m.group(1)) if m else None
+
+
+def execute_run(
+    experiment: str,
+    config: Any,
+    seed: int,
+    steps: int,
+    out_dir: str | Path,
+    *,
+    run_fn: Callable[..., Any] | None = None,
+) -> dict[str, Any]:
+    """Simulate one seeded swarm and store it atomically in ``out_dir``; return its summary.
+
+    ``config`` is a preset name, YAML path, config dict or ``SwarmConfig``; ``out_dir`` is the
+    run directory ``DIR/<experiment>/run_<r:03d>`` (it must not exist yet). ``run_fn`` defaults
+    to :func:`swarm_chem_env.simulator.run_swarm` and is called as ``run_fn(config, seed,
+    steps)``; it returns an object with ``metrics`` (steps, 4), ``census``, ``state`` and
+    ``wall_time``. The returned dict is ``final.json`` plus ``wall_time`` and ``path``.
+    """
+    from ..config import load_config
+
+    out_dir = Path(out_dir)
+    cfg = load_config(config)
+    if run_fn is None:
+        from ..simulator import run_swarm as run_fn
+    started = _now()
+    t0 = time.perf_counter()
+    res = run_fn(cfg, int(seed), int(steps))
+    wall = time.perf_counter() - t0
+
+    metrics = np.asarray(res.metrics, dtype=np.float64)
+    if metrics.shape != (int(steps), len(store.METRIC_COLUMNS)):
+        raise RuntimeError(
+            f"run_fn returned metrics of shape {metrics.shape}, expected ({steps}, 4)"
+        )
+    last = metrics[-1]
+    final = {
+        "iteration": int(last[0]),
+        "velocity_error": float(last[1]),
+        "remaining_bonds": float(last[2]),
+        "molecules": float(last[3]),
+    }
+    for k in ("remaining_bonds", "molecules"):
+        if final[k].is_integer():
+            final[k] = int(final[k])
+    summary = {
+        "experiment": experiment,
+        "run": _run_index(out_dir),
+        "seed": int(seed),
+        "steps": int(steps),
+        "config": store.config_to_dict(cfg),
+        "final": final,
+        "census": {str(k): int(v) for k, v in dict(res.census).items()},
+        "version": package_version(),
+    }
+    st = res.state
+    state = {
+        "positions": np.asarray(st.positions, dtype=np.float64),
+        "velocities": np.asarray(st.velocities, dtype=np.float64),
+        "species": np.asarray(st.species, dtype=np.int32),
+        "bonds": np.asarray(st.bonds, dtype=np.int32),
+        "bond_counts": np.asarray(st.bond_counts, dtype=np.int32),
+        "bounded": np.asarray(st.bounded, dtype=bool),
+        "anchor": np.asarray(getattr(st, "anchor", np.zeros(len(st.species), bool)), dtype=bool),
+        # drawing metadata, so the snapshot figure needs no config
+        "radii": np.array([s.radius for s in cfg.species], dtype=np.float64),
+        "half_width": np.float64(cfg.half_width),
+        "species_names": np.array(list(cfg.species_names), dtype=str),
+    }
+    timing = {
+        "wall_time_s": wall,
+        "sim_wall_time_s": float(getattr(res, "wall_time", wall)),
+        "started_at": started,
+        "finished_at": _now(),
+        **store.host_info(),
+    }
+    store.write_run(out_dir, metrics=metrics, summary=summary, state=state, timing=timing)
+    return {**summary, "wall_time": wall, "path": str(out_dir)}
+
+
+# ---- sweep -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RunTask:
+    experiment: str
+    run: int
+    seed: int
+    steps: int
+    config: dict[str, Any] = field(repr=False)
+    out_dir: Path
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_sweep` did."""
+
+    out: Path
+    experiments: list[Experiment]
+    runs: int
+    steps: int
+    seed: int
+    executed: list[dict[str, Any]]
+    skipped: list[RunTask]
+    failed: list[tuple[RunTask, str]]
+    wall_time: float
+
+
+@contextlib.contextmanager
+def _env(values: Mapping[str, str]) -> Iterator[None]:
+    """Set environment variables for the duration (inherited by processes started meanwhile)."""
+    old = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _init_worker() -> None:
+    os.environ.update(SINGLE_THREAD_ENV)
+    # The parent handles Ctrl-C and stops the workers; a worker must not die half-way first.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _terminate_pool(ex: ProcessPoolExecutor) -> None:
+    procs = list(getattr(ex, "_processes", {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.terminate()
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(timeout=5)
+
+
+def _run_local(tasks, workers, run_fn, on_done) -> None:
+    ctx = multiprocessing.get_context("spawn")
+    with _env(SINGLE_THREAD_ENV):
+        ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
+        try:
+            pending = {}
+            for t in tasks:
+                fut = ex.submit(execute_run, t.experiment, t.config, t.seed, t.steps, t.out_dir,
+                                run_fn=run_fn)
+                pending[fut] = t
+            while pending:
+                done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                for fut in done:
+                    t = pending.pop(fut)
+                    exc = fut.exception()
+                    if exc is None:
+                        on_done(t, fut.result(), None)
+                    else:
+                        on_done(t, None, _format_exc(exc))
+        except BaseException:
+            _terminate_pool(ex)
+            raise
+        ex.shutdown(wait=True)
+
+
+def _format_exc(exc: BaseException) -> str:
+    return "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)).rstrip()
+
+
+def _run_ray(tasks, workers, address, run_fn, on_done) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise ReproduceError(f"--backend ray needs Ray, which is not installed: {_RAY_HINT}") \
+            from None
+    runtime_env = {"env_vars": dict(SINGLE_THREAD_ENV)}
+    started = False
+    if not ray.is_initialized():
+        kwargs: dict[str, Any] = {"runtime_env": runtime_env, "include_dashboard": False,
+                                  "logging_level": "WARNING"}
+        if address:
+            kwargs["address"] = address
+        else:
+            kwargs["num_cpus"] = workers
+        ray.init(**kwargs)
+        started = True
+    try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
+        pending = {}
+        for t in tasks:
+            ref = remote.options(runtime_env=runtime_env).remote(
+                t.experiment, t.config, t.seed, t.steps, str(t.out_dir), run_fn=run_fn
+            )
+            pending[ref] = t
+        try:
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                for ref in done:
+                    t = pending.pop(ref)
+                    try:
+                        on_done(t, ray.get(ref), None)
+                    except ray.exceptions.RayError as exc:
+                        on_done(t, None, str(exc))
+        except BaseException:
+            for ref in pending:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+            raise
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _show_progress(progress: bool | None) -> bool:
+    if progress is not None:
+        return bool(progress)
+    return sys.stderr.isatty() and not os.environ.get("CI")
+
+
+def run_sweep(
+    experiments: Sequence[Any] = PAPER_EXPERIMENTS,
+    *,
+    runs: int = PAPER_RUNS,
+    steps: int = PAPER_STEPS,
+    seed: int = DEFAULT_SEED,
+    out: str | Path = DEFAULT_OUT,
+    workers: int | None = None,
+    backend: str = "local",
+    ray_address: str | None = None,
+    overwrite: bool = False,
+    progress: bool | None = None,
+    run_fn: Callable[..., Any] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> SweepResult:
+    """Run (or resume) a sweep: ``runs`` seeded runs of ``steps`` iterations per experiment.
+
+    Finished runs already in ``out`` that match (seed, steps, config) are skipped; a stored run
+    that does not match is an error unless ``overwrite`` (which deletes the stored runs of the
+    requested experiments first). Raises :class:`ReproduceError` at the end if a run failed;
+    every other run is stored regardless. ``progress=None`` shows a tqdm bar only on a terminal
+    when ``CI`` is unset; otherwise one line per finished experiment goes to ``log``.
+    """
+    t_start = time.perf_counter()
+    log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    for what, v, lo in (("runs", runs, 1), ("steps", steps, 1), ("seed", seed, 0)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+            raise ReproduceError(f"{what}: expected an integer >= {lo}, found {v!r}")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ReproduceError(f"workers: expected an integer >= 1, found {workers!r}")
+    if backend not in ("local", "ray"):
+        raise ReproduceError(f"backend: expected 'local' or 'ray', found {backend!r}")
+    if ray_address and backend != "ray":
+        raise ReproduceError("--ray-address needs --backend ray")
+    if backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise ReproduceError(
+                f"--backend ray needs Ray, which is not installed: {_RAY_HINT}"
+            ) from None
+    exps = resolve_experiments(experiments)
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ReproduceError(f"--out {out}: expected a directory, found a file; choose another")
+    out.mkdir(parents=True, exist_ok=True)
+    store.clean_stale_tmp(out, [e.name for e in exps])
+
+    # Decide what to run; refuse mismatching stored runs before anything starts.
+    if overwrite:
+        for e in exps:
+            for _r, p in store.list_runs(out, e.name):
+                shutil.rmtree(p)
+    tasks: list[RunTask] = []
+    skipped: list[RunTask] = []
+    conflicts: list[str] = []
+    for e in exps:
+        for r in range(runs):
+            t = RunTask(e.name, r, seed + r, steps, e.config, store.run_dir(out, e.name, r))
+            if t.out_dir.is_dir():
+                why = store.check_existing(t.out_dir, seed=t.seed, steps=steps, config=e.config)
+                if why is None:
+                    skipped.append(t)
+                else:
+                    conflicts.append(f"  {t.out_dir}: {why}")
+            else:
+                tasks.append(t)
+    if conflicts:
+        shown = "\n".join(conflicts[:10]) + (
+            f"\n  ... and {len(conflicts) - 10} more" if len(conflicts) > 10 else ""
+        )
+        raise ReproduceError(
+            f"{out} already holds runs that differ from this request "
+            f"(seed {seed} + r, {steps} steps):\n{shown}\n"
+            "Use a new --out directory, or pass --overwrite to delete the stored runs of these "
+            "experiments and run them again."
+        )
+
+    manifest = store.read_manifest(out) or {}
+    invocation = {
+        "started_at": _now(),
+        "finished_at": None,
+        "status": "running",
+        "argv": list(sys.argv),
+        "experiments": [e.name for e in exps],
+        "runs": runs,
+        "steps": steps,
+        "seed": seed,
+        "workers": workers,
+        "backend": backend,
+        "ray_address": ray_address,
+        "runs_to_execute": len(tasks),
+        "runs_skipped": len(skipped),
+        "version": package_version(),
+        **store.host_info(),
+    }
+    exp_entries = dict(manifest.get("experiments", {}))
+    for e in exps:
+        exp_entries[e.name] = {
+            "source": e.source,
+            "config": e.config,
+            "runs": runs,
+            "seed": seed,
+            "seeds": [seed + r for r in range(runs)],
+            "steps": steps,
+        }
+    manifest.update(
+        {
+            "format": 1,
+            "package": "swarm_chem_env",
+            "version": package_version(),
+            "seed_rule": "run r of an experiment uses seed S + r (S = --seed); "
+            "reproduce one run with: swarm-chem simulate <experiment> --seed S+r --steps T",
+            "experiments": exp_entries,
+            # JSON objects are written with sorted keys; this keeps the user's order
+            "experiment_order": list(dict.fromkeys(
+                [*manifest.get("experiment_order", []), *(e.name for e in exps)]
+            )),
+            "workers": workers,
+            "backend": backend,
+            "started_at": manifest.get("started_at") or invocation["started_at"],
+            "invocations": [*manifest.get("invocations", []), invocation],
+        }
+    )
+    manifest.setdefault("created_at", invocation["started_at"])
+    store.write_manifest(out, manifest)
+
+    executed: list[dict[str, Any]] = []
+    failed: list[tuple[RunTask, str]] = []
+    todo = {e.name: sum(1 for t in tasks if t.experiment == e.name) for e in exps}
+    show_bar = _show_progress(progress)
+    bar = None
+    if show_bar and tasks:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(tasks), desc="reproduce", unit="run", file=sys.stderr,
+                   dynamic_ncols=True, smoothing=0.05)
+    if skipped:
+        log(f"[reproduce] {len(skipped)} finished runs found in {out}; skipping them")
+
+    def on_done(t: RunTask, summary, err) -> None:
+        if err is None:
+            executed.append(summary)
+        else:
+            failed.append((t, err))
+            log(f"[reproduce] {t.experiment} run {t.run} (seed {t.seed}) failed:\n{err}")
+        todo[t.experiment] -= 1
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix_str(f"{t.experiment} r{t.run}", refresh=False)
+        elif todo[t.experiment] == 0:
+            n_ok = runs - sum(1 for f, _ in failed if f.experiment == t.experiment)
+            log(f"[reproduce] {t.experiment}: {n_ok}/{runs} runs done "
+                f"({time.perf_counter() - t_start:.1f} s)")
+
+    status = "interrupted"
+    try:
+        if tasks:
+            n_workers = min(workers, len(tasks))
+            if backend == "local":
+                _run_local(tasks, n_workers, run_fn, on_done)
+            else:
+                _run_ray(tasks, workers, ray_address, run_fn, on_done)
+        status = "failed" if failed else "complete"
+    finally:
+        if bar is not None:
+            bar.close()
+        store.clean_stale_tmp(out, [e.name for e in exps])
+        wall = time.perf_counter() - t_start
+        invocation.update(
+            finished_at=_now(), status=status, wall_time_s=wall,
+            runs_executed=len(executed), runs_failed=len(failed),
+        )
+        manifest.update(
+            finished_at=invocation["finished_at"], status=status, wall_time_s=wall,
+            total_wall_time_s=sum(float(i.get("wall_time_s") or 0.0)
+                                  for i in manifest["invocations"]),
+        )
+        store.write_manifest(out, manifest)
+
+    if failed:
+        lines = "\n".join(f"  {t.experiment} run {t.run} (seed {t.seed})" for t, _ in failed)
+        raise ReproduceError(
+            f"{len(failed)} of {len(tasks)} runs failed (their errors are printed above; the "
+            f"other runs are stored in {out}):\n{lines}\nFix the cause and run the same command "
+            "again: finished runs are skipped."
+        )
+    return SweepResult(out=out, experiments=exps, runs=runs, steps=steps, seed=seed,
+                       executed=executed, skipped=skipped, failed=failed, wall_time=wall)

@@ -1,0 +1,398 @@
+"""On-disk storage of a reproduction sweep: one directory per finished run, plus a manifest.
+
+Layout under the sweep directory ``DIR``::
+
+    DIR/manifest.json                      experiments, configs, seeds, steps, version, timing
+    DIR/<experiment>/run_<r:03d>/
+        metrics.csv.gz                     iteration,velocity_error,remaining_bonds,molecules
+        final.json                         seed, steps, config, final metrics, census
+        final_state.npz                    positions, velocities, species, bonds, bond_counts,
+                                           bounded, anchor, radii, half_width (for Fig. 3)
+        timing.json                        wall time and dates (never compared for equality)
+    DIR/summary.csv, DIR/summary.md, DIR/fig_metrics.png, DIR/fig_snapshots.png
+
+A run is written into ``DIR/<experiment>/.run_<r:03d>.tmp-<pid>`` and moved into place with one
+``os.replace`` as the last step, so a ``run_<r>`` directory exists only when it is complete and an
+interrupted sweep loses at most the runs in flight. Everything but ``timing.json`` is
+byte-deterministic: gzip with ``mtime=0`` and no file name, JSON with sorted keys, and zip
+entries with a fixed date, so identical runs give identical files.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import gzip
+import io
+import json
+import os
+import re
+import shutil
+import socket
+import zipfile
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "METRIC_COLUMNS",
+    "METRICS_FILE",
+    "FINAL_FILE",
+    "STATE_FILE",
+    "TIMING_FILE",
+    "MANIFEST_FILE",
+    "ReproduceError",
+    "ExperimentRuns",
+    "config_to_dict",
+    "run_dir",
+    "write_run",
+    "write_metrics",
+    "read_metrics",
+    "read_final",
+    "read_state",
+    "check_existing",
+    "clean_stale_tmp",
+    "list_runs",
+    "load_experiment",
+    "read_manifest",
+    "write_manifest",
+    "write_json_atomic",
+]
+
+METRIC_COLUMNS = ("iteration", "velocity_error", "remaining_bonds", "molecules")
+METRICS_FILE = "metrics.csv.gz"
+FINAL_FILE = "final.json"
+STATE_FILE = "final_state.npz"
+TIMING_FILE = "timing.json"
+MANIFEST_FILE = "manifest.json"
+
+_RUN_RE = re.compile(r"^run_(\d+)$")
+_TMP_RE = re.compile(r"^\.run_(\d+)\.tmp-(\d+)$")
+# Fixed date for zip entries (the earliest a zip can hold), so .npz files are byte-identical.
+_ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
+
+
+class ReproduceError(RuntimeError):
+    """A sweep cannot proceed as asked; the message says what was found and how to fix it."""
+
+
+# ---- serialisation helpers ---------------------------------------------------------------
+def _plain(obj: Any) -> Any:
+    """JSON-ready plain data: tuples -> lists, numpy scalars/arrays -> Python values."""
+    if isinstance(obj, Mapping):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _plain(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def config_to_dict(config: Any) -> dict[str, Any]:
+    """The config as JSON plain data (``config.to_dict()`` if it has one, else ``asdict``)."""
+    if hasattr(config, "to_dict"):
+        d = config.to_dict()
+    elif dataclasses.is_dataclass(config) and not isinstance(config, type):
+        d = dataclasses.asdict(config)
+    elif isinstance(config, Mapping):
+        d = dict(config)
+    else:
+        raise TypeError(f"cannot turn a {type(config).__name__} into a config dict")
+    # A JSON round trip makes the stored form and a freshly computed one compare equal.
+    return json.loads(json.dumps(_plain(d), sort_keys=True))
+
+
+def _dumps(obj: Any) -> str:
+    return json.dumps(_plain(obj), sort_keys=True, indent=2, allow_nan=True) + "\n"
+
+
+def _write_text(path: Path, text: str) -> None:
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def write_json_atomic(path: Path, obj: Any) -> None:
+    """Write JSON to ``path`` through a temporary file and ``os.replace``."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    _write_text(tmp, _dumps(obj))
+    os.replace(tmp, path)
+
+
+def _fmt(v: float) -> str:
+    v = float(v)
+    if v.is_integer():
+        return str(int(v))
+    return repr(v)  # shortest string that round-trips; 'nan' / 'inf' for non-finite values
+
+
+def write_metrics(path: Path, metrics: np.ndarray) -> None:
+    """``metrics`` (steps, 4) -> gzip CSV, byte-identical for identical input (mtime 0)."""
+    m = np.asarray(metrics, dtype=np.float64)
+    if m.ndim != 2 or m.shape[1] != len(METRIC_COLUMNS):
+        raise ValueError(f"metrics: expected shape (steps, 4), found {m.shape}")
+    lines = [",".join(METRIC_COLUMNS)]
+    lines.extend(",".join(_fmt(v) for v in row) for row in m.tolist())
+    data = ("\n".join(lines) + "\n").encode("ascii")
+    with open(path, "wb") as fh:
+        with gzip.GzipFile(filename="", mode="wb", fileobj=fh, mtime=0, compresslevel=6) as gz:
+            gz.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def read_metrics(path: Path) -> np.ndarray:
+    """The (steps, 4) float64 metrics array of one run."""
+    with gzip.open(path, "rt", encoding="ascii") as fh:
+        header = fh.readline().strip().split(",")
+        if tuple(header) != METRIC_COLUMNS:
+            raise ReproduceError(
+                f"{path}: expected the header {','.join(METRIC_COLUMNS)}, found {','.join(header)}"
+            )
+        m = np.loadtxt(fh, delimiter=",", dtype=np.float64, ndmin=2)
+    return m.reshape(-1, len(METRIC_COLUMNS))
+
+
+def _write_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
+    """Like ``np.savez_compressed`` but with fixed entry dates, hence byte-deterministic."""
+    with open(path, "wb") as fh:
+        with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_DEFLATED) as zf:
+            for name in sorted(arrays):
+                buf = io.BytesIO()
+                np.lib.format.write_array(buf, np.asanyarray(arrays[name]), allow_pickle=False)
+                info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_EPOCH)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                zf.writestr(info, buf.getvalue())
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+# ---- one run ---------------------------------------------------------------------------
+def run_dir(out: str | Path, experiment: str, run: int) -> Path:
+    """``DIR/<experiment>/run_<r:03d>``."""
+    return Path(out) / experiment / f"run_{int(run):03d}"
+
+
+def _tmp_dir(final: Path) -> Path:
+    return final.parent / f".{final.name}.tmp-{os.getpid()}"
+
+
+def write_run(
+    final: Path,
+    *,
+    metrics: np.ndarray,
+    summary: Mapping[str, Any],
+    state: Mapping[str, np.ndarray],
+    timing: Mapping[str, Any],
+) -> Path:
+    """Write one finished run atomically into the directory ``final`` (which must not exist).
+
+    If another process completed the same run meanwhile (e.g. an orphaned worker of an
+    interrupted sweep), its directory is kept when it records the same run, and ours dropped.
+    """
+    final = Path(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = _tmp_dir(final)
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    try:
+        write_metrics(tmp / METRICS_FILE, metrics)
+        _write_text(tmp / FINAL_FILE, _dumps(summary))
+        _write_npz(tmp / STATE_FILE, state)
+        _write_text(tmp / TIMING_FILE, _dumps(timing))
+        try:
+            os.replace(tmp, final)
+        except OSError:
+            if not final.is_dir():
+                raise
+            other = read_final(final)
+            if other != json.loads(_dumps(summary)):
+                raise ReproduceError(
+                    f"{final} appeared while this run was being written and holds a different "
+                    "result; is another sweep writing to the same --out directory?"
+                ) from None
+            shutil.rmtree(tmp)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return final
+
+
+def read_final(path: Path) -> dict[str, Any]:
+    """``final.json`` of the run directory ``path``."""
+    with open(Path(path) / FINAL_FILE, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def read_state(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of ``final_state.npz`` in the run directory ``path``."""
+    with np.load(Path(path) / STATE_FILE, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+def check_existing(path: Path, *, seed: int, steps: int, config: Mapping[str, Any]) -> str | None:
+    """``None`` if the complete run at ``path`` is the requested one, else why it is not."""
+    try:
+        rec = read_final(path)
+    except (OSError, ValueError) as exc:
+        return f"its {FINAL_FILE} cannot be read ({exc})"
+    diffs = []
+    if rec.get("seed") != seed:
+        diffs.append(f"seed {rec.get('seed')} (requested {seed})")
+    if rec.get("steps") != steps:
+        diffs.append(f"steps {rec.get('steps')} (requested {steps})")
+    if rec.get("config") != config:
+        stored = rec.get("config") or {}
+        keys = sorted(
+            k for k in set(stored) | set(config) if stored.get(k) != config.get(k)
+        )
+        diffs.append(f"a different config (differs in {keys})")
+    return "; ".join(diffs) or None
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    except OSError:
+        return False
+    return True
+
+
+def clean_stale_tmp(out: str | Path, experiments: Iterable[str] | None = None) -> list[Path]:
+    """Remove the temporary run directories that interrupted sweeps left behind.
+
+    A ``.run_<r>.tmp-<pid>`` directory whose process is still alive on this host belongs to a
+    run in flight (e.g. a worker of a sweep that is still going) and is left alone.
+    """
+    out = Path(out)
+    if not out.is_dir():
+        return []
+    exps = list(experiments) if experiments is not None else [
+        p.name for p in out.iterdir() if p.is_dir()
+    ]
+    removed = []
+    for exp in exps:
+        d = out / exp
+        if not d.is_dir():
+            continue
+        for p in d.iterdir():
+            m = _TMP_RE.match(p.name)
+            if m and p.is_dir() and not _pid_alive(int(m.group(2))):
+                shutil.rmtree(p, ignore_errors=True)
+                removed.append(p)
+    return removed
+
+
+def list_runs(out: str | Path, experiment: str) -> list[tuple[int, Path]]:
+    """The complete runs ``(r, path)`` of one experiment, by run index."""
+    d = Path(out) / experiment
+    if not d.is_dir():
+        return []
+    runs = []
+    for p in d.iterdir():
+        m = _RUN_RE.match(p.name)
+        if m and p.is_dir():
+            runs.append((int(m.group(1)), p))
+    return sorted(runs)
+
+
+@dataclass(frozen=True)
+class ExperimentRuns:
+    """The stored runs of one experiment, stacked."""
+
+    experiment: str
+    runs: tuple[int, ...]  # run indices r
+    seeds: tuple[int, ...]  # seed of each run (S + r)
+    steps: int
+    metrics: np.ndarray  # (n_runs, steps, 4) float64, columns METRIC_COLUMNS
+    finals: tuple[dict[str, Any], ...]  # final.json of each run
+    paths: tuple[Path, ...]
+
+    @property
+    def n_runs(self) -> int:
+        return len(self.runs)
+
+    def column(self, name: str) -> np.ndarray:
+        """(n_runs, steps) values of one metric."""
+        return self.metrics[:, :, METRIC_COLUMNS.index(name)]
+
+
+def load_experiment(
+    out: str | Path, experiment: str, runs: Sequence[int] | None = None
+) -> ExperimentRuns:
+    """Load the complete runs of ``experiment`` (all of them, or the indices ``runs``)."""
+    found = dict(list_runs(out, experiment))
+    if runs is None:
+        idx = sorted(found)
+    else:
+        idx = sorted(set(int(r) for r in runs))
+        missing = [r for r in idx if r not in found]
+        if missing:
+            raise ReproduceError(
+                f"{Path(out) / experiment}: runs {missing} are missing; re-run the sweep "
+                "(finished runs are skipped) or summarise the runs that exist"
+            )
+    if not idx:
+        raise ReproduceError(
+            f"{Path(out) / experiment}: expected stored runs (run_000/, ...), found none"
+        )
+    finals, mats, paths = [], [], []
+    for r in idx:
+        p = found[r]
+        finals.append(read_final(p))
+        mats.append(read_metrics(p / METRICS_FILE))
+        paths.append(p)
+    lengths = sorted({m.shape[0] for m in mats})
+    if len(lengths) != 1:
+        by_len = {
+            n: [r for r, m in zip(idx, mats, strict=True) if m.shape[0] == n] for n in lengths
+        }
+        raise ReproduceError(
+            f"{Path(out) / experiment}: runs have different numbers of steps {by_len}; "
+            "keep one --steps per output directory"
+        )
+    return ExperimentRuns(
+        experiment=experiment,
+        runs=tuple(idx),
+        seeds=tuple(int(f["seed"]) for f in finals),
+        steps=lengths[0],
+        metrics=np.stack(mats),
+        finals=tuple(finals),
+        paths=tuple(paths),
+    )
+
+
+# ---- manifest --------------------------------------------------------------------------
+def read_manifest(out: str | Path) -> dict[str, Any] | None:
+    """``DIR/manifest.json``, or ``None`` when there is none."""
+    p = Path(out) / MANIFEST_FILE
+    if not p.is_file():
+        return None
+    with open(p, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def write_manifest(out: str | Path, manifest: Mapping[str, Any]) -> Path:
+    p = Path(out) / MANIFEST_FILE
+    write_json_atomic(p, manifest)
+    return p
+
+
+def host_info() -> dict[str, Any]:
+    return {"host": socket.gethostname(), "pid": os.getpid(), "cpu_count": os.cpu_count()}

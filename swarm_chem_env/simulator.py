@@ -1,0 +1,314 @@
+"""The numerical simulator: the authors' GRF swarm, synchronous, deterministic, compiled.
+
+One iteration (spec §2.2), for every robot at once (Jacobi update):
+
+1. neighbourhoods within λ from the snapshot positions, sorted by distance;
+2. new bond partitions from the neighbours' *previous* partitions (:mod:`.bonds`);
+3. observation rows from the snapshot (:mod:`.observation`);
+4. new velocities by the Gibbs/MH controller on those rows (:mod:`.controller`) — or velocities
+   given by the caller (the PettingZoo env passes its agents' actions);
+5. explicit Euler q ← q + v·dt (anchors keep their velocity and position);
+6. metrics (velocity error, remaining bonds, molecules) on the updated state.
+
+Example
+-------
+>>> from swarm_chem_env import Simulator, load_config
+>>> sim = Simulator(load_config("water"), seed=3)
+>>> for _ in range(100):
+...     m = sim.step()
+>>> m.molecules, sim.census()  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .bonds import bond_partition_kernel, empty_bonds
+from .config import SwarmConfig, load_config
+from .controller import controller_params, gibbs_velocities
+from .metrics import census as _census
+from .metrics import swarm_metrics_kernel
+from .neighbours import neighbour_lists
+from .observation import ObsLayout, build_observations, wall_range
+from .rng import STREAM_INIT, uniforms
+from .state import SwarmState, load_state, save_state
+
+__all__ = ["Simulator", "StepMetrics", "RunResult", "Sensing", "run_swarm", "initial_state",
+           "METRIC_COLUMNS"]
+
+METRIC_COLUMNS = ("iteration", "velocity_error", "remaining_bonds", "molecules")
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    iteration: int
+    velocity_error: float
+    remaining_bonds: int
+    molecules: int
+
+    def as_dict(self) -> dict:
+        return {"iteration": self.iteration, "velocity_error": self.velocity_error,
+                "remaining_bonds": self.remaining_bonds, "molecules": self.molecules}
+
+
+@dataclass
+class RunResult:
+    metrics: np.ndarray  # (steps, 4) float64: iteration, velocity_error, remaining_bonds, molecules
+    census: dict  # formula (Hill order) -> count, final state
+    state: SwarmState  # final state
+    config: SwarmConfig
+    wall_time: float = 0.0  # seconds
+
+    @property
+    def final(self) -> dict:
+        it, ve, rb, mo = self.metrics[-1]
+        return {"iteration": int(it), "velocity_error": float(ve), "remaining_bonds": int(rb),
+                "molecules": int(mo)}
+
+
+@dataclass
+class Sensing:
+    """What every robot senses at the current step (cached until the step is taken)."""
+
+    step: int
+    nbr_start: np.ndarray  # (n+1,) int64 CSR offsets
+    nbr_index: np.ndarray  # (m,) int64 neighbour ids, each list sorted by distance
+    bonds: np.ndarray  # (n, S, M) int32 new partition
+    bond_counts: np.ndarray  # (n, S) int32
+    bounded: np.ndarray  # (n,) bool new saturation flags
+    obs: np.ndarray | None = None  # (n, layout(K_max).size) float32, built lazily
+    _obs_k: dict = field(default_factory=dict)
+
+    @property
+    def max_neighbours(self) -> int:
+        return int(np.max(np.diff(self.nbr_start))) if self.nbr_start.size > 1 else 0
+
+
+def initial_state(config: SwarmConfig, seed: int) -> SwarmState:
+    """The authors' initial conditions (spec §2.1) from a seeded counter-based generator.
+
+    Robots are created species block by species block (``config.spawn_blocks``); robot r takes
+    four uniforms u: q = 2·s·W·(u − 0.5) per axis with s = ``init_spread`` (0.9), and
+    v likewise with ``init_velocity_spread`` (default: the same spread, so up to ±4.5 m/s,
+    unclipped).
+    """
+    w = config.world
+    species = np.concatenate([np.full(config.species[k].count, k, np.int32)
+                              for k in config.spawn_blocks])
+    n = species.size
+    u = uniforms(np.uint64(seed), STREAM_INIT, 0, np.arange(n, dtype=np.int64), 4)
+    vs = w.init_spread if w.init_velocity_spread is None else w.init_velocity_spread
+    pos = 2.0 * w.init_spread * w.half_width * (u[:, 0:2] - 0.5)
+    vel = 2.0 * vs * w.half_width * (u[:, 2:4] - 0.5)
+    bonds, counts = empty_bonds(n, config.n_species, config.max_orbital)
+    anchor = np.array([config.species[t].anchor for t in species], bool)
+    return SwarmState(positions=np.ascontiguousarray(pos), velocities=np.ascontiguousarray(vel),
+                      species=species, bonds=bonds, bond_counts=counts,
+                      bounded=np.zeros(n, bool), anchor=anchor, step=0, seed=int(seed))
+
+
+class Simulator:
+    """A swarm under the authors' rules. ``step()`` runs the built-in GRF–MH controller;
+    ``step(velocities)`` applies given velocity commands instead.
+
+    Parameters
+    ----------
+    config : SwarmConfig, preset name or YAML path.
+    seed : run seed (default ``config.seed``). Same config + seed → the same trajectory, bit for
+        bit.
+    initial_state : optional ``callable(config, seed) -> SwarmState`` (default
+        :func:`initial_state`), e.g. to place anchors for the bridge experiment.
+    """
+
+    def __init__(self, config, seed: int | None = None, *,
+                 initial_state: Callable[[SwarmConfig, int], SwarmState] | None = None):
+        self.config = load_config(config)
+        self._init_fn = initial_state or globals()["initial_state"]
+        c = self.config
+        self._orbitals = np.array([s.orbitals for s in c.species], np.int64)
+        self._bound_t = np.array([s.bound for s in c.species], np.int64)
+        self._prec = np.array(c.precedence_order, np.int64)
+        self._params = controller_params(c)
+        self._wall_range = wall_range(c)
+        self.reset(seed)
+
+    # ---- state ----------------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> SwarmState:
+        seed = self.config.seed if seed is None else seed
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not (
+                0 <= seed < 2**63):
+            raise ValueError(f"seed: expected an integer in [0, 2**63), found {seed!r}")
+        self.set_state(self._init_fn(self.config, int(seed)))
+        return self.state
+
+    def set_state(self, state: SwarmState) -> None:
+        """Replace the state (e.g. a hand-built one); validated against the config."""
+        c = self.config
+        n = state.positions.shape[0]
+        expect = {"positions": (n, 2), "velocities": (n, 2), "species": (n,),
+                  "bonds": (n, c.n_species, c.max_orbital), "bond_counts": (n, c.n_species),
+                  "bounded": (n,), "anchor": (n,)}
+        for f, shp in expect.items():
+            a = getattr(state, f)
+            if a.shape != shp:
+                raise ValueError(f"state.{f}: expected shape {shp}, found {a.shape}")
+        if not (np.all(np.isfinite(state.positions)) and np.all(np.isfinite(state.velocities))):
+            raise ValueError("state: positions/velocities contain NaN or inf")
+        if n and (state.species.min() < 0 or state.species.max() >= c.n_species):
+            raise ValueError(f"state.species: expected type indices in [0, {c.n_species})")
+        self.state = SwarmState(
+            positions=np.ascontiguousarray(state.positions, np.float64),
+            velocities=np.ascontiguousarray(state.velocities, np.float64),
+            species=np.ascontiguousarray(state.species, np.int32),
+            bonds=np.ascontiguousarray(state.bonds, np.int32),
+            bond_counts=np.ascontiguousarray(state.bond_counts, np.int32),
+            bounded=np.ascontiguousarray(state.bounded, bool),
+            anchor=np.ascontiguousarray(state.anchor, bool), step=int(state.step),
+            seed=int(state.seed))
+        self._bound = self._bound_t[self.state.species].astype(np.int32)
+        self._ids = np.arange(n, dtype=np.int64)
+        self._sensing: Sensing | None = None
+
+    def save(self, path: str | Path) -> Path:
+        return save_state(self.state, path, self.config)
+
+    @classmethod
+    def load(cls, path: str | Path, config=None) -> Simulator:
+        """A simulator resumed from a state file (config from the file unless given)."""
+        state, cfg = load_state(path)
+        if config is None:
+            if cfg is None:
+                raise ValueError(f"state file {str(path)!r} holds no config; pass config=")
+            config = SwarmConfig.from_dict(cfg)
+        sim = cls(config, seed=state.seed)
+        sim.set_state(state)
+        return sim
+
+    @property
+    def n(self) -> int:
+        return self.state.positions.shape[0]
+
+    # ---- one iteration --------------------------------------------------------------------
+    def sense(self) -> Sensing:
+        """Neighbourhoods and new bond partitions for the current step (cached)."""
+        s = self._sensing
+        st = self.state
+        if s is not None and s.step == st.step:
+            return s
+        start, index, _ = neighbour_lists(st.positions, self.config.world.sensing)
+        bonds, counts, bounded = bond_partition_kernel(
+            st.species, self._orbitals, self._bound_t, self._prec, st.bonds, st.bond_counts,
+            start, index)
+        self._sensing = Sensing(st.step, start, index, bonds, counts, bounded)
+        return self._sensing
+
+    def observations(self, k_neighbours: int | None = None) -> np.ndarray:
+        """Observation rows (n, ObsLayout(S, K).size) float32 for the current step.
+
+        ``k_neighbours=None`` uses the largest neighbourhood of this step (nothing truncated).
+        """
+        s = self.sense()
+        k = s.max_neighbours if k_neighbours is None else int(k_neighbours)
+        cached = s._obs_k.get(k)
+        if cached is not None:
+            return cached
+        st = self.state
+        out = np.empty((self.n, ObsLayout(self.config.n_species, k).size), np.float32)
+        build_observations(st.positions, st.velocities, st.species, self._orbitals, s.bonds,
+                           s.bond_counts, s.bounded, st.bounded, s.nbr_start, s.nbr_index, k,
+                           self.config.world.half_width, self._wall_range, out)
+        s._obs_k[k] = out
+        return out
+
+    def controller_velocities(self) -> np.ndarray:
+        """The built-in controller's new velocities (n, 2) for the current step."""
+        f, i, mass, charge = self._params
+        return gibbs_velocities(self.observations(None), self._ids, self.state.step,
+                                np.uint64(self.state.seed), self.config.n_species, f, i, mass,
+                                charge)
+
+    def step(self, velocities: np.ndarray | None = None) -> StepMetrics:
+        """Advance one iteration; ``velocities`` (n, 2) replaces the built-in controller."""
+        s = self.sense()
+        st = self.state
+        if velocities is None:
+            v = self.controller_velocities()
+        else:
+            v = np.array(velocities, dtype=np.float64)
+            if v.shape != (self.n, 2):
+                raise ValueError(f"velocities: expected shape ({self.n}, 2), found {v.shape}")
+            if not np.all(np.isfinite(v)):
+                raise ValueError("velocities: contain NaN or inf")
+            v = self.bound_velocities(v)
+        moving = ~st.anchor
+        st.velocities[moving] = v[moving]
+        st.positions[moving] += v[moving] * self.config.world.dt
+        st.bonds, st.bond_counts, st.bounded = s.bonds, s.bond_counts, s.bounded
+        ve, rb, mo = swarm_metrics_kernel(st.velocities, st.bonds, st.bond_counts, st.bounded,
+                                          self._bound)
+        it = st.step
+        st.step += 1
+        self._sensing = None
+        return StepMetrics(it, float(ve), int(rb), int(mo))
+
+    def bound_velocities(self, v: np.ndarray) -> np.ndarray:
+        """The robots' velocity bound (config ``velocity_bound``) applied to commands (n, 2)."""
+        vmax = self.config.world.v_max
+        if self.config.controller.velocity_bound == "l2":
+            nrm = np.sqrt((v * v).sum(axis=1))
+        else:
+            nrm = np.abs(v).max(axis=1)
+        scale = np.where(nrm > vmax, vmax / np.where(nrm > 0, nrm, 1.0), 1.0)
+        return v * scale[:, None]
+
+    def run(self, steps: int, *, progress: bool = False,
+            callback: Callable[[Simulator, StepMetrics], None] | None = None) -> RunResult:
+        """Run ``steps`` iterations of the built-in controller; metrics per iteration."""
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise ValueError(f"steps: expected an integer >= 1, found {steps!r}")
+        out = np.empty((int(steps), 4))
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=int(steps), unit="it", desc=self.config.name, leave=False)
+        t0 = time.perf_counter()
+        for t in range(int(steps)):
+            m = self.step()
+            out[t] = (m.iteration, m.velocity_error, m.remaining_bonds, m.molecules)
+            if callback is not None:
+                callback(self, m)
+            if bar is not None and (t % 50 == 49 or t == steps - 1):
+                bar.update(t + 1 - bar.n)
+                bar.set_postfix(molecules=m.molecules, remaining=m.remaining_bonds)
+        if bar is not None:
+            bar.close()
+        return RunResult(out, self.census(), self.state.copy(), self.config,
+                         time.perf_counter() - t0)
+
+    # ---- diagnostics ----------------------------------------------------------------------
+    def metrics(self) -> StepMetrics:
+        """Metrics of the current state (as reported after the last step)."""
+        st = self.state
+        ve, rb, mo = swarm_metrics_kernel(st.velocities, st.bonds, st.bond_counts, st.bounded,
+                                          self._bound)
+        return StepMetrics(st.step - 1, float(ve), int(rb), int(mo))
+
+    def census(self) -> dict:
+        st = self.state
+        return _census(st.species, st.bonds, st.bond_counts, st.bounded, self.config.symbols)
+
+
+def run_swarm(config, seed: int | None = None, steps: int = 20000, *, progress: bool = False,
+              load_state_path: str | Path | None = None) -> RunResult:
+    """Run one swarm with the built-in controller (``steps`` more iterations)."""
+    if load_state_path is not None:
+        sim = Simulator.load(load_state_path, load_config(config))
+    else:
+        sim = Simulator(config, seed)
+    return sim.run(steps, progress=progress)

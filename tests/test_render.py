@@ -1,0 +1,368 @@
+"""Tests for the numpy rasteriser, the pygame viewer, video writing and the matplotlib snapshot."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from swarm_chem_env.render import (
+    BACKGROUND_COLOR,
+    BOND_COLOR,
+    SPECIES_COLORS,
+    TEXT_COLOR,
+    WALL_COLOR,
+    Viewer,
+    plot_snapshot,
+    render_frame,
+    species_colors,
+    world_to_pixel,
+    write_video,
+)
+
+W = 5.0
+RADII = np.array([0.053, 0.06, 0.065, 0.07])  # metres, per species type
+NAMES = ("hydrogen", "oxygen", "nitrogen", "carbon")
+S, M = 4, 4
+
+
+def empty_bonds(n: int) -> tuple[np.ndarray, np.ndarray]:
+    return -np.ones((n, S, M), dtype=np.int32), np.zeros((n, S), dtype=np.int32)
+
+
+def add_bond(bonds, counts, species, i, j) -> None:
+    """Directed bond i -> j (only i lists j)."""
+    k = species[j]
+    bonds[i, k, counts[i, k]] = j
+    counts[i, k] += 1
+
+
+def water_scene(n_water: int = 20, seed: int = 0):
+    """Hand-built H2O molecules at random places, some directed, some mutual bonds."""
+    rng = np.random.default_rng(seed)
+    n = 3 * n_water
+    species = np.array([1] * n_water + [0] * (2 * n_water), dtype=np.int32)
+    pos = np.zeros((n, 2))
+    bonds, counts = empty_bonds(n)
+    centres = rng.uniform(-W + 0.5, W - 0.5, size=(n_water, 2))
+    for o in range(n_water):
+        h1, h2 = n_water + 2 * o, n_water + 2 * o + 1
+        pos[o] = centres[o]
+        pos[h1] = centres[o] + [0.3, 0.0]
+        pos[h2] = centres[o] + [-0.15, 0.26]
+        add_bond(bonds, counts, species, o, h1)
+        add_bond(bonds, counts, species, o, h2)
+        add_bond(bonds, counts, species, h1, o)  # mutual for h1, directed only for h2
+    bounded = np.ones(n, dtype=bool)
+    return pos, species, bonds, counts, bounded
+
+
+def frame(pos, species, bonds, counts, **kw):
+    kw.setdefault("half_width", W)
+    kw.setdefault("radii", RADII)
+    return render_frame(pos, species, bonds, counts, **kw)
+
+
+def test_shape_dtype_and_background():
+    pos, spc, b, c, sat = water_scene()
+    img = frame(pos, spc, b, c, bounded=sat, size=(320, 240))
+    assert img.shape == (240, 320, 3)
+    assert img.dtype == np.uint8
+    assert tuple(img[0, 0]) == BACKGROUND_COLOR
+
+
+def test_empty_swarm_draws_only_walls():
+    b, c = empty_bonds(0)
+    img = frame(np.zeros((0, 2)), np.zeros(0, np.int32), b, c, size=(200, 200))
+    assert img.shape == (200, 200, 3)
+    colours = {tuple(p) for p in img.reshape(-1, 3)}
+    assert colours == {BACKGROUND_COLOR, WALL_COLOR}
+
+
+@pytest.mark.parametrize("kind", [0, 1, 2, 3])
+def test_robot_at_centre_colours_centre_pixel(kind):
+    b, c = empty_bonds(1)
+    img = frame(np.zeros((1, 2)), np.array([kind]), b, c, size=(600, 600))
+    assert tuple(img[300, 300]) == SPECIES_COLORS[kind]
+    assert tuple(world_to_pixel([0.0, 0.0], half_width=W, size=(600, 600))) == (300, 300)
+
+
+def test_robot_colour_follows_custom_colors_and_position():
+    b, c = empty_bonds(2)
+    pos = np.array([[2.0, 1.0], [-3.0, -2.5]])
+    colours = [(1, 2, 3), (10, 200, 30), (0, 0, 0), (0, 0, 0)]
+    img = frame(pos, np.array([0, 1]), b, c, colors=colours, radii=[0.2] * 4)
+    for p, kind in zip(pos, (0, 1), strict=True):
+        r, col = world_to_pixel(p, half_width=W)
+        assert tuple(img[r, col]) == colours[kind]
+
+
+def test_pixel_radius_follows_metres_with_minimum():
+    b, c = empty_bonds(1)
+    size = (600, 600)
+    scale = (600 - 2 * 24) / (2 * W)  # the arena square is 552 px for a 600 x 600 frame
+    big = frame(np.zeros((1, 2)), np.array([1]), b, c, radii=[0.1, 0.5, 0.1, 0.1], size=size)
+    red = np.all(big == SPECIES_COLORS[1], axis=-1)
+    rim = np.all(big == np.rint(np.array(SPECIES_COLORS[1]) * 0.6), axis=-1)
+    area = (red | rim).sum()
+    assert area == pytest.approx(np.pi * (0.5 * scale) ** 2, rel=0.03)
+    # radius clamped to 1.5 px; a robot on a pixel centre then covers the 3 x 3 block around it
+    on_pixel_centre = np.array([[0.5 / scale, -0.5 / scale]])
+    tiny = frame(on_pixel_centre, np.array([1]), b, c, radii=[0.0] * 4, size=size)
+    assert np.all(tiny == SPECIES_COLORS[1], axis=-1).sum() == 9
+    assert np.all(tiny[299:302, 299:302] == SPECIES_COLORS[1])
+
+
+def test_bond_colours_midpoint_and_directed_pairs_drawn_once():
+    pos = np.array([[-3.0, 0.7], [2.5, -1.3]])
+    spc = np.array([1, 0], dtype=np.int32)
+    b, c = empty_bonds(2)
+    add_bond(b, c, spc, 1, 0)  # only robot 1 lists robot 0 (directed)
+    img = frame(pos, spc, b, c)
+    r, col = world_to_pixel(pos.mean(axis=0), half_width=W)
+    assert tuple(img[r, col]) == BOND_COLOR
+    # mutual listing is the same unordered pair: identical picture
+    add_bond(b, c, spc, 0, 1)
+    assert np.array_equal(frame(pos, spc, b, c), img)
+    # entries beyond bond_counts are padding and ignored
+    b2, c2 = empty_bonds(2)
+    b2[1, 1, 0] = 0
+    no_bond = frame(pos, spc, b2, c2)
+    assert tuple(no_bond[r, col]) == BACKGROUND_COLOR
+
+
+def test_walls_on_border():
+    b, c = empty_bonds(0)
+    size = (400, 400)
+    img = frame(np.zeros((0, 2)), np.zeros(0, np.int32), b, c, size=size)
+    for point in ([W, 0.0], [-W, 0.0], [0.0, W], [0.0, -W], [W, W], [-W, -W], [2.0, W]):
+        r, col = world_to_pixel(point, half_width=W, size=size)
+        assert tuple(img[r, col]) == WALL_COLOR, point
+    inner = world_to_pixel([W - 0.2, 0.0], half_width=W, size=size)
+    outer = world_to_pixel([W + 0.2, 0.0], half_width=W, size=size)
+    assert tuple(img[inner[0], inner[1]]) == BACKGROUND_COLOR
+    assert tuple(img[outer[0], outer[1]]) == BACKGROUND_COLOR
+
+
+def test_bounded_marker_changes_centre():
+    b, c = empty_bonds(1)
+    free = frame(np.zeros((1, 2)), np.array([1]), b, c, bounded=np.array([False]))
+    sat = frame(np.zeros((1, 2)), np.array([1]), b, c, bounded=np.array([True]))
+    assert tuple(free[300, 300]) == SPECIES_COLORS[1]
+    assert tuple(sat[300, 300]) != SPECIES_COLORS[1]
+
+
+def test_deterministic():
+    pos, spc, b, c, sat = water_scene(seed=3)
+    vel = np.random.default_rng(1).normal(size=pos.shape)
+    kw = dict(bounded=sat, step=17, text="molecules 20", velocities=vel, species_names=NAMES)
+    first = frame(pos, spc, b, c, **kw)
+    second = frame(pos.copy(), spc.copy(), b.copy(), c.copy(), **kw)
+    assert np.array_equal(first, second)
+
+
+def test_text_changes_only_top_band():
+    pos, spc, b, c, sat = water_scene()
+    plain = frame(pos, spc, b, c, bounded=sat)
+    with_step = frame(pos, spc, b, c, bounded=sat, step=42)
+    with_text = frame(pos, spc, b, c, bounded=sat, step=42, text="molecules 58  remaining 2")
+    changed = np.any(plain != with_step, axis=-1)
+    assert changed.any()
+    rows = np.nonzero(changed.any(axis=1))[0]
+    assert rows.max() < 24  # the text band
+    assert np.all(with_step[changed] == TEXT_COLOR)
+    assert (np.any(with_text != plain, axis=-1)).sum() > changed.sum()
+    assert not np.array_equal(frame(pos, spc, b, c, step=41), frame(pos, spc, b, c, step=42))
+
+
+def test_legend_in_bottom_band():
+    b, c = empty_bonds(0)
+    args = (np.zeros((0, 2)), np.zeros(0, np.int32), b, c)
+    plain = frame(*args)
+    legend = frame(*args, species_names=NAMES)
+    changed = np.any(plain != legend, axis=-1)
+    assert changed.any()
+    assert np.nonzero(changed.any(axis=1))[0].min() >= 600 - 24
+    assert np.any(np.all(legend[576:] == SPECIES_COLORS[1], axis=-1))
+
+
+def test_species_colors_palette():
+    assert species_colors(4) == list(SPECIES_COLORS[:4])
+    many = species_colors(20)
+    assert len(many) == 20 > len(SPECIES_COLORS)
+    assert len(set(many)) == len(many)
+    assert all(0 <= v <= 255 for rgb in many for v in rgb)
+    b, c = empty_bonds(1)
+    radii = np.full(20, 0.2)
+    img = render_frame(
+        np.zeros((1, 2)),
+        np.array([17]),
+        -np.ones((1, 20, 1), np.int32),
+        np.zeros((1, 20), np.int32),
+        half_width=W,
+        radii=radii,
+    )
+    assert tuple(img[300, 300]) == many[17]
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (dict(positions=np.zeros((3, 3))), "positions"),
+        (dict(species=np.zeros(2, np.int32)), "species"),
+        (dict(species=np.array([0, 4, 1])), "radii"),
+        (dict(bonds=-np.ones((3, 4), np.int32)), "bonds"),
+        (dict(bond_counts=np.zeros((3, 3), np.int32)), "bond_counts"),
+        (dict(bond_counts=np.full((3, 4), 9, np.int32)), "bond_counts"),
+        (dict(radii=np.zeros((2, 2))), "radii"),
+        (dict(radii=[0.1, -1, 0.1, 0.1]), "radii"),
+        (dict(colors=[(1, 2, 3)]), "colors"),
+        (dict(colors=[(1, 2, 300)] * 4), "colors"),
+        (dict(bounded=np.ones(2, bool)), "bounded"),
+        (dict(velocities=np.zeros((3, 3))), "velocities"),
+        (dict(size=(600,)), "size"),
+        (dict(size=(10, 10)), "size"),
+        (dict(half_width=0.0), "half_width"),
+        (dict(species_names=["a"]), "species_names"),
+    ],
+)
+def test_bad_inputs_raise_value_error(change, match):
+    b, c = empty_bonds(3)
+    kw = dict(
+        positions=np.zeros((3, 2)),
+        species=np.array([0, 1, 1]),
+        bonds=b,
+        bond_counts=c,
+        half_width=W,
+        radii=RADII,
+    )
+    kw.update(change)
+    args = [kw.pop(k) for k in ("positions", "species", "bonds", "bond_counts")]
+    with pytest.raises(ValueError, match=match):
+        render_frame(*args, **kw)
+
+
+def test_bond_to_missing_robot_raises():
+    b, c = empty_bonds(2)
+    b[0, 0, 0] = 5
+    c[0, 0] = 1
+    with pytest.raises(ValueError, match="robot id 5"):
+        frame(np.zeros((2, 2)), np.array([0, 0]), b, c)
+
+
+def test_write_video_gif_roundtrip(tmp_path):
+    iio = pytest.importorskip("imageio.v3")
+    pos, spc, b, c, sat = water_scene()
+    frames = [frame(pos + 0.3 * k, spc, b, c, bounded=sat, step=k, size=(96, 80)) for k in range(3)]
+    out = write_video(iter(frames), tmp_path / "movie.gif", fps=10)
+    assert out.exists()
+    back = iio.imread(out, index=None)
+    assert back.shape[0] == 3
+    assert back.shape[1:3] == (80, 96)
+    assert not np.array_equal(back[0][..., :3], back[2][..., :3])
+    # our few flat colours survive the GIF palette
+    assert np.abs(back[1][..., :3].astype(int) - frames[1].astype(int)).max() <= 8
+
+
+def test_write_video_rejects_bad_frames(tmp_path):
+    pytest.importorskip("imageio")
+    good = np.zeros((32, 32, 3), np.uint8)
+    with pytest.raises(ValueError, match="uint8"):
+        write_video([good.astype(np.float32)], tmp_path / "a.gif")
+    with pytest.raises(ValueError, match="same size"):
+        write_video([good, np.zeros((16, 32, 3), np.uint8)], tmp_path / "b.gif")
+    assert not (tmp_path / "b.gif").exists()
+    with pytest.raises(ValueError, match="no frames"):
+        write_video([], tmp_path / "c.gif")
+    with pytest.raises(ValueError, match="suffix"):
+        write_video([good], tmp_path / "d.avi")
+
+
+def test_viewer_frame_matches_render_frame():
+    pos, spc, b, c, sat = water_scene()
+    viewer = Viewer(W, RADII, NAMES, size=(200, 160))
+    got = viewer.frame(pos, spc, b, c, sat, step=3, text="hi")
+    want = render_frame(
+        pos, spc, b, c, half_width=W, radii=RADII, bounded=sat, step=3, text="hi",
+        size=(200, 160), species_names=NAMES,
+    )  # fmt: skip
+    assert np.array_equal(got, want)
+    with pytest.raises(ValueError, match="species_names"):
+        Viewer(W, RADII, NAMES[:2])
+
+
+def test_viewer_human_mode_dummy_driver(monkeypatch):
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame = pytest.importorskip("pygame")
+    pos, spc, b, c, sat = water_scene()
+    viewer = Viewer(W, RADII, NAMES, size=(120, 100))
+    assert not viewer.is_open
+    img = viewer.frame(pos, spc, b, c, sat, step=1)
+    assert viewer.show(img) is True
+    assert viewer.is_open
+    shown = pygame.surfarray.array3d(pygame.display.get_surface()).swapaxes(0, 1)
+    assert np.array_equal(shown, img)
+    with pytest.raises(ValueError, match="expected"):
+        viewer.show(np.zeros((10, 10, 3), np.uint8))
+    viewer.close()
+    viewer.close()
+    assert not viewer.is_open
+
+
+def test_viewer_human_mode_without_pygame(monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_pygame(name, *args, **kwargs):
+        if name == "pygame" or name.startswith("pygame."):
+            raise ImportError("No module named 'pygame'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_pygame)
+    viewer = Viewer(W, RADII, NAMES, size=(100, 100))
+    with pytest.raises(ImportError, match=r"swarm_chem_env\[media\]"):
+        viewer.show(np.zeros((100, 100, 3), np.uint8))
+
+
+def test_plot_snapshot_draws_true_radii():
+    pytest.importorskip("matplotlib")
+    from matplotlib.figure import Figure
+
+    pos, spc, b, c, sat = water_scene()
+    fig = Figure(figsize=(3, 3))
+    ax = fig.add_subplot()
+    out = plot_snapshot(
+        ax, pos, spc, b, c, half_width=W, radii=RADII, bounded=sat, title="water",
+        species_names=NAMES,
+    )  # fmt: skip
+    assert out is ax
+    assert ax.get_title() == "water"
+    assert ax.get_xlim() == pytest.approx((-W - 0.1, W + 0.1))
+    assert list(ax.get_xticks()) == [] and list(ax.get_yticks()) == []
+    bonds, robots, dots = ax.collections
+    assert len(bonds.get_segments()) == 2 * 20  # O-H1 (mutual) and O-H2 (directed), once each
+    paths = robots.get_paths()
+    assert len(paths) == len(pos)
+    # circles are in data units (metres): each path's half extent is its species' radius
+    half_extent = np.array([np.ptp(p.vertices[:, 0]) / 2 for p in paths])
+    assert half_extent == pytest.approx(RADII[spc], rel=1e-3)
+    centres = np.array([p.vertices.min(axis=0) + np.ptp(p.vertices, axis=0) / 2 for p in paths])
+    assert centres == pytest.approx(pos, abs=1e-6)
+    assert len(dots.get_paths()) == int(sat.sum())
+    fig.canvas.draw()
+    with pytest.raises(ValueError, match="positions"):
+        plot_snapshot(ax, pos[:, :1], spc, b, c, half_width=W, radii=RADII)
+
+
+def test_viewer_frame_from_state_duck_typed():
+    from types import SimpleNamespace
+
+    pos, spc, b, c, sat = water_scene()
+    state = SimpleNamespace(
+        positions=pos, velocities=np.ones_like(pos), species=spc, bonds=b, bond_counts=c,
+        bounded=sat, step=9,
+    )  # fmt: skip
+    viewer = Viewer(W, RADII, NAMES, size=(200, 200))
+    assert np.array_equal(viewer.frame_from_state(state), viewer.frame(pos, spc, b, c, sat, step=9))
+    moving = viewer.frame_from_state(state, show_velocities=True)
+    assert not np.array_equal(moving, viewer.frame_from_state(state))
