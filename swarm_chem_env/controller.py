@@ -32,9 +32,9 @@ import numba
 import numpy as np
 
 from .potential import buckingham_coefficients
-from .rng import STREAM_MH, robot_key, uniform
+from .rng import STREAM_MH, normal, robot_key, uniform
 
-__all__ = ["ControllerParams", "controller_params", "gibbs_velocities"]
+__all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "saturate_rows"]
 
 # float parameter vector
 (F_DT, F_VMAX, F_SIGMA, F_TEMP, F_A, F_B, F_C, F_K, F_PAIR_SCALE, F_WALL_SCALE, F_WALL_R,
@@ -81,11 +81,24 @@ def _saturate(x, y, a, l2):
             s = a / nrm
             return x * s, y * s
         return x, y
-    m = max(abs(x), abs(y))
-    if m > a:
-        s = a / m
-        return x * s, y * s
+    ax = abs(x)
+    ay = abs(y)
+    if ax > a or ay > a:
+        # rescale keeping direction; the dominant axis lands exactly on ±a (as the authors'
+        # v·a/|v| does), the other is kept within a, so that sat(sat(v)) == sat(v) bit for bit
+        if ax >= ay:
+            return math.copysign(a, x), math.copysign(min(ay * (a / ax), a), y)
+        return math.copysign(min(ax * (a / ay), a), x), math.copysign(a, y)
     return x, y
+
+
+@numba.njit(cache=True)
+def saturate_rows(v, a, l2):
+    """sat() applied to every row of v (n, 2); returns a new array."""
+    out = np.empty_like(v)
+    for i in range(v.shape[0]):
+        out[i, 0], out[i, 1] = _saturate(v[i, 0], v[i, 1], a, l2)
+    return out
 
 
 @numba.njit(cache=True, inline="always")
@@ -96,7 +109,7 @@ def _phi(d, q, A, B, C, K):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _wall_energy(off, vel_axis, ux_or_uy, dt, r, step, A, B, C, K, wq, wscale, E):
+def _wall_energy(off, ux_or_uy, dt, r, step, A, B, C, K, wq, wscale, E):
     """Add the wall term of one wall (signed offset ``off`` along its normal) to E[k]."""
     r2 = r * r
     for k in range(E.shape[0]):
@@ -169,12 +182,8 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
         ux[0] = vx
         uy[0] = vy
         for k in range(1, n1):
-            d0 = 3 * (k - 1)
-            u1 = 1.0 - uniform(key, d0)
-            u2 = uniform(key, d0 + 1)
-            rad = math.sqrt(-2.0 * math.log(u1))
-            px, py = _saturate(vx + sigma * rad * math.cos(2.0 * math.pi * u2),
-                               vy + sigma * rad * math.sin(2.0 * math.pi * u2), vmax, l2)
+            px, py = _saturate(vx + sigma * normal(key, 2 * k - 2),
+                               vy + sigma * normal(key, 2 * k - 1), vmax, l2)
             ux[k] = px
             uy[k] = py
         E[:] = 0.0
@@ -207,17 +216,19 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
             cx = -np.float64(row[b + 1]) - vjx * dt
             cy = -np.float64(row[b + 2]) - vjy * dt
             q = -I
-            for k in range(n1):  # vectorised over proposals
-                dx = cx + ux[k] * dt
-                dy = cy + uy[k] * dt
-                d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
-                E[k] += _phi(d, q, A, B, C, K)
-            if I > 0.0:
+            if I > 0.0:  # attracting: also flag proposals that would leave it beyond λ
+                for k in range(n1):  # vectorised over proposals
+                    dx = cx + ux[k] * dt
+                    dy = cy + uy[k] * dt
+                    d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
+                    E[k] += _phi(d, q, A, B, C, K)
+                    pen[k] = 1.0 if d > lam else pen[k]
+            else:
                 for k in range(n1):
                     dx = cx + ux[k] * dt
                     dy = cy + uy[k] * dt
                     d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
-                    pen[k] = 1.0 if d > lam else pen[k]
+                    E[k] += _phi(d, q, A, B, C, K)
             if kin_bonded:
                 if bonded:
                     mj = mass[tj]
@@ -247,7 +258,7 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
         for w in range(4):
             if row[wb + 4 + w] > 0.5:
                 off = np.float64(row[wb + w])
-                _wall_energy(off, 0.0, ux if w < 2 else uy, dt, fparams[F_WALL_R],
+                _wall_energy(off, ux if w < 2 else uy, dt, fparams[F_WALL_R],
                              fparams[F_WALL_STEP], A, B, C, K, fparams[F_WALL_Q],
                              fparams[F_WALL_SCALE], E)
         # Metropolis–Hastings chain over the precomputed energies
@@ -261,8 +272,18 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
             sy += cur_y
         for k in range(1, n1):
             dE = E[k] - cur_e
-            u = uniform(key, 3 * (k - 1) + 2)
-            if dE < 0.0 or u < math.exp(-dE / temp):
+            if dE < 0.0:
+                accept = True
+            else:
+                u = uniform(key, k)
+                x = dE / temp
+                # u is a multiple of 2**-53, so for x > 38 (exp(-x) < 2**-53) the test
+                # u < exp(-x) holds only for u == 0; skipping exp there is exact.
+                if x <= 38.0:
+                    accept = u < math.exp(-x)
+                else:
+                    accept = u == 0.0 and math.exp(-x) > 0.0
+            if accept:
                 cur_x = ux[k]
                 cur_y = uy[k]
                 cur_e = E[k]

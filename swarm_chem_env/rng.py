@@ -13,7 +13,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["STREAM_INIT", "STREAM_MH", "robot_key", "uniform", "uniforms"]
+__all__ = ["STREAM_INIT", "STREAM_MH", "robot_key", "uniform", "uniforms", "normal", "normals"]
 
 STREAM_INIT = 1  # initial positions and velocities
 STREAM_MH = 2  # Metropolis–Hastings proposals and accept tests
@@ -59,4 +59,67 @@ def uniforms(seed, stream, step, robots, n_draws):
         key = robot_key(seed, stream, step, robots[i])
         for d in range(n_draws):
             out[i, d] = uniform(key, d)
+    return out
+
+
+# ---- standard normal variates: Marsaglia–Tsang ziggurat (Doornik's ZIGNOR layout, 128 layers).
+# One hash per variate in ~98.8 % of cases (no log/cos/sin), which matters: the sampler draws
+# 200 normals per robot per step.
+_ZIG_C = 128
+_ZIG_R = 3.442619855899
+_ZIG_V = 9.91256303526217e-3
+
+
+def _zig_tables():
+    x = np.empty(_ZIG_C + 1)
+    f = np.exp(-0.5 * _ZIG_R * _ZIG_R)
+    x[0] = _ZIG_V / f
+    x[1] = _ZIG_R
+    for i in range(2, _ZIG_C):
+        x[i] = np.sqrt(-2.0 * np.log(_ZIG_V / x[i - 1] + np.exp(-0.5 * x[i - 1] ** 2)))
+    x[_ZIG_C] = 0.0
+    r = x[1:] / x[:-1]
+    return x, r
+
+
+_ZX, _ZR = _zig_tables()
+_GAMMA2 = np.uint64(0xD1B54A32D192ED03)
+_M7F = np.uint64(0x7F)
+
+
+@numba.njit(cache=True)
+def normal(key, idx):
+    """Standard normal variate number ``idx`` under ``key`` (a pure function of both)."""
+    sub = _mix(key ^ ((np.uint64(idx) + np.uint64(1)) * _GAMMA2))
+    a = 0
+    while True:
+        x = _mix(sub + (np.uint64(a) + np.uint64(1)) * _GAMMA)
+        a += 1
+        u = 2.0 * (np.float64(x >> _S11) * _INV53) - 1.0
+        i = np.int64(x & _M7F)
+        if abs(u) < _ZR[i]:
+            return u * _ZX[i]
+        if i == 0:  # the tail beyond R
+            while True:
+                t = -np.log(1.0 - uniform(sub, 2 * a + 1000)) / _ZIG_R
+                y = -np.log(1.0 - uniform(sub, 2 * a + 1001))
+                a += 1
+                if y + y >= t * t:
+                    break
+            return -(_ZIG_R + t) if u < 0.0 else _ZIG_R + t
+        xx = u * _ZX[i]
+        f0 = np.exp(-0.5 * (_ZX[i] * _ZX[i] - xx * xx))
+        f1 = np.exp(-0.5 * (_ZX[i + 1] * _ZX[i + 1] - xx * xx))
+        if f1 + uniform(sub, 2 * a + 1000) * (f0 - f1) < 1.0:
+            return xx
+
+
+@numba.njit(cache=True)
+def normals(seed, stream, step, robots, n_draws):
+    """(len(robots), n_draws) standard normals — the vectorised form of :func:`normal`."""
+    out = np.empty((robots.shape[0], n_draws))
+    for i in range(robots.shape[0]):
+        key = robot_key(seed, stream, step, robots[i])
+        for d in range(n_draws):
+            out[i, d] = normal(key, d)
     return out

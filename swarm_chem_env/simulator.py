@@ -30,7 +30,8 @@ import numpy as np
 
 from .bonds import bond_partition_kernel, empty_bonds
 from .config import SwarmConfig, load_config
-from .controller import controller_params, gibbs_velocities
+from .controller import controller_params, gibbs_velocities, saturate_rows
+from .engine import advance
 from .metrics import census as _census
 from .metrics import swarm_metrics_kernel
 from .neighbours import neighbour_lists
@@ -234,8 +235,10 @@ class Simulator:
 
     def step(self, velocities: np.ndarray | None = None) -> StepMetrics:
         """Advance one iteration; ``velocities`` (n, 2) replaces the built-in controller."""
-        s = self.sense()
         st = self.state
+        if velocities is None and self._sensing is None:
+            return self._advance()
+        s = self.sense()
         if velocities is None:
             v = self.controller_velocities()
         else:
@@ -256,15 +259,24 @@ class Simulator:
         self._sensing = None
         return StepMetrics(it, float(ve), int(rb), int(mo))
 
+    def _advance(self) -> StepMetrics:
+        st = self.state
+        f, i, mass, charge = self._params
+        c = self.config
+        st.bonds, st.bond_counts, st.bounded, ve, rb, mo = advance(
+            st.positions, st.velocities, st.species, st.bonds, st.bond_counts, st.bounded,
+            st.anchor, self._bound, self._orbitals, self._bound_t, self._prec, st.step,
+            np.uint64(st.seed), c.world.sensing, c.world.half_width, self._wall_range, f, i,
+            mass, charge, self._ids)
+        it = st.step
+        st.step += 1
+        return StepMetrics(it, float(ve), int(rb), int(mo))
+
     def bound_velocities(self, v: np.ndarray) -> np.ndarray:
-        """The robots' velocity bound (config ``velocity_bound``) applied to commands (n, 2)."""
-        vmax = self.config.world.v_max
-        if self.config.controller.velocity_bound == "l2":
-            nrm = np.sqrt((v * v).sum(axis=1))
-        else:
-            nrm = np.abs(v).max(axis=1)
-        scale = np.where(nrm > vmax, vmax / np.where(nrm > 0, nrm, 1.0), 1.0)
-        return v * scale[:, None]
+        """The robots' velocity bound (config ``velocity_bound``) applied to commands (n, 2);
+        the identity on commands already within it."""
+        return saturate_rows(np.ascontiguousarray(v, np.float64), self.config.world.v_max,
+                             self.config.controller.velocity_bound == "l2")
 
     def run(self, steps: int, *, progress: bool = False,
             callback: Callable[[Simulator, StepMetrics], None] | None = None) -> RunResult:

@@ -258,7 +258,7 @@ def plot_metrics(
     fig.suptitle(f"Swarm metrics: mean and {confidence:.0%} confidence band "
                  f"(from iteration {start})")
     path = Path(path)
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.15)
     return path
 
 
@@ -285,6 +285,8 @@ def _present_types(state: Mapping[str, np.ndarray]):
 
 def plot_snapshots(exps: Sequence[ExperimentRuns], path: str | Path, *, dpi: int = 110) -> Path:
     """Fig. 3 analogue: final state of the lowest-numbered stored run of each experiment."""
+    from matplotlib.lines import Line2D
+
     from ..render import plot_snapshot
 
     if not exps:
@@ -298,20 +300,26 @@ def plot_snapshots(exps: Sequence[ExperimentRuns], path: str | Path, *, dpi: int
         ax.set_axis_off()
     for ax, e in zip(axes.flat, exps, strict=False):
         st = store.read_state(e.paths[0])
-        fin = e.finals[0]
+        f = e.finals[0]["final"]
         view = _present_types(st)
         plot_snapshot(
             ax, st["positions"], view["species"], view["bonds"], view["bond_counts"],
             half_width=float(st["half_width"]), radii=view["radii"], colors=view["colors"],
-            bounded=st["bounded"], species_names=view["species_names"],
-            title=f"{e.experiment}: run {e.runs[0]}, seed {e.seeds[0]}, "
-                  f"iteration {fin['final']['iteration']}",
+            bounded=st["bounded"],
+            title=f"{e.experiment}: run {e.runs[0]} (seed {e.seeds[0]}), iteration "
+                  f"{f['iteration']}\n{f['molecules']} molecules, {f['remaining_bonds']} "
+                  f"remaining bonds, velocity error {f['velocity_error']:.3f}",
         )
-        f = fin["final"]
-        ax.set_xlabel(f"{f['molecules']} molecules, {f['remaining_bonds']} remaining bonds, "
-                      f"velocity error {f['velocity_error']:.3f}", fontsize="small")
+        ax.title.set_fontsize("medium")
+        # the legend goes under the arena, where it hides no robot
+        rgb = view["colors"].astype(float) / 255.0
+        handles = [Line2D([], [], marker="o", linestyle="", markerfacecolor=rgb[k],
+                          markeredgecolor=rgb[k] * 0.6, label=name)
+                   for k, name in enumerate(view["species_names"])]
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0),
+                  ncol=len(handles), frameon=False, fontsize="small")
     path = Path(path)
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight", pad_inches=0.15)
     return path
 
 
