@@ -463,7 +463,7 @@ def _from_reference_dicts(species_doc: Mapping, sim_doc: Mapping | None, name: s
         _check_keys(w, params, _REF_ROBOT_KEYS + ("anchor",))
         missing = [k for k in _REF_ROBOT_KEYS if k not in params]
         if missing:
-            raise _fail(w, f"keys {list(_REF_ROBOT_KEYS)}", f"missing {missing}")
+            raise ConfigError(f"{w}: expected keys {list(_REF_ROBOT_KEYS)}, missing {missing}")
         t = _number(f"{w}.type", params["type"], integer=True)
         entries.append((t, str(sname), params))
     types = sorted(t for t, _, _ in entries)

@@ -34,7 +34,8 @@ import numpy as np
 from .potential import buckingham_coefficients
 from .rng import STREAM_MH, normal, robot_key, uniform
 
-__all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "saturate_rows"]
+__all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "saturate_rows",
+           "proposal_energies"]
 
 # float parameter vector
 (F_DT, F_VMAX, F_SIGMA, F_TEMP, F_A, F_B, F_C, F_K, F_PAIR_SCALE, F_WALL_SCALE, F_WALL_R,
@@ -128,21 +129,14 @@ def _wall_energy(off, ux_or_uy, dt, r, step, A, B, C, K, wq, wscale, E):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, mass, charge):
-    """New velocities (n, 2) float64 from observation rows (n, obs_size) float32.
-
-    ``robot_ids`` and ``step`` key each robot's random draws (with ``seed``), so a robot's new
-    velocity depends only on its own row, its id, the step and the seed.
-    """
-    n = obs.shape[0]
-    S = n_species
+def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, charge):
+    """H_i(u) for every candidate velocity (ux[k], uy[k]) of the robot whose row is ``row``."""
     nb = 3 + 3 * S + 8
     stride = 7 + S
-    k_slots = (obs.shape[1] - nb) // stride
+    k_slots = (row.shape[0] - nb) // stride
+    n1 = ux.shape[0]
     dt = fparams[F_DT]
     vmax = fparams[F_VMAX]
-    sigma = fparams[F_SIGMA]
-    temp = fparams[F_TEMP]
     A = fparams[F_A]
     B = fparams[F_B]
     C = fparams[F_C]
@@ -150,14 +144,109 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
     pscale = fparams[F_PAIR_SCALE]
     lam = fparams[F_LAMBDA]
     safez = fparams[F_SAFEZONE]
-    n_iter = iparams[I_ITER]
-    burn = iparams[I_BURN]
     h_type = iparams[I_HTYPE]
     paper = iparams[I_INTERACTION] == 1
     kin_bonded = iparams[I_KINETIC] == 1
     l2 = iparams[I_VBOUND] == 1
     band_possible = safez < lam
-    n1 = n_iter + 1
+    vx = np.float64(row[0])
+    vy = np.float64(row[1])
+    ti = 0
+    for k in range(S):
+        if row[2 + k] > 0.5:
+            ti = k
+    sat_i = row[2 + 3 * S] > 0.5
+    ci = charge[ti]
+    E[:] = 0.0
+    pen[:] = 0.0
+    vrx[:] = 0.0
+    vry[:] = 0.0
+    msum[:] = mass[ti]
+    for s in range(k_slots):
+        b = nb + s * stride
+        if row[b] < 0.5:
+            break
+        tj = 0
+        for k in range(S):
+            if row[b + 5 + k] > 0.5:
+                tj = k
+        bonded = row[b + 5 + S] > 0.5
+        sat_j = row[b + 6 + S] > 0.5
+        cj = charge[tj]
+        if paper:
+            I = abs(ci * cj) if bonded else -abs(ci * cj)
+        elif bonded:
+            I = ci * cj * (fparams[F_BONDED_FACTOR] if sat_j == sat_i else 1.0)
+        elif h_type >= 0 and (ti == h_type or tj == h_type):
+            I = fparams[F_H_STRENGTH]
+        else:
+            I = fparams[F_NONBONDED]
+        # p − p_j = (q_i − q_j) + (u − v_j)·dt, with q_j − q_i and v_j − v_i observed
+        vjx = vx + np.float64(row[b + 3])
+        vjy = vy + np.float64(row[b + 4])
+        cx = -np.float64(row[b + 1]) - vjx * dt
+        cy = -np.float64(row[b + 2]) - vjy * dt
+        q = -I
+        if I > 0.0:  # attracting: also flag proposals that would leave it beyond λ
+            for k in range(n1):  # vectorised over proposals
+                dx = cx + ux[k] * dt
+                dy = cy + uy[k] * dt
+                d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
+                E[k] += _phi(d, q, A, B, C, K)
+                pen[k] = 1.0 if d > lam else pen[k]
+        else:
+            for k in range(n1):
+                dx = cx + ux[k] * dt
+                dy = cy + uy[k] * dt
+                d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
+                E[k] += _phi(d, q, A, B, C, K)
+        if kin_bonded:
+            if bonded:
+                mj = mass[tj]
+                for k in range(n1):
+                    vrx[k] += vjx - ux[k]
+                    vry[k] += vjy - uy[k]
+                    msum[k] += mj
+        elif band_possible and I > 0.0:
+            mj = mass[tj]
+            for k in range(n1):
+                dx = cx + ux[k] * dt
+                dy = cy + uy[k] * dt
+                d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
+                inband = (d < lam) and (d > safez)
+                vrx[k] += (vjx - ux[k]) if inband else 0.0
+                vry[k] += (vjy - uy[k]) if inband else 0.0
+                msum[k] += mj if inband else 0.0
+    for k in range(n1):
+        gx, gy = _saturate(vrx[k], vry[k], 1.0, l2)
+        m = msum[k]
+        E[k] += 0.5 * m * (gx * gx + gy * gy + 1.0e-9) + \
+            0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
+        if pen[k] > 0.0:
+            E[k] = fparams[F_PENALTY]
+    # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
+    wb = 3 + 3 * S
+    for w in range(4):
+        if row[wb + 4 + w] > 0.5:
+            _wall_energy(np.float64(row[wb + w]), ux if w < 2 else uy, dt, fparams[F_WALL_R],
+                         fparams[F_WALL_STEP], A, B, C, K, fparams[F_WALL_Q],
+                         fparams[F_WALL_SCALE], E)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, mass, charge):
+    """New velocities (n, 2) float64 from observation rows (n, obs_size) float32.
+
+    ``robot_ids`` and ``step`` key each robot's random draws (with ``seed``), so a robot's new
+    velocity depends only on its own row, its id, the step and the seed.
+    """
+    n = obs.shape[0]
+    vmax = fparams[F_VMAX]
+    sigma = fparams[F_SIGMA]
+    temp = fparams[F_TEMP]
+    n1 = iparams[I_ITER] + 1
+    burn = iparams[I_BURN]
+    l2 = iparams[I_VBOUND] == 1
     ux = np.empty(n1)
     uy = np.empty(n1)
     E = np.empty(n1)
@@ -170,15 +259,8 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
         row = obs[i]
         vx = np.float64(row[0])
         vy = np.float64(row[1])
-        ti = 0
-        for k in range(S):
-            if row[2 + k] > 0.5:
-                ti = k
-        sat_i = row[2 + 3 * S] > 0.5
-        mi = mass[ti]
-        ci = charge[ti]
         key = robot_key(seed, STREAM_MH, step, robot_ids[i])
-        # chain state 0 is the current velocity as stored; proposals centred on it
+        # chain state 0 is the current velocity as stored; proposals all centred on it
         ux[0] = vx
         uy[0] = vy
         for k in range(1, n1):
@@ -186,81 +268,8 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
                                vy + sigma * normal(key, 2 * k - 1), vmax, l2)
             ux[k] = px
             uy[k] = py
-        E[:] = 0.0
-        pen[:] = 0.0
-        vrx[:] = 0.0
-        vry[:] = 0.0
-        msum[:] = mi
-        for s in range(k_slots):
-            b = nb + s * stride
-            if row[b] < 0.5:
-                break
-            tj = 0
-            for k in range(S):
-                if row[b + 5 + k] > 0.5:
-                    tj = k
-            bonded = row[b + 5 + S] > 0.5
-            sat_j = row[b + 6 + S] > 0.5
-            cj = charge[tj]
-            if paper:
-                I = abs(ci * cj) if bonded else -abs(ci * cj)
-            elif bonded:
-                I = ci * cj * (fparams[F_BONDED_FACTOR] if sat_j == sat_i else 1.0)
-            elif h_type >= 0 and (ti == h_type or tj == h_type):
-                I = fparams[F_H_STRENGTH]
-            else:
-                I = fparams[F_NONBONDED]
-            # p − p_j = (q_i − q_j) + (u − v_j)·dt, with q_j − q_i and v_j − v_i observed
-            vjx = vx + np.float64(row[b + 3])
-            vjy = vy + np.float64(row[b + 4])
-            cx = -np.float64(row[b + 1]) - vjx * dt
-            cy = -np.float64(row[b + 2]) - vjy * dt
-            q = -I
-            if I > 0.0:  # attracting: also flag proposals that would leave it beyond λ
-                for k in range(n1):  # vectorised over proposals
-                    dx = cx + ux[k] * dt
-                    dy = cy + uy[k] * dt
-                    d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
-                    E[k] += _phi(d, q, A, B, C, K)
-                    pen[k] = 1.0 if d > lam else pen[k]
-            else:
-                for k in range(n1):
-                    dx = cx + ux[k] * dt
-                    dy = cy + uy[k] * dt
-                    d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
-                    E[k] += _phi(d, q, A, B, C, K)
-            if kin_bonded:
-                if bonded:
-                    mj = mass[tj]
-                    for k in range(n1):
-                        vrx[k] += vjx - ux[k]
-                        vry[k] += vjy - uy[k]
-                        msum[k] += mj
-            elif band_possible and I > 0.0:
-                mj = mass[tj]
-                for k in range(n1):
-                    dx = cx + ux[k] * dt
-                    dy = cy + uy[k] * dt
-                    d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
-                    inband = (d < lam) and (d > safez)
-                    vrx[k] += (vjx - ux[k]) if inband else 0.0
-                    vry[k] += (vjy - uy[k]) if inband else 0.0
-                    msum[k] += mj if inband else 0.0
-        for k in range(n1):
-            gx, gy = _saturate(vrx[k], vry[k], 1.0, l2)
-            m = msum[k]
-            E[k] += 0.5 * m * (gx * gx + gy * gy + 1.0e-9) + \
-                0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
-            if pen[k] > 0.0:
-                E[k] = fparams[F_PENALTY]
-        # wall term (added after the pair sum, as H = U_s + U_st)
-        wb = 3 + 3 * S
-        for w in range(4):
-            if row[wb + 4 + w] > 0.5:
-                off = np.float64(row[wb + w])
-                _wall_energy(off, ux if w < 2 else uy, dt, fparams[F_WALL_R],
-                             fparams[F_WALL_STEP], A, B, C, K, fparams[F_WALL_Q],
-                             fparams[F_WALL_SCALE], E)
+        _energies(row, n_species, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass,
+                  charge)
         # Metropolis–Hastings chain over the precomputed energies
         cur_x = ux[0]
         cur_y = uy[0]
@@ -295,3 +304,22 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
         out[i, 0] = nx
         out[i, 1] = ny
     return out
+
+
+def proposal_energies(obs_row, velocities, config) -> np.ndarray:
+    """H_i(u) for candidate velocities ``velocities`` (m, 2) of the robot observing ``obs_row``.
+
+    The energy the sampler minimises, exposed for study and testing: ``obs_row`` is one row of
+    :meth:`Simulator.observations`; the result has one energy per candidate.
+    """
+    row = np.ascontiguousarray(obs_row, dtype=np.float32)
+    u = np.ascontiguousarray(velocities, dtype=np.float64)
+    if u.ndim != 2 or u.shape[1] != 2 or u.shape[0] < 1:
+        raise ValueError(f"proposal_energies: velocities must be (m, 2), found {u.shape}")
+    f, i, mass, charge = controller_params(config)
+    m = u.shape[0]
+    bufs = [np.empty(m) for _ in range(5)]
+    E = bufs[0]
+    _energies(row, config.n_species, np.ascontiguousarray(u[:, 0]),
+              np.ascontiguousarray(u[:, 1]), E, *bufs[1:], f, i, mass, charge)
+    return E

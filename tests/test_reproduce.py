@@ -32,7 +32,7 @@ from swarm_chem_env.reproduce.store import ReproduceError
 from swarm_chem_env.simulator import run_swarm
 
 ROOT = Path(__file__).resolve().parents[1]
-CLI = "swarm_chem_env.reproduce"  # TEMP
+CLI = "swarm_chem_env.cli"
 RUN_FILES = (store.METRICS_FILE, store.FINAL_FILE, store.STATE_FILE)
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -260,6 +260,26 @@ def test_seed_rule_run_r_is_run_swarm_with_seed_s_plus_r(reference):
         d = store.run_dir(reference, "water", r)
         np.testing.assert_array_equal(store.read_metrics(d / store.METRICS_FILE), ref.metrics)
         assert store.read_final(d)["seed"] == 1 + r
+
+
+def test_simulate_cli_reruns_one_run_of_the_sweep(reference):
+    # run r of a sweep with --seed S is `swarm-chem simulate EXP --seed S+r --steps T`
+    out = json.loads(cli("simulate", "water", "--seed", "2", "--steps", "200").stdout)
+    rec = store.read_final(store.run_dir(reference, "water", 1))
+    assert out["seed"] == rec["seed"] == 2 and out["steps"] == rec["steps"] == 200
+    for k in ("velocity_error", "remaining_bonds", "molecules"):
+        assert out[k] == rec["final"][k], k
+    assert out["census"] == rec["census"]
+
+
+def test_video_resimulates_the_stored_run(reference, tmp_path):
+    iio = pytest.importorskip("imageio.v3")
+    from swarm_chem_env.reproduce.report import write_run_video
+
+    path = write_run_video("water", 1, 40, tmp_path / "v.gif", frames=4, size=(200, 200))
+    frames = iio.imread(path, index=None)
+    assert frames.shape == (5, 200, 200, 3)  # initial state + every 10th step
+    assert frames[0].std() > 0 and not np.array_equal(frames[0], frames[-1])
 
 
 def test_conflicting_request_is_refused_and_overwrite_reruns(reference, tmp_path):
