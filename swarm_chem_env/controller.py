@@ -159,9 +159,12 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, ch
     ci = charge[ti]
     E[:] = 0.0
     pen[:] = 0.0
-    vrx[:] = 0.0
-    vry[:] = 0.0
-    msum[:] = mass[ti]
+    consensus = False
+    penalised = False
+    if kin_bonded or band_possible:
+        vrx[:] = 0.0
+        vry[:] = 0.0
+        msum[:] = mass[ti]
     for s in range(k_slots):
         b = nb + s * stride
         if row[b] < 0.5:
@@ -194,6 +197,7 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, ch
                 d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
                 E[k] += _phi(d, q, A, B, C, K)
                 pen[k] = 1.0 if d > lam else pen[k]
+            penalised = True
         else:
             for k in range(n1):
                 dx = cx + ux[k] * dt
@@ -202,12 +206,14 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, ch
                 E[k] += _phi(d, q, A, B, C, K)
         if kin_bonded:
             if bonded:
+                consensus = True
                 mj = mass[tj]
                 for k in range(n1):
                     vrx[k] += vjx - ux[k]
                     vry[k] += vjy - uy[k]
                     msum[k] += mj
         elif band_possible and I > 0.0:
+            consensus = True
             mj = mass[tj]
             for k in range(n1):
                 dx = cx + ux[k] * dt
@@ -217,13 +223,21 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, ch
                 vrx[k] += (vjx - ux[k]) if inband else 0.0
                 vry[k] += (vjy - uy[k]) if inband else 0.0
                 msum[k] += mj if inband else 0.0
-    for k in range(n1):
-        gx, gy = _saturate(vrx[k], vry[k], 1.0, l2)
-        m = msum[k]
-        E[k] += 0.5 * m * (gx * gx + gy * gy + 1.0e-9) + \
-            0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
-        if pen[k] > 0.0:
-            E[k] = fparams[F_PENALTY]
+    if consensus:
+        for k in range(n1):
+            gx, gy = _saturate(vrx[k], vry[k], 1.0, l2)
+            m = msum[k]
+            E[k] += 0.5 * m * (gx * gx + gy * gy + 1.0e-9) + \
+                0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
+    else:  # no neighbour in the consensus band: V_rel = 0, M = m_i (the shipped configs)
+        m = mass[ti]
+        e0 = 0.5 * m * (0.0 * 0.0 + 0.0 * 0.0 + 1.0e-9)
+        for k in range(n1):
+            E[k] += e0 + 0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
+    if penalised:
+        for k in range(n1):
+            if pen[k] > 0.0:
+                E[k] = fparams[F_PENALTY]
     # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
     wb = 3 + 3 * S
     for w in range(4):

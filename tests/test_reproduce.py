@@ -28,7 +28,7 @@ from swarm_chem_env.reproduce import store
 from swarm_chem_env.reproduce.report import PAPER_VALUES
 from swarm_chem_env.reproduce.runner import execute_run, resolve_experiments, run_sweep
 from swarm_chem_env.reproduce.stats import mean_ci
-from swarm_chem_env.reproduce.store import ReproduceError
+from swarm_chem_env.reproduce.store import ReproduceError, RunsFailedError
 from swarm_chem_env.simulator import run_swarm
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -208,6 +208,21 @@ def test_mismatching_stored_run_is_refused_before_running(tmp_path):
     assert len(res.skipped) == 1 and res.executed == []
 
 
+def test_failed_runs_are_reported_and_leave_nothing_half_written(tmp_path):
+    # divmod is picklable for the spawned worker and raises TypeError when called as run_fn
+    with pytest.raises(RunsFailedError, match="2 of 2 runs failed"):
+        run_sweep(["water"], runs=2, steps=10, out=tmp_path, workers=1, run_fn=divmod,
+                  log=lambda msg: None)
+    assert store.list_runs(tmp_path, "water") == [] and no_tmp_left(tmp_path) == []
+    assert store.read_manifest(tmp_path)["status"] == "failed"
+
+
+def test_ray_backend_without_ray_gives_install_hint(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    with pytest.raises(ReproduceError, match=r"pip install 'swarm_chem_env\[ray\]'"):
+        run_sweep(["water"], runs=1, steps=10, out=tmp_path, backend="ray")
+
+
 # ---- sweeps through the command line ------------------------------------------------------------
 def test_interrupted_sweep_resumes_to_identical_files(reference, tmp_path):
     out = tmp_path / "sweep"
@@ -272,7 +287,7 @@ def test_simulate_cli_reruns_one_run_of_the_sweep(reference):
     assert out["census"] == rec["census"]
 
 
-def test_video_resimulates_the_stored_run(reference, tmp_path):
+def test_video_resimulates_a_run(tmp_path):
     iio = pytest.importorskip("imageio.v3")
     from swarm_chem_env.reproduce.report import write_run_video
 

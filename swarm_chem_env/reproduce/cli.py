@@ -8,7 +8,6 @@ swarm_chem_env.reproduce`` runs the same two subcommands stand-alone.
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 from pathlib import Path
@@ -19,8 +18,9 @@ from .runner import (
     PAPER_EXPERIMENTS,
     PAPER_RUNS,
     PAPER_STEPS,
+    available_cpus,
 )
-from .store import ReproduceError
+from .store import ReproduceError, RunsFailedError
 
 __all__ = ["add_parsers", "cmd_reproduce", "cmd_summarize", "main"]
 
@@ -45,28 +45,30 @@ def add_parsers(subparsers) -> None:
         help="run the paper's Sec. IV-A campaign (100 seeded runs per experiment), resumably",
         description=(
             "Run R seeded swarms of T iterations per experiment, in parallel, and report the "
-            "last-iteration mean ± 99 %% t-interval half-width next to the paper's values. Run r "
+            "last-iteration mean ± 99 % t-interval half-width next to the paper's values. Run r "
             "uses seed S + r, so `swarm-chem simulate EXP --seed S+r --steps T` re-runs it alone. "
             "Each finished run is stored atomically in DIR/<experiment>/run_<r>/; running the "
             "same command again resumes (finished runs are skipped)."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("experiments", nargs="*", metavar="EXPERIMENT",
                    default=list(PAPER_EXPERIMENTS),
-                   help="preset names or YAML config paths (default: the paper's four)")
+                   help="preset names or YAML config paths (default: the paper's four, "
+                        f"{' '.join(PAPER_EXPERIMENTS)})")
     p.add_argument("--runs", "-R", type=_int_at_least(1), default=PAPER_RUNS,
-                   help="runs per experiment")
+                   help="runs per experiment (default: %(default)s, as the paper)")
     p.add_argument("--steps", "-T", type=_int_at_least(1), default=PAPER_STEPS,
-                   help="iterations per run")
+                   help="iterations per run (default: %(default)s, as the paper)")
     p.add_argument("--seed", "-S", type=_int_at_least(0), default=DEFAULT_SEED,
-                   help="base seed: run r uses seed S + r")
+                   help="base seed: run r uses seed S + r (default: %(default)s)")
     p.add_argument("--out", "-o", type=Path, default=Path(DEFAULT_OUT),
-                   help="output directory DIR")
-    p.add_argument("--workers", "-W", type=_int_at_least(1), default=os.cpu_count() or 1,
-                   help="parallel single-threaded workers")
+                   help="output directory DIR (default: %(default)s)")
+    p.add_argument("--workers", "-W", type=_int_at_least(1), default=available_cpus(),
+                   help="parallel single-threaded workers (default: the CPUs available, "
+                        "%(default)s)")
     p.add_argument("--backend", choices=("local", "ray"), default="local",
-                   help="local process pool, or Ray tasks (pip install 'swarm_chem_env[ray]')")
+                   help="local process pool (default), or Ray tasks "
+                        "(pip install 'swarm_chem_env[ray]')")
     p.add_argument("--ray-address", default=None, metavar="ADDR",
                    help="address of a running Ray cluster (default: start a local Ray with "
                         "--workers CPUs); DIR must be on a filesystem every node shares")
@@ -85,7 +87,6 @@ def add_parsers(subparsers) -> None:
         help="rebuild the reproduce table and figures from stored runs",
         description="Rebuild summary.csv, summary.md, fig_metrics.png and fig_snapshots.png "
                     "from the runs stored in DIR, without running anything.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     s.add_argument("out", type=Path, metavar="DIR", help="a `swarm-chem reproduce --out` directory")
     s.add_argument("--experiments", nargs="+", default=None, metavar="EXPERIMENT",
@@ -105,8 +106,8 @@ def _err(msg: str) -> None:
 
 def _print_report(report) -> None:
     print(report.table, flush=True)
-    for name, path in report.paths.items():
-        print(f"wrote {path}", file=sys.stderr) if name else None
+    for path in report.paths.values():
+        print(f"wrote {path}", file=sys.stderr)
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -135,9 +136,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         _err("interrupted; finished runs are stored, run the same command again to resume")
         return 130
+    except RunsFailedError as exc:
+        _err(str(exc))
+        return 1
     except (ReproduceError, ValueError, KeyError, FileNotFoundError, ImportError) as exc:
-        _err(str(exc).strip("'\""))
-        return 2 if not isinstance(exc, ReproduceError) or "failed" not in str(exc) else 1
+        # KeyError's str() is the quoted message
+        _err(exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc))
+        return 2
     finally:
         if old is not None:
             signal.signal(signal.SIGTERM, old)

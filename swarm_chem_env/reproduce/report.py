@@ -230,7 +230,7 @@ def plot_metrics(
     if not exps:
         raise ReproduceError("plot_metrics: no experiments to plot")
     fig = _figure((12.0, 2.5 * len(exps) + 0.6))
-    axes = fig.subplots(len(exps), len(METRICS), squeeze=False, sharex="row")
+    axes = fig.subplots(len(exps), len(METRICS), squeeze=False)
     for i, e in enumerate(exps):
         s0 = start if e.steps > start else 0
         it = e.metrics[0, s0:, 0]

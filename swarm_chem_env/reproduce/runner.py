@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from . import store
-from .store import ReproduceError
+from .store import ReproduceError, RunsFailedError
 
 __all__ = [
     "PAPER_EXPERIMENTS",
@@ -56,6 +56,7 @@ __all__ = [
     "execute_run",
     "run_sweep",
     "package_version",
+    "available_cpus",
 ]
 
 # The paper's protocol (Sec. IV-A): four experiments, 100 runs each, 20000 iterations.
@@ -76,6 +77,14 @@ SINGLE_THREAD_ENV = {
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
 _RAY_HINT = "pip install 'swarm_chem_env[ray]'"
+
+
+def available_cpus() -> int:
+    """CPUs this process may use (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except AttributeError:
+        return os.cpu_count() or 1
 
 
 def package_version() -> str:
@@ -346,7 +355,8 @@ def _run_ray(tasks, workers, address, run_fn, on_done) -> None:
         pending = {}
         for t in tasks:
             ref = remote.options(runtime_env=runtime_env).remote(
-                t.experiment, t.config, t.seed, t.steps, str(t.out_dir), run_fn=run_fn
+                t.experiment, t.config, t.seed, t.steps, str(t.out_dir.absolute()),
+                run_fn=run_fn
             )
             pending[ref] = t
         try:
@@ -403,7 +413,7 @@ def run_sweep(
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
             raise ReproduceError(f"{what}: expected an integer >= {lo}, found {v!r}")
     if workers is None:
-        workers = os.cpu_count() or 1
+        workers = available_cpus()
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ReproduceError(f"workers: expected an integer >= 1, found {workers!r}")
     if backend not in ("local", "ray"):
@@ -515,13 +525,20 @@ def run_sweep(
                    dynamic_ncols=True, smoothing=0.05)
     if skipped:
         log(f"[reproduce] {len(skipped)} finished runs found in {out}; skipping them")
+        version = package_version()
+        old = sorted({str(store.read_final(t.out_dir).get("version")) for t in skipped} - {version})
+        if old:
+            log(f"[reproduce] warning: some stored runs were made by swarm_chem_env {old}, this "
+                f"is {version}; pass --overwrite to run everything with this version")
 
     def on_done(t: RunTask, summary, err) -> None:
         if err is None:
             executed.append(summary)
         else:
             failed.append((t, err))
-            log(f"[reproduce] {t.experiment} run {t.run} (seed {t.seed}) failed:\n{err}")
+            # the first error in full; later ones (often the same cause) in one line
+            detail = f":\n{err}" if len(failed) == 1 else f": {err.splitlines()[-1]}"
+            log(f"[reproduce] {t.experiment} run {t.run} (seed {t.seed}) failed{detail}")
         todo[t.experiment] -= 1
         if bar is not None:
             bar.update(1)
@@ -558,7 +575,7 @@ def run_sweep(
 
     if failed:
         lines = "\n".join(f"  {t.experiment} run {t.run} (seed {t.seed})" for t, _ in failed)
-        raise ReproduceError(
+        raise RunsFailedError(
             f"{len(failed)} of {len(tasks)} runs failed (their errors are printed above; the "
             f"other runs are stored in {out}):\n{lines}\nFix the cause and run the same command "
             "again: finished runs are skipped."

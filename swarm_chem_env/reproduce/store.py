@@ -44,6 +44,7 @@ __all__ = [
     "TIMING_FILE",
     "MANIFEST_FILE",
     "ReproduceError",
+    "RunsFailedError",
     "ExperimentRuns",
     "config_to_dict",
     "run_dir",
@@ -70,12 +71,17 @@ MANIFEST_FILE = "manifest.json"
 
 _RUN_RE = re.compile(r"^run_(\d+)$")
 _TMP_RE = re.compile(r"^\.run_(\d+)\.tmp-(\d+)$")
+_MANIFEST_TMP_RE = re.compile(r"^\.manifest\.json\.tmp-(\d+)$")
 # Fixed date for zip entries (the earliest a zip can hold), so .npz files are byte-identical.
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
 
 
 class ReproduceError(RuntimeError):
     """A sweep cannot proceed as asked; the message says what was found and how to fix it."""
+
+
+class RunsFailedError(ReproduceError):
+    """Some runs of a sweep raised; every other run is stored."""
 
 
 # ---- serialisation helpers ---------------------------------------------------------------
@@ -287,6 +293,11 @@ def clean_stale_tmp(out: str | Path, experiments: Iterable[str] | None = None) -
         p.name for p in out.iterdir() if p.is_dir()
     ]
     removed = []
+    for p in out.iterdir():
+        m = _MANIFEST_TMP_RE.match(p.name)
+        if m and p.is_file() and not _pid_alive(int(m.group(1))):
+            p.unlink(missing_ok=True)
+            removed.append(p)
     for exp in exps:
         d = out / exp
         if not d.is_dir():

@@ -1,0 +1,460 @@
+"""``swarm_chem_v0``: the chemistry-inspired swarm as a PettingZoo ParallelEnv.
+
+Every robot of Rezeck & Chaimowicz's swarm (paper Sec. III) is an agent. At each step every
+robot senses its neighbourhood within λ, takes its new bond partition by the authors' rule (spec
+§2.3), observes the local row of :mod:`swarm_chem_env.observation`, and the agents' actions —
+velocity commands — replace the paper's Gibbs/Metropolis–Hastings controller (Alg. 2) before the
+explicit Euler step. ``agents.GibbsPolicy`` is that controller as a policy over these very
+observations: with it the env follows the built-in controller's trajectory bit for bit.
+
+===========================  ===================================================================
+Import                       ``from swarm_chem_env import parallel_env`` (AEC: ``env``)
+Actions                      Continuous
+Parallel API                 Yes
+Manual control               No
+Agents                       ``n_robots`` (water: 180), fixed; all alive the whole episode
+Agents names                 ``"<species>_<k>"``, k counting within the species, in robot-id
+                             order: water ``carbon``/``nitrogen`` absent, then ``hydrogen_0`` …
+                             ``hydrogen_119``, ``oxygen_0`` … ``oxygen_59``
+Action shape                 ``(2,)``
+Action values                ``Box(-v_max, v_max, (2,), float32)``: velocity command (m/s)
+Observation shape            ``(3 + 3·S + 8 + K·(7 + S),)``; water/methane (S = 4), K = 48:
+                             ``(551,)``
+Observation values           float32, finite bounds (see "Observation" below)
+State shape                  ``(n·(4 + S + S·M),)``; water: ``(180·24,) = (4320,)``
+===========================  ===================================================================
+
+Action
+------
+Every live agent must act at every step (missing agent → ``KeyError``); an action is any array
+of shape (2,) inside the Box (tolerance 1e-6·v_max), else ``ValueError`` — actions are never
+clipped silently. The commands, stacked in robot order as float64, go to
+``Simulator.step(velocities)``, which applies the config's velocity bound (the identity on
+in-box commands under the default per-axis ``"linf"`` bound). Anchors ignore their command.
+
+Observation
+-----------
+Robot i's row of ``sim.observations(K)`` (layout: :class:`swarm_chem_env.observation.ObsLayout`):
+own velocity (2), own species one-hot (S), own bonds used / free per partner species (S each),
+own saturated flag (1), signed wall offsets + mask (4 + 4, offsets within ``wall_range``), then
+K neighbour slots, nearest first, each [mask, Δx, Δy, Δvx, Δvy, species one-hot (S),
+in-my-partition, saturated]. Bounds (one Box for all agents): velocities ±max(v_max,
+init_velocity_spread·W) per axis (the initial velocities are not clipped), relative velocities
+twice that, Δpos ±λ, wall offsets ±``wall_range(config)``, bond counts [0, M], flags [0, 1].
+
+``k_neighbours`` (K, default 48): the number of neighbour slots. A robot senses every robot
+within λ = 0.8 m; in the paper's presets molecule blobs hold ≈ 17–30 neighbours on average and at
+most the mid-30s (measured over 20000-step runs of water, methane, oxocarbon, polyamines), so
+48 leaves margin and nothing is cut. Beyond K a robot observes only its K nearest neighbours (the
+built-in controller always sees them all, so a GibbsPolicy with a too-small K diverges from it).
+
+State
+-----
+``state()``: per robot, in id order, [x, y, vx, vy, species one-hot (S), bond partner ids by
+partner type and slot (S·M, −1 padded)], flattened, float32. Positions are unbounded in the
+``state_space`` (walls act only through the controller's potential, so another policy may drive
+robots out of the arena).
+
+Rewards, infos, episode end
+---------------------------
+``reward_fn(sim, metrics, prev_metrics)`` (:mod:`swarm_chem_env.envs.rewards`), default
+``MoleculeCountReward("delta")``: every agent gets molecules_t − molecules_{t−1}. Every agent's
+info holds the swarm metrics under the CLI's names — ``molecules``, ``remaining_bonds``,
+``velocity_error``, ``census`` (formula → count, Hill order) and ``iteration`` (index of the
+iteration just run, as in ``swarm-chem simulate --csv``; −1 after ``reset``). All agents share
+one info dict per step (read it, don't modify it), except at the last step, where each agent gets
+its own copy (vector wrappers write a terminal observation into each). Terminations are always
+False; every agent is truncated after ``max_cycles`` steps (default 20000, the paper's horizon).
+
+Usage
+-----
+>>> import swarm_chem_env
+>>> from agents import GibbsPolicy
+>>> env = swarm_chem_env.parallel_env("water")
+>>> obs, infos = env.reset(seed=7)
+>>> policy = GibbsPolicy(env.config, seed=7)
+>>> for _ in range(100):
+...     obs, rewards, terminations, truncations, infos = env.step(policy(obs))
+>>> infos["hydrogen_0"]["molecules"], infos["hydrogen_0"]["census"]  # doctest: +SKIP
+
+Arguments
+---------
+``parallel_env(config="water", *, k_neighbours=48, max_cycles=20000, reward_fn=None,
+render_mode=None, render_size=(600, 600), initial_state=None)``: ``config`` is a preset name, a
+YAML path, a mapping or a :class:`~swarm_chem_env.config.SwarmConfig`; ``initial_state`` an
+optional ``callable(config, seed) -> SwarmState`` for the simulator. ``reset(seed)``: the first
+unseeded reset uses ``config.seed``; later unseeded resets draw a fresh episode seed from a
+generator seeded by the last explicit seed. ``env.episode_seed`` is the seed of the running
+episode (pass it to ``GibbsPolicy``). ``reset`` options are not used.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import logger, spaces
+from pettingzoo import ParallelEnv
+from pettingzoo.utils.conversions import parallel_to_aec
+
+from ..config import SwarmConfig, load_config
+from ..metrics import swarm_metrics
+from ..observation import ObsLayout, wall_range
+from ..simulator import Simulator, StepMetrics
+from ._census import CensusCounter
+from .rewards import MoleculeCountReward
+
+__all__ = ["SwarmChemParallelEnv", "parallel_env", "raw_env", "env", "agent_names",
+           "observation_bounds", "record_episode", "DEFAULT_K_NEIGHBOURS"]
+
+DEFAULT_K_NEIGHBOURS = 48
+DEFAULT_MAX_CYCLES = 20000
+_ACTION_TOL = 1.0e-6  # relative to v_max: float32 Box samples / float64 policy outputs at ±v_max
+
+
+def agent_names(config) -> list[str]:
+    """Agent names in robot-id order (= simulator row order): ``"<species name>_<k>"``."""
+    c = load_config(config)
+    return [f"{c.species[t].name}_{k}" for t in c.spawn_blocks for k in range(c.species[t].count)]
+
+
+def _velocity_bound(config: SwarmConfig) -> float:
+    """Largest |velocity component| a robot can have: actions within ±v_max, the initial
+    velocities (unclipped) within ±init_velocity_spread·W."""
+    w = config.world
+    vs = w.init_spread if w.init_velocity_spread is None else w.init_velocity_spread
+    return max(w.v_max, vs * w.half_width)
+
+
+def observation_bounds(config, k_neighbours: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` float64 of one observation row (see the module docstring)."""
+    c = load_config(config)
+    lay = ObsLayout(c.n_species, int(k_neighbours))
+    sl = lay.slices()
+    vb = _velocity_bound(c)
+    low = np.zeros(lay.size)
+    high = np.ones(lay.size)
+    low[sl["own_velocity"]], high[sl["own_velocity"]] = -vb, vb
+    high[sl["bonds_used"]] = c.max_orbital
+    high[sl["bonds_free"]] = c.max_orbital
+    wr = wall_range(c)
+    low[sl["wall_offset"]], high[sl["wall_offset"]] = -wr, wr
+    nl, nh = lay.neighbours(low), lay.neighbours(high)  # views (K, 7 + S)
+    lam = c.world.sensing
+    nl[:, 1:3], nh[:, 1:3] = -lam, lam
+    nl[:, 3:5], nh[:, 3:5] = -2.0 * vb, 2.0 * vb
+    return low, high
+
+
+class SwarmChemParallelEnv(ParallelEnv):
+    """The swarm as a ParallelEnv (see the module docstring for spaces, rewards and infos)."""
+
+    metadata = {"name": "swarm_chem_v0", "render_modes": ["human", "rgb_array"],
+                "render_fps": 30, "is_parallelizable": True}
+
+    def __init__(self, config="water", *, k_neighbours: int = DEFAULT_K_NEIGHBOURS,
+                 max_cycles: int = DEFAULT_MAX_CYCLES,
+                 reward_fn: Callable | None = None, render_mode: str | None = None,
+                 render_size: tuple[int, int] = (600, 600),
+                 initial_state: Callable | None = None):
+        self.config = load_config(config)
+        self.k_neighbours = _int_option("k_neighbours", k_neighbours, 0)
+        self.max_cycles = _int_option("max_cycles", max_cycles, 1)
+        if reward_fn is None:
+            reward_fn = MoleculeCountReward("delta")
+        if not callable(reward_fn):
+            raise TypeError(f"reward_fn: expected a callable (sim, metrics, prev_metrics) -> "
+                            f"reward, found {reward_fn!r}; see swarm_chem_env.envs.rewards")
+        self.reward_fn = reward_fn
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: expected None or one of "
+                             f"{self.metadata['render_modes']}, found {render_mode!r}")
+        self.render_mode = render_mode
+        self.render_size = render_size
+        self.sim = Simulator(self.config, initial_state=initial_state)
+
+        c = self.config
+        self.possible_agents = agent_names(c)
+        self.agents: list[str] = []
+        self._n = len(self.possible_agents)
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        vmax = c.world.v_max
+        self._action_limit = vmax * (1.0 + _ACTION_TOL)
+        # float32 bounds: rounding is monotonic, so float32(x) <= float32(high) for x <= high
+        self._obs_low, self._obs_high = (b.astype(np.float32)
+                                         for b in observation_bounds(c, self.k_neighbours))
+        self._vel_bound = _velocity_bound(c)
+        self._bound_r = None  # per-robot capacity, set at reset
+        self._obs_spaces: dict[str, spaces.Box] = {}
+        self._act_spaces: dict[str, spaces.Box] = {}
+        S, M = c.n_species, c.max_orbital
+        self._state_width = 4 + S + S * M
+        hi = np.concatenate([[np.inf, np.inf, self._vel_bound, self._vel_bound], np.ones(S),
+                             np.full(S * M, self._n - 1.0)])
+        lo = np.concatenate([[-np.inf, -np.inf, -self._vel_bound, -self._vel_bound],
+                             np.zeros(S), np.full(S * M, -1.0)])
+        self.state_space = spaces.Box(np.tile(lo, self._n).astype(np.float32),
+                                      np.tile(hi, self._n).astype(np.float32), dtype=np.float32)
+        self._census = CensusCounter(c.symbols, self._n)
+        self._seed_rng: np.random.Generator | None = None
+        self._metrics: StepMetrics | None = None
+        self._t = 0
+        self._viewer = None
+
+    # ---- spaces ---------------------------------------------------------------------------
+    def _check_agent(self, agent) -> None:
+        if agent not in self._index:
+            raise KeyError(f"unknown agent {agent!r}; agents are named like "
+                           f"{self.possible_agents[:2]} (see env.possible_agents)")
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        sp = self._obs_spaces.get(agent)
+        if sp is None:
+            self._check_agent(agent)
+            sp = self._obs_spaces[agent] = spaces.Box(self._obs_low, self._obs_high,
+                                                      dtype=np.float32)
+        return sp
+
+    def action_space(self, agent: str) -> spaces.Box:
+        sp = self._act_spaces.get(agent)
+        if sp is None:
+            self._check_agent(agent)
+            v = np.float32(self.config.world.v_max)
+            sp = self._act_spaces[agent] = spaces.Box(-v, v, (2,), dtype=np.float32)
+        return sp
+
+    # ---- episode --------------------------------------------------------------------------
+    @property
+    def episode_seed(self) -> int:
+        """Seed of the running episode (keys the initial state; give it to GibbsPolicy)."""
+        return self.sim.state.seed
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is None:
+            if self._seed_rng is None:  # first reset: the config's seed
+                seed = self.config.seed
+                self._seed_rng = np.random.default_rng(seed)
+            else:
+                seed = int(self._seed_rng.integers(0, 2**63 - 1))
+        else:
+            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not (
+                    0 <= seed < 2**63):
+                raise ValueError(f"reset(seed=...): expected None or an integer in [0, 2**63), "
+                                 f"found {seed!r}")
+            seed = int(seed)
+            self._seed_rng = np.random.default_rng(seed)
+        st = self.sim.reset(seed)
+        peak = float(np.abs(st.velocities).max()) if st.velocities.size else 0.0
+        if peak > self._vel_bound:
+            raise ValueError(
+                f"initial state: expected velocity components within ±{self._vel_bound} "
+                f"(max(v_max, init_velocity_spread·W), the observation bounds), found {peak}; "
+                "make initial_state respect world.init_velocity_spread")
+        self._bound_r = np.array([s.bound for s in self.config.species], np.int32)[st.species]
+        ve, rb, mo = swarm_metrics(st.velocities, st.bonds, st.bond_counts, st.bounded,
+                                   self._bound_r)
+        self._metrics = StepMetrics(st.step - 1, ve, rb, mo)
+        self._t = 0
+        if hasattr(self.reward_fn, "reset"):
+            self.reward_fn.reset(self.sim)
+        self.agents = self.possible_agents[:]
+        obs = dict(zip(self.agents, self.sim.observations(self.k_neighbours), strict=True))
+        info = self._info(self._metrics)
+        if self.render_mode == "human":
+            self.render()
+        return obs, dict.fromkeys(self.agents, info)
+
+    def _info(self, m: StepMetrics) -> dict[str, Any]:
+        return {"molecules": m.molecules, "remaining_bonds": m.remaining_bonds,
+                "velocity_error": m.velocity_error, "census": self._census(self.sim.state),
+                "iteration": m.iteration}
+
+    def step(self, actions: Mapping[str, np.ndarray]):
+        agents = self.agents
+        if not agents:
+            raise RuntimeError("step(): no live agents — call reset() first (the episode has "
+                               "not started or has been truncated)")
+        try:
+            v = np.array([actions[a] for a in agents], dtype=np.float64)
+        except KeyError:
+            raise self._missing(actions) from None
+        except (TypeError, ValueError):
+            raise self._bad_action(actions) from None
+        if v.shape != (self._n, 2) or not np.abs(v).max() <= self._action_limit:
+            raise self._bad_action(actions)  # also NaN (comparisons with NaN are False)
+        if len(actions) != self._n:
+            raise self._missing(actions)
+        prev = self._metrics
+        m = self._metrics = self.sim.step(v)
+        self._t += 1
+        r = self.reward_fn(self.sim, m, prev)
+        if np.ndim(r) == 0:
+            r = float(r)
+            if not math.isfinite(r):
+                raise ValueError(f"reward_fn {self.reward_fn!r} returned {r}; expected a finite "
+                                 "number")
+            rewards = dict.fromkeys(agents, r)
+        else:
+            r = np.asarray(r, dtype=np.float64)
+            if r.shape != (self._n,) or not np.isfinite(r).all():
+                raise ValueError(f"reward_fn {self.reward_fn!r}: expected a finite scalar or "
+                                 f"shape ({self._n},), found shape {r.shape} "
+                                 f"(finite: {bool(np.isfinite(r).all())})")
+            rewards = dict(zip(agents, r.tolist(), strict=True))
+        obs = dict(zip(agents, self.sim.observations(self.k_neighbours), strict=True))
+        info = self._info(m)
+        terminations = dict.fromkeys(agents, False)
+        if self._t >= self.max_cycles:
+            truncations = dict.fromkeys(agents, True)
+            infos = {a: dict(info) for a in agents}  # own dicts: wrappers add terminal obs
+            self.agents = []
+        else:
+            truncations = dict.fromkeys(agents, False)
+            infos = dict.fromkeys(agents, info)
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terminations, truncations, infos
+
+    def _missing(self, actions) -> KeyError:
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            return KeyError(f"actions: every live agent must act; missing {len(missing)} "
+                            f"agent(s), first {missing[0]!r}")
+        extra = [a for a in actions if a not in self._index]
+        return KeyError(f"actions: unknown agent(s) {extra[:3]!r}; expected the keys of "
+                        "env.agents")
+
+    def _bad_action(self, actions) -> ValueError:
+        vmax = self.config.world.v_max
+        for a in self.agents:
+            x = actions[a]
+            try:
+                arr = np.asarray(x, dtype=np.float64)
+                ok = arr.shape == (2,) and bool(np.abs(arr).max() <= self._action_limit)
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                return ValueError(
+                    f"actions[{a!r}]: expected a finite velocity of shape (2,) inside the action "
+                    f"box [-{vmax}, {vmax}]^2 (m/s), found {x!r}; actions are not clipped — "
+                    "clip them in the policy (np.clip(a, -v_max, v_max))")
+        return ValueError("actions: expected one velocity of shape (2,) per agent")
+
+    def state(self) -> np.ndarray:
+        st = self.sim.state
+        n, S, M = self._n, self.config.n_species, self.config.max_orbital
+        out = np.empty((n, self._state_width), np.float32)
+        out[:, 0:2] = st.positions
+        out[:, 2:4] = st.velocities
+        out[:, 4:4 + S] = np.eye(S, dtype=np.float32)[st.species]
+        valid = np.arange(M) < st.bond_counts[:, :, None]
+        out[:, 4 + S:] = np.where(valid, st.bonds, -1).reshape(n, S * M)
+        return out.reshape(-1)
+
+    # ---- rendering ------------------------------------------------------------------------
+    def _frame(self) -> np.ndarray:
+        if self._metrics is None:
+            raise RuntimeError("render(): call reset() first")
+        if self._viewer is None:
+            from ..render import Viewer
+
+            c = self.config
+            self._viewer = Viewer(c.half_width, [s.radius for s in c.species],
+                                  c.species_names, size=self.render_size,
+                                  fps=self.metadata["render_fps"], title=str(self))
+        m = self._metrics
+        return self._viewer.frame_from_state(
+            self.sim.state, text=f"molecules {m.molecules}  remaining {m.remaining_bonds}")
+
+    def render(self):
+        if self.render_mode is None:
+            logger.warn("You are calling render method without specifying any render mode "
+                        "(parallel_env(..., render_mode='rgb_array' or 'human')).")
+            return None
+        frame = self._frame()
+        if self.render_mode == "rgb_array":
+            return frame
+        self._viewer.show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    def __repr__(self) -> str:
+        return (f"SwarmChemParallelEnv(config={self.config.name!r}, n_robots={self._n}, "
+                f"k_neighbours={self.k_neighbours}, max_cycles={self.max_cycles}, "
+                f"reward_fn={self.reward_fn!r}, render_mode={self.render_mode!r})")
+
+
+def _int_option(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{name}: expected an integer >= {minimum}, found {value!r}")
+    return int(value)
+
+
+_OPTIONS = ("k_neighbours", "max_cycles", "reward_fn", "render_mode", "render_size",
+            "initial_state")
+
+
+def parallel_env(config="water", **options) -> SwarmChemParallelEnv:
+    """The ``swarm_chem_v0`` ParallelEnv for ``config`` (preset name, YAML path, SwarmConfig).
+
+    Options: ``k_neighbours`` (48), ``max_cycles`` (20000), ``reward_fn``
+    (``MoleculeCountReward("delta")``), ``render_mode`` (None, "human", "rgb_array"),
+    ``render_size`` ((600, 600)), ``initial_state`` (``callable(config, seed) -> SwarmState``).
+    """
+    unknown = sorted(set(options) - set(_OPTIONS))
+    if unknown:
+        raise TypeError(f"parallel_env(): unknown option(s) {unknown}; valid options are "
+                        f"{list(_OPTIONS)}")
+    return SwarmChemParallelEnv(config, **options)
+
+
+raw_env = SwarmChemParallelEnv
+
+
+def env(config="water", **options):
+    """The AEC version: ``parallel_to_aec(parallel_env(config, **options))`` (PettingZoo's
+    converter, which adds its OrderEnforcingWrapper). PettingZoo's usual Box wrapper
+    ``ClipOutOfBoundsWrapper`` is not applied: out-of-box actions raise instead of being
+    clipped."""
+    return parallel_to_aec(parallel_env(config, **options))
+
+
+def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
+                   seed: int | None = None, fps: float | None = None) -> Path:
+    """Run ``policy`` (``obs dict -> actions dict``) in ``env`` for up to ``steps`` steps and
+    write every ``every``-th frame (and the first and last) to ``path`` (``.gif``/``.mp4``, via
+    :func:`swarm_chem_env.render.write_video`); returns the path.
+
+    ``env`` is a ``swarm_chem_v0`` ParallelEnv in any render mode. It is reset with ``seed``;
+    ``policy.reset(env.episode_seed)`` is called first if the policy has a ``reset`` method
+    (so a GibbsPolicy replays the built-in controller).
+    """
+    from ..render import write_video
+
+    base = env.unwrapped
+    if not isinstance(base, SwarmChemParallelEnv):
+        raise TypeError(f"record_episode: expected a swarm_chem_v0 ParallelEnv, found {env!r}")
+    steps = _int_option("steps", steps, 1)
+    every = _int_option("every", every, 1)
+    obs, _ = env.reset(seed=seed)
+    if hasattr(policy, "reset"):
+        policy.reset(base.episode_seed)
+
+    def frames():
+        nonlocal obs
+        yield base._frame()
+        for t in range(1, steps + 1):
+            obs, *_ = env.step(policy(obs))
+            if t % every == 0 or t == steps or not env.agents:
+                yield base._frame()
+            if not env.agents:
+                break
+
+    return write_video(frames(), path, fps=fps or base.metadata["render_fps"])
