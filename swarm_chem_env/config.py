@@ -193,12 +193,14 @@ class ControllerConfig:
     precedence: str = "index"
     kinetic: str = "band"
     interaction: str = "code"
+    precision: str = "float64"  # pair-energy arithmetic; "float32" is ~2x faster (see tests)
 
     _CHOICES = {
         "velocity_bound": ("linf", "l2"),
         "precedence": ("index", "charge"),
         "kinetic": ("band", "bonded"),
         "interaction": ("code", "paper"),
+        "precision": ("float64", "float32"),
     }
 
     def __post_init__(self) -> None:

@@ -42,7 +42,7 @@ __all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "saturat
  F_WALL_STEP, F_WALL_Q, F_NONBONDED, F_H_STRENGTH, F_BONDED_FACTOR, F_PENALTY, F_LAMBDA,
  F_SAFEZONE, F_SIZE) = range(20)
 # int parameter vector
-I_ITER, I_BURN, I_HTYPE, I_INTERACTION, I_KINETIC, I_VBOUND, I_SIZE = range(7)
+I_ITER, I_BURN, I_HTYPE, I_INTERACTION, I_KINETIC, I_VBOUND, I_PRECISION, I_SIZE = range(8)
 
 
 class ControllerParams(tuple):
@@ -68,6 +68,7 @@ def controller_params(config) -> ControllerParams:
     i[I_INTERACTION] = 1 if c.interaction == "paper" else 0
     i[I_KINETIC] = 1 if c.kinetic == "bonded" else 0
     i[I_VBOUND] = 1 if c.velocity_bound == "l2" else 0
+    i[I_PRECISION] = 1 if c.precision == "float32" else 0
     mass = np.array([s.mass for s in config.species], np.float64)
     charge = np.array([s.charge for s in config.species], np.float64)
     return ControllerParams((f, i, mass, charge))
@@ -129,6 +130,30 @@ def _wall_energy(off, ux_or_uy, dt, r, step, A, B, C, K, wq, wscale, E):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _pair_f32(cx, cy, q, attracting, udx, udy, E, pen, pscale, lam, A, B, C, K):
+    """The pair loop in float32 (``precision="float32"``): twice the SIMD lanes."""
+    one = np.float32(1.0)
+    eps = np.float32(1.0e-9)
+    if attracting:
+        for k in range(E.shape[0]):
+            dx = cx + udx[k]
+            dy = cy + udy[k]
+            d = pscale * (math.sqrt(dx * dx + dy * dy) + eps)
+            inv = one / d
+            inv2 = inv * inv
+            E[k] += A + B * d + C * (inv2 * inv2 * inv2) + q * K * inv
+            pen[k] = 1.0 if d > lam else pen[k]
+    else:
+        for k in range(E.shape[0]):
+            dx = cx + udx[k]
+            dy = cy + udy[k]
+            d = pscale * (math.sqrt(dx * dx + dy * dy) + eps)
+            inv = one / d
+            inv2 = inv * inv
+            E[k] += A + B * d + C * (inv2 * inv2 * inv2) + q * K * inv
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, charge):
     """H_i(u) for every candidate velocity (ux[k], uy[k]) of the robot whose row is ``row``."""
     nb = 3 + 3 * S + 8
@@ -159,6 +184,22 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, ch
     ci = charge[ti]
     E[:] = 0.0
     pen[:] = 0.0
+    single = iparams[I_PRECISION] == 1
+    udx = np.empty(n1)
+    udy = np.empty(n1)
+    for k in range(n1):  # own displacement u·dt, shared by every pair term
+        udx[k] = ux[k] * dt
+        udy[k] = uy[k] * dt
+    if single:
+        udx32 = udx.astype(np.float32)
+        udy32 = udy.astype(np.float32)
+        E32 = np.zeros(n1, np.float32)
+        pen32 = np.zeros(n1, np.float32)
+    else:
+        udx32 = np.empty(0, np.float32)
+        udy32 = udx32
+        E32 = udx32
+        pen32 = udx32
     consensus = False
     penalised = False
     if kin_bonded or band_possible:
@@ -190,20 +231,25 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, ch
         cx = -np.float64(row[b + 1]) - vjx * dt
         cy = -np.float64(row[b + 2]) - vjy * dt
         q = -I
-        if I > 0.0:  # attracting: also flag proposals that would leave it beyond λ
+        if single:
+            _pair_f32(np.float32(cx), np.float32(cy), np.float32(q), I > 0.0, udx32, udy32,
+                      E32, pen32, np.float32(pscale), np.float32(lam), np.float32(A),
+                      np.float32(B), np.float32(C), np.float32(K))
+        elif I > 0.0:  # attracting: also flag proposals that would leave it beyond λ
             for k in range(n1):  # vectorised over proposals
-                dx = cx + ux[k] * dt
-                dy = cy + uy[k] * dt
+                dx = cx + udx[k]
+                dy = cy + udy[k]
                 d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
                 E[k] += _phi(d, q, A, B, C, K)
                 pen[k] = 1.0 if d > lam else pen[k]
-            penalised = True
         else:
             for k in range(n1):
-                dx = cx + ux[k] * dt
-                dy = cy + uy[k] * dt
+                dx = cx + udx[k]
+                dy = cy + udy[k]
                 d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
                 E[k] += _phi(d, q, A, B, C, K)
+        if I > 0.0:
+            penalised = True
         if kin_bonded:
             if bonded:
                 consensus = True
@@ -216,13 +262,17 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, ch
             consensus = True
             mj = mass[tj]
             for k in range(n1):
-                dx = cx + ux[k] * dt
-                dy = cy + uy[k] * dt
+                dx = cx + udx[k]
+                dy = cy + udy[k]
                 d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
                 inband = (d < lam) and (d > safez)
                 vrx[k] += (vjx - ux[k]) if inband else 0.0
                 vry[k] += (vjy - uy[k]) if inband else 0.0
                 msum[k] += mj if inband else 0.0
+    if single:
+        for k in range(n1):
+            E[k] += np.float64(E32[k])
+            pen[k] = max(pen[k], np.float64(pen32[k]))
     if consensus:
         for k in range(n1):
             gx, gy = _saturate(vrx[k], vry[k], 1.0, l2)

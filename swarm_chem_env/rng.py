@@ -85,15 +85,22 @@ def _zig_tables():
 _ZX, _ZR = _zig_tables()
 _GAMMA2 = np.uint64(0xD1B54A32D192ED03)
 _M7F = np.uint64(0x7F)
+_S6 = np.uint64(6)  # up to 64 attempts per variate before counters of neighbours overlap
+
+
+@numba.njit(cache=True, inline="always")
+def _nbits(key, idx, a):
+    # attempt a of variate idx: a counter of its own, disjoint from uniform()'s (key ^ const)
+    return _mix((key ^ _GAMMA2) + ((np.uint64(idx) << _S6) + np.uint64(a) + np.uint64(1))
+                * _GAMMA)
 
 
 @numba.njit(cache=True)
 def normal(key, idx):
     """Standard normal variate number ``idx`` under ``key`` (a pure function of both)."""
-    sub = _mix(key ^ ((np.uint64(idx) + np.uint64(1)) * _GAMMA2))
     a = 0
     while True:
-        x = _mix(sub + (np.uint64(a) + np.uint64(1)) * _GAMMA)
+        x = _nbits(key, idx, a)
         a += 1
         u = 2.0 * (np.float64(x >> _S11) * _INV53) - 1.0
         i = np.int64(x & _M7F)
@@ -101,16 +108,18 @@ def normal(key, idx):
             return u * _ZX[i]
         if i == 0:  # the tail beyond R
             while True:
-                t = -np.log(1.0 - uniform(sub, 2 * a + 1000)) / _ZIG_R
-                y = -np.log(1.0 - uniform(sub, 2 * a + 1001))
-                a += 1
+                t = -np.log(1.0 - np.float64(_nbits(key, idx, a) >> _S11) * _INV53) / _ZIG_R
+                y = -np.log(1.0 - np.float64(_nbits(key, idx, a + 1) >> _S11) * _INV53)
+                a += 2
                 if y + y >= t * t:
                     break
             return -(_ZIG_R + t) if u < 0.0 else _ZIG_R + t
         xx = u * _ZX[i]
         f0 = np.exp(-0.5 * (_ZX[i] * _ZX[i] - xx * xx))
         f1 = np.exp(-0.5 * (_ZX[i + 1] * _ZX[i + 1] - xx * xx))
-        if f1 + uniform(sub, 2 * a + 1000) * (f0 - f1) < 1.0:
+        v = np.float64(_nbits(key, idx, a) >> _S11) * _INV53
+        a += 1
+        if f1 + v * (f0 - f1) < 1.0:
             return xx
 
 
