@@ -234,7 +234,8 @@ class ControllerConfig:
         return int(self.burn_in * (self.mh_iterations + 1))
 
 
-_SWARM_KEYS = ("name", "species", "world", "controller", "seed", "spawn_order")
+_SWARM_KEYS = ("name", "species", "world", "controller", "seed", "spawn_order",
+               "anchor_positions")
 
 
 @dataclass(frozen=True)
@@ -252,6 +253,7 @@ class SwarmConfig:
     seed: int = 1
     name: str = "custom"
     spawn_order: str = "name"
+    anchor_positions: tuple[tuple[float, float], ...] = ()  # metres, anchors in id order
 
     def __post_init__(self) -> None:
         if isinstance(self.species, Mapping) or not isinstance(self.species, Sequence):
@@ -299,6 +301,13 @@ class SwarmConfig:
                     "a bond needs a present partner type with capacity towards it as well); "
                     "give it an orbital towards a present species that has one back"
                 )
+        n_anchor = sum(s.count for s in sp if s.anchor)
+        ap = tuple(tuple(_number(f"anchor_positions[{i}]", c) for c in p)
+                   for i, p in enumerate(self.anchor_positions))
+        if ap and (len(ap) != n_anchor or any(len(p) != 2 for p in ap)):
+            raise _fail("anchor_positions", f"{n_anchor} (x, y) pairs, one per anchor robot",
+                        self.anchor_positions, "or leave it empty for random anchor positions")
+        object.__setattr__(self, "anchor_positions", ap)
         h = self.controller.hydrogen_type
         if h is not None and not 0 <= h < S:
             raise _fail("controller.hydrogen_type", f"a type index in [0, {S}) or null", h)
@@ -389,6 +398,7 @@ class SwarmConfig:
             "name": self.name,
             "seed": self.seed,
             "spawn_order": self.spawn_order,
+            "anchor_positions": [list(p) for p in self.anchor_positions],
             "species": [
                 {**dataclasses.asdict(s), "orbitals": list(s.orbitals)} for s in self.species
             ],
@@ -427,6 +437,8 @@ class SwarmConfig:
         for k in ("seed", "name", "spawn_order"):
             if k in data:
                 kw[k] = data[k]
+        if data.get("anchor_positions"):
+            kw["anchor_positions"] = tuple(tuple(p) for p in data["anchor_positions"])
         return cls(**kw)
 
     def to_yaml(self, path: str | Path | None = None) -> str:

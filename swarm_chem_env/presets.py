@@ -87,8 +87,8 @@ def bridge() -> SwarmConfig:
     5 C-like, 2 anchors: the target structure is anchor–C–O–…–O–C–anchor. The arena is the
     Gazebo square of side 3.9 m; λ 0.5, safezone 0.15, v_max 0.12, dt 0.01, σ 0.03. The Gazebo
     code's own distance scalings and anchor rules (spec §5) are not modelled: this runs the
-    numerical simulator's potential with these capacities; the anchors' start positions are set by
-    :func:`swarm_chem_env.simulator.bridge_initial_state`.
+    numerical simulator's potential with these capacities. The two anchors are fixed 1.2 m apart,
+    the gap the chain has to span; the others start at rest, scattered over the arena.
     """
     species = (
         Species("o_like", mass=22.4, charge=6.0, count=13, bound=2, orbitals=(2, 1, 0),
@@ -98,10 +98,11 @@ def bridge() -> SwarmConfig:
         Species("anchor", mass=200.0, charge=40.0, count=2, bound=1, orbitals=(1, 1, 0),
                 radius=0.06, anchor=True, symbol="X"),
     )
-    world = WorldConfig(half_width=1.95, sensing=0.5, safezone=0.15, v_max=0.12, dt=0.01)
+    world = WorldConfig(half_width=1.95, sensing=0.5, safezone=0.15, v_max=0.12, dt=0.01,
+                        init_velocity_spread=0.0)
     controller = ControllerConfig(proposal_sigma=0.03, hydrogen_type=None, nonbonded_strength=-0.01)
     return SwarmConfig(species, world=world, controller=controller, name="bridge",
-                       spawn_order="index")
+                       spawn_order="index", anchor_positions=((-0.6, 0.0), (0.6, 0.0)))
 
 
 PRESETS = {f.__name__: f for f in (water, methane, polyamines, oxocarbon, bridge)}

@@ -96,7 +96,7 @@ def initial_state(config: SwarmConfig, seed: int) -> SwarmState:
     Robots are created species block by species block (``config.spawn_blocks``); robot r takes
     four uniforms u: q = 2·s·W·(u − 0.5) per axis with s = ``init_spread`` (0.9), and
     v likewise with ``init_velocity_spread`` (default: the same spread, so up to ±4.5 m/s,
-    unclipped).
+    unclipped). Anchors go to ``config.anchor_positions`` at rest, when given.
     """
     w = config.world
     species = np.concatenate([np.full(config.species[k].count, k, np.int32)
@@ -108,6 +108,9 @@ def initial_state(config: SwarmConfig, seed: int) -> SwarmState:
     vel = 2.0 * vs * w.half_width * (u[:, 2:4] - 0.5)
     bonds, counts = empty_bonds(n, config.n_species, config.max_orbital)
     anchor = np.array([config.species[t].anchor for t in species], bool)
+    if config.anchor_positions:
+        pos[anchor] = np.array(config.anchor_positions, float)
+        vel[anchor] = 0.0
     return SwarmState(positions=np.ascontiguousarray(pos), velocities=np.ascontiguousarray(vel),
                       species=species, bonds=bonds, bond_counts=counts,
                       bounded=np.zeros(n, bool), anchor=anchor, step=0, seed=int(seed))
