@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from .potential import buckingham_coefficients
-from .rng import STREAM_MH, normal, robot_key, uniform
+from .rng import STREAM_MH, fill_normals, robot_key, uniform
 
 __all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "saturate_rows",
            "proposal_energies"]
@@ -318,6 +318,8 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
     vrx = np.empty(n1)
     vry = np.empty(n1)
     msum = np.empty(n1)
+    z = np.empty(2 * (n1 - 1))
+    zbits = np.empty(2 * (n1 - 1), np.uint64)
     out = np.empty((n, 2))
     for i in range(n):
         row = obs[i]
@@ -327,9 +329,9 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
         # chain state 0 is the current velocity as stored; proposals all centred on it
         ux[0] = vx
         uy[0] = vy
+        fill_normals(key, z, zbits)
         for k in range(1, n1):
-            px, py = _saturate(vx + sigma * normal(key, 2 * k - 2),
-                               vy + sigma * normal(key, 2 * k - 1), vmax, l2)
+            px, py = _saturate(vx + sigma * z[2 * k - 2], vy + sigma * z[2 * k - 1], vmax, l2)
             ux[k] = px
             uy[k] = py
         _energies(row, n_species, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass,

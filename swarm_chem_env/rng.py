@@ -96,12 +96,10 @@ def _nbits(key, idx, a):
 
 
 @numba.njit(cache=True)
-def normal(key, idx):
-    """Standard normal variate number ``idx`` under ``key`` (a pure function of both)."""
-    a = 0
+def _normal_from(key, idx, x):
+    """The ziggurat for variate ``idx`` whose first attempt's bits are ``x``."""
+    a = 1
     while True:
-        x = _nbits(key, idx, a)
-        a += 1
         u = 2.0 * (np.float64(x >> _S11) * _INV53) - 1.0
         i = np.int64(x & _M7F)
         if abs(u) < _ZR[i]:
@@ -121,14 +119,41 @@ def normal(key, idx):
         a += 1
         if f1 + v * (f0 - f1) < 1.0:
             return xx
+        x = _nbits(key, idx, a)
+        a += 1
+
+
+@numba.njit(cache=True)
+def normal(key, idx):
+    """Standard normal variate number ``idx`` under ``key`` (a pure function of both)."""
+    return _normal_from(key, idx, _nbits(key, idx, 0))
+
+
+@numba.njit(cache=True)
+def fill_normals(key, out, bits):
+    """out[d] = normal(key, d) for every d; ``bits`` (uint64, same size) is scratch space.
+
+    The first attempt's hashes are computed in a separate, vectorisable loop; ~98.8 % of the
+    variates are then finished by one table look-up.
+    """
+    m = out.shape[0]
+    for d in range(m):
+        bits[d] = _nbits(key, d, 0)
+    for d in range(m):
+        x = bits[d]
+        u = 2.0 * (np.float64(x >> _S11) * _INV53) - 1.0
+        i = np.int64(x & _M7F)
+        if abs(u) < _ZR[i]:
+            out[d] = u * _ZX[i]
+        else:
+            out[d] = _normal_from(key, d, x)
 
 
 @numba.njit(cache=True)
 def normals(seed, stream, step, robots, n_draws):
     """(len(robots), n_draws) standard normals — the vectorised form of :func:`normal`."""
     out = np.empty((robots.shape[0], n_draws))
+    bits = np.empty(n_draws, np.uint64)
     for i in range(robots.shape[0]):
-        key = robot_key(seed, stream, step, robots[i])
-        for d in range(n_draws):
-            out[i, d] = normal(key, d)
+        fill_normals(robot_key(seed, stream, step, robots[i]), out[i], bits)
     return out

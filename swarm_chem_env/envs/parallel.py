@@ -91,6 +91,7 @@ episode (pass it to ``GibbsPolicy``). ``reset`` options are not used.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -261,6 +262,9 @@ class SwarmChemParallelEnv(ParallelEnv):
         if hasattr(self.reward_fn, "reset"):
             self.reward_fn.reset(self.sim)
         self.agents = self.possible_agents[:]
+        self._all_false = dict.fromkeys(self.agents, False)
+        getter = operator.itemgetter(*self.agents)
+        self._gather = getter if self._n > 1 else (lambda d: (getter(d),))
         obs = dict(zip(self.agents, self.sim.observations(self.k_neighbours), strict=True))
         info = self._info(self._metrics)
         if self.render_mode == "human":
@@ -277,8 +281,8 @@ class SwarmChemParallelEnv(ParallelEnv):
         if not agents:
             raise RuntimeError("step(): no live agents — call reset() first (the episode has "
                                "not started or has been truncated)")
-        try:
-            v = np.array([actions[a] for a in agents], dtype=np.float64)
+        try:  # itemgetter + one np.array call: the cheapest strict (n, 2) stacking
+            v = np.array(self._gather(actions), dtype=np.float64)
         except KeyError:
             raise self._missing(actions) from None
         except (TypeError, ValueError):
@@ -306,13 +310,13 @@ class SwarmChemParallelEnv(ParallelEnv):
             rewards = dict(zip(agents, r.tolist(), strict=True))
         obs = dict(zip(agents, self.sim.observations(self.k_neighbours), strict=True))
         info = self._info(m)
-        terminations = dict.fromkeys(agents, False)
+        terminations = self._all_false.copy()  # copying a dict is ~10x cheaper than fromkeys
         if self._t >= self.max_cycles:
             truncations = dict.fromkeys(agents, True)
             infos = {a: dict(info) for a in agents}  # own dicts: wrappers add terminal obs
             self.agents = []
         else:
-            truncations = dict.fromkeys(agents, False)
+            truncations = self._all_false.copy()
             infos = dict.fromkeys(agents, info)
         if self.render_mode == "human":
             self.render()
