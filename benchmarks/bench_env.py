@@ -25,7 +25,6 @@ os.environ["NUMBA_NUM_THREADS"] = "1"  # before numba is imported: single-thread
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -39,26 +38,34 @@ from swarm_chem_env import Simulator, load_config  # noqa: E402
 from swarm_chem_env.envs.parallel import parallel_env  # noqa: E402
 
 
-def _best_rate(run_block, steps: int, repeats: int, prepare=None) -> float:
-    """Best steps/s over ``repeats`` blocks of ``steps`` steps (``prepare`` runs untimed)."""
-    best = 0.0
-    for _ in range(repeats):
-        arg = prepare(steps) if prepare is not None else steps
-        t0 = time.perf_counter()
+class _Best:
+    """Best rate seen over timed blocks, by wall clock and by this process's CPU time.
+
+    On a shared machine the wall clock also counts time the process spent descheduled; the CPU
+    time does not, so it is the steadier figure (they agree on an idle machine, one thread).
+    """
+
+    def __init__(self):
+        self.wall = 0.0
+        self.cpu = 0.0
+
+    def time(self, run_block, arg, steps: int) -> None:
+        w0, c0 = time.perf_counter(), time.process_time()
         run_block(arg)
-        dt = time.perf_counter() - t0
-        best = max(best, steps / dt)
-    return best
+        w, c = time.perf_counter() - w0, time.process_time() - c0
+        self.wall = max(self.wall, steps / w)
+        self.cpu = max(self.cpu, steps / max(c, 1e-9))
 
 
-def bench_random(config, seed: int, k: int, steps: int, warmup: int, repeats: int) -> float:
+def bench_random(config, seed: int, k: int, steps: int, warmup: int, repeats: int) -> _Best:
+    """(a): env.step with uniform random actions, pre-generated outside the timed blocks."""
     env = parallel_env(config, k_neighbours=k, max_cycles=10**9)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     vmax = env.config.world.v_max
     agents = env.possible_agents
 
-    def actions(m):  # fresh uniform actions per step, as float32 rows (what Box.sample gives)
+    def actions(m):  # fresh actions every step (cycling a few would make the robots drift)
         v = rng.uniform(-vmax, vmax, size=(m, len(agents), 2)).astype(np.float32)
         return [dict(zip(agents, v[t], strict=True)) for t in range(m)]
 
@@ -67,33 +74,38 @@ def bench_random(config, seed: int, k: int, steps: int, warmup: int, repeats: in
             env.step(a)
 
     block(actions(warmup))
-    return _best_rate(block, steps, repeats, prepare=actions)
+    best = _Best()
+    for _ in range(repeats):
+        best.time(block, actions(steps), steps)
+    return best
 
 
-def bench_gibbs(config, seed: int, k: int, steps: int, warmup: int, repeats: int) -> float:
+def bench_gibbs_vs_core(config, seed: int, k: int, steps: int, warmup: int,
+                        repeats: int) -> tuple[_Best, _Best]:
+    """(b) env + GibbsPolicy and (c) the core's built-in controller, timed in alternating
+    blocks (so both see the same machine load) from the same seed."""
     env = parallel_env(config, k_neighbours=k, max_cycles=10**9)
     state = {"obs": env.reset(seed=seed)[0]}
     policy = GibbsPolicy(env.config, seed=seed)
+    sim = Simulator(config, seed)
 
-    def block(m):
+    def block_env(m):
         obs = state["obs"]
         for _ in range(m):
             obs = env.step(policy(obs))[0]
         state["obs"] = obs
 
-    block(warmup)
-    return _best_rate(block, steps, repeats)
-
-
-def bench_core(config, seed: int, steps: int, warmup: int, repeats: int) -> float:
-    sim = Simulator(config, seed)
-
-    def block(m):
+    def block_core(m):
         for _ in range(m):
             sim.step()
 
-    block(warmup)
-    return _best_rate(block, steps, repeats)
+    block_env(warmup)
+    block_core(warmup)
+    b, c = _Best(), _Best()
+    for _ in range(repeats):
+        b.time(block_env, steps, steps)
+        c.time(block_core, steps, steps)
+    return b, c
 
 
 def main(argv=None) -> int:
@@ -115,25 +127,28 @@ def main(argv=None) -> int:
     gsteps = max(1, args.steps // 4)
 
     a = bench_random(config, args.seed, args.k, args.steps, args.warmup, args.repeats)
-    b = bench_gibbs(config, args.seed, args.k, gsteps, args.warmup, args.repeats)
-    c = bench_core(config, args.seed, gsteps, args.warmup, args.repeats)
+    b, c = bench_gibbs_vs_core(config, args.seed, args.k, gsteps, args.warmup, args.repeats)
     rows = [("(a) env.step, random actions", a), ("(b) env.step + GibbsPolicy", b),
             ("(c) Simulator.step (built-in)", c)]
     print(f"{config.name}: {n} robots, K = {args.k}, NUMBA_NUM_THREADS = 1, best of "
-          f"{args.repeats} blocks ({args.steps} / {gsteps} / {gsteps} steps)")
-    print(f"{'':32s}{'env-steps/s':>12s}{'agent-steps/s':>15s}{'us/step':>10s}")
+          f"{args.repeats} blocks of {args.steps} (a) / {gsteps} (b, c) steps")
+    print(f"{'':31s}{'env-steps/s':>12s}{'agent-steps/s':>14s}{'us/step':>9s}"
+          f"{'| CPU-time:':>12s}{'env-steps/s':>12s}{'us/step':>9s}")
     for name, r in rows:
-        print(f"{name:32s}{r:12.0f}{r * n:15.0f}{1e6 / r:10.1f}")
-    print(f"(b) vs (c): {b / c:.3f} of the core's rate ({(c / b - 1) * 100:+.1f} % time); "
-          f"targets: (a) >= 5000 env-steps/s, (b) within 30 % of (c)")
+        print(f"{name:31s}{r.wall:12.0f}{r.wall * n:14.0f}{1e6 / r.wall:9.1f}{'|':>12s}"
+              f"{r.cpu:12.0f}{1e6 / r.cpu:9.1f}")
+    print(f"(b) / (c): {b.wall / c.wall:.3f} wall, {b.cpu / c.cpu:.3f} CPU time "
+          f"(targets: (a) >= 5000 env-steps/s, (b) >= 0.7 of (c))")
     if args.json:
         print(json.dumps({
             "preset": config.name, "n_robots": n, "k_neighbours": args.k,
             "steps": args.steps, "gibbs_steps": gsteps, "warmup": args.warmup,
-            "repeats": args.repeats, "random_env_steps_per_s": a,
-            "random_agent_steps_per_s": a * n, "gibbs_env_steps_per_s": b,
-            "gibbs_agent_steps_per_s": b * n, "core_steps_per_s": c,
-            "gibbs_over_core": b / c, "machine": platform.processor() or platform.machine(),
+            "repeats": args.repeats,
+            "random_env_steps_per_s": a.wall, "random_agent_steps_per_s": a.wall * n,
+            "gibbs_env_steps_per_s": b.wall, "gibbs_agent_steps_per_s": b.wall * n,
+            "core_steps_per_s": c.wall, "gibbs_over_core": b.wall / c.wall,
+            "cpu_time": {"random_env_steps_per_s": a.cpu, "gibbs_env_steps_per_s": b.cpu,
+                         "core_steps_per_s": c.cpu, "gibbs_over_core": b.cpu / c.cpu},
         }))
     return 0
 

@@ -272,9 +272,10 @@ class SwarmChemParallelEnv(ParallelEnv):
         return obs, dict.fromkeys(self.agents, info)
 
     def _info(self, m: StepMetrics) -> dict[str, Any]:
+        # the census counts sum to the molecule metric (same traversal): none -> no census pass
+        census = self._census(self.sim.state) if m.molecules else {}
         return {"molecules": m.molecules, "remaining_bonds": m.remaining_bonds,
-                "velocity_error": m.velocity_error, "census": self._census(self.sim.state),
-                "iteration": m.iteration}
+                "velocity_error": m.velocity_error, "census": census, "iteration": m.iteration}
 
     def step(self, actions: Mapping[str, np.ndarray]):
         agents = self.agents

@@ -180,7 +180,8 @@ def execute_run(
     """Simulate one seeded swarm and store it atomically in ``out_dir``; return its summary.
 
     ``config`` is a preset name, YAML path, config dict or ``SwarmConfig``; ``out_dir`` is the
-    run directory ``DIR/<experiment>/run_<r:03d>`` (it must not exist yet). ``run_fn`` defaults
+    run directory ``DIR/<experiment>/run_<r:03d>`` (if it appears meanwhile holding the same
+    result, e.g. from an orphaned worker, that one is kept). ``run_fn`` defaults
     to :func:`swarm_chem_env.simulator.run_swarm` and is called as ``run_fn(config, seed,
     steps)``; it returns an object with ``metrics`` (steps, 4), ``census``, ``state`` and
     ``wall_time``. The returned dict is ``final.json`` plus ``wall_time`` and ``path``.
