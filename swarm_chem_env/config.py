@@ -193,7 +193,9 @@ class ControllerConfig:
     precedence: str = "index"
     kinetic: str = "band"
     interaction: str = "code"
-    precision: str = "float64"  # pair-energy arithmetic; "float32" is ~2x faster (see tests)
+    # pair-energy arithmetic: float32 (default) runs the SIMD pair loop at twice the lanes of
+    # float64 and reaches the same metrics (tests/test_simulator.py); "float64" for reference
+    precision: str = "float32"
 
     _CHOICES = {
         "velocity_bound": ("linf", "l2"),

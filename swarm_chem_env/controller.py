@@ -130,32 +130,13 @@ def _wall_energy(off, ux_or_uy, dt, r, step, A, B, C, K, wq, wscale, E):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _pair_f32(cx, cy, q, attracting, udx, udy, E, pen, pscale, lam, A, B, C, K):
-    """The pair loop in float32 (``precision="float32"``): twice the SIMD lanes."""
-    one = np.float32(1.0)
-    eps = np.float32(1.0e-9)
-    if attracting:
-        for k in range(E.shape[0]):
-            dx = cx + udx[k]
-            dy = cy + udy[k]
-            d = pscale * (math.sqrt(dx * dx + dy * dy) + eps)
-            inv = one / d
-            inv2 = inv * inv
-            E[k] += A + B * d + C * (inv2 * inv2 * inv2) + q * K * inv
-            pen[k] = 1.0 if d > lam else pen[k]
-    else:
-        for k in range(E.shape[0]):
-            dx = cx + udx[k]
-            dy = cy + udy[k]
-            d = pscale * (math.sqrt(dx * dx + dy * dy) + eps)
-            inv = one / d
-            inv2 = inv * inv
-            E[k] += A + B * d + C * (inv2 * inv2 * inv2) + q * K * inv
+def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, pen32,
+              fparams, iparams, mass, charge):
+    """H_i(u) for every candidate velocity (ux[k], uy[k]) of the robot whose row is ``row``.
 
-
-@numba.njit(cache=True, error_model="numpy")
-def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, charge):
-    """H_i(u) for every candidate velocity (ux[k], uy[k]) of the robot whose row is ``row``."""
+    Every argument after ``E`` is a scratch array of the same length (``*32``: float32), passed
+    in so that no robot allocates.
+    """
     nb = 3 + 3 * S + 8
     stride = 7 + S
     k_slots = (row.shape[0] - nb) // stride
@@ -185,21 +166,23 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, ch
     E[:] = 0.0
     pen[:] = 0.0
     single = iparams[I_PRECISION] == 1
-    udx = np.empty(n1)
-    udy = np.empty(n1)
     for k in range(n1):  # own displacement u·dt, shared by every pair term
         udx[k] = ux[k] * dt
         udy[k] = uy[k] * dt
     if single:
-        udx32 = udx.astype(np.float32)
-        udy32 = udy.astype(np.float32)
-        E32 = np.zeros(n1, np.float32)
-        pen32 = np.zeros(n1, np.float32)
-    else:
-        udx32 = np.empty(0, np.float32)
-        udy32 = udx32
-        E32 = udx32
-        pen32 = udx32
+        for k in range(n1):
+            udx32[k] = np.float32(udx[k])
+            udy32[k] = np.float32(udy[k])
+            E32[k] = 0.0
+            pen32[k] = 0.0
+    one32 = np.float32(1.0)
+    eps32 = np.float32(1.0e-9)
+    ps32 = np.float32(pscale)
+    lam32 = np.float32(lam)
+    A32 = np.float32(A)
+    B32 = np.float32(B)
+    C32 = np.float32(C)
+    K32 = np.float32(K)
     consensus = False
     penalised = False
     if kin_bonded or band_possible:
@@ -231,10 +214,27 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass, ch
         cx = -np.float64(row[b + 1]) - vjx * dt
         cy = -np.float64(row[b + 2]) - vjy * dt
         q = -I
-        if single:
-            _pair_f32(np.float32(cx), np.float32(cy), np.float32(q), I > 0.0, udx32, udy32,
-                      E32, pen32, np.float32(pscale), np.float32(lam), np.float32(A),
-                      np.float32(B), np.float32(C), np.float32(K))
+        if single:  # float32 pair loops, written out here (inlined) for twice the SIMD lanes
+            cx32 = np.float32(cx)
+            cy32 = np.float32(cy)
+            qk32 = np.float32(q) * K32
+            if I > 0.0:
+                for k in range(n1):
+                    dx = cx32 + udx32[k]
+                    dy = cy32 + udy32[k]
+                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
+                    inv = one32 / d
+                    inv2 = inv * inv
+                    E32[k] += A32 + B32 * d + C32 * (inv2 * inv2 * inv2) + qk32 * inv
+                    pen32[k] = one32 if d > lam32 else pen32[k]
+            else:
+                for k in range(n1):
+                    dx = cx32 + udx32[k]
+                    dy = cy32 + udy32[k]
+                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
+                    inv = one32 / d
+                    inv2 = inv * inv
+                    E32[k] += A32 + B32 * d + C32 * (inv2 * inv2 * inv2) + qk32 * inv
         elif I > 0.0:  # attracting: also flag proposals that would leave it beyond λ
             for k in range(n1):  # vectorised over proposals
                 dx = cx + udx[k]
@@ -311,13 +311,22 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
     n1 = iparams[I_ITER] + 1
     burn = iparams[I_BURN]
     l2 = iparams[I_VBOUND] == 1
-    ux = np.empty(n1)
-    uy = np.empty(n1)
-    E = np.empty(n1)
-    pen = np.empty(n1)
-    vrx = np.empty(n1)
-    vry = np.empty(n1)
-    msum = np.empty(n1)
+    # energies are computed for a multiple of 8 candidates (the extra ones copy candidate 0 and
+    # are never used): the SIMD loops then have no scalar remainder
+    n1p = (n1 + 7) // 8 * 8
+    ux = np.empty(n1p)
+    uy = np.empty(n1p)
+    E = np.empty(n1p)
+    pen = np.empty(n1p)
+    vrx = np.empty(n1p)
+    vry = np.empty(n1p)
+    msum = np.empty(n1p)
+    udx = np.empty(n1p)
+    udy = np.empty(n1p)
+    udx32 = np.empty(n1p, np.float32)
+    udy32 = np.empty(n1p, np.float32)
+    E32 = np.empty(n1p, np.float32)
+    pen32 = np.empty(n1p, np.float32)
     z = np.empty(2 * (n1 - 1))
     zbits = np.empty(2 * (n1 - 1), np.uint64)
     out = np.empty((n, 2))
@@ -334,8 +343,11 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
             px, py = _saturate(vx + sigma * z[2 * k - 2], vy + sigma * z[2 * k - 1], vmax, l2)
             ux[k] = px
             uy[k] = py
-        _energies(row, n_species, ux, uy, E, pen, vrx, vry, msum, fparams, iparams, mass,
-                  charge)
+        for k in range(n1, n1p):
+            ux[k] = vx
+            uy[k] = vy
+        _energies(row, n_species, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32,
+                  pen32, fparams, iparams, mass, charge)
         # Metropolis–Hastings chain over the precomputed energies
         cur_x = ux[0]
         cur_y = uy[0]
@@ -384,7 +396,7 @@ def proposal_energies(obs_row, velocities, config) -> np.ndarray:
         raise ValueError(f"proposal_energies: velocities must be (m, 2), found {u.shape}")
     f, i, mass, charge = controller_params(config)
     m = u.shape[0]
-    bufs = [np.empty(m) for _ in range(5)]
+    bufs = [np.empty(m) for _ in range(7)] + [np.empty(m, np.float32) for _ in range(4)]
     E = bufs[0]
     _energies(row, config.n_species, np.ascontiguousarray(u[:, 0]),
               np.ascontiguousarray(u[:, 1]), E, *bufs[1:], f, i, mass, charge)

@@ -57,40 +57,50 @@ def neighbour_lists(pos, lam):
     n = pos.shape[0]
     cx, cy, nx, ny, cstart, order = _grid(pos, lam)
     start = np.zeros(n + 1, np.int64)
-    index = np.empty(0, np.int64)
-    dist = np.empty(0, np.float64)
-    for sweep in range(2):  # sweep 0 counts, sweep 1 fills
-        if sweep == 1:
-            for i in range(n):
-                start[i + 1] += start[i]
-            m = start[n]
-            index = np.empty(m, np.int64)
-            dist = np.empty(m, np.float64)
-        for i in range(n):
-            k = 0
-            base = start[i]
-            for gx in range(max(cx[i] - 1, 0), min(cx[i] + 2, nx)):
-                for gy in range(max(cy[i] - 1, 0), min(cy[i] + 2, ny)):
-                    c = gx * ny + gy
-                    for s in range(cstart[c], cstart[c + 1]):
-                        j = order[s]
-                        if j == i:
-                            continue
-                        dx = pos[j, 0] - pos[i, 0]
-                        dy = pos[j, 1] - pos[i, 1]
-                        d = math.sqrt(dx * dx + dy * dy) + 1.0e-9
-                        if d <= lam:
-                            if sweep == 0:
-                                start[i + 1] += 1
-                            else:
-                                # insertion into the sorted list, key (distance, id)
-                                p = base + k
-                                while p > base and (dist[p - 1] > d or (
-                                        dist[p - 1] == d and index[p - 1] > j)):
-                                    dist[p] = dist[p - 1]
-                                    index[p] = index[p - 1]
-                                    p -= 1
-                                dist[p] = d
-                                index[p] = j
-                            k += 1
-    return start, index, dist
+    cap = 16 * n + 16
+    index = np.empty(cap, np.int64)
+    dist = np.empty(cap, np.float64)
+    # cheap squared-distance pre-test; the exact test below decides (the bound is loose enough
+    # that no pair with sqrt(d2) + 1e-9 <= lam is skipped by rounding)
+    lam2 = lam * lam * (1.0 + 1.0e-9)
+    bj = np.empty(n, np.int64)  # robot i's list, kept sorted by (distance, id)
+    bd = np.empty(n, np.float64)
+    m = 0
+    for i in range(n):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        k = 0
+        for gx in range(max(cx[i] - 1, 0), min(cx[i] + 2, nx)):
+            for gy in range(max(cy[i] - 1, 0), min(cy[i] + 2, ny)):
+                c = gx * ny + gy
+                for s in range(cstart[c], cstart[c + 1]):
+                    j = order[s]
+                    dx = pos[j, 0] - xi
+                    dy = pos[j, 1] - yi
+                    d2 = dx * dx + dy * dy
+                    if d2 > lam2 or j == i:
+                        continue
+                    d = math.sqrt(d2) + 1.0e-9
+                    if d <= lam:
+                        p = k  # insertion, key (distance, id)
+                        while p > 0 and (bd[p - 1] > d or (bd[p - 1] == d and bj[p - 1] > j)):
+                            bd[p] = bd[p - 1]
+                            bj[p] = bj[p - 1]
+                            p -= 1
+                        bd[p] = d
+                        bj[p] = j
+                        k += 1
+        if m + k > cap:
+            cap = max(2 * cap, m + k)
+            grown_i = np.empty(cap, np.int64)
+            grown_d = np.empty(cap, np.float64)
+            grown_i[:m] = index[:m]
+            grown_d[:m] = dist[:m]
+            index = grown_i
+            dist = grown_d
+        for p in range(k):
+            index[m + p] = bj[p]
+            dist[m + p] = bd[p]
+        m += k
+        start[i + 1] = m
+    return start, index[:m], dist[:m]

@@ -94,10 +94,15 @@ def reference_energy(cfg, q_i, u, t_i, neighbours, bounded_i):
     return U_wall + total + 0.5 * M * (vrel @ vrel + 1e-9) + 0.5 * M * (w.v_max - u @ u)
 
 
+@pytest.mark.parametrize("precision, rtol, atol", [("float64", 1e-9, 1e-6),
+                                                   ("float32", 1e-5, 5e-3)])
 @pytest.mark.parametrize("preset, safezone", [("water", 0.8), ("polyamines", 0.8),
                                               ("water", 0.3)])
-def test_energy_kernel_matches_reference(preset, safezone):
-    cfg = load_config(preset, safezone=safezone)
+def test_energy_kernel_matches_reference(preset, safezone, precision, rtol, atol):
+    # float64 pair terms agree with the float64 reference to rounding; the float32 default
+    # (pair terms in single precision, summed in double) to float32 rounding of terms that
+    # reach O(1e3) and cancel (absolute error ~1e-3)
+    cfg = load_config(preset, safezone=safezone, precision=precision)
     rng = np.random.default_rng(5)
     present = [k for k, s in enumerate(cfg.species) if s.count > 0]
     for trial in range(8):
@@ -125,7 +130,7 @@ def test_energy_kernel_matches_reference(preset, safezone):
             v0 = vel[0].astype(np.float32).astype(float)
             nbrs.append((q0 + rel, v0 + dv, sp[j], bonded, prev_bounded[j]))
         ref = [reference_energy(cfg, q0, uk, sp[0], nbrs, bool(s.bounded[0])) for uk in u]
-        np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(got, ref, rtol=rtol, atol=atol)
 
 
 def bonds_of(s, i):

@@ -132,11 +132,12 @@ def test_cli_is_deterministic_and_resumes(tmp_path):
 
 
 def test_float32_pair_energies_reach_the_same_metrics():
-    # precision="float32" evaluates the pair terms in single precision (about 2x the SIMD
-    # lanes); energies move by ~1e-4 of O(1e3) values while the sampler's energy gaps are O(1+),
-    # so the runs' metrics agree with float64.
-    f64 = run_swarm(load_config("water"), seed=2, steps=1500)
+    # precision="float32" (the default) evaluates the pair terms in single precision (twice the
+    # SIMD lanes); energies move by ~1e-4 of O(1e3) values while the sampler's energy gaps are
+    # O(1+), so the runs' metrics agree with float64.
+    f64 = run_swarm(load_config("water", precision="float64"), seed=2, steps=1500)
     f32 = run_swarm(load_config("water", precision="float32"), seed=2, steps=1500)
+    assert load_config("water").controller.precision == "float32"
     assert abs(f64.final["molecules"] - f32.final["molecules"]) <= 1
     assert abs(f64.metrics[-500:, 1].mean() - f32.metrics[-500:, 1].mean()) < 0.02
     assert abs(f64.metrics[-500:, 3].mean() - f32.metrics[-500:, 3].mean()) < 1.0
