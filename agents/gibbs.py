@@ -26,6 +26,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from swarm_chem_env.batch import BatchedDict, batch_of
 from swarm_chem_env.config import SwarmConfig, load_config
 from swarm_chem_env.controller import controller_params, gibbs_velocities
 from swarm_chem_env.observation import ObsLayout
@@ -55,6 +56,7 @@ class GibbsPolicy:
         self._params = controller_params(self.config)
         self.agents = list(agents) if agents is not None else _agent_names(self.config)
         self._index = {a: i for i, a in enumerate(self.agents)}
+        self._ids = np.arange(len(self.agents), dtype=np.int64)
         self.reset(seed)
 
     def reset(self, seed: int | None = None) -> None:
@@ -77,16 +79,25 @@ class GibbsPolicy:
                                 np.uint64(self.seed), S, f, i, mass, charge)
 
     def __call__(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        names = list(observations)
-        try:
-            ids = np.array([self._index[a] for a in names], np.int64)
-        except KeyError as exc:
-            raise KeyError(f"GibbsPolicy: unknown agent {exc.args[0]!r}; expected names like "
-                           f"{self.agents[:2]}") from None
-        rows = np.stack([observations[a] for a in names]) if names else np.zeros((0, 1))
-        v = self.act(rows, ids, self.step) if names else np.zeros((0, 2))
+        """``{agent: observation}`` (any subset of agents, any order) -> ``{agent: velocity}``.
+
+        The env's observation dict is a :class:`~swarm_chem_env.batch.BatchedDict`: its rows
+        are used as one array without stacking; the actions come back as a BatchedDict too.
+        """
+        rows = batch_of(observations, self.agents)
+        if rows is not None:  # every agent, in robot-id order
+            names, ids = self.agents, self._ids
+        else:
+            names = list(observations)
+            try:
+                ids = np.array([self._index[a] for a in names], np.int64)
+            except KeyError as exc:
+                raise KeyError(f"GibbsPolicy: unknown agent {exc.args[0]!r}; expected names "
+                               f"like {self.agents[:2]}") from None
+            rows = np.stack([observations[a] for a in names]) if names else np.zeros((0, 1))
+        v = self.act(rows, ids, self.step) if len(names) else np.zeros((0, 2))
         self.step += 1
-        return {a: v[k] for k, a in enumerate(names)}
+        return BatchedDict(names, v)
 
 
 class RandomPolicy:
@@ -102,4 +113,4 @@ class RandomPolicy:
     def __call__(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         vmax = self.config.world.v_max
         v = self.rng.uniform(-vmax, vmax, size=(len(observations), 2)).astype(np.float32)
-        return {a: v[k] for k, a in enumerate(observations)}
+        return BatchedDict(list(observations), v)

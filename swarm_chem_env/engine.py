@@ -11,12 +11,12 @@ import numba
 import numpy as np
 
 from .bonds import bond_partition_kernel
-from .controller import gibbs_velocities
+from .controller import _saturate, gibbs_velocities
 from .metrics import swarm_metrics_kernel
 from .neighbours import neighbour_lists
 from .observation import build_observations
 
-__all__ = ["advance"]
+__all__ = ["advance", "integrate"]
 
 
 @numba.njit(cache=True)
@@ -44,3 +44,18 @@ def advance(pos, vel, species, bonds, counts, bounded, anchor, bound_r, orbitals
             pos[i, 1] += v[i, 1] * dt
     ve, rb, mo = swarm_metrics_kernel(vel, nb, nc, nbd, bound_r)
     return nb, nc, nbd, ve, rb, mo
+
+
+@numba.njit(cache=True)
+def integrate(pos, vel, v, anchor, bonds, counts, bounded, bound_r, dt, vmax, l2):
+    """Externally commanded velocities ``v`` (n, 2): the velocity bound sat(v, v_max) (the
+    identity on commands inside it), Euler in place on pos/vel (anchors keep theirs), then the
+    metrics triple of the updated state."""
+    for i in range(pos.shape[0]):
+        if not anchor[i]:
+            x, y = _saturate(v[i, 0], v[i, 1], vmax, l2)
+            vel[i, 0] = x
+            vel[i, 1] = y
+            pos[i, 0] += x * dt
+            pos[i, 1] += y * dt
+    return swarm_metrics_kernel(vel, bonds, counts, bounded, bound_r)

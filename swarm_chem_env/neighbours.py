@@ -70,26 +70,27 @@ def neighbour_lists(pos, lam):
         xi = pos[i, 0]
         yi = pos[i, 1]
         k = 0
+        gylo = max(cy[i] - 1, 0)
+        gyhi = min(cy[i] + 2, ny)
         for gx in range(max(cx[i] - 1, 0), min(cx[i] + 2, nx)):
-            for gy in range(max(cy[i] - 1, 0), min(cy[i] + 2, ny)):
-                c = gx * ny + gy
-                for s in range(cstart[c], cstart[c + 1]):
-                    j = order[s]
-                    dx = pos[j, 0] - xi
-                    dy = pos[j, 1] - yi
-                    d2 = dx * dx + dy * dy
-                    if d2 > lam2 or j == i:
-                        continue
-                    d = math.sqrt(d2) + 1.0e-9
-                    if d <= lam:
-                        p = k  # insertion, key (distance, id)
-                        while p > 0 and (bd[p - 1] > d or (bd[p - 1] == d and bj[p - 1] > j)):
-                            bd[p] = bd[p - 1]
-                            bj[p] = bj[p - 1]
-                            p -= 1
-                        bd[p] = d
-                        bj[p] = j
-                        k += 1
+            # cells (gx, gylo..gyhi-1) are consecutive in the cell order: one range
+            for s in range(cstart[gx * ny + gylo], cstart[gx * ny + gyhi]):
+                j = order[s]
+                dx = pos[j, 0] - xi
+                dy = pos[j, 1] - yi
+                d2 = dx * dx + dy * dy
+                if d2 > lam2 or j == i:
+                    continue
+                d = math.sqrt(d2) + 1.0e-9
+                if d <= lam:
+                    p = k  # insertion, key (distance, id)
+                    while p > 0 and (bd[p - 1] > d or (bd[p - 1] == d and bj[p - 1] > j)):
+                        bd[p] = bd[p - 1]
+                        bj[p] = bj[p - 1]
+                        p -= 1
+                    bd[p] = d
+                    bj[p] = j
+                    k += 1
         if m + k > cap:
             cap = max(2 * cap, m + k)
             grown_i = np.empty(cap, np.int64)

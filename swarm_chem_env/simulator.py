@@ -31,7 +31,7 @@ import numpy as np
 from .bonds import bond_partition_kernel, empty_bonds
 from .config import SwarmConfig, load_config
 from .controller import controller_params, gibbs_velocities, saturate_rows
-from .engine import advance
+from .engine import advance, integrate
 from .metrics import census as _census
 from .metrics import swarm_metrics_kernel
 from .neighbours import neighbour_lists
@@ -241,7 +241,6 @@ class Simulator:
         st = self.state
         if velocities is None and self._sensing is None:
             return self._advance()
-        s = self.sense()
         if velocities is None:
             v = self.controller_velocities()
         else:
@@ -250,13 +249,18 @@ class Simulator:
                 raise ValueError(f"velocities: expected shape ({self.n}, 2), found {v.shape}")
             if not np.all(np.isfinite(v)):
                 raise ValueError("velocities: contain NaN or inf")
-            v = self.bound_velocities(v)
-        moving = ~st.anchor
-        st.velocities[moving] = v[moving]
-        st.positions[moving] += v[moving] * self.config.world.dt
+        return self._apply(v)
+
+    def _apply(self, v: np.ndarray) -> StepMetrics:
+        """Steps 5–6 with commands ``v`` (n, 2) float64, finite (checked by the caller): the
+        velocity bound, Euler (anchors fixed), the new partitions, metrics."""
+        s = self.sense()
+        st = self.state
         st.bonds, st.bond_counts, st.bounded = s.bonds, s.bond_counts, s.bounded
-        ve, rb, mo = swarm_metrics_kernel(st.velocities, st.bonds, st.bond_counts, st.bounded,
-                                          self._bound)
+        ve, rb, mo = integrate(st.positions, st.velocities, v, st.anchor, st.bonds,
+                               st.bond_counts, st.bounded, self._bound, self.config.world.dt,
+                               self.config.world.v_max,
+                               self.config.controller.velocity_bound == "l2")
         it = st.step
         st.step += 1
         self._sensing = None

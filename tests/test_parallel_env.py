@@ -479,3 +479,46 @@ def test_supersuit_sb3_ppo_smoke():
     act, _ = model.predict(obs, deterministic=True)
     assert act.shape == (12, 2)
     venv.close()
+
+
+# ---- batched dicts --------------------------------------------------------------------------
+def test_batched_dict_is_a_dict_and_forgets_its_batch_when_modified():
+    import pickle
+
+    from swarm_chem_env.batch import BatchedDict, batch_of
+
+    names = ["a_0", "a_1", "a_2"]
+    arr = np.arange(6.0).reshape(3, 2)
+    d = BatchedDict(names, arr)
+    assert isinstance(d, dict) and list(d) == names
+    assert all(np.shares_memory(d[k], arr) and np.array_equal(d[k], arr[i])
+               for i, k in enumerate(names))
+    assert batch_of(d, names) is arr and batch_of(d, names[::-1]) is None
+    assert batch_of(dict(d), names) is None  # a plain dict is stacked by the consumer
+    assert type(pickle.loads(pickle.dumps(d))) is dict
+    for mutate in (lambda x: x.__setitem__("a_0", np.zeros(2)), lambda x: x.pop("a_1"),
+                   lambda x: x.update(a_3=np.zeros(2)), lambda x: x.__delitem__("a_2"),
+                   lambda x: x.popitem(), lambda x: x.clear(), lambda x: x.setdefault("z", 0)):
+        e = BatchedDict(names, arr.copy())
+        mutate(e)
+        assert batch_of(e, names) is None
+
+
+def test_policies_give_the_same_actions_from_plain_and_batched_observations():
+    env = P.parallel_env(SMALL["water"], k_neighbours=8)
+    obs, _ = env.reset(seed=5)
+    for _ in range(30):
+        obs, *_ = env.step(GibbsPolicy(env.config, seed=5)(obs))
+    a = GibbsPolicy(env.config, seed=5)(obs)
+    b = GibbsPolicy(env.config, seed=5)(dict(obs))  # plain dict: the stacking path
+    shuffled = dict(reversed(list(obs.items())))  # any order of agents
+    c = GibbsPolicy(env.config, seed=5)(shuffled)
+    for k in env.agents:
+        assert np.array_equal(a[k], b[k]) and np.array_equal(a[k], c[k])
+    # the env accepts both an actions BatchedDict and a plain dict, with the same result
+    env2 = P.parallel_env(SMALL["water"], k_neighbours=8)
+    env2.reset(seed=5)
+    env.reset(seed=5)
+    o1 = env.step(a)[0]
+    o2 = env2.step(dict(a))[0]
+    assert all(np.array_equal(o1[k], o2[k]) for k in env.agents)

@@ -101,6 +101,7 @@ from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
+from ..batch import BatchedDict, batch_of
 from ..config import SwarmConfig, load_config
 from ..metrics import swarm_metrics
 from ..observation import ObsLayout, wall_range
@@ -265,7 +266,7 @@ class SwarmChemParallelEnv(ParallelEnv):
         self._all_false = dict.fromkeys(self.agents, False)
         getter = operator.itemgetter(*self.agents)
         self._gather = getter if self._n > 1 else (lambda d: (getter(d),))
-        obs = dict(zip(self.agents, self.sim.observations(self.k_neighbours), strict=True))
+        obs = BatchedDict(self.agents, self.sim.observations(self.k_neighbours))
         info = self._info(self._metrics)
         if self.render_mode == "human":
             self.render()
@@ -282,18 +283,22 @@ class SwarmChemParallelEnv(ParallelEnv):
         if not agents:
             raise RuntimeError("step(): no live agents — call reset() first (the episode has "
                                "not started or has been truncated)")
-        try:  # itemgetter + one np.array call: the cheapest strict (n, 2) stacking
-            v = np.array(self._gather(actions), dtype=np.float64)
-        except KeyError:
-            raise self._missing(actions) from None
-        except (TypeError, ValueError):
-            raise self._bad_action(actions) from None
+        v = batch_of(actions, agents)  # a policy's BatchedDict: its array, no stacking
+        if v is None:
+            try:  # itemgetter + one np.array call: the cheapest strict (n, 2) stacking
+                v = np.array(self._gather(actions), dtype=np.float64)
+            except KeyError:
+                raise self._missing(actions) from None
+            except (TypeError, ValueError):
+                raise self._bad_action(actions) from None
+        else:
+            v = np.asarray(v, dtype=np.float64)
         if v.shape != (self._n, 2) or not np.abs(v).max() <= self._action_limit:
             raise self._bad_action(actions)  # also NaN (comparisons with NaN are False)
         if len(actions) != self._n:
             raise self._missing(actions)
         prev = self._metrics
-        m = self._metrics = self.sim.step(v)
+        m = self._metrics = self.sim._apply(np.ascontiguousarray(v))  # checked finite above
         self._t += 1
         r = self.reward_fn(self.sim, m, prev)
         if np.ndim(r) == 0:
@@ -309,7 +314,7 @@ class SwarmChemParallelEnv(ParallelEnv):
                                  f"shape ({self._n},), found shape {r.shape} "
                                  f"(finite: {bool(np.isfinite(r).all())})")
             rewards = dict(zip(agents, r.tolist(), strict=True))
-        obs = dict(zip(agents, self.sim.observations(self.k_neighbours), strict=True))
+        obs = BatchedDict(agents, self.sim.observations(self.k_neighbours))
         info = self._info(m)
         terminations = self._all_false.copy()  # copying a dict is ~10x cheaper than fromkeys
         if self._t >= self.max_cycles:
