@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from .potential import buckingham_coefficients
-from .rng import STREAM_MH, fill_normals, robot_key, uniform
+from .rng import STREAM_MH, fill_neg_log_uniforms, fill_normals, robot_key
 
 __all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "saturate_rows",
            "proposal_energies"]
@@ -85,13 +85,16 @@ def _saturate(x, y, a, l2):
         return x, y
     ax = abs(x)
     ay = abs(y)
-    if ax > a or ay > a:
-        # rescale keeping direction; the dominant axis lands exactly on ±a (as the authors'
-        # v·a/|v| does), the other is kept within a, so that sat(sat(v)) == sat(v) bit for bit
-        if ax >= ay:
-            return math.copysign(a, x), math.copysign(min(ay * (a / ax), a), y)
-        return math.copysign(min(ax * (a / ay), a), x), math.copysign(a, y)
-    return x, y
+    # rescale keeping direction; the dominant axis lands exactly on ±a (as the authors'
+    # v·a/|v| does), the other is kept within a, so that sat(sat(v)) == sat(v) bit for bit.
+    # Selects only, no branches (candidates near v_max are clipped at random, which a branch
+    # predictor cannot follow); max(m, a) is m whenever the clipped value is selected.
+    xdom = ax >= ay
+    r = a / max(ax if xdom else ay, a)
+    cx = math.copysign(a if xdom else min(ax * r, a), x)
+    cy = math.copysign(min(ay * r, a) if xdom else a, y)
+    big = ax > a or ay > a
+    return (cx if big else x), (cy if big else y)
 
 
 @numba.njit(cache=True)
@@ -327,6 +330,9 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
     udy32 = np.empty(n1p, np.float32)
     E32 = np.empty(n1p, np.float32)
     pen32 = np.empty(n1p, np.float32)
+    thr = np.empty(n1)
+    fbits = np.empty(n1)
+    expo = np.empty(n1, np.int64)
     z = np.empty(2 * (n1 - 1))
     zbits = np.empty(2 * (n1 - 1), np.uint64)
     out = np.empty((n, 2))
@@ -357,20 +363,10 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
         if burn == 0:
             sx += cur_x
             sy += cur_y
+        # accept iff dE < 0 or U_k < exp(-dE/T), i.e. iff dE < T·(−ln U_k) (−ln U_k > 0)
+        fill_neg_log_uniforms(key, thr, fbits, expo)
         for k in range(1, n1):
-            dE = E[k] - cur_e
-            if dE < 0.0:
-                accept = True
-            else:
-                u = uniform(key, k)
-                x = dE / temp
-                # u is a multiple of 2**-53, so for x > 38 (exp(-x) < 2**-53) the test
-                # u < exp(-x) holds only for u == 0; skipping exp there is exact.
-                if x <= 38.0:
-                    accept = u < math.exp(-x)
-                else:
-                    accept = u == 0.0 and math.exp(-x) > 0.0
-            if accept:
+            if E[k] - cur_e < temp * thr[k]:
                 cur_x = ux[k]
                 cur_y = uy[k]
                 cur_e = E[k]

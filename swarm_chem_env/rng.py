@@ -13,7 +13,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["STREAM_INIT", "STREAM_MH", "robot_key", "uniform", "uniforms", "normal", "normals"]
+__all__ = ["STREAM_INIT", "STREAM_MH", "robot_key", "uniform", "uniforms", "normal", "normals",
+           "fill_neg_log_uniforms"]
 
 STREAM_INIT = 1  # initial positions and velocities
 STREAM_MH = 2  # Metropolis–Hastings proposals and accept tests
@@ -157,3 +158,61 @@ def normals(seed, stream, step, robots, n_draws):
     for i in range(robots.shape[0]):
         fill_normals(robot_key(seed, stream, step, robots[i]), out[i], bits)
     return out
+
+
+# ---- -ln(U) for the Metropolis–Hastings test, in loops that vectorise ------------------------
+_LN2_HI = 6.93147180369123816490e-01  # ln 2 = _LN2_HI + _LN2_LO, _LN2_HI with 32 bits
+_LN2_LO = 1.90821492927058770002e-10
+_SQRT2 = 1.4142135623730951
+_MANT = np.int64(0x000FFFFFFFFFFFFF)
+_ONE_EXP = np.int64(0x3FF0000000000000)
+_S52 = np.int64(52)
+
+
+@numba.njit(cache=True)
+def fill_neg_log_uniforms(key, out, fbits, expo):
+    """out[d] = −ln(uniform(key, d)) for d ≥ 1 (+inf where the uniform is 0); out[0] unused.
+
+    The test ``U < exp(−ΔE/T)`` of the sampler is ``ΔE < T·(−ln U)``: with −ln U precomputed
+    here for all draws at once, the chain itself needs no exp. The log is computed without
+    libm, so the loops vectorise: U = 2^e·m with m in [√½, √2) (by bit manipulation),
+    ln m = 2·atanh(s), s = (m − 1)/(m + 1), |s| < 0.172, by its series to s²¹ (truncation
+    < 1e-17 relative), e·ln 2 in two parts; the result agrees with libm's to a few ulp.
+    ``fbits`` (float64) and ``expo`` (int64) are scratch arrays of out's size.
+    """
+    for d in range(1, out.shape[0]):  # the uniform itself, exactly as uniform(key, d)
+        x = _mix(key + (np.uint64(d) + np.uint64(1)) * _GAMMA)
+        fbits[d] = np.float64(x >> _S11) * _INV53
+    neg_log_inplace(fbits, out, expo, 1)
+
+
+@numba.njit(cache=True, inline="always")
+def neg_log_inplace(fbits, out, expo, first):
+    """out[d] = −ln(fbits[d]) for d ≥ first, for fbits 0 (+inf) or normal in (0, 1); fbits is
+    overwritten. The libm-free log of :func:`fill_neg_log_uniforms`."""
+    n = out.shape[0]
+    ib = fbits.view(np.int64)
+    for d in range(first, n):  # exponent and mantissa in [1, 2) by bit manipulation
+        b = ib[d]
+        expo[d] = (b >> _S52) - 1023
+        ib[d] = (b & _MANT) | _ONE_EXP
+    for d in range(first, n):
+        m = fbits[d]
+        big = m > _SQRT2
+        m = m * 0.5 if big else m
+        e = np.float64(expo[d] + (1 if big else 0))
+        t = (m - 1.0) / (m + 1.0)
+        t2 = t * t
+        p = 1.0 / 21.0
+        p = p * t2 + 1.0 / 19.0
+        p = p * t2 + 1.0 / 17.0
+        p = p * t2 + 1.0 / 15.0
+        p = p * t2 + 1.0 / 13.0
+        p = p * t2 + 1.0 / 11.0
+        p = p * t2 + 1.0 / 9.0
+        p = p * t2 + 1.0 / 7.0
+        p = p * t2 + 1.0 / 5.0
+        p = p * t2 + 1.0 / 3.0
+        p = p * t2 + 1.0
+        v = -(e * _LN2_HI + (e * _LN2_LO + 2.0 * t * p))  # −ln U, ln 2 split (Cody–Waite)
+        out[d] = v if expo[d] > -1023 else np.inf  # U == 0

@@ -71,6 +71,31 @@ def test_counter_rng_is_a_pure_function_of_its_key():
     assert abs((np.abs(z) < 1.0).mean() - 0.682689) < 0.005
 
 
+def test_vectorised_neg_log_uniforms_match_libm():
+    # the sampler's accept test dE < T·(−ln U) uses a libm-free log; it must be the log of the
+    # very uniforms uniform(key, d) draws, to a few ulp, with +inf for U == 0
+    from swarm_chem_env.rng import fill_neg_log_uniforms, uniform
+
+    worst = 0.0
+    for key in np.arange(1, 400, dtype=np.uint64) * np.uint64(0x9E3779B97F4A7C15):
+        out = np.empty(101)
+        fill_neg_log_uniforms(key, out, np.empty(101), np.empty(101, np.int64))
+        ref = -np.log([uniform(key, d) for d in range(1, 101)])
+        worst = max(worst, float(np.max(np.abs(out[1:] - ref) / ref)))
+        assert np.all(out[1:] > 0.0)
+    assert worst < 4e-15
+    # U close to 1 (−ln U ≈ 1 − U, which a naive ln(M) − 53 ln 2 would lose), tiny U, U == 0
+    from swarm_chem_env.rng import neg_log_inplace
+
+    u = np.array([1.0 - 2.0**-53, 1.0 - 2.0**-40, 0.75, 0.5, 2.0**-53, 1e-300, 0.0])
+    out = np.empty(u.size)
+    neg_log_inplace(u.copy(), out, np.empty(u.size, np.int64), 0)
+    with np.errstate(divide="ignore"):
+        ref = -np.log(u)
+    np.testing.assert_allclose(out[:-1], ref[:-1], rtol=4e-15, atol=0)
+    assert out[-1] == np.inf
+
+
 def test_anchors_never_move():
     cfg = load_config("bridge")
     sim = Simulator(cfg, seed=1)
