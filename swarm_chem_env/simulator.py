@@ -238,7 +238,6 @@ class Simulator:
 
     def step(self, velocities: np.ndarray | None = None) -> StepMetrics:
         """Advance one iteration; ``velocities`` (n, 2) replaces the built-in controller."""
-        st = self.state
         if velocities is None and self._sensing is None:
             return self._advance()
         if velocities is None:

@@ -1,4 +1,5 @@
-"""The swarm state: one dataclass, every field's shape and unit, saved to and loaded from ``.npz``."""
+"""The swarm state: one dataclass, every field's shape and unit, saved to and loaded from
+``.npz``."""
 
 from __future__ import annotations
 

@@ -7,7 +7,6 @@ import dataclasses
 import pytest
 
 from swarm_chem_env import ConfigError, Species, SwarmConfig, from_reference_yaml, load_config
-from swarm_chem_env.presets import PRESETS
 
 
 @pytest.mark.parametrize("name", ["water", "methane", "polyamines", "oxocarbon"])
@@ -110,7 +109,8 @@ def test_reference_format_errors(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("robots:\n  hydrogen:\n    type: 0\n    mass: 1.0\n    charge: 5.0\n"
                    "    amount: 10\n    bound: 1\n    orbitals: [1]\n")
-    with pytest.raises(ConfigError, match=r"robots.hydrogen: expected keys .*, missing \['radius'\]"):
+    with pytest.raises(ConfigError,
+                       match=r"robots.hydrogen: expected keys .*, missing \['radius'\]"):
         load_config(bad)
     bad.write_text("robots:\n  hydrogen:\n    type: 0\n    mass: 1.0\n    radius: 5.0\n"
                    "    charge: 5.0\n    amount: many\n    bound: 1\n    orbitals: [1]\n")
