@@ -1,7 +1,8 @@
 """Speed of the core simulator (built-in GRF–MH controller), one thread.
 
 Prints, for the water preset (180 robots): ms/step and steps/s early (iterations 0–500) and at
-steady state (after a warm-up, default 5000 steps, when the swarm has gathered into one blob);
+steady state (after a warm-up, default 5000 steps, when the swarm has gathered into one blob),
+with the default float32 pair terms and, from the same state, with ``precision="float64"``;
 the per-robot-step cost at 180, 1000 and 10000 robots at the same density (arena scaled); the
 pair-energy evaluations per step; and the one-time JIT compile time (measured in a fresh
 process with an empty numba cache). ``--json`` prints all figures as one JSON object as the
@@ -19,6 +20,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import copy  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import subprocess  # noqa: E402
@@ -91,6 +93,13 @@ def main() -> None:
         "steady_pair_evals_per_step"]
     m = sim.metrics()
     out["steady_molecules"] = m.molecules
+    # the same steady state with float64 pair terms (precision="float64"; default float32)
+    sim64 = Simulator(load_config("water", precision="float64"), seed=1)
+    sim64.set_state(copy.deepcopy(sim.state))
+    timed(sim64, 50)
+    best64 = min(timed(sim64, args.steady // 4) for _ in range(4))
+    out["steady_float64_ms_per_step"] = 1e3 * best64 / (args.steady // 4)
+    out["steady_float64_steps_per_s"] = (args.steady // 4) / best64
 
     sizes = (180, 1000) if args.quick else (180, 1000, 10000)
     per_robot = {}
@@ -110,8 +119,10 @@ def main() -> None:
           f"{out['early_steps_per_s']:8.0f} steps/s")
     print(f"water 180, steady (after {args.warmup})  {out['steady_ms_per_step']:8.3f} ms/step "
           f"{out['steady_steps_per_s']:8.0f} steps/s   ({out['steady_mean_neighbours']:.1f} "
-          f"neighbours, {out['steady_pair_evals_per_step']} pair evals/step, "
-          f"{out['steady_ns_per_pair_eval']:.2f} ns each)")
+          f"neighbours, {out['steady_pair_evals_per_step']} pair evals/step: "
+          f"{out['steady_ns_per_pair_eval']:.2f} ns of step time per eval)")
+    print(f"  same state, float64 pair terms {out['steady_float64_ms_per_step']:8.3f} ms/step "
+          f"{out['steady_float64_steps_per_s']:8.0f} steps/s   (precision='float64')")
     for n, v in per_robot.items():
         print(f"per robot-step, {n:6d} robots    {v:8.3f} us")
     print(f"cost ratio {sizes[-1]} vs 180 robots  {out['cost_ratio_largest_vs_180']:8.2f}")

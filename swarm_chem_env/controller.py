@@ -217,41 +217,27 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E3
         cx = -np.float64(row[b + 1]) - vjx * dt
         cy = -np.float64(row[b + 2]) - vjy * dt
         q = -I
-        if single:  # float32 pair loops, written out here (inlined) for twice the SIMD lanes
+        attracting = I > 0.0  # then also flag candidates that would leave it beyond λ
+        if single:  # float32 pair loop, written out here (inlined) for twice the SIMD lanes
             cx32 = np.float32(cx)
             cy32 = np.float32(cy)
             qk32 = np.float32(q) * K32
-            if I > 0.0:
-                for k in range(n1):
-                    dx = cx32 + udx32[k]
-                    dy = cy32 + udy32[k]
-                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
-                    inv = one32 / d
-                    inv2 = inv * inv
-                    E32[k] += A32 + B32 * d + C32 * (inv2 * inv2 * inv2) + qk32 * inv
-                    pen32[k] = one32 if d > lam32 else pen32[k]
-            else:
-                for k in range(n1):
-                    dx = cx32 + udx32[k]
-                    dy = cy32 + udy32[k]
-                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
-                    inv = one32 / d
-                    inv2 = inv * inv
-                    E32[k] += A32 + B32 * d + C32 * (inv2 * inv2 * inv2) + qk32 * inv
-        elif I > 0.0:  # attracting: also flag proposals that would leave it beyond λ
-            for k in range(n1):  # vectorised over proposals
-                dx = cx + udx[k]
-                dy = cy + udy[k]
-                d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
-                E[k] += _phi(d, q, A, B, C, K)
-                pen[k] = 1.0 if d > lam else pen[k]
+            for k in range(n1):  # vectorised over candidates
+                dx = cx32 + udx32[k]
+                dy = cy32 + udy32[k]
+                d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
+                inv = one32 / d
+                inv2 = inv * inv
+                E32[k] += A32 + B32 * d + C32 * (inv2 * inv2 * inv2) + qk32 * inv
+                pen32[k] = one32 if (attracting and d > lam32) else pen32[k]
         else:
             for k in range(n1):
                 dx = cx + udx[k]
                 dy = cy + udy[k]
                 d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
                 E[k] += _phi(d, q, A, B, C, K)
-        if I > 0.0:
+                pen[k] = 1.0 if (attracting and d > lam) else pen[k]
+        if attracting:
             penalised = True
         if kin_bonded:
             if bonded:
