@@ -113,8 +113,9 @@ def main() -> None:
     out["us_per_robot_step"] = {str(n): v for n, v in per_robot.items()}
     out["cost_ratio_largest_vs_180"] = per_robot[sizes[-1]] / per_robot[180]
 
-    print(f"JIT compile (fresh cache)       {out.get('jit_compile_s', float('nan')):8.2f} s"
-          f"   (cached start {out.get('cached_start_s', float('nan')):.2f} s)")
+    if "jit_compile_s" in out:
+        print(f"JIT compile (fresh cache)       {out['jit_compile_s']:8.2f} s"
+              f"   (cached start {out['cached_start_s']:.2f} s)")
     print(f"water 180, early (it 0-500)     {out['early_ms_per_step']:8.3f} ms/step "
           f"{out['early_steps_per_s']:8.0f} steps/s")
     print(f"water 180, steady (after {args.warmup})  {out['steady_ms_per_step']:8.3f} ms/step "
