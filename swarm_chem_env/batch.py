@@ -31,9 +31,6 @@ class BatchedDict(dict):
         self.names = names
         self.array = array
 
-    def _invalidate(self) -> None:
-        self.array = None
-
     def __setitem__(self, key, value):
         self.array = None
         super().__setitem__(key, value)

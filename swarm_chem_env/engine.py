@@ -11,7 +11,7 @@ import numba
 import numpy as np
 
 from .bonds import bond_partition_kernel
-from .controller import _saturate, gibbs_velocities
+from .controller import F_DT, F_VMAX, I_VBOUND, _saturate, gibbs_velocities
 from .metrics import swarm_metrics_kernel
 from .neighbours import neighbour_lists
 from .observation import build_observations
@@ -35,14 +35,9 @@ def advance(pos, vel, species, bonds, counts, bounded, anchor, bound_r, orbitals
     build_observations(pos, vel, species, orbitals, nb, nc, nbd, bounded, start, index, kmax,
                        half_width, wall_rng, obs)
     v = gibbs_velocities(obs, ids, step, seed, S, fparams, iparams, mass, charge)
-    dt = fparams[0]
-    for i in range(n):
-        if not anchor[i]:
-            vel[i, 0] = v[i, 0]
-            vel[i, 1] = v[i, 1]
-            pos[i, 0] += v[i, 0] * dt
-            pos[i, 1] += v[i, 1] * dt
-    ve, rb, mo = swarm_metrics_kernel(vel, nb, nc, nbd, bound_r)
+    # the controller's velocities are already within the bound (sat is exact and idempotent)
+    ve, rb, mo = integrate(pos, vel, v, anchor, nb, nc, nbd, bound_r, fparams[F_DT],
+                           fparams[F_VMAX], iparams[I_VBOUND] == 1)
     return nb, nc, nbd, ve, rb, mo
 
 

@@ -180,9 +180,8 @@ def fill_neg_log_uniforms(key, out, fbits, expo):
     < 1e-17 relative), e·ln 2 in two parts; the result agrees with libm's to a few ulp.
     ``fbits`` (float64) and ``expo`` (int64) are scratch arrays of out's size.
     """
-    for d in range(1, out.shape[0]):  # the uniform itself, exactly as uniform(key, d)
-        x = _mix(key + (np.uint64(d) + np.uint64(1)) * _GAMMA)
-        fbits[d] = np.float64(x >> _S11) * _INV53
+    for d in range(1, out.shape[0]):
+        fbits[d] = uniform(key, d)
     neg_log_inplace(fbits, out, expo, 1)
 
 
