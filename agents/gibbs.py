@@ -2,7 +2,7 @@
 
 ``GibbsPolicy(config)`` maps an observations dict ``{agent: obs}`` to an actions dict
 ``{agent: velocity}`` for all agents at once, in one compiled call
-(:func:`swarm_chem_env.controller.gibbs_velocities`). Each robot's action is a function of its
+(:func:`swarm_chem_env.physics.sampler.gibbs_velocities`). Each robot's action is a function of its
 own observation row, its index in ``possible_agents``, the policy's step counter and seed only —
 nothing global. It is the very kernel the simulator's built-in controller runs, so
 
@@ -27,9 +27,9 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from swarm_chem_env.batch import BatchedDict, batch_of
-from swarm_chem_env.config import SwarmConfig, load_config
-from swarm_chem_env.controller import controller_params, gibbs_velocities
-from swarm_chem_env.observation import ObsLayout
+from swarm_chem_env.configs import SwarmConfig, load_config
+from swarm_chem_env.physics.sampler import controller_params, gibbs_velocities
+from swarm_chem_env.physics.observation import ObsLayout
 
 __all__ = ["GibbsPolicy", "RandomPolicy"]
 

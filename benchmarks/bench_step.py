@@ -85,7 +85,7 @@ def main() -> None:
     s = sim.sense()
     nbrs = np.diff(s.nbr_start)
     out["steady_mean_neighbours"] = float(nbrs.mean())
-    out["steady_pair_evals_per_step"] = int(nbrs.sum() * (sim.config.mh_iterations + 1))
+    out["steady_pair_evals_per_step"] = int(nbrs.sum() * (sim.config.controller.mh_iterations + 1))
     best = min(timed(sim, args.steady // 4) for _ in range(4))
     out["steady_ms_per_step"] = 1e3 * best / (args.steady // 4)
     out["steady_steps_per_s"] = (args.steady // 4) / best

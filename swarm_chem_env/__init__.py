@@ -7,7 +7,7 @@ so that the core never imports them.
 
 from __future__ import annotations
 
-from .config import (
+from .configs import (
     ConfigError,
     ControllerConfig,
     Species,
@@ -15,8 +15,8 @@ from .config import (
     WorldConfig,
     from_reference_yaml,
     load_config,
+    PRESETS,
 )
-from .presets import PRESETS
 from .simulator import RunResult, Simulator, StepMetrics, run_swarm
 from .state import SwarmState, load_state, save_state
 

@@ -50,7 +50,7 @@ def _add_simulate(sub) -> None:
 
 
 def _simulate(args) -> int:
-    from .config import load_config
+    from .configs import load_config
     from .simulator import METRIC_COLUMNS, Simulator
 
     config = load_config(args.config)
@@ -108,7 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from .config import ConfigError
+    from .configs import ConfigError
 
     try:
         return int(args.func(args) or 0)

@@ -28,15 +28,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .bonds import bond_partition_kernel, empty_bonds
-from .config import SwarmConfig, load_config
-from .controller import controller_params, gibbs_velocities, saturate_rows
-from .engine import advance, integrate
+from .physics.bonds import bond_partition_kernel, empty_bonds
+from .configs import SwarmConfig, load_config
+from .physics.sampler import controller_params, gibbs_velocities, saturate_rows
+from .physics.step import advance, integrate
 from .metrics import census as _census
 from .metrics import swarm_metrics_kernel
-from .neighbours import neighbour_lists
-from .observation import ObsLayout, build_observations, wall_range
-from .rng import STREAM_INIT, uniforms
+from .physics.neighbours import neighbour_lists
+from .physics.observation import ObsLayout, build_observations, wall_range
+from .physics.rng import STREAM_INIT, uniforms
 from .state import SwarmState, load_state, save_state
 
 __all__ = ["Simulator", "StepMetrics", "RunResult", "Sensing", "run_swarm", "initial_state",

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarm_chem_env import load_config
-from swarm_chem_env.bonds import empty_bonds, update_bonds
+from swarm_chem_env.physics.bonds import empty_bonds, update_bonds
 from swarm_chem_env.metrics import census, swarm_metrics
 
 H, O, N, C = 0, 1, 2, 3
@@ -142,6 +142,6 @@ def test_capacities_never_exceeded(data, n, preset):
             for k in range(cfg.n_species):
                 assert all(sp[j] == k for j in b[i, k, : c[i, k]])
                 assert np.all(b[i, k, c[i, k]:] == -1)
-            assert all(d[i, j] + 1e-9 <= cfg.sensing for j in partners)
+            assert all(d[i, j] + 1e-9 <= cfg.world.sensing for j in partners)
         pb, pc = b, c
         pos = pos + rng.normal(0, 0.05, size=pos.shape)

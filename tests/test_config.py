@@ -48,9 +48,11 @@ def test_own_yaml_round_trip(tmp_path):
     assert SwarmConfig.from_dict(cfg.to_dict()) == cfg
 
 
-def test_flat_access_and_replace():
+def test_no_flat_attribute_access_but_flat_replace():
     c = load_config("water")
-    assert c.sensing == 0.8 and c.mh_iterations == 100
+    assert c.world.sensing == 0.8 and c.controller.mh_iterations == 100
+    with pytest.raises(AttributeError):
+        c.sensing  # noqa: B018 -- world fields live on c.world only
     d = c.replace(sensing=0.5, proposal_sigma=0.1, seed=3)
     assert (d.world.sensing, d.controller.proposal_sigma, d.seed) == (0.5, 0.1, 3)
     assert c.world.sensing == 0.8  # frozen original untouched

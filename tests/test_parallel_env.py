@@ -31,7 +31,7 @@ from swarm_chem_env.envs.rewards import (  # noqa: E402
     MoleculeCountReward,
 )
 from swarm_chem_env.metrics import census as slow_census  # noqa: E402
-from swarm_chem_env.observation import ObsLayout  # noqa: E402
+from swarm_chem_env.physics.observation import ObsLayout  # noqa: E402
 
 # Small swarms in a 3 m arena: fast, crowded enough to bond, and with initial velocities up to
 # 0.9 * 1.5 = 1.35 m/s > v_max, so the unclipped start is inside the tests.
@@ -300,7 +300,7 @@ def test_policy_action_depends_on_own_row_only():
 def test_far_robot_does_not_change_action():
     env, pol, _ = _settled_water()
     st = env.sim.state.copy()
-    lam = env.config.sensing
+    lam = env.config.world.sensing
     pos = st.positions
     i = int(np.argmax(np.diff(env.sim.sense().nbr_start)))
     d = np.linalg.norm(pos - pos[i], axis=1)

@@ -9,9 +9,9 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from swarm_chem_env import Simulator, SwarmState, load_config
-from swarm_chem_env.bonds import empty_bonds
-from swarm_chem_env.controller import proposal_energies
-from swarm_chem_env.potential import buckingham_coefficients, coulomb_buckingham
+from swarm_chem_env.physics.bonds import empty_bonds
+from swarm_chem_env.physics.sampler import proposal_energies
+from swarm_chem_env.physics.potential import buckingham_coefficients, coulomb_buckingham
 
 
 def test_expanded_coefficients_match_spec():

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from swarm_chem_env.config import load_config
+from swarm_chem_env.configs import load_config
 from swarm_chem_env.reproduce import store
 from swarm_chem_env.reproduce.report import PAPER_VALUES
 from swarm_chem_env.reproduce.runner import execute_run, resolve_experiments, run_sweep

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from swarm_chem_env import Simulator, load_config, run_swarm
-from swarm_chem_env.rng import normals, uniforms
+from swarm_chem_env.physics.rng import normals, uniforms
 
 SMALL = load_config("water").with_counts(hydrogen=16, oxygen=8).replace(half_width=1.5)
 
@@ -74,7 +74,7 @@ def test_counter_rng_is_a_pure_function_of_its_key():
 def test_vectorised_neg_log_uniforms_match_libm():
     # the sampler's accept test dE < T·(−ln U) uses a libm-free log; it must be the log of the
     # very uniforms uniform(key, d) draws, to a few ulp, with +inf for U == 0
-    from swarm_chem_env.rng import fill_neg_log_uniforms, uniform
+    from swarm_chem_env.physics.rng import fill_neg_log_uniforms, uniform
 
     worst = 0.0
     for key in np.arange(1, 400, dtype=np.uint64) * np.uint64(0x9E3779B97F4A7C15):
@@ -85,7 +85,7 @@ def test_vectorised_neg_log_uniforms_match_libm():
         assert np.all(out[1:] > 0.0)
     assert worst < 4e-15
     # U close to 1 (−ln U ≈ 1 − U, which a naive ln(M) − 53 ln 2 would lose), tiny U, U == 0
-    from swarm_chem_env.rng import neg_log_inplace
+    from swarm_chem_env.physics.rng import neg_log_inplace
 
     u = np.array([1.0 - 2.0**-53, 1.0 - 2.0**-40, 0.75, 0.5, 2.0**-53, 1e-300, 0.0])
     out = np.empty(u.size)

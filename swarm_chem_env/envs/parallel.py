@@ -2,7 +2,7 @@
 
 Every robot of Rezeck & Chaimowicz's swarm (paper Sec. III) is an agent. At each step every
 robot senses its neighbourhood within λ, takes its new bond partition by the authors' rule (spec
-§2.3), observes the local row of :mod:`swarm_chem_env.observation`, and the agents' actions —
+§2.3), observes the local row of :mod:`swarm_chem_env.physics.observation`, and the agents' actions —
 velocity commands — replace the paper's Gibbs/Metropolis–Hastings controller (Alg. 2) before the
 explicit Euler step. ``agents.GibbsPolicy`` is that controller as a policy over these very
 observations: with it the env follows the built-in controller's trajectory bit for bit.
@@ -34,7 +34,7 @@ in-box commands under the default per-axis ``"linf"`` bound). Anchors ignore the
 
 Observation
 -----------
-Robot i's row of ``sim.observations(K)`` (layout: :class:`swarm_chem_env.observation.ObsLayout`):
+Robot i's row of ``sim.observations(K)`` (layout: :class:`swarm_chem_env.physics.observation.ObsLayout`):
 own velocity (2), own species one-hot (S), own bonds used / free per partner species (S each),
 own saturated flag (1), signed wall offsets + mask (4 + 4, offsets within ``wall_range``), then
 K neighbour slots, nearest first, each [mask, Δx, Δy, Δvx, Δvy, species one-hot (S),
@@ -81,7 +81,7 @@ Arguments
 ---------
 ``parallel_env(config="water", *, k_neighbours=48, max_cycles=20000, reward_fn=None,
 render_mode=None, render_size=(600, 600), initial_state=None)``: ``config`` is a preset name, a
-YAML path, a mapping or a :class:`~swarm_chem_env.config.SwarmConfig`; ``initial_state`` an
+YAML path, a mapping or a :class:`~swarm_chem_env.configs.SwarmConfig`; ``initial_state`` an
 optional ``callable(config, seed) -> SwarmState`` for the simulator. ``reset(seed)``: the first
 unseeded reset uses ``config.seed``; later unseeded resets draw a fresh episode seed from a
 generator seeded by the last explicit seed. ``env.episode_seed`` is the seed of the running
@@ -102,9 +102,9 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from ..batch import BatchedDict, batch_of
-from ..config import SwarmConfig, load_config
+from ..configs import SwarmConfig, load_config
 from ..metrics import swarm_metrics
-from ..observation import ObsLayout, wall_range
+from ..physics.observation import ObsLayout, wall_range
 from ..simulator import Simulator, StepMetrics
 from ._census import CensusCounter
 from .rewards import MoleculeCountReward
@@ -372,7 +372,7 @@ class SwarmChemParallelEnv(ParallelEnv):
             from ..render import Viewer
 
             c = self.config
-            self._viewer = Viewer(c.half_width, [s.radius for s in c.species],
+            self._viewer = Viewer(c.world.half_width, [s.radius for s in c.species],
                                   c.species_names, size=self.render_size,
                                   fps=self.metadata["render_fps"], title=str(self))
         m = self._metrics

@@ -339,7 +339,7 @@ def write_run_video(
     :func:`swarm_chem_env.render.render_frame`; ``.gif`` needs imageio, ``.mp4`` also
     imageio-ffmpeg (``pip install 'swarm_chem_env[media]'``).
     """
-    from ..config import load_config
+    from ..configs import load_config
     from ..render import render_frame, write_video
     from ..simulator import Simulator
 
@@ -356,7 +356,7 @@ def write_run_video(
                                "species_names": names})
         return render_frame(
             s.positions, view["species"], view["bonds"], view["bond_counts"],
-            half_width=cfg.half_width, radii=view["radii"], colors=view["colors"],
+            half_width=cfg.world.half_width, radii=view["radii"], colors=view["colors"],
             bounded=s.bounded, step=s.step, text=text, size=size,
             species_names=view["species_names"],
         )

@@ -122,7 +122,7 @@ def resolve_experiments(specs: Sequence[Any]) -> list[Experiment]:
     Every config is loaded and validated here, in the parent, so bad input fails with one clear
     error before any worker starts.
     """
-    from ..config import load_config
+    from ..configs import load_config
 
     if isinstance(specs, (str, Path)):
         specs = [specs]
@@ -186,7 +186,7 @@ def execute_run(
     steps)``; it returns an object with ``metrics`` (steps, 4), ``census``, ``state`` and
     ``wall_time``. The returned dict is ``final.json`` plus ``wall_time`` and ``path``.
     """
-    from ..config import load_config
+    from ..configs import load_config
 
     out_dir = Path(out_dir)
     cfg = load_config(config)
@@ -233,7 +233,7 @@ def execute_run(
         "anchor": np.asarray(getattr(st, "anchor", np.zeros(len(st.species), bool)), dtype=bool),
         # drawing metadata, so the snapshot figure needs no config
         "radii": np.array([s.radius for s in cfg.species], dtype=np.float64),
-        "half_width": np.float64(cfg.half_width),
+        "half_width": np.float64(cfg.world.half_width),
         "species_names": np.array(list(cfg.species_names), dtype=str),
     }
     timing = {

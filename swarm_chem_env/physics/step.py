@@ -11,8 +11,8 @@ import numba
 import numpy as np
 
 from .bonds import bond_partition_kernel
-from .controller import F_DT, F_VMAX, I_VBOUND, _saturate, gibbs_velocities
-from .metrics import swarm_metrics_kernel
+from .sampler import F_DT, F_VMAX, I_VBOUND, _saturate, gibbs_velocities
+from ..metrics import swarm_metrics_kernel
 from .neighbours import neighbour_lists
 from .observation import build_observations
 

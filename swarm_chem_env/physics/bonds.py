@@ -108,7 +108,7 @@ def update_bonds(positions, species, prev_bonds, prev_counts, config):
     prev_bonds : (n, S, M) int array — every robot's previous bond lists per partner type, in
         order, padded with -1 (M ≥ the largest orbital capacity).
     prev_counts : (n, S) int array — the number of valid entries of each list.
-    config : :class:`~swarm_chem_env.config.SwarmConfig` (orbitals, bounds, λ, precedence).
+    config : :class:`~swarm_chem_env.configs.SwarmConfig` (orbitals, bounds, λ, precedence).
 
     Returns
     -------

@@ -12,7 +12,7 @@ Type indices are fixed across presets as in the authors' files: 0 hydrogen, 1 ox
 
 from __future__ import annotations
 
-from .config import (
+from .schema import (
     AUTHORS_RADIUS_TO_METRES,
     ControllerConfig,
     Species,

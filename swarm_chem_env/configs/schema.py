@@ -23,7 +23,8 @@ switch                default (code)              alternative (paper text)
 ====================  ==========================  ==========================================
 
 Configs load from our own YAML (``to_dict`` / ``from_dict`` round-trip), from the authors' YAML
-format unchanged (:func:`from_reference_yaml`), or by preset name (:mod:`swarm_chem_env.presets`).
+format unchanged (:mod:`.authors`), or by preset name (:mod:`.presets`):
+:func:`swarm_chem_env.configs.load_config` accepts all three.
 """
 
 from __future__ import annotations
@@ -42,8 +43,7 @@ __all__ = [
     "WorldConfig",
     "ControllerConfig",
     "SwarmConfig",
-    "load_config",
-    "from_reference_yaml",
+    "AUTHORS_RADIUS_TO_METRES",
 ]
 
 # Chemical symbols for the species names the paper uses; others default to a capitalised prefix.
@@ -351,16 +351,6 @@ class SwarmConfig:
             return tuple(sorted(idx, key=lambda k: (self.species[k].charge, k), reverse=True))
         return tuple(reversed(idx))
 
-    def __getattr__(self, name: str) -> Any:
-        # Flat read access to world/controller fields: config.sensing, config.dt, ...
-        if name.startswith("_"):
-            raise AttributeError(name)
-        for part in ("world", "controller"):
-            sub = object.__getattribute__(self, part)
-            if name in {f.name for f in fields(sub)} or hasattr(type(sub), name):
-                return getattr(sub, name)
-        raise AttributeError(f"SwarmConfig has no attribute {name!r}")
-
     def replace(self, **changes: Any) -> SwarmConfig:
         """A copy with fields changed; world/controller fields may be given flat."""
         top, world, ctrl = {}, {}, {}
@@ -413,7 +403,9 @@ class SwarmConfig:
         if not isinstance(data, Mapping):
             raise _fail(where, "a mapping", type(data).__name__)
         if "robots" in data:
-            return _from_reference_dicts(data, None, name=str(data.get("name", "custom")))
+            raise ConfigError(
+                f"{where}: this is the authors' format (a 'robots' table); load it with "
+                "load_config(...) or configs.from_reference_yaml(...)")
         _check_keys(where, data, _SWARM_KEYS)
         if "species" not in data:
             raise _fail(where, "a 'species' list", "no 'species' key")
@@ -450,109 +442,3 @@ class SwarmConfig:
         if path is not None:
             Path(path).write_text(text)
         return text
-
-
-# ---- the authors' format ------------------------------------------------------------------
-_REF_ROBOT_KEYS = ("type", "mass", "radius", "charge", "amount", "bound", "orbitals")
-# sim.yaml scalars: the ones the node reads, and the GUI/logging ones it reads but we ignore.
-_REF_SIM_MAP = {"sensing": "sensing", "safezone": "safezone", "velocity": "v_max", "dt": "dt",
-                "worldsize": "half_width"}
-_REF_SIM_IGNORED = ("gui", "show_velocity", "show_sensing", "show_id", "show_obstacles",
-                    "show_bounding", "babystep", "log", "iterations", "world")
-
-
-def _from_reference_dicts(species_doc: Mapping, sim_doc: Mapping | None, name: str) -> SwarmConfig:
-    where = "robots"
-    robots = species_doc.get("robots")
-    if not isinstance(robots, Mapping) or not robots:
-        raise _fail(where, "a non-empty mapping of species name -> parameters", robots)
-    extra = [k for k in species_doc if k != "robots"]
-    sim = dict(sim_doc or {})
-    if sim_doc is None and extra:  # a single file holding both tables
-        sim = {k: species_doc[k] for k in extra if k != "name"}
-    entries = []
-    for sname, params in robots.items():
-        w = f"robots.{sname}"
-        if not isinstance(params, Mapping):
-            raise _fail(w, "a mapping of type, mass, radius, charge, amount, bound, orbitals",
-                        params)
-        _check_keys(w, params, _REF_ROBOT_KEYS + ("anchor",))
-        missing = [k for k in _REF_ROBOT_KEYS if k not in params]
-        if missing:
-            raise ConfigError(f"{w}: expected keys {list(_REF_ROBOT_KEYS)}, missing {missing}")
-        t = _number(f"{w}.type", params["type"], integer=True)
-        entries.append((t, str(sname), params))
-    types = sorted(t for t, _, _ in entries)
-    if types != list(range(len(entries))):
-        raise _fail("robots.*.type", f"type indices 0..{len(entries) - 1}, each once", types)
-    species = []
-    for _t, sname, p in sorted(entries, key=lambda e: e[0]):
-        species.append(Species(
-            name=sname, mass=p["mass"], charge=p["charge"], count=p["amount"], bound=p["bound"],
-            orbitals=tuple(p["orbitals"]) if isinstance(p["orbitals"], list) else p["orbitals"],
-            radius=_number(f"robots.{sname}.radius", p["radius"], positive=True)
-            * AUTHORS_RADIUS_TO_METRES,
-            anchor=bool(p.get("anchor", False)),
-        ))
-    _check_keys("sim.yaml", sim, tuple(_REF_SIM_MAP) + _REF_SIM_IGNORED + ("seed",))
-    world = {_REF_SIM_MAP[k]: v for k, v in sim.items() if k in _REF_SIM_MAP}
-    seed = sim.get("seed", 1)
-    return SwarmConfig(species=tuple(species), world=WorldConfig(**world), seed=seed, name=name)
-
-
-def from_reference_yaml(species_path: str | Path, sim_path: str | Path | None = None,
-                        *, name: str | None = None) -> SwarmConfig:
-    """Load the authors' YAML files unchanged (spec §3).
-
-    ``species_path`` holds the ``robots:`` table (type, mass, radius, charge, amount, bound,
-    orbitals); ``sim_path`` the flat ``sim.yaml`` scalars (sensing, safezone, velocity, dt, seed).
-    As in the authors' node, ``world: 10`` is ignored (the node reads ``worldsize``, so W = 5),
-    ``radius`` is converted from drawing units to metres, and controller constants are the code's.
-    """
-    species_path = Path(species_path)
-    sdoc = _read_yaml(species_path)
-    simdoc = _read_yaml(Path(sim_path)) if sim_path is not None else None
-    return _from_reference_dicts(sdoc, simdoc, name or species_path.stem)
-
-
-def _read_yaml(path: Path) -> Any:
-    import yaml
-
-    if not path.is_file():
-        raise ConfigError(f"config file {str(path)!r}: expected an existing YAML file, found none")
-    try:
-        return yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"config file {str(path)!r}: not valid YAML ({exc})") from None
-
-
-def load_config(spec: str | Path | SwarmConfig | Mapping, **overrides: Any) -> SwarmConfig:
-    """A :class:`SwarmConfig` from a preset name, a YAML path (ours or the authors'), a mapping
-    or a config; keyword ``overrides`` go through :meth:`SwarmConfig.replace`."""
-    from . import presets
-
-    if isinstance(spec, SwarmConfig):
-        cfg = spec
-    elif isinstance(spec, Mapping):
-        cfg = SwarmConfig.from_dict(spec)
-    elif isinstance(spec, (str, Path)):
-        s = str(spec)
-        if s in presets.PRESETS:
-            cfg = presets.get(s)
-        elif s.endswith((".yaml", ".yml")) or Path(s).exists():
-            doc = _read_yaml(Path(s))
-            if isinstance(doc, Mapping) and "robots" in doc:
-                sim = Path(s).with_name("sim.yaml")
-                cfg = _from_reference_dicts(doc, _read_yaml(sim) if sim.is_file() else None,
-                                            Path(s).stem)
-            else:
-                cfg = SwarmConfig.from_dict(doc, where=s)
-        else:
-            raise ConfigError(
-                f"config {s!r}: expected a preset name {sorted(presets.PRESETS)} or a YAML file, "
-                "found neither"
-            )
-    else:
-        raise _fail("config", "a preset name, YAML path, mapping or SwarmConfig",
-                    type(spec).__name__)
-    return cfg.replace(**overrides) if overrides else cfg

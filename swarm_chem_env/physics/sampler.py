@@ -19,7 +19,7 @@ Because the proposals do not depend on the chain, the 101 energies are computed 
 inner loop running over the proposals of one robot against one neighbour (SIMD-friendly), and
 the chain is run afterwards.
 
-The kernel reads robots' **observation rows** (:mod:`swarm_chem_env.observation`) only: the
+The kernel reads robots' **observation rows** (:mod:`swarm_chem_env.physics.observation`) only: the
 simulator's built-in controller and :class:`agents.gibbs.GibbsPolicy` are two callers of
 :func:`gibbs_velocities`.
 """
@@ -50,7 +50,7 @@ class ControllerParams(tuple):
 
 
 def controller_params(config) -> ControllerParams:
-    """Pack a :class:`~swarm_chem_env.config.SwarmConfig` into the kernel's parameter arrays."""
+    """Pack a :class:`~swarm_chem_env.configs.SwarmConfig` into the kernel's parameter arrays."""
     w, c = config.world, config.controller
     a, b, cc, k = buckingham_coefficients(c.epsilon, c.epsilon0, c.r0, c.alpha)
     f = np.zeros(F_SIZE)

@@ -242,7 +242,7 @@ def _check_half_width(half_width) -> float:
     if not np.isfinite(hw) or hw <= 0:
         raise ValueError(
             f"half_width must be a finite number > 0 (the arena is [-W, W]^2 metres); "
-            f"found {half_width!r}. Use config.half_width."
+            f"found {half_width!r}. Use config.world.half_width."
         )
     return hw
 
@@ -530,7 +530,7 @@ def render_frame(
         species: (n,) int type index per robot (0..S-1).
         bonds: (n, S, M) int directed bond lists, padded with -1.
         bond_counts: (n, S) int number of valid entries of ``bonds[i, k]``.
-        half_width: W, the arena is [-W, W]^2 metres (``config.half_width``).
+        half_width: W, the arena is [-W, W]^2 metres (``config.world.half_width``).
         radii: (S,) float robot radius per species TYPE in metres; drawn at
             ``max(radius * pixels_per_metre, 1.5)`` pixels.
         colors: (S, 3) RGB 0-255 per type; default :func:`species_colors`.
@@ -594,7 +594,7 @@ def render_frame(
 class Viewer:
     """Draws one swarm's frames with fixed arena, radii, colours and size; shows them in a window.
 
-    ``Viewer(config.half_width, [s.radius for s in config.species], config.species_names)``.
+    ``Viewer(config.world.half_width, [s.radius for s in config.species], config.species_names)``.
     :meth:`frame` returns an RGB array (``render_mode="rgb_array"``); :meth:`show` displays one in
     a pygame window opened on first use (``render_mode="human"``).  The SDL video driver comes
     from the environment (``SDL_VIDEODRIVER=dummy`` runs headless).  :meth:`show` returns False

@@ -1,0 +1,1168 @@
+"""Design targets for inverse design: what a swarm should assemble, and how close a state is.
+
+Pure Python (numpy + networkx): no numba, no gymnasium.
+
+Molecules
+---------
+:func:`molecules` reads a swarm state in the simulator's layout: ``species`` (n,) type indices,
+``bonds`` (n, S, M) where robot i's partners of type k are ``bonds[i, k, :bond_counts[i, k]]``
+(-1 padding after), ``bond_counts`` (n, S) and ``bounded`` (n,) saturation flags. Bonds are
+directed (i may list j while j does not list i). A *molecule* is defined as follows:
+
+1. Build the undirected graph of **mutual** bonds: an edge i–j iff i lists j and j lists i.
+2. A connected component of that graph with at least two robots is a molecule iff every member
+   is saturated (``bounded``) and no member has a **one-sided** bond, i.e. every entry of every
+   member's bond lists is reciprocated. (An *incoming* one-sided bond, j → i from a robot j that
+   i does not list, is j's one-sided bond, not i's: it keeps j's component from counting, not
+   i's.)
+3. Isolated robots (no mutual bond) are never molecules.
+
+A molecule's *composition* is its count of robots per type, a tuple of length S; its *formula*
+(:func:`formula`) is written in Hill order from the types' chemical symbols.
+
+Targets and similarity
+----------------------
+Every target has ``matches(molecule) -> bool``, ``similarity(molecule) -> float`` in [0, 1] and
+``describe() -> str``; ``spec`` is a string that :func:`parse_target` reads back to an equal
+target. The multiset Jaccard index of two multisets a, b is J(a, b) = Σ_x min(a_x, b_x) /
+Σ_x max(a_x, b_x).
+
+* :class:`FormulaTarget` (``"H2O"``): matches iff the molecule's composition equals the
+  target's. similarity = J(molecule composition, target composition), except 0 if the molecule
+  lacks a type the target has (composition similarity, :func:`composition_similarity`).
+* :class:`ShapeTarget` (``"ring:n"``, ``"chain:n"``, ``"star:n"``, optionally labelled
+  ``"ring:6[C2O4]"``): the template is the cycle graph of n robots (n >= 3), the path of n robots
+  (n >= 2) or one centre bonded to n − 1 leaves (n >= 3). matches iff the molecule graph is
+  isomorphic to the template (``networkx.is_isomorphic``) and, if labelled, its composition
+  equals the label's (the label fixes the composition only, not which robot sits where).
+  similarity = J(degree multiset of the molecule graph, degree multiset of the template), times
+  the composition similarity to the label if labelled. For a *connected* graph (every molecule
+  is), equal degree multisets ⇔ isomorphic to the template for these three shapes, so
+  similarity == 1 ⇔ matches.
+* :class:`MixtureTarget` (``{"H2O": 0.5, "H2O2": 0.5}`` or ``"H2O:0.5,H2O2:0.5"``): components
+  f (formula or shape targets) with weights w_f > 0 summing to 1 (± 1e-9): the fraction of
+  robots that should sit in molecules of each component. A molecule is *assigned* to its
+  best-similarity component (ties: the first listed). matches = matches some component;
+  similarity = the best component similarity.
+
+Scores
+------
+:func:`score` returns a :class:`TargetScore`. Let n be the number of robots of the swarm that
+are not excluded (``exclude`` (n,) bool mask, e.g. anchors; default: none excluded), and for a
+molecule m let |m| be its number of non-excluded members (excluded robots still belong to
+molecules: their bonds and species count for matching and similarity, but they are not counted
+as robots). Then
+
+* single target T: ``exact`` = Σ_{m matches T} |m| / n, ``graded`` = Σ_m |m| · sim_T(m) / n;
+* mixture with weights w_f: with a(m) the component molecule m is assigned to,
+  x_f = Σ_{m: a(m) = f, m matches f} |m| / n and g_f = Σ_{m: a(m) = f} |m| · sim_f(m) / n;
+  ``exact`` = Σ_f min(x_f, w_f) and ``graded`` = Σ_f min(g_f, w_f): a component filled beyond
+  its weight earns no more than its weight.
+
+Both lie in [0, 1] and exact <= graded (a match has similarity 1). Because a matching molecule
+has similarity 1 to the matched component (the maximum), it is assigned to the first listed
+component it matches, so x_f counts each robot at most once even when components overlap (e.g.
+``"H2O"`` and ``"chain:3"`` both match H–O–H); with non-overlapping components (the usual case)
+x_f is simply the robots in molecules matching f, over n. ``census`` counts the molecules by
+formula (all molecules, excluded members or not), sorted by decreasing count, then formula.
+
+Helpers for choosing swarms and for observations: :func:`composition_fits` (how many whole
+target molecules given per-type robot counts make) and :func:`target_counts` (per-type counts,
+shape code and size of a target).
+
+Every malformed input raises one ``ValueError`` whose message says what was expected, what was
+found and how to fix it.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections import Counter
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Union
+
+import networkx as nx
+import numpy as np
+
+__all__ = [
+    "SHAPE_CODES",
+    "SHAPE_KINDS",
+    "WEIGHT_TOLERANCE",
+    "CompositionFit",
+    "FormulaTarget",
+    "MixtureTarget",
+    "Molecule",
+    "ShapeTarget",
+    "Target",
+    "TargetScore",
+    "composition_fits",
+    "composition_similarity",
+    "formula",
+    "molecules",
+    "multiset_jaccard",
+    "parse_formula",
+    "parse_target",
+    "score",
+    "target_counts",
+]
+
+#: Minimum number of robots of each shape kind.
+SHAPE_KINDS: dict[str, int] = {"ring": 3, "chain": 2, "star": 3}
+#: Integer code of each target kind, for observations (see :func:`target_counts`).
+SHAPE_CODES: dict[str, int] = {"formula": 0, "ring": 1, "chain": 2, "star": 3, "mixture": 4}
+#: Mixture weights must sum to 1 within this tolerance.
+WEIGHT_TOLERANCE = 1e-9
+
+_TOKEN_RE = re.compile(r"([A-Z][a-z]*)(\d*)")
+_SHAPE_ITEM_RE = re.compile(
+    r"^(?P<kind>[a-z]+):(?P<n>[^:\[\]]*)(?P<label>\[[^\]]*\])?(?::(?P<w>[^:]*))?$"
+)
+_FORMULA_ITEM_RE = re.compile(r"^(?P<f>[^:]*)(?::(?P<w>[^:]*))?$")
+
+
+# --------------------------------------------------------------------------------------------
+# Symbols and formulas
+# --------------------------------------------------------------------------------------------
+
+
+def _check_symbols(symbols: Sequence[str], n_types: int | None = None) -> tuple[str, ...]:
+    if isinstance(symbols, str) or not isinstance(symbols, Sequence):
+        raise ValueError(
+            f"symbols: expected a sequence of chemical symbols, one per species type (e.g. "
+            f"('H', 'O')), found {symbols!r}; fix: pass tuple(config.symbols)."
+        )
+    syms = tuple(symbols)
+    if not syms or not all(isinstance(s, str) and s for s in syms):
+        raise ValueError(
+            f"symbols: expected at least one non-empty string symbol, found {syms!r}; "
+            f"fix: pass one symbol per species type, e.g. ('H', 'O', 'N', 'C')."
+        )
+    if n_types is not None and len(syms) != n_types:
+        raise ValueError(
+            f"symbols: expected {n_types} symbols, one per species type (bonds.shape[1] = "
+            f"{n_types}), found {len(syms)}: {syms!r}; fix: pass tuple(config.symbols)."
+        )
+    return syms
+
+
+def _check_composition(name: str, composition, n_types: int | None = None) -> tuple[int, ...]:
+    arr = np.asarray(composition)
+    if arr.ndim != 1 or (arr.size and arr.dtype.kind not in "iub"):
+        raise ValueError(
+            f"{name}: expected a 1-D sequence of non-negative integer counts per species type, "
+            f"found {composition!r}; fix: pass e.g. (2, 1) for H2O with symbols ('H', 'O')."
+        )
+    comp = tuple(int(x) for x in arr)
+    if n_types is not None and len(comp) != n_types:
+        raise ValueError(
+            f"{name}: expected {n_types} counts (one per species type), found {len(comp)}: "
+            f"{comp}; fix: give a count for every type of the symbol table, zeros included."
+        )
+    if any(x < 0 for x in comp):
+        raise ValueError(
+            f"{name}: expected non-negative counts, found {comp}; fix: counts are robots per "
+            f"species type."
+        )
+    return comp
+
+
+def formula(composition: Sequence[int], symbols: Sequence[str]) -> str:
+    """Molecular formula of a composition, in Hill order.
+
+    Parameters
+    ----------
+    composition : sequence of int, length S
+        Robots per species type.
+    symbols : sequence of str, length S
+        Chemical symbol of each type. Types sharing a symbol are pooled.
+
+    Returns
+    -------
+    str
+        With carbon present: C first, then H, then the other symbols alphabetically; without
+        carbon, all symbols alphabetically. Counts of 1 are written without the digit, zero
+        counts are dropped: ``(2, 1)`` with ``("H", "O")`` -> ``"H2O"``; ``(4, 0, 0, 1)`` with
+        ``("H", "O", "N", "C")`` -> ``"CH4"``.
+    """
+    syms = _check_symbols(symbols)
+    comp = _check_composition("composition", composition, len(syms))
+    atoms: dict[str, int] = {}
+    for s, c in zip(syms, comp, strict=True):
+        if c:
+            atoms[s] = atoms.get(s, 0) + c
+    if not atoms:
+        raise ValueError(
+            f"formula: expected at least one positive count, found {comp}; fix: pass the "
+            f"composition of a non-empty molecule."
+        )
+    if "C" in atoms:
+        order = ["C"] + (["H"] if "H" in atoms else [])
+        order += sorted(s for s in atoms if s not in ("C", "H"))
+    else:
+        order = sorted(atoms)
+    return "".join(s if atoms[s] == 1 else f"{s}{atoms[s]}" for s in order)
+
+
+def parse_formula(text: str, symbols: Sequence[str]) -> tuple[int, ...]:
+    """Counts per species type of a formula such as ``"C2H8N2"``.
+
+    Parameters
+    ----------
+    text : str
+        Element symbols (a capital letter, then lower-case letters) each followed by an optional
+        positive count; any order, repeats are summed (``"HOH"`` == ``"H2O"``).
+    symbols : sequence of str, length S
+        Chemical symbol of each species type.
+
+    Returns
+    -------
+    tuple of int, length S
+        Robots of each type, e.g. ``(8, 0, 2, 2)`` for ``"C2H8N2"`` with ``("H", "O", "N", "C")``.
+
+    Raises
+    ------
+    ValueError
+        Empty or malformed text, a zero count, a symbol not in ``symbols`` (the message lists
+        the known ones) or one that several types share (ambiguous).
+    """
+    syms = _check_symbols(symbols)
+    if not isinstance(text, str):
+        raise ValueError(
+            f"formula: expected a string such as 'H2O', found {text!r}; fix: pass the formula "
+            f"as text."
+        )
+    t = text.strip()
+    if not t:
+        raise ValueError(
+            f"formula: expected element symbols with counts such as 'H2O', found {text!r} "
+            f"(empty); fix: write at least one symbol."
+        )
+    pos = 0
+    counts = [0] * len(syms)
+    for m in _TOKEN_RE.finditer(t):
+        if m.start() != pos:
+            break
+        pos = m.end()
+        sym, num = m.group(1), m.group(2)
+        where = [k for k, s in enumerate(syms) if s == sym]
+        if not where:
+            raise ValueError(
+                f"formula {text!r}: expected symbols from the species table {list(syms)}, found "
+                f"unknown symbol {sym!r}; fix: use one of {', '.join(syms)} (case matters)."
+            )
+        if len(where) > 1:
+            raise ValueError(
+                f"formula {text!r}: expected each symbol to name one species type, found {sym!r} "
+                f"shared by types {where}; fix: give those species distinct symbols."
+            )
+        c = int(num) if num else 1
+        if c == 0:
+            raise ValueError(
+                f"formula {text!r}: expected positive counts, found {sym}{num}; fix: leave a "
+                f"species out of the formula instead of writing a zero count."
+            )
+        counts[where[0]] += c
+    if pos != len(t):
+        raise ValueError(
+            f"formula {text!r}: expected element symbols (capital letter, then lower-case "
+            f"letters) each followed by an optional count, found {t[pos:]!r} at position {pos}; "
+            f"fix: write e.g. 'H2O' or 'C2H8N2' (shapes are written 'ring:6', mixtures "
+            f"'H2O:0.5,H2O2:0.5')."
+        )
+    return tuple(counts)
+
+
+# --------------------------------------------------------------------------------------------
+# Molecules
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Molecule:
+    """One molecule of a swarm state (see the module docstring for the definition).
+
+    Attributes
+    ----------
+    members : tuple of int
+        Robot ids, ascending.
+    composition : tuple of int, length S
+        Members per species type.
+    graph : networkx.Graph
+        Mutual-bond graph of the members: nodes are robot ids with attribute ``"species"``
+        (type index), edges the mutual bonds. Not part of equality or hashing.
+    """
+
+    members: tuple[int, ...]
+    composition: tuple[int, ...]
+    graph: nx.Graph = field(compare=False, hash=False, repr=False)
+
+    @property
+    def size(self) -> int:
+        """Number of member robots."""
+        return len(self.members)
+
+    @property
+    def n_bonds(self) -> int:
+        """Number of (mutual) bonds."""
+        return self.graph.number_of_edges()
+
+    def degrees(self) -> tuple[int, ...]:
+        """Degree of every member in the bond graph, descending."""
+        return tuple(sorted((d for _, d in self.graph.degree()), reverse=True))
+
+
+def _as_int(name: str, a, ndim: int, layout: str) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.ndim != ndim:
+        raise ValueError(
+            f"{name}: expected a {ndim}-D integer array of shape {layout}, found shape "
+            f"{arr.shape}; fix: pass the simulator's state arrays ({layout})."
+        )
+    if arr.size and arr.dtype.kind not in "iub":
+        raise ValueError(
+            f"{name}: expected an integer array of shape {layout}, found dtype {arr.dtype}; "
+            f"fix: convert with .astype(np.int32)."
+        )
+    return arr.astype(np.int64)
+
+
+def _check_state(species, bonds, bond_counts, bounded):
+    b = _as_int("bonds", bonds, 3, "(n, S, M)")
+    c = _as_int("bond_counts", bond_counts, 2, "(n, S)")
+    n, n_types, m = b.shape
+    if n_types < 1:
+        raise ValueError(
+            f"bonds: expected at least one species type (shape (n, S, M) with S >= 1), found "
+            f"{b.shape}; fix: pass the simulator's bonds array."
+        )
+    if c.shape != (n, n_types):
+        raise ValueError(
+            f"bond_counts: expected shape (n, S) = ({n}, {n_types}) to match bonds {b.shape}, "
+            f"found {c.shape}; fix: bond_counts[i, k] is the number of valid entries of "
+            f"bonds[i, k]."
+        )
+    if c.size and (c.min() < 0 or c.max() > m):
+        i, k = np.argwhere((c < 0) | (c > m))[0]
+        raise ValueError(
+            f"bond_counts: expected values in [0, M = {m}], found bond_counts[{i}, {k}] = "
+            f"{c[i, k]}; fix: a count cannot exceed the list width bonds.shape[2]."
+        )
+    sp = _as_int("species", species, 1, "(n,)")
+    if sp.shape != (n,):
+        raise ValueError(
+            f"species: expected shape (n,) = ({n},), one type index per robot, found "
+            f"{sp.shape}; fix: pass state.species."
+        )
+    if n and (sp.min() < 0 or sp.max() >= n_types):
+        i = int(np.flatnonzero((sp < 0) | (sp >= n_types))[0])
+        raise ValueError(
+            f"species: expected type indices in [0, S = {n_types}), found species[{i}] = "
+            f"{sp[i]}; fix: species indexes the species table (bonds.shape[1] types)."
+        )
+    sat = np.asarray(bounded)
+    if sat.shape != (n,) or not (
+        sat.dtype.kind == "b" or (sat.dtype.kind in "iu" and np.all((sat == 0) | (sat == 1)))
+    ):
+        raise ValueError(
+            f"bounded: expected a boolean array of shape ({n},), found shape {sat.shape} dtype "
+            f"{sat.dtype}; fix: pass state.bounded (robot i saturated)."
+        )
+    valid = np.arange(m)[None, None, :] < c[:, :, None]
+    src = np.broadcast_to(np.arange(n)[:, None, None], b.shape)[valid]
+    ptype = np.broadcast_to(np.arange(n_types)[None, :, None], b.shape)[valid]
+    dst = b[valid]
+    if dst.size and (dst.min() < 0 or dst.max() >= n):
+        i, k, y = np.argwhere(valid & ((b < 0) | (b >= n)))[0]
+        raise ValueError(
+            f"bonds: expected robot ids in [0, n = {n}) in the first bond_counts[i, k] entries "
+            f"of bonds[i, k], found bonds[{i}, {k}, {y}] = {b[i, k, y]}; fix: keep the -1 "
+            f"padding after the valid entries and make bond_counts match the lists."
+        )
+    if np.any(src == dst):
+        i = int(src[src == dst][0])
+        raise ValueError(
+            f"bonds: expected partners other than the robot itself, found robot {i} listing "
+            f"itself; fix: remove the self-bond from bonds[{i}]."
+        )
+    wrong = sp[dst] != ptype
+    if np.any(wrong):
+        i, j, k = int(src[wrong][0]), int(dst[wrong][0]), int(ptype[wrong][0])
+        raise ValueError(
+            f"bonds: expected bonds[i, k] to list partners of type k, found robot {j} (type "
+            f"{sp[j]}) in bonds[{i}, {k}]; fix: file each partner under its own type."
+        )
+    return sp, sat.astype(bool), n_types, src, dst
+
+
+def molecules(species, bonds, bond_counts, bounded) -> list[Molecule]:
+    """The molecules of a swarm state.
+
+    Parameters
+    ----------
+    species : (n,) int array
+        Type index of each robot.
+    bonds : (n, S, M) int array
+        ``bonds[i, k, :bond_counts[i, k]]`` are robot i's partners of type k; -1 padding after.
+    bond_counts : (n, S) int array
+        Valid entries of each list.
+    bounded : (n,) bool array
+        Robot i holds its full valence (saturated).
+
+    Returns
+    -------
+    list of Molecule
+        The connected components of the mutual-bond graph with at least two robots, all
+        saturated and without a one-sided (unreciprocated) entry in any member's lists; sorted
+        by lowest member id.
+    """
+    sp, sat, n_types, src, dst = _check_state(species, bonds, bond_counts, bounded)
+    n = sp.shape[0]
+    code = src * n + dst
+    recip = np.isin(dst * n + src, code)
+    one_sided = np.zeros(n, dtype=bool)
+    one_sided[src[~recip]] = True
+    keep = recip & (src < dst)
+    g = nx.Graph()
+    g.add_edges_from(zip(src[keep].tolist(), dst[keep].tolist(), strict=True))
+    out: list[Molecule] = []
+    for comp in nx.connected_components(g):
+        ids = np.fromiter(sorted(comp), dtype=np.int64)
+        if ids.size < 2 or not sat[ids].all() or one_sided[ids].any():
+            continue
+        sub = nx.Graph(g.subgraph(ids.tolist()))
+        nx.set_node_attributes(sub, {int(i): int(sp[i]) for i in ids}, "species")
+        composition = tuple(int(x) for x in np.bincount(sp[ids], minlength=n_types))
+        out.append(Molecule(tuple(ids.tolist()), composition, sub))
+    out.sort(key=lambda mol: mol.members[0])
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Similarities
+# --------------------------------------------------------------------------------------------
+
+
+def multiset_jaccard(a: Mapping | Iterable, b: Mapping | Iterable) -> float:
+    """Multiset Jaccard index J(a, b) = Σ_x min(a_x, b_x) / Σ_x max(a_x, b_x).
+
+    ``a`` and ``b`` are mappings element -> multiplicity or iterables of elements (each
+    occurrence counts once). Two empty multisets give 1.0.
+    """
+    ca = Counter(a) if not isinstance(a, Mapping) else Counter(dict(a))
+    cb = Counter(b) if not isinstance(b, Mapping) else Counter(dict(b))
+    keys = set(ca) | set(cb)
+    num = sum(min(ca[x], cb[x]) for x in keys)
+    den = sum(max(ca[x], cb[x]) for x in keys)
+    return 1.0 if den == 0 else num / den
+
+
+def composition_similarity(composition: Sequence[int], target: Sequence[int]) -> float:
+    """Similarity of a molecule's composition to a target composition, in [0, 1].
+
+    0 if the molecule lacks some type the target has (``target[k] > 0 == composition[k]``),
+    otherwise the multiset Jaccard index Σ_k min(a_k, b_k) / Σ_k max(a_k, b_k). Equals 1 iff
+    the compositions are equal.
+    """
+    a = _check_composition("composition", composition)
+    b = _check_composition("target composition", target, len(a))
+    if any(tb > 0 and ta == 0 for ta, tb in zip(a, b, strict=True)):
+        return 0.0
+    den = sum(max(x, y) for x, y in zip(a, b, strict=True))
+    return 1.0 if den == 0 else sum(min(x, y) for x, y in zip(a, b, strict=True)) / den
+
+
+# --------------------------------------------------------------------------------------------
+# Targets
+# --------------------------------------------------------------------------------------------
+
+
+class Target:
+    """Base of the design targets: ``matches``, ``similarity``, ``describe`` and ``spec``."""
+
+    symbols: tuple[str, ...]
+
+    def matches(self, molecule: Molecule) -> bool:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def similarity(self, molecule: Molecule) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def describe(self) -> str:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def spec(self) -> str:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _check_molecule(self, molecule: Molecule) -> None:
+        if not isinstance(molecule, Molecule):
+            raise ValueError(
+                f"expected a Molecule (from molecules(...)), found {type(molecule).__name__}; "
+                f"fix: pass one element of molecules(species, bonds, bond_counts, bounded)."
+            )
+        if len(molecule.composition) != len(self.symbols):
+            raise ValueError(
+                f"target {self.spec!r}: expected a molecule of {len(self.symbols)} species "
+                f"types {self.symbols}, found a composition of length "
+                f"{len(molecule.composition)}; fix: build the target with the swarm's symbols."
+            )
+
+
+def _describe_counts(comp: Sequence[int], symbols: Sequence[str]) -> str:
+    return ", ".join(f"{c} {s}" for c, s in zip(comp, symbols, strict=True) if c)
+
+
+@dataclass(frozen=True)
+class FormulaTarget(Target):
+    """Molecules of one formula, e.g. ``FormulaTarget("H2O", ("H", "O", "N", "C"))``.
+
+    ``matches``: composition equal to the target's. ``similarity``: composition similarity
+    (:func:`composition_similarity`): 0 if the molecule lacks a type of the formula, otherwise
+    Σ_k min(a_k, b_k) / Σ_k max(a_k, b_k). The formula is stored normalised to Hill order.
+    """
+
+    formula: str
+    symbols: tuple[str, ...]
+    composition: tuple[int, ...] = field(init=False)
+
+    def __post_init__(self) -> None:
+        syms = _check_symbols(self.symbols)
+        comp = parse_formula(self.formula, syms)
+        object.__setattr__(self, "symbols", syms)
+        object.__setattr__(self, "composition", comp)
+        object.__setattr__(self, "formula", formula(comp, syms))
+
+    @property
+    def size(self) -> int:
+        """Robots in one target molecule."""
+        return sum(self.composition)
+
+    @property
+    def spec(self) -> str:
+        return self.formula
+
+    def matches(self, molecule: Molecule) -> bool:
+        """Whether the molecule's composition equals the formula's."""
+        self._check_molecule(molecule)
+        return molecule.composition == self.composition
+
+    def similarity(self, molecule: Molecule) -> float:
+        """Composition similarity in [0, 1]; 1 iff :meth:`matches`."""
+        self._check_molecule(molecule)
+        return composition_similarity(molecule.composition, self.composition)
+
+    def describe(self) -> str:
+        return (f"formula {self.formula} ({self.size} robots: "
+                f"{_describe_counts(self.composition, self.symbols)})")
+
+
+def _template(kind: str, n: int) -> nx.Graph:
+    if kind == "ring":
+        return nx.cycle_graph(n)
+    if kind == "chain":
+        return nx.path_graph(n)
+    return nx.star_graph(n - 1)  # centre 0 and leaves 1..n-1: n nodes
+
+
+@dataclass(frozen=True)
+class ShapeTarget(Target):
+    """Molecules of one bond-graph shape, optionally with a fixed composition.
+
+    Parameters
+    ----------
+    kind : {"ring", "chain", "star"}
+        ``ring``: cycle of n robots (n >= 3); ``chain``: path of n robots (n >= 2); ``star``:
+        one centre bonded to n − 1 leaves, n robots in total (n >= 3; ``star:3`` is
+        ``chain:3``).
+    n : int
+        Robots in the shape.
+    symbols : tuple of str
+        The swarm's species symbols.
+    label : str or None
+        Optional formula the molecule must also have (its counts must sum to n), e.g. ``"C2O4"``
+        for ``"ring:6[C2O4]"``. It fixes the composition, not the placement of the species.
+
+    Notes
+    -----
+    ``matches``: isomorphic to the template graph (``networkx.is_isomorphic``) and, if
+    labelled, composition equal to the label's. ``similarity``: multiset Jaccard index of the
+    degree multisets of the molecule graph and the template, times the composition similarity
+    to the label if labelled. For a connected graph, an equal degree multiset forces the shape:
+    all degrees 2 on n nodes is the n-cycle; two degrees 1 and n − 2 degrees 2 give n − 1 edges,
+    a tree of maximum degree 2, the path; one degree n − 1 and n − 1 degrees 1 give a tree whose
+    centre touches everyone, the star. So similarity == 1 ⇔ matches for every molecule.
+    """
+
+    kind: str
+    n: int
+    symbols: tuple[str, ...]
+    label: str | None = None
+    composition: tuple[int, ...] | None = field(init=False)
+    template: nx.Graph = field(init=False, compare=False, hash=False, repr=False)
+
+    def __post_init__(self) -> None:
+        syms = _check_symbols(self.symbols)
+        object.__setattr__(self, "symbols", syms)
+        if self.kind not in SHAPE_KINDS:
+            raise ValueError(
+                f"shape: expected a kind in {sorted(SHAPE_KINDS)}, found {self.kind!r}; fix: "
+                f"write e.g. 'ring:6', 'chain:4' or 'star:5'."
+            )
+        lo = SHAPE_KINDS[self.kind]
+        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < lo:
+            raise ValueError(
+                f"shape {self.kind}: expected an integer number of robots n >= {lo}, found "
+                f"{self.n!r}; fix: write e.g. '{self.kind}:{max(lo, 4)}'."
+            )
+        object.__setattr__(self, "n", int(self.n))
+        comp = None
+        if self.label is not None:
+            if not isinstance(self.label, str) or not self.label.strip():
+                raise ValueError(
+                    f"shape {self.kind}:{self.n}: expected a non-empty formula label such as "
+                    f"'[C2O4]', found {self.label!r}; fix: drop the brackets or fill them in."
+                )
+            comp = parse_formula(self.label, syms)
+            if sum(comp) != self.n:
+                raise ValueError(
+                    f"shape {self.kind}:{self.n}[{self.label}]: expected the label's counts to "
+                    f"sum to n = {self.n}, found {sum(comp)}; fix: make the label a formula of "
+                    f"{self.n} robots."
+                )
+            object.__setattr__(self, "label", formula(comp, syms))
+        object.__setattr__(self, "composition", comp)
+        object.__setattr__(self, "template", _template(self.kind, self.n))
+
+    @property
+    def size(self) -> int:
+        """Robots in one target molecule."""
+        return self.n
+
+    @property
+    def spec(self) -> str:
+        return f"{self.kind}:{self.n}" + (f"[{self.label}]" if self.label else "")
+
+    def matches(self, molecule: Molecule) -> bool:
+        """Isomorphic to the template (and the label's composition, if labelled)."""
+        self._check_molecule(molecule)
+        if self.composition is not None and molecule.composition != self.composition:
+            return False
+        gm, gt = molecule.graph, self.template
+        if gm.number_of_nodes() != gt.number_of_nodes():
+            return False
+        if gm.number_of_edges() != gt.number_of_edges():
+            return False
+        return bool(nx.is_isomorphic(gm, gt))
+
+    def similarity(self, molecule: Molecule) -> float:
+        """Degree-multiset Jaccard × label composition similarity; 1 iff :meth:`matches`."""
+        self._check_molecule(molecule)
+        s = multiset_jaccard((d for _, d in molecule.graph.degree()),
+                             (d for _, d in self.template.degree()))
+        if self.composition is not None:
+            s *= composition_similarity(molecule.composition, self.composition)
+        return s
+
+    def describe(self) -> str:
+        what = {"ring": "ring of", "chain": "chain of", "star": "star of"}[self.kind]
+        text = f"{what} {self.n} robots"
+        if self.kind == "star":
+            text += f" (one centre, {self.n - 1} leaves)"
+        if self.composition is not None:
+            text += f", composition {self.label}"
+        return text
+
+
+@dataclass(frozen=True)
+class MixtureTarget(Target):
+    """A mixture of formula/shape targets with robot fractions.
+
+    Parameters
+    ----------
+    components : tuple of FormulaTarget or ShapeTarget
+        Distinct targets sharing one symbol table (no nested mixtures).
+    weights : tuple of float
+        Target fraction of robots per component, each > 0, summing to 1 (± 1e-9).
+
+    Notes
+    -----
+    A molecule is assigned (:meth:`assign`) to the component of highest similarity, ties to the
+    first listed. ``matches``: matches some component. ``similarity``: the best component
+    similarity. Scores: see :func:`score`.
+    """
+
+    components: tuple[FormulaTarget | ShapeTarget, ...]
+    weights: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        comps = tuple(self.components) if isinstance(self.components, Sequence) else None
+        if not comps:
+            raise ValueError(
+                f"mixture: expected a non-empty sequence of formula or shape targets, found "
+                f"{self.components!r}; fix: write e.g. {{'H2O': 0.5, 'H2O2': 0.5}}."
+            )
+        for c in comps:
+            if not isinstance(c, (FormulaTarget, ShapeTarget)):
+                raise ValueError(
+                    f"mixture: expected formula or shape targets as components, found "
+                    f"{type(c).__name__} {c!r}; fix: flatten nested mixtures into one."
+                )
+        syms = comps[0].symbols
+        for c in comps[1:]:
+            if c.symbols != syms:
+                raise ValueError(
+                    f"mixture: expected every component on the symbol table {syms}, found "
+                    f"{c.spec!r} on {c.symbols}; fix: build all components with the same "
+                    f"symbols."
+                )
+        seen: dict[FormulaTarget | ShapeTarget, int] = {}
+        for i, c in enumerate(comps):
+            if c in seen:
+                raise ValueError(
+                    f"mixture: expected distinct components, found {c.spec!r} at positions "
+                    f"{seen[c]} and {i}; fix: merge them into one component and add weights."
+                )
+            seen[c] = i
+        ws = _check_weights(self.weights, len(comps), [c.spec for c in comps])
+        object.__setattr__(self, "components", comps)
+        object.__setattr__(self, "weights", ws)
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping, symbols: Sequence[str]) -> MixtureTarget:
+        """Mixture from ``{spec: weight}``; a spec is a formula, a shape or a target instance."""
+        return _mixture_from_mapping(mapping, _check_symbols(symbols))
+
+    @property
+    def symbols(self) -> tuple[str, ...]:  # type: ignore[override]
+        return self.components[0].symbols
+
+    @property
+    def spec(self) -> str:
+        return ",".join(f"{c.spec}:{w!r}" for c, w in zip(self.components, self.weights,
+                                                            strict=True))
+
+    def assign(self, molecule: Molecule) -> tuple[int, float]:
+        """(index of the best-similarity component, ties to the first; its similarity)."""
+        self._check_molecule(molecule)
+        best, best_s = 0, -1.0
+        for i, c in enumerate(self.components):
+            s = c.similarity(molecule)
+            if s > best_s:
+                best, best_s = i, s
+        return best, best_s
+
+    def matches(self, molecule: Molecule) -> bool:
+        """Whether the molecule matches some component."""
+        self._check_molecule(molecule)
+        return any(c.matches(molecule) for c in self.components)
+
+    def similarity(self, molecule: Molecule) -> float:
+        """Best component similarity."""
+        return self.assign(molecule)[1]
+
+    def describe(self) -> str:
+        parts = [f"{100 * w:g}% {c.spec}" for c, w in zip(self.components, self.weights,
+                                                           strict=True)]
+        return "mixture of robots: " + " + ".join(parts)
+
+
+def _check_weights(weights, k: int, names: Sequence[str]) -> tuple[float, ...]:
+    if isinstance(weights, (str, bytes)) or not isinstance(weights, Sequence) or len(weights) != k:
+        raise ValueError(
+            f"mixture: expected {k} weights, one per component {list(names)}, found "
+            f"{weights!r}; fix: give each component a robot fraction."
+        )
+    out = []
+    for name, w in zip(names, weights, strict=True):
+        if isinstance(w, bool) or not isinstance(w, (int, float, np.integer, np.floating)):
+            raise ValueError(
+                f"mixture: expected a number as the weight of {name!r}, found {w!r}; fix: use "
+                f"a fraction such as 0.5."
+            )
+        wf = float(w)
+        if not math.isfinite(wf) or wf <= 0:
+            raise ValueError(
+                f"mixture: expected a finite weight > 0 for {name!r}, found {w!r}; fix: drop "
+                f"components you do not want instead of giving them weight 0."
+            )
+        out.append(wf)
+    total = math.fsum(out)
+    if abs(total - 1.0) > WEIGHT_TOLERANCE:
+        raise ValueError(
+            f"mixture: expected weights summing to 1 (± {WEIGHT_TOLERANCE:g}), found "
+            f"{dict(zip(names, out, strict=True))} summing to {total!r}; fix: divide each weight "
+            f"by {total!r}."
+        )
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------------------------
+# Parsing
+# --------------------------------------------------------------------------------------------
+
+TargetLike = Union[str, Mapping, Target]
+
+
+def _split_item(item: str, whole: str) -> tuple[str, str | None]:
+    """``"ring:6[C2O4]:0.5"`` -> ``("ring:6[C2O4]", "0.5")``; ``"H2O"`` -> ``("H2O", None)``."""
+    s = item.strip()
+    if not s:
+        raise ValueError(
+            f"target {whole!r}: expected a formula, a shape or 'spec:weight' items separated by "
+            f"commas, found an empty item; fix: remove the stray comma."
+        )
+    if re.match(r"^[a-z]+:", s):
+        m = _SHAPE_ITEM_RE.match(s)
+        if m is None:
+            raise ValueError(
+                f"target {whole!r}: expected a shape 'kind:n' or 'kind:n[formula]', optionally "
+                f"followed by ':weight', found {s!r}; fix: write e.g. 'ring:6[C2O4]:0.5'."
+            )
+        return s[: m.start("w") - 1] if m.group("w") is not None else s, m.group("w")
+    m = _FORMULA_ITEM_RE.match(s)
+    if m is None:
+        raise ValueError(
+            f"target {whole!r}: expected a formula optionally followed by ':weight', found "
+            f"{s!r}; fix: write e.g. 'H2O' or 'H2O:0.5'."
+        )
+    return m.group("f").strip(), m.group("w")
+
+
+def _parse_component(text: str, symbols: tuple[str, ...]) -> FormulaTarget | ShapeTarget:
+    """A formula or shape spec (no weight) -> its target."""
+    s = text.strip()
+    if re.match(r"^[a-z]+:", s):
+        m = _SHAPE_ITEM_RE.match(s)
+        if m is None or m.group("w") is not None:
+            raise ValueError(
+                f"shape {text!r}: expected 'kind:n' or 'kind:n[formula]' with kind in "
+                f"{sorted(SHAPE_KINDS)}, found {text!r}; fix: write e.g. 'ring:6' or "
+                f"'chain:4[C2O2]'."
+            )
+        kind, n_text = m.group("kind"), m.group("n").strip()
+        if kind not in SHAPE_KINDS:
+            raise ValueError(
+                f"shape {text!r}: expected a kind in {sorted(SHAPE_KINDS)}, found unknown kind "
+                f"{kind!r}; fix: write e.g. 'ring:6', 'chain:4' or 'star:5'."
+            )
+        if not n_text.isdigit():
+            raise ValueError(
+                f"shape {text!r}: expected a whole number of robots after '{kind}:', found "
+                f"{n_text!r}; fix: write e.g. '{kind}:{max(SHAPE_KINDS[kind], 4)}'."
+            )
+        label = m.group("label")
+        return ShapeTarget(kind, int(n_text), symbols, None if label is None else label[1:-1])
+    return FormulaTarget(s, symbols)
+
+
+def _parse_weight(text: str, name: str, whole: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(
+            f"target {whole!r}: expected a number as the weight of {name!r}, found {text!r}; "
+            f"fix: write e.g. '{name}:0.5'."
+        ) from None
+
+
+def _mixture_from_mapping(mapping: Mapping, symbols: tuple[str, ...]) -> MixtureTarget:
+    if not mapping:
+        raise ValueError(
+            "mixture: expected a non-empty mapping {spec: weight}, found {}; fix: write e.g. "
+            "{'H2O': 0.5, 'H2O2': 0.5}."
+        )
+    comps = []
+    for key in mapping:
+        if isinstance(key, (FormulaTarget, ShapeTarget)):
+            if key.symbols != symbols:
+                raise ValueError(
+                    f"mixture: expected components on the symbol table {symbols}, found "
+                    f"{key.spec!r} on {key.symbols}; fix: build it with the swarm's symbols."
+                )
+            comps.append(key)
+        elif isinstance(key, str):
+            comps.append(_parse_component(key, symbols))
+        else:
+            raise ValueError(
+                f"mixture: expected formula or shape strings as keys, found {key!r}; fix: write "
+                f"e.g. {{'H2O': 0.5, 'ring:6': 0.5}}."
+            )
+    return MixtureTarget(tuple(comps), tuple(mapping.values()))
+
+
+def parse_target(spec: TargetLike, symbols: Sequence[str]) -> Target:
+    """A design target from its specification.
+
+    Parameters
+    ----------
+    spec : str, mapping or Target
+        * a formula: ``"H2O"``, ``"C2H8N2"``;
+        * a shape: ``"ring:6"``, ``"chain:4"``, ``"star:5"``, labelled ``"chain:4[C2O2]"``;
+        * a mixture string: comma-separated ``spec:weight`` items, e.g. ``"H2O:0.5,H2O2:0.5"``
+          or ``"ring:6[C2O4]:0.5,CO2:0.5"`` (a single ``"H2O:1"`` is a one-component mixture);
+        * a mapping ``{spec: weight}`` (a mixture);
+        * a target instance, returned as is after checking its symbols.
+    symbols : sequence of str
+        The swarm's species symbols, one per type.
+
+    Returns
+    -------
+    FormulaTarget, ShapeTarget or MixtureTarget
+
+    Raises
+    ------
+    ValueError
+        For every malformed spec: unknown symbols, bad shape kind or size, a label whose counts
+        do not sum to n, missing or non-numeric weights, weights <= 0 or not summing to 1,
+        duplicate components.
+    """
+    syms = _check_symbols(symbols)
+    if isinstance(spec, Target):
+        if spec.symbols != syms:
+            raise ValueError(
+                f"target {spec.spec!r}: expected the symbol table {syms}, found {spec.symbols}; "
+                f"fix: rebuild the target with the swarm's symbols."
+            )
+        return spec
+    if isinstance(spec, Mapping):
+        return _mixture_from_mapping(spec, syms)
+    if not isinstance(spec, str):
+        raise ValueError(
+            f"target: expected a string ('H2O', 'ring:6', 'H2O:0.5,H2O2:0.5'), a mapping "
+            f"{{spec: weight}} or a target, found {type(spec).__name__} {spec!r}; fix: pass one "
+            f"of those."
+        )
+    items = [_split_item(p, spec) for p in spec.split(",")]
+    if len(items) == 1 and items[0][1] is None:
+        return _parse_component(items[0][0], syms)
+    missing = [t for t, w in items if w is None]
+    if missing:
+        raise ValueError(
+            f"target {spec!r}: expected a weight for every component of a mixture, found none "
+            f"for {missing}; fix: write 'spec:weight' items such as 'H2O:0.5,H2O2:0.5'."
+        )
+    comps = tuple(_parse_component(t, syms) for t, _ in items)
+    weights = tuple(_parse_weight(w, t, spec) for t, w in items)
+    return MixtureTarget(comps, weights)
+
+
+# --------------------------------------------------------------------------------------------
+# Scoring
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TargetScore:
+    """How well a swarm state realises a target (definitions in the module docstring).
+
+    Attributes
+    ----------
+    exact : float
+        In [0, 1]: fraction of the counted robots in molecules matching the target (mixtures:
+        Σ_f min(x_f, w_f)).
+    graded : float
+        In [0, 1]: Σ |m| · similarity / n (mixtures: Σ_f min(g_f, w_f)); >= ``exact``.
+    n_molecules : int
+        Number of molecules in the state.
+    census : dict of str to int
+        Molecules per formula, by decreasing count, then formula.
+    n_robots : int
+        The n the fractions are over (robots not excluded).
+    exact_by_component, graded_by_component : tuple of float
+        x_f and g_f per mixture component, uncapped (a 1-tuple for a single target).
+    """
+
+    exact: float
+    graded: float
+    n_molecules: int
+    census: dict[str, int] = field(hash=False)
+    n_robots: int = 0
+    exact_by_component: tuple[float, ...] = ()
+    graded_by_component: tuple[float, ...] = ()
+
+
+def score(target: TargetLike, species, bonds, bond_counts, bounded, symbols: Sequence[str],
+          exclude=None) -> TargetScore:
+    """Score a swarm state against a target.
+
+    Parameters
+    ----------
+    target : str, mapping or Target
+        Anything :func:`parse_target` accepts.
+    species, bonds, bond_counts, bounded
+        The state, as in :func:`molecules`.
+    symbols : sequence of str, length S
+        Chemical symbol per species type.
+    exclude : (n,) bool array, optional
+        Robots left out of n and of the molecule sizes |m| (e.g. static anchors); they still
+        belong to molecules for matching and similarity.
+
+    Returns
+    -------
+    TargetScore
+        single target T: exact = Σ_{m matches T} |m| / n, graded = Σ_m |m| · sim_T(m) / n;
+        mixture: exact = Σ_f min(x_f, w_f), graded = Σ_f min(g_f, w_f) with x_f, g_f over the
+        molecules assigned to component f (best similarity, ties to the first listed), x_f
+        counting only those that match f.
+    """
+    mols = molecules(species, bonds, bond_counts, bounded)
+    n_all, n_types = np.asarray(bonds).shape[:2]
+    syms = _check_symbols(symbols, n_types)
+    tgt = parse_target(target, syms)
+    if exclude is None:
+        ex = np.zeros(n_all, dtype=bool)
+    else:
+        ex = np.asarray(exclude)
+        if ex.shape != (n_all,) or ex.dtype.kind != "b":
+            raise ValueError(
+                f"exclude: expected a boolean mask of shape ({n_all},), found shape {ex.shape} "
+                f"dtype {ex.dtype}; fix: pass e.g. species == anchor_type."
+            )
+    n = int(n_all - ex.sum())
+    if n == 0:
+        raise ValueError(
+            f"score: expected at least one counted robot, found n = {n_all} robots with "
+            f"{int(ex.sum())} excluded; fix: exclude fewer robots (or score a non-empty swarm)."
+        )
+    comps = tgt.components if isinstance(tgt, MixtureTarget) else (tgt,)
+    x = [0] * len(comps)
+    g = [0.0] * len(comps)
+    tally: Counter[str] = Counter()
+    for m in mols:
+        tally[formula(m.composition, syms)] += 1
+        size = int(np.count_nonzero(~ex[list(m.members)]))
+        if isinstance(tgt, MixtureTarget):
+            f, s = tgt.assign(m)
+        else:
+            f, s = 0, tgt.similarity(m)
+        g[f] += size * s
+        if comps[f].matches(m):
+            x[f] += size
+    xs = tuple(v / n for v in x)
+    gs = tuple(v / n for v in g)
+    if isinstance(tgt, MixtureTarget):
+        exact = math.fsum(min(a, w) for a, w in zip(xs, tgt.weights, strict=True))
+        graded = math.fsum(min(a, w) for a, w in zip(gs, tgt.weights, strict=True))
+    else:
+        exact, graded = xs[0], gs[0]
+    census = dict(sorted(tally.items(), key=lambda kv: (-kv[1], kv[0])))
+    return TargetScore(exact=min(1.0, max(0.0, exact)), graded=min(1.0, max(0.0, graded)),
+                       n_molecules=len(mols), census=census, n_robots=n,
+                       exact_by_component=xs, graded_by_component=gs)
+
+
+# --------------------------------------------------------------------------------------------
+# Helpers for swarm choice and observations
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CompositionFit:
+    """How many whole target molecules a swarm's robot counts can make.
+
+    Attributes
+    ----------
+    molecules : int
+        Whole target molecules the counts allow (composition only; whether the bond rule then
+        builds them is another matter).
+    robots_used : int
+        ``molecules`` × target size.
+    total : int
+        Robots in the swarm (Σ counts).
+    max_exact : float
+        ``robots_used / total``: the best ``exact`` score the swarm can reach (0 if total is 0).
+    leftover : tuple of int or None
+        Robots of each type left over; None for an unlabelled shape (any robots fit it).
+    limiting : tuple of int
+        Type indices that run out first (empty for an unlabelled shape).
+    """
+
+    molecules: int
+    robots_used: int
+    total: int
+    max_exact: float
+    leftover: tuple[int, ...] | None
+    limiting: tuple[int, ...]
+
+
+def composition_fits(target: Target, counts_per_type: Sequence[int]) -> CompositionFit:
+    """Whole target molecules that robots of the given per-type counts can make.
+
+    Parameters
+    ----------
+    target : FormulaTarget or ShapeTarget
+        A formula or labelled shape (m = min over the target's types k of counts[k] // c_k), or
+        an unlabelled shape (m = total // n: any robots may form it).
+    counts_per_type : sequence of int, length S
+        Robots of each species type.
+
+    Raises
+    ------
+    ValueError
+        For a mixture (call it per component: ``target.components``) or bad counts.
+    """
+    if isinstance(target, MixtureTarget) or not isinstance(target, (FormulaTarget, ShapeTarget)):
+        raise ValueError(
+            f"composition_fits: expected a FormulaTarget or ShapeTarget, found "
+            f"{type(target).__name__}; fix: for a mixture, call it per component "
+            f"(target.components)."
+        )
+    counts = _check_composition("counts_per_type", counts_per_type, len(target.symbols))
+    total = sum(counts)
+    comp = target.composition
+    if comp is None:
+        m = total // target.n
+        leftover, limiting = None, ()
+    else:
+        per = {k: counts[k] // c for k, c in enumerate(comp) if c > 0}
+        m = min(per.values())
+        leftover = tuple(a - m * c for a, c in zip(counts, comp, strict=True))
+        limiting = tuple(k for k, v in per.items() if v == m)
+    used = m * target.size
+    return CompositionFit(molecules=m, robots_used=used, total=total,
+                          max_exact=used / total if total else 0.0, leftover=leftover,
+                          limiting=limiting)
+
+
+def target_counts(target: Target, S: int) -> tuple[np.ndarray, int, int]:
+    """Per-type counts, shape code and size of a target, for an RL observation.
+
+    Parameters
+    ----------
+    target : Target
+    S : int
+        Length of the counts vector, >= the number of types of the target's symbol table
+        (extra entries are zero).
+
+    Returns
+    -------
+    counts : (S,) int64 array
+        The formula's counts (a labelled shape: the label's; an unlabelled shape or a mixture:
+        zeros).
+    shape_code : int
+        :data:`SHAPE_CODES`: 0 formula, 1 ring, 2 chain, 3 star, 4 mixture.
+    size : int
+        Robots per target molecule (a mixture: 0).
+    """
+    if not isinstance(target, Target):
+        raise ValueError(
+            f"target_counts: expected a target (parse_target(...)), found "
+            f"{type(target).__name__}; fix: call parse_target(spec, symbols) first."
+        )
+    s_types = len(target.symbols)
+    if isinstance(S, bool) or not isinstance(S, (int, np.integer)) or S < s_types:
+        raise ValueError(
+            f"target_counts: expected an integer S >= {s_types} (the target's number of types), "
+            f"found {S!r}; fix: pass the observation's number of species slots."
+        )
+    counts = np.zeros(int(S), dtype=np.int64)
+    if isinstance(target, MixtureTarget):
+        return counts, SHAPE_CODES["mixture"], 0
+    if isinstance(target, FormulaTarget):
+        counts[:s_types] = target.composition
+        return counts, SHAPE_CODES["formula"], target.size
+    if target.composition is not None:
+        counts[:s_types] = target.composition
+    return counts, SHAPE_CODES[target.kind], target.size

@@ -1,0 +1,18 @@
+"""The numerics, one concept per module (compiled with numba; no gymnasium/pettingzoo here).
+
+==================  ========================================================================
+module              what
+==================  ========================================================================
+``tables``          the species tables (orbitals, bound, mass, charge, precedence,
+                    interaction matrices) compiled once from a config, swappable mid-run
+``neighbours``      who senses whom: cell-grid neighbour lists within λ, sorted by distance
+``bonds``           the Octet-rule bond partition (the authors' ``updateBinding``)
+``arena``           the walls: what a robot senses of them and their energy term
+``observation``     a robot's local observation row (the env's, the policy's, the core's)
+``potential``       the Coulomb–Buckingham pair function Φ(r; Q)
+``sampler``         the GRF energy of candidate velocities and the Metropolis–Hastings sampler
+``kinematics``      how a commanded velocity becomes motion (holonomic Euler)
+``rng``             counter-based random draws keyed by (seed, stream, step, robot)
+``step``            one whole iteration as a single compiled call
+==================  ========================================================================
+"""
