@@ -103,7 +103,7 @@ def initial_state(config: SwarmConfig, seed: int) -> SwarmState:
                               for k in config.spawn_blocks])
     n = species.size
     u = uniforms(np.uint64(seed), STREAM_INIT, 0, np.arange(n, dtype=np.int64), 4)
-    vs = w.init_spread if w.init_velocity_spread is None else w.init_velocity_spread
+    vs = w.velocity_spread
     pos = 2.0 * w.init_spread * w.half_width * (u[:, 0:2] - 0.5)
     vel = 2.0 * vs * w.half_width * (u[:, 2:4] - 0.5)
     bonds, counts = empty_bonds(n, config.n_species, config.max_orbital)

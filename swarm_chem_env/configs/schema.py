@@ -166,6 +166,12 @@ class WorldConfig:
         if self.dim != 2:
             raise _fail("world.dim", "2 (the simulator is planar)", self.dim)
 
+    @property
+    def velocity_spread(self) -> float:
+        """Initial velocities are uniform in ±velocity_spread·W per axis (default: init_spread)."""
+        return self.init_spread if self.init_velocity_spread is None else \
+            self.init_velocity_spread
+
 
 @dataclass(frozen=True)
 class ControllerConfig:

@@ -127,8 +127,7 @@ def _velocity_bound(config: SwarmConfig) -> float:
     """Largest |velocity component| a robot can have: actions within ±v_max, the initial
     velocities (unclipped) within ±init_velocity_spread·W."""
     w = config.world
-    vs = w.init_spread if w.init_velocity_spread is None else w.init_velocity_spread
-    return max(w.v_max, vs * w.half_width)
+    return max(w.v_max, w.velocity_spread * w.half_width)
 
 
 def observation_bounds(config, k_neighbours: int) -> tuple[np.ndarray, np.ndarray]:

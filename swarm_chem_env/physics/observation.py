@@ -89,8 +89,7 @@ class ObsLayout:
 def wall_range(config) -> float:
     """Walls are sensed within max(λ, wall radius + the largest one-step displacement)."""
     w, c = config.world, config.controller
-    vel_spread = w.init_spread if w.init_velocity_spread is None else w.init_velocity_spread
-    vmax_any = max(w.v_max, vel_spread * w.half_width) * math.sqrt(2.0)
+    vmax_any = max(w.v_max, w.velocity_spread * w.half_width) * math.sqrt(2.0)
     return max(w.sensing, c.wall_radius_factor * w.safezone + vmax_any * w.dt + 1e-6)
 
 
