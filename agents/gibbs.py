@@ -26,18 +26,15 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from swarm_chem_env._checks import check_int
 from swarm_chem_env.batch import BatchedDict, batch_of
-from swarm_chem_env.configs import SwarmConfig, load_config
-from swarm_chem_env.physics.sampler import controller_params, gibbs_velocities
+from swarm_chem_env.configs import load_config
+from swarm_chem_env.physics.arena import arena_for
 from swarm_chem_env.physics.observation import ObsLayout
+from swarm_chem_env.physics.sampler import controller_params, gibbs_velocities
+from swarm_chem_env.physics.tables import SpeciesTables
 
 __all__ = ["GibbsPolicy", "RandomPolicy"]
-
-
-def _agent_names(config: SwarmConfig) -> list[str]:
-    from swarm_chem_env.envs.parallel import agent_names
-
-    return agent_names(config)
 
 
 class GibbsPolicy:
@@ -54,7 +51,9 @@ class GibbsPolicy:
     def __init__(self, config, seed: int | None = None, agents: Sequence[str] | None = None):
         self.config = load_config(config)
         self._params = controller_params(self.config)
-        self.agents = list(agents) if agents is not None else _agent_names(self.config)
+        self._tables = SpeciesTables.from_config(self.config)
+        self._n_wall = arena_for(self.config).n_features
+        self.agents = list(agents) if agents is not None else list(self.config.robot_names)
         self._index = {a: i for i, a in enumerate(self.agents)}
         self._ids = np.arange(len(self.agents), dtype=np.int64)
         self.reset(seed)
@@ -62,21 +61,21 @@ class GibbsPolicy:
     def reset(self, seed: int | None = None) -> None:
         """Restart the step counter (call with the env's seed at every ``env.reset``)."""
         seed = self.config.seed if seed is None else seed
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ValueError(f"GibbsPolicy seed: expected an integer >= 0, found {seed!r}")
-        self.seed = int(seed)
+        self.seed = check_int("GibbsPolicy seed", seed, min=0)
         self.step = 0
 
     def act(self, obs: np.ndarray, robot_ids: np.ndarray, step: int) -> np.ndarray:
         """Batched form: observation rows (m, obs_size) -> velocities (m, 2) float64."""
         obs = np.ascontiguousarray(obs, dtype=np.float32)
         S = self.config.n_species
-        if obs.ndim != 2 or (obs.shape[1] - ObsLayout(S, 0).size) % ObsLayout(S, 1).nbr_stride:
+        lay = ObsLayout(S, 0, self._n_wall)
+        if obs.ndim != 2 or obs.shape[1] < lay.size or (obs.shape[1] - lay.size) % lay.nbr_stride:
             raise ValueError(f"GibbsPolicy: observation rows of an env with {S} species "
                              f"expected, found shape {obs.shape}")
-        f, i, mass, charge = self._params
+        f, i = self._params
         return gibbs_velocities(obs, np.ascontiguousarray(robot_ids, np.int64), int(step),
-                                np.uint64(self.seed), S, f, i, mass, charge)
+                                np.uint64(self.seed), f, i, self._tables.mass,
+                                self._tables.interaction)
 
     def __call__(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """``{agent: observation}`` (any subset of agents, any order) -> ``{agent: velocity}``.

@@ -30,12 +30,15 @@ import numpy as np
 
 from .physics.bonds import bond_partition_kernel, empty_bonds
 from .configs import SwarmConfig, load_config
-from .physics.sampler import controller_params, gibbs_velocities, saturate_rows
+from .physics.arena import arena_for
+from .physics.kinematics import HOLONOMIC, saturate_rows
+from .physics.sampler import controller_params, gibbs_velocities
 from .physics.step import advance, integrate
+from .physics.tables import SpeciesTables
 from .metrics import census as _census
 from .metrics import swarm_metrics_kernel
 from .physics.neighbours import neighbour_lists
-from .physics.observation import ObsLayout, build_observations, wall_range
+from .physics.observation import ObsLayout, build_observations
 from .physics.rng import STREAM_INIT, uniforms
 from .state import SwarmState, load_state, save_state
 
@@ -106,7 +109,7 @@ def initial_state(config: SwarmConfig, seed: int) -> SwarmState:
     vs = w.velocity_spread
     pos = 2.0 * w.init_spread * w.half_width * (u[:, 0:2] - 0.5)
     vel = 2.0 * vs * w.half_width * (u[:, 2:4] - 0.5)
-    bonds, counts = empty_bonds(n, config.n_species, config.max_orbital)
+    bonds, counts = empty_bonds(n, config.n_species, config.max_bond)
     anchor = np.array([config.species[t].anchor for t in species], bool)
     if config.anchor_positions:
         pos[anchor] = np.array(config.anchor_positions, float)
@@ -134,11 +137,11 @@ class Simulator:
         self.config = load_config(config)
         self._init_fn = initial_state or globals()["initial_state"]
         c = self.config
-        self._orbitals = np.array([s.orbitals for s in c.species], np.int64)
-        self._bound_t = np.array([s.bound for s in c.species], np.int64)
-        self._prec = np.array(c.precedence_order, np.int64)
+        self.tables = SpeciesTables.from_config(c)
         self._params = controller_params(c)
-        self._wall_range = wall_range(c)
+        self.arena = arena_for(c)
+        self._arena_params = self.arena.params
+        self._kinematics = HOLONOMIC
         self.reset(seed)
 
     # ---- state ----------------------------------------------------------------------------
@@ -154,13 +157,22 @@ class Simulator:
         """Replace the state (e.g. a hand-built one); validated against the config."""
         c = self.config
         n = state.positions.shape[0]
+        M = c.max_bond
         expect = {"positions": (n, 2), "velocities": (n, 2), "species": (n,),
-                  "bonds": (n, c.n_species, c.max_orbital), "bond_counts": (n, c.n_species),
+                  "bonds": (n, c.n_species, M), "bond_counts": (n, c.n_species),
                   "bounded": (n,), "anchor": (n,)}
+        bonds = np.asarray(state.bonds)
+        if bonds.ndim == 3 and bonds.shape[:2] == (n, c.n_species) and bonds.shape[2] < M:
+            # a narrower bond-slot width (e.g. a state saved with another max_bond): pad
+            bonds = np.concatenate(
+                [bonds, np.full((n, c.n_species, M - bonds.shape[2]), -1, bonds.dtype)], axis=2)
         for f, shp in expect.items():
-            a = getattr(state, f)
+            a = bonds if f == "bonds" else getattr(state, f)
             if a.shape != shp:
                 raise ValueError(f"state.{f}: expected shape {shp}, found {a.shape}")
+        if n and int(np.max(state.bond_counts, initial=0)) > M:
+            raise ValueError(f"state.bond_counts: expected counts <= max_bond = {M}, found "
+                             f"{int(np.max(state.bond_counts))}")
         if not (np.all(np.isfinite(state.positions)) and np.all(np.isfinite(state.velocities))):
             raise ValueError("state: positions/velocities contain NaN or inf")
         if n and (state.species.min() < 0 or state.species.max() >= c.n_species):
@@ -169,14 +181,33 @@ class Simulator:
             positions=np.ascontiguousarray(state.positions, np.float64),
             velocities=np.ascontiguousarray(state.velocities, np.float64),
             species=np.ascontiguousarray(state.species, np.int32),
-            bonds=np.ascontiguousarray(state.bonds, np.int32),
+            bonds=np.ascontiguousarray(bonds, np.int32),
             bond_counts=np.ascontiguousarray(state.bond_counts, np.int32),
             bounded=np.ascontiguousarray(state.bounded, bool),
             anchor=np.ascontiguousarray(state.anchor, bool), step=int(state.step),
             seed=int(state.seed))
-        self._bound = self._bound_t[self.state.species].astype(np.int32)
+        self._bound = self.tables.bound[self.state.species].astype(np.int32)
         self._ids = np.arange(n, dtype=np.int64)
         self._sensing: Sensing | None = None
+
+    # ---- bond constraints -----------------------------------------------------------------
+    @property
+    def constraints(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(orbitals (S, S), bound (S,))`` in force (read-only int64 arrays)."""
+        return self.tables.constraints()
+
+    def set_constraints(self, orbitals=None, bound=None) -> None:
+        """Swap the bond constraints between two steps (the other species tables are kept).
+
+        ``orbitals`` (S, S) capacities in [0, ``config.max_bond``], ``bound`` (S,) totals >= 1;
+        either may be omitted (kept as is). Nothing is rebuilt or recompiled and the state keeps
+        its shape. Bonds the new constraints no longer allow are dropped by the next step's
+        partition, as the rule does (existing bonds persist only within the new capacities);
+        robots' saturation flags are those of the last partition until then.
+        """
+        self.tables = self.tables.with_constraints(orbitals, bound)
+        self._bound = self.tables.bound[self.state.species].astype(np.int32)
+        self._sensing = None
 
     def save(self, path: str | Path) -> Path:
         return save_state(self.state, path, self.config)
@@ -204,12 +235,17 @@ class Simulator:
         st = self.state
         if s is not None and s.step == st.step:
             return s
+        t = self.tables
         start, index, _ = neighbour_lists(st.positions, self.config.world.sensing)
         bonds, counts, bounded = bond_partition_kernel(
-            st.species, self._orbitals, self._bound_t, self._prec, st.bonds, st.bond_counts,
-            start, index)
+            st.species, t.orbitals, t.bound, t.precedence, st.bonds, st.bond_counts, start,
+            index)
         self._sensing = Sensing(st.step, start, index, bonds, counts, bounded)
         return self._sensing
+
+    def obs_layout(self, k_neighbours: int) -> ObsLayout:
+        """The layout of observation rows with ``k_neighbours`` neighbour slots."""
+        return ObsLayout(self.config.n_species, int(k_neighbours), self.arena.n_features)
 
     def observations(self, k_neighbours: int | None = None) -> np.ndarray:
         """Observation rows (n, ObsLayout(S, K).size) float32 for the current step.
@@ -222,19 +258,20 @@ class Simulator:
         if cached is not None:
             return cached
         st = self.state
-        out = np.empty((self.n, ObsLayout(self.config.n_species, k).size), np.float32)
-        build_observations(st.positions, st.velocities, st.species, self._orbitals, s.bonds,
-                           s.bond_counts, s.bounded, st.bounded, s.nbr_start, s.nbr_index, k,
-                           self.config.world.half_width, self._wall_range, out)
+        a = self.arena
+        out = np.empty((self.n, self.obs_layout(k).size), np.float32)
+        build_observations(st.positions, st.velocities, st.species, self.tables.orbitals,
+                           s.bonds, s.bond_counts, s.bounded, st.bounded, s.nbr_start,
+                           s.nbr_index, k, a.kind, self._arena_params, a.n_features, out)
         s._obs_k[k] = out
         return out
 
     def controller_velocities(self) -> np.ndarray:
         """The built-in controller's new velocities (n, 2) for the current step."""
-        f, i, mass, charge = self._params
+        f, i = self._params
         return gibbs_velocities(self.observations(None), self._ids, self.state.step,
-                                np.uint64(self.state.seed), self.config.n_species, f, i, mass,
-                                charge)
+                                np.uint64(self.state.seed), f, i, self.tables.mass,
+                                self.tables.interaction)
 
     def step(self, velocities: np.ndarray | None = None) -> StepMetrics:
         """Advance one iteration; ``velocities`` (n, 2) replaces the built-in controller."""
@@ -256,10 +293,11 @@ class Simulator:
         s = self.sense()
         st = self.state
         st.bonds, st.bond_counts, st.bounded = s.bonds, s.bond_counts, s.bounded
-        ve, rb, mo = integrate(st.positions, st.velocities, v, st.anchor, st.bonds,
-                               st.bond_counts, st.bounded, self._bound, self.config.world.dt,
-                               self.config.world.v_max,
-                               self.config.controller.velocity_bound == "l2")
+        integrate(self._kinematics, st.positions, st.velocities, v, st.anchor,
+                  self.config.world.dt, self.config.world.v_max,
+                  self.config.controller.velocity_bound == "l2")
+        ve, rb, mo = swarm_metrics_kernel(st.velocities, st.bonds, st.bond_counts, st.bounded,
+                                          self._bound)
         it = st.step
         st.step += 1
         self._sensing = None
@@ -267,13 +305,13 @@ class Simulator:
 
     def _advance(self) -> StepMetrics:
         st = self.state
-        f, i, mass, charge = self._params
-        c = self.config
+        f, i = self._params
+        t = self.tables
         st.bonds, st.bond_counts, st.bounded, ve, rb, mo = advance(
             st.positions, st.velocities, st.species, st.bonds, st.bond_counts, st.bounded,
-            st.anchor, self._bound, self._orbitals, self._bound_t, self._prec, st.step,
-            np.uint64(st.seed), c.world.sensing, c.world.half_width, self._wall_range, f, i,
-            mass, charge, self._ids)
+            st.anchor, self._bound, t.orbitals, t.bound, t.precedence, st.step,
+            np.uint64(st.seed), self.config.world.sensing, self._arena_params, self._kinematics,
+            f, i, t.mass, t.interaction, self._ids)
         it = st.step
         st.step += 1
         return StepMetrics(it, float(ve), int(rb), int(mo))

@@ -1,4 +1,5 @@
-"""Tests for the numpy rasteriser, the pygame viewer, video writing and the matplotlib snapshot."""
+"""Tests for the numpy rasteriser, the pygame viewer, video writing, animate and the matplotlib
+snapshot."""
 
 from __future__ import annotations
 
@@ -11,9 +12,12 @@ from swarm_chem_env.render import (
     SPECIES_COLORS,
     TEXT_COLOR,
     WALL_COLOR,
+    Snapshot,
     Viewer,
+    animate,
     plot_snapshot,
     render_frame,
+    snapshot_frames,
     species_colors,
     world_to_pixel,
     write_video,
@@ -175,14 +179,62 @@ def test_text_changes_only_top_band():
 
 
 def test_legend_in_bottom_band():
-    b, c = empty_bonds(0)
-    args = (np.zeros((0, 2)), np.zeros(0, np.int32), b, c)
+    # one oxygen robot at the centre: the legend lists the species present, so it needs a robot
+    b, c = empty_bonds(1)
+    args = (np.zeros((1, 2)), np.array([1], np.int32), b, c)
     plain = frame(*args)
     legend = frame(*args, species_names=NAMES)
     changed = np.any(plain != legend, axis=-1)
     assert changed.any()
     assert np.nonzero(changed.any(axis=1))[0].min() >= 600 - 24
     assert np.any(np.all(legend[576:] == SPECIES_COLORS[1], axis=-1))
+
+
+def band_has(img, rgb) -> bool:
+    """Whether the bottom (legend) band of a 600 px frame holds a pixel of colour ``rgb``."""
+    return bool(np.any(np.all(img[576:] == rgb, axis=-1)))
+
+
+def test_legend_lists_only_present_species():
+    pos, spc, b, c, sat = water_scene()  # hydrogen and oxygen robots; no nitrogen, no carbon
+    img = frame(pos, spc, b, c, bounded=sat, species_names=NAMES)
+    assert band_has(img, SPECIES_COLORS[0]) and band_has(img, SPECIES_COLORS[1])
+    assert not band_has(img, SPECIES_COLORS[2]) and not band_has(img, SPECIES_COLORS[3])
+    # exactly the picture of a two-species table: the absent types leave no trace
+    two = render_frame(
+        pos, spc, b[:, :2], c[:, :2], half_width=W, radii=RADII[:2], bounded=sat,
+        species_names=NAMES[:2],
+    )  # fmt: skip
+    assert np.array_equal(img, two)
+    # a carbon-only swarm: carbon's square comes first, where hydrogen's would be
+    b1, c1 = empty_bonds(1)
+    carbon = frame(np.zeros((1, 2)), np.array([3]), b1, c1, species_names=NAMES)
+    box = carbon[576 + 5 + 1 : 576 + 5 + 13, 6 + 1 : 6 + 13]
+    assert np.all(box == SPECIES_COLORS[3])
+    assert not any(band_has(carbon, SPECIES_COLORS[k]) for k in (0, 1, 2))
+    # nobody present: an empty legend band
+    b0, c0 = empty_bonds(0)
+    none = frame(np.zeros((0, 2)), np.zeros(0, np.int32), b0, c0, species_names=NAMES)
+    assert np.all(none[576:] == BACKGROUND_COLOR)
+    # the Viewer draws through render_frame: same legend
+    viewer = Viewer(W, RADII, NAMES)
+    assert np.array_equal(viewer.frame(pos, spc, b, c, sat), img)
+
+
+def test_plot_snapshot_legend_lists_only_present_species():
+    pytest.importorskip("matplotlib")
+    from matplotlib.figure import Figure
+
+    pos, spc, b, c, sat = water_scene()
+
+    def labels(species):
+        ax = Figure().add_subplot()
+        plot_snapshot(ax, pos, species, b, c, half_width=W, radii=RADII, species_names=NAMES)
+        return [t.get_text() for t in ax.get_legend().get_texts()]
+
+    assert labels(spc) == ["hydrogen", "oxygen"]
+    assert labels(np.full_like(spc, 3)) == ["carbon"]
+    assert labels(np.arange(len(spc)) % 4) == list(NAMES)
 
 
 def test_species_colors_palette():
@@ -366,3 +418,158 @@ def test_viewer_frame_from_state_duck_typed():
     assert np.array_equal(viewer.frame_from_state(state), viewer.frame(pos, spc, b, c, sat, step=9))
     moving = viewer.frame_from_state(state, show_velocities=True)
     assert not np.array_equal(moving, viewer.frame_from_state(state))
+
+
+# ---- animate ------------------------------------------------------------------------------------
+def scene_snapshots(k: int):
+    pos, spc, b, c, sat = water_scene()
+    for t in range(k):
+        yield Snapshot(pos + 0.3 * t, spc, b, c, sat, step=t, text=f"t {t}")
+
+
+def test_animate_writes_gif_with_one_frame_per_input(tmp_path):
+    iio = pytest.importorskip("imageio.v3")
+    pulled = []
+
+    def frames():
+        for s in scene_snapshots(4):
+            pulled.append(s.step)
+            yield render_frame(*s[:4], half_width=W, radii=RADII, bounded=s.bounded, step=s.step,
+                               size=(96, 80))  # fmt: skip
+
+    out = animate(frames(), tmp_path / "a.gif", fps=10)
+    assert out == tmp_path / "a.gif" and pulled == [0, 1, 2, 3]
+    back = iio.imread(out, index=None)
+    assert back.shape[:3] == (4, 80, 96)
+    assert not np.array_equal(back[0][..., :3], back[3][..., :3])
+
+
+def test_snapshot_frames_render_lazily_like_render_frame(tmp_path):
+    iio = pytest.importorskip("imageio.v3")
+    read = []
+
+    def snapshots():
+        for s in scene_snapshots(3):
+            read.append(s.step)
+            yield s
+
+    frames = snapshot_frames(snapshots(), half_width=W, radii=RADII, species_names=NAMES,
+                             size=(160, 120))  # fmt: skip
+    assert read == []  # nothing is read before a frame is asked for
+    first = next(frames)
+    assert read == [0]
+    s0 = next(scene_snapshots(1))
+    want = render_frame(
+        *s0[:4], half_width=W, radii=RADII, bounded=s0.bounded, step=0, text="t 0",
+        size=(160, 120), species_names=NAMES,
+    )  # fmt: skip
+    assert np.array_equal(first, want)
+    # tuples and mappings of the Snapshot fields work too; the rest of the stream goes to a gif
+    rest = list(scene_snapshots(3))[1:]
+    items = [tuple(rest[0]), rest[1]._asdict()]
+    out = animate(
+        snapshot_frames(items, half_width=W, radii=RADII, size=(160, 120)), tmp_path / "s.gif"
+    )
+    assert iio.imread(out, index=None).shape[:3] == (2, 120, 160)
+    with pytest.raises(TypeError, match="Snapshot.from_state"):
+        next(snapshot_frames([object()], half_width=W, radii=RADII))
+    with pytest.raises(ValueError, match="species_names"):
+        snapshot_frames([], half_width=W, radii=RADII, species_names=NAMES[:2])
+
+
+def test_animate_checks_path_before_reading_frames(tmp_path):
+    read = []
+
+    def frames():
+        read.append(1)
+        yield np.zeros((32, 32, 3), np.uint8)
+
+    with pytest.raises(ValueError, match="suffix"):
+        animate(frames(), tmp_path / "a.avi")
+    with pytest.raises(ValueError, match="fps"):
+        animate(frames(), tmp_path / "a.gif", fps=0)
+    assert read == []
+
+
+def test_snapshot_from_state_copies_and_skips_velocities():
+    from types import SimpleNamespace
+
+    pos, spc, b, c, sat = water_scene()
+    state = SimpleNamespace(
+        positions=pos.copy(), velocities=np.ones_like(pos), species=spc, bonds=b, bond_counts=c,
+        bounded=sat, step=9,
+    )  # fmt: skip
+    snap = Snapshot.from_state(state, text="hi")
+    state.positions += 1.0  # the simulation steps on in place
+    assert np.array_equal(snap.positions, pos)
+    assert snap.step == 9 and snap.text == "hi" and snap.velocities is None
+    assert np.array_equal(
+        Snapshot.from_state(state, show_velocities=True).velocities, state.velocities
+    )
+    viewer = Viewer(W, RADII, NAMES, size=(200, 200))
+    (got,) = snapshot_frames(
+        [snap], half_width=W, radii=RADII, species_names=NAMES, size=(200, 200)
+    )
+    assert np.array_equal(got, viewer.frame(pos, spc, b, c, sat, step=9, text="hi"))
+
+
+def test_write_video_without_imageio_names_the_install(monkeypatch, tmp_path):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_imageio(name, *args, **kwargs):
+        if name == "imageio" or name.startswith("imageio."):
+            raise ImportError("No module named 'imageio'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_imageio)
+    with pytest.raises(ImportError, match=r"pip install imageio.*swarm_chem_env\[media\]"):
+        animate([np.zeros((32, 32, 3), np.uint8)], tmp_path / "a.gif")
+    assert not (tmp_path / "a.gif").exists()
+
+
+def test_viewer_without_pygame_names_the_installs(monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_pygame(name, *args, **kwargs):
+        if name == "pygame" or name.startswith("pygame."):
+            raise ImportError("No module named 'pygame'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_pygame)
+    viewer = Viewer(W, RADII, NAMES, size=(100, 100))
+    with pytest.raises(ImportError) as err:
+        viewer.show(np.zeros((100, 100, 3), np.uint8))
+    assert "pip install pygame" in str(err.value)
+    assert 'pip install -e ".[media]"' in str(err.value)
+    assert not viewer.is_open
+
+
+def test_render_package_imports_no_rl_stack_and_media_lazily():
+    import ast
+    from pathlib import Path
+
+    import swarm_chem_env.render as pkg
+
+    modules = sorted(Path(pkg.__file__).parent.glob("*.py"))
+    assert {m.stem for m in modules} >= {
+        "__init__", "font", "raster", "window", "video", "figures", "animate",
+    }  # fmt: skip
+    for path in modules:
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                names = [node.module or ""]
+            else:
+                continue
+            roots = {n.split(".")[0] for n in names}
+            assert not roots & {"gymnasium", "pettingzoo"}, (path.name, names)
+            if node in tree.body:  # module level: the optional media packages stay lazy
+                assert not roots & {"pygame", "imageio", "imageio_ffmpeg", "matplotlib"}, (
+                    path.name, names,
+                )  # fmt: skip

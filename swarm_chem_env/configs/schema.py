@@ -242,7 +242,9 @@ class ControllerConfig:
         return int(self.burn_in * (self.mh_iterations + 1))
 
 
-_SWARM_KEYS = ("name", "species", "world", "controller", "seed", "spawn_order",
+DEFAULT_MAX_BOND = 4  # the octet rule's largest valence (carbon): capacities 0..4 always fit
+
+_SWARM_KEYS = ("name", "species", "world", "controller", "seed", "spawn_order", "max_bond",
                "anchor_positions")
 
 
@@ -262,6 +264,9 @@ class SwarmConfig:
     name: str = "custom"
     spawn_order: str = "name"
     anchor_positions: tuple[tuple[float, float], ...] = ()  # metres, anchors in id order
+    # bond-slot width M of the state's bond lists (n, S, M): the largest capacity any
+    # constraints may set during a run; None: max(4, the largest orbital)
+    max_bond: int | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.species, Mapping) or not isinstance(self.species, Sequence):
@@ -316,6 +321,15 @@ class SwarmConfig:
             raise _fail("anchor_positions", f"{n_anchor} (x, y) pairs, one per anchor robot",
                         self.anchor_positions, "or leave it empty for random anchor positions")
         object.__setattr__(self, "anchor_positions", ap)
+        largest = max(max(s.orbitals) for s in sp)
+        if self.max_bond is None:
+            object.__setattr__(self, "max_bond", max(DEFAULT_MAX_BOND, largest))
+        else:
+            mb = _number("max_bond", self.max_bond, integer=True)
+            if mb < max(1, largest):
+                raise _fail("max_bond", f"an integer >= {max(1, largest)} (the largest orbital)",
+                            self.max_bond, "raise max_bond or lower the orbitals")
+            object.__setattr__(self, "max_bond", mb)
         h = self.controller.hydrogen_type
         if h is not None and not 0 <= h < S:
             raise _fail("controller.hydrogen_type", f"a type index in [0, {S}) or null", h)
@@ -332,6 +346,13 @@ class SwarmConfig:
     @property
     def species_names(self) -> tuple[str, ...]:
         return tuple(s.name for s in self.species)
+
+    @property
+    def robot_names(self) -> tuple[str, ...]:
+        """Robot names in robot-id order: ``"<species name>_<k>"``, k counting within the
+        species (the PettingZoo env's agent names)."""
+        return tuple(f"{self.species[t].name}_{k}" for t in self.spawn_blocks
+                     for k in range(self.species[t].count))
 
     @property
     def symbols(self) -> tuple[str, ...]:
@@ -397,6 +418,7 @@ class SwarmConfig:
             "seed": self.seed,
             "spawn_order": self.spawn_order,
             "anchor_positions": [list(p) for p in self.anchor_positions],
+            "max_bond": self.max_bond,
             "species": [
                 {**dataclasses.asdict(s), "orbitals": list(s.orbitals)} for s in self.species
             ],
@@ -434,7 +456,7 @@ class SwarmConfig:
                 raise _fail(f"{where}.{part}", "a mapping", sub)
             _check_keys(f"{where}.{part}", sub, [f.name for f in fields(klass)])
             kw[part] = klass(**sub)
-        for k in ("seed", "name", "spawn_order"):
+        for k in ("seed", "name", "spawn_order", "max_bond"):
             if k in data:
                 kw[k] = data[k]
         if data.get("anchor_positions"):

@@ -10,9 +10,11 @@ slice                  size             content
 ``bonds_used``         S                own bonds held per partner type (new partition)
 ``bonds_free``         S                own free slots per partner type, O_i[k] − used[k]
 ``own_saturated``      1                1 if own partition is full (|B_i| = B_i^max)
-``wall_offset``        4                signed offsets to the walls x=−W, x=+W, y=−W, y=+W
-                                        (0 where beyond ``wall_range``)
-``wall_mask``          4                1 where that wall is within ``wall_range``
+``walls``              F (square: 8)    the arena's wall features (:mod:`.arena`); square:
+                                        ``wall_offset`` (4) signed offsets to the walls
+                                        x=−W, x=+W, y=−W, y=+W (0 where beyond
+                                        ``wall_range``), ``wall_mask`` (4) 1 where that wall
+                                        is within ``wall_range``
 neighbour slot s       7 + S each       [mask, Δx, Δy, Δvx, Δvy, type one-hot (S),
 (s = 0..K−1)                            in my partition, saturated] for the s-th nearest
                                         neighbour within λ (Δ = neighbour − own); zeros past
@@ -29,11 +31,12 @@ for bit.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numba
 import numpy as np
+
+from .arena import SQUARE_FEATURES, wall_features, wall_range
 
 __all__ = ["ObsLayout", "build_observations", "wall_range"]
 
@@ -46,6 +49,7 @@ class ObsLayout:
 
     n_species: int
     k_neighbours: int
+    n_wall: int = SQUARE_FEATURES  # the arena's wall features
 
     @property
     def own_size(self) -> int:
@@ -57,7 +61,7 @@ class ObsLayout:
 
     @property
     def nbr_base(self) -> int:
-        return self.own_size + 8
+        return self.own_size + self.n_wall
 
     @property
     def nbr_stride(self) -> int:
@@ -75,6 +79,7 @@ class ObsLayout:
             "bonds_used": slice(2 + S, 2 + 2 * S),
             "bonds_free": slice(2 + 2 * S, 2 + 3 * S),
             "own_saturated": slice(2 + 3 * S, 3 + 3 * S),
+            "walls": slice(self.wall_base, self.nbr_base),
             "wall_offset": slice(self.wall_base, self.wall_base + 4),
             "wall_mask": slice(self.wall_base + 4, self.wall_base + 8),
             "neighbours": slice(self.nbr_base, self.size),
@@ -86,20 +91,13 @@ class ObsLayout:
             obs.shape[:-1] + (self.k_neighbours, self.nbr_stride))
 
 
-def wall_range(config) -> float:
-    """Walls are sensed within max(λ, wall radius + the largest one-step displacement)."""
-    w, c = config.world, config.controller
-    vmax_any = max(w.v_max, w.velocity_spread * w.half_width) * math.sqrt(2.0)
-    return max(w.sensing, c.wall_radius_factor * w.safezone + vmax_any * w.dt + 1e-6)
-
-
 @numba.njit(cache=True)
 def build_observations(pos, vel, species, orbitals, bonds, counts, bounded_new, bounded_prev,
-                       nbr_start, nbr_index, k_slots, half_width, wall_rng, out):
+                       nbr_start, nbr_index, k_slots, arena_kind, arena_params, n_wall, out):
     """Fill ``out`` (n, layout.size) float32 with every robot's observation row."""
     n = pos.shape[0]
     S = orbitals.shape[0]
-    nb = 3 + 3 * S + 8
+    nb = 3 + 3 * S + n_wall
     stride = 7 + S
     out[:, :] = 0.0
     for i in range(n):
@@ -111,13 +109,7 @@ def build_observations(pos, vel, species, orbitals, bonds, counts, bounded_new, 
             out[i, 2 + S + k] = counts[i, k]
             out[i, 2 + 2 * S + k] = orbitals[ti, k] - counts[i, k]
         out[i, 2 + 3 * S] = 1.0 if bounded_new[i] else 0.0
-        wb = 3 + 3 * S
-        offs = (-half_width - pos[i, 0], half_width - pos[i, 0],
-                -half_width - pos[i, 1], half_width - pos[i, 1])
-        for w in range(4):
-            if abs(offs[w]) <= wall_rng:
-                out[i, wb + w] = offs[w]
-                out[i, wb + 4 + w] = 1.0
+        wall_features(arena_kind, arena_params, pos[i, 0], pos[i, 1], out[i], 3 + 3 * S)
         m = min(nbr_start[i + 1] - nbr_start[i], k_slots)
         for s in range(m):
             j = nbr_index[nbr_start[i] + s]

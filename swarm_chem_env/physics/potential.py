@@ -19,6 +19,7 @@ import numba
 import numpy as np
 
 __all__ = [
+    "phi",
     "coulomb_buckingham",
     "buckingham_coefficients",
     "interaction_strength",
@@ -35,26 +36,27 @@ def buckingham_coefficients(epsilon=0.04, epsilon0=0.04, r0=0.8, alpha=1.0):
     return a, b, c, k
 
 
-@numba.njit(cache=True)
-def _cb(r, q, epsilon, epsilon0, r0, alpha):
-    return epsilon * (
-        (6.0 / (alpha - 6.0)) * math.exp(alpha) * (1.0 - r / r0)
-        - (alpha / (alpha - 6.0)) * (r0 / r) ** 6
-    ) + q / (4.0 * math.pi * epsilon0 * r)
+@numba.njit(cache=True, inline="always")
+def phi(d, qk, A, B, C, one):
+    """Φ(d; Q) = A + B·d + C·d⁻⁶ + qk/d with ``qk`` = Q·K: the one implementation of the
+    Coulomb–Buckingham function, used by every kernel (inlined) and by
+    :func:`coulomb_buckingham`. ``one`` is 1 in the arithmetic's precision (float32 or float64),
+    so that the float32 pair loop stays in float32."""
+    inv = one / d
+    inv2 = inv * inv
+    return A + B * d + C * (inv2 * inv2 * inv2) + qk * inv
 
 
 def coulomb_buckingham(r, q, epsilon=0.04, epsilon0=0.04, r0=0.8, alpha=1.0):
-    """Φ(r; Q), line for line the paper's Eq. 7 as coded; broadcasts over numpy arrays."""
+    """Φ(r; Q) of the paper's Eq. 7 as coded, from :func:`buckingham_coefficients` and
+    :func:`phi`; broadcasts over numpy arrays."""
     r = np.asarray(r, dtype=np.float64)
     if np.any(r <= 0):
         raise ValueError(f"coulomb_buckingham: expected distances r > 0, found min {r.min()}")
-    return epsilon * (
-        (6.0 / (alpha - 6.0)) * np.exp(alpha) * (1.0 - r / r0)
-        - (alpha / (alpha - 6.0)) * (r0 / r) ** 6
-    ) + np.asarray(q) / (4.0 * np.pi * epsilon0 * r)
+    A, B, C, K = buckingham_coefficients(epsilon, epsilon0, r0, alpha)
+    return phi.py_func(r, np.asarray(q, dtype=np.float64) * K, A, B, C, 1.0)
 
 
-@numba.njit(cache=True, inline="always")
 def interaction_strength(ti, tj, ci, cj, bonded, same_bounded, mode, nonbonded, h_strength,
                          h_type, bonded_factor):
     """I_ij (spec §2.4): mode 0 = code rules, 1 = paper text.
@@ -73,7 +75,9 @@ def interaction_strength(ti, tj, ci, cj, bonded, same_bounded, mode, nonbonded, 
 
 
 def interaction_matrices(config):
-    """``(nonbonded, bonded_same, bonded_diff)`` — I for every species pair, ``(S, S)`` each.
+    """The one place the interaction rule is applied; the kernels read these matrices.
+
+    ``(nonbonded, bonded_same, bonded_diff)`` — I for every species pair, ``(S, S)`` each.
 
     ``bonded_same`` applies when both robots' saturation flags agree, ``bonded_diff`` otherwise.
     """

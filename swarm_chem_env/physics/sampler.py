@@ -31,121 +31,135 @@ import math
 import numba
 import numpy as np
 
-from .potential import buckingham_coefficients
+from .arena import arena_for, wall_energy
+from .kinematics import saturate
+from .potential import buckingham_coefficients, phi
 from .rng import STREAM_MH, fill_neg_log_uniforms, fill_normals, robot_key
+from .tables import SpeciesTables
 
-__all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "saturate_rows",
-           "proposal_energies"]
+__all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "proposal_energies"]
 
 # float parameter vector
 (F_DT, F_VMAX, F_SIGMA, F_TEMP, F_A, F_B, F_C, F_K, F_PAIR_SCALE, F_WALL_SCALE, F_WALL_R,
- F_WALL_STEP, F_WALL_Q, F_NONBONDED, F_H_STRENGTH, F_BONDED_FACTOR, F_PENALTY, F_LAMBDA,
- F_SAFEZONE, F_SIZE) = range(20)
+ F_WALL_STEP, F_WALL_Q, F_PENALTY, F_LAMBDA, F_SAFEZONE, F_SIZE) = range(17)
 # int parameter vector
-I_ITER, I_BURN, I_HTYPE, I_INTERACTION, I_KINETIC, I_VBOUND, I_PRECISION, I_SIZE = range(8)
+I_ITER, I_BURN, I_KINETIC, I_VBOUND, I_PRECISION, I_ARENA, I_NWALL, I_SIZE = range(8)
 
 
 class ControllerParams(tuple):
-    """``(fparams, iparams, mass, charge)`` arrays for :func:`gibbs_velocities`."""
+    """``(fparams, iparams)`` arrays for :func:`gibbs_velocities` (the controller's scalar
+    constants; the per-species arrays come from :class:`~.tables.SpeciesTables`)."""
 
 
 def controller_params(config) -> ControllerParams:
-    """Pack a :class:`~swarm_chem_env.configs.SwarmConfig` into the kernel's parameter arrays."""
+    """Pack a :class:`~swarm_chem_env.configs.SwarmConfig`'s world and controller constants into
+    the kernel's parameter arrays."""
     w, c = config.world, config.controller
     a, b, cc, k = buckingham_coefficients(c.epsilon, c.epsilon0, c.r0, c.alpha)
+    arena = arena_for(config)
     f = np.zeros(F_SIZE)
     f[F_DT], f[F_VMAX], f[F_SIGMA], f[F_TEMP] = w.dt, w.v_max, c.proposal_sigma, c.temperature
     f[F_A], f[F_B], f[F_C], f[F_K] = a, b, cc, k
     f[F_PAIR_SCALE], f[F_WALL_SCALE] = c.pair_scale, c.wall_scale
     f[F_WALL_R], f[F_WALL_STEP], f[F_WALL_Q] = c.wall_radius_factor * w.safezone, c.wall_step, \
         c.wall_charge
-    f[F_NONBONDED], f[F_H_STRENGTH], f[F_BONDED_FACTOR] = c.nonbonded_strength, \
-        c.hydrogen_strength, c.bonded_factor
     f[F_PENALTY], f[F_LAMBDA], f[F_SAFEZONE] = c.out_of_range_penalty, w.sensing, w.safezone
     i = np.zeros(I_SIZE, np.int64)
     i[I_ITER], i[I_BURN] = c.mh_iterations, c.burn_in_index
-    i[I_HTYPE] = -1 if c.hydrogen_type is None else c.hydrogen_type
-    i[I_INTERACTION] = 1 if c.interaction == "paper" else 0
     i[I_KINETIC] = 1 if c.kinetic == "bonded" else 0
     i[I_VBOUND] = 1 if c.velocity_bound == "l2" else 0
     i[I_PRECISION] = 1 if c.precision == "float32" else 0
-    mass = np.array([s.mass for s in config.species], np.float64)
-    charge = np.array([s.charge for s in config.species], np.float64)
-    return ControllerParams((f, i, mass, charge))
+    i[I_ARENA], i[I_NWALL] = arena.kind, arena.n_features
+    return ControllerParams((f, i))
+
+
+# ---- the energy of a robot's candidate velocities, in small inlined pieces ------------------
+
+@numba.njit(cache=True, inline="always")
+def _one_hot_type(row, base, S):
+    """The type index of a one-hot block row[base:base + S]."""
+    t = 0
+    for k in range(S):
+        if row[base + k] > 0.5:
+            t = k
+    return t
 
 
 @numba.njit(cache=True, inline="always")
-def _saturate(x, y, a, l2):
-    """sat(v, a): per-axis L∞ box clip keeping direction (code), or Euclidean clip (l2)."""
-    if l2:
-        nrm = math.sqrt(x * x + y * y)
-        if nrm > a:
-            s = a / nrm
-            return x * s, y * s
-        return x, y
-    ax = abs(x)
-    ay = abs(y)
-    # rescale keeping direction; the dominant axis lands exactly on ±a (as the authors'
-    # v·a/|v| does), the other is kept within a, so that sat(sat(v)) == sat(v) bit for bit.
-    # Selects only, no branches (candidates near v_max are clipped at random, which a branch
-    # predictor cannot follow); max(m, a) is m whenever the clipped value is selected.
-    xdom = ax >= ay
-    r = a / max(ax if xdom else ay, a)
-    cx = math.copysign(a if xdom else min(ax * r, a), x)
-    cy = math.copysign(min(ay * r, a) if xdom else a, y)
-    big = ax > a or ay > a
-    return (cx if big else x), (cy if big else y)
-
-
-@numba.njit(cache=True)
-def saturate_rows(v, a, l2):
-    """sat() applied to every row of v (n, 2); returns a new array."""
-    out = np.empty_like(v)
-    for i in range(v.shape[0]):
-        out[i, 0], out[i, 1] = _saturate(v[i, 0], v[i, 1], a, l2)
-    return out
+def _interaction(inter, ti, tj, bonded, sat_i, sat_j):
+    """I_ij from the species tables' interaction matrices (:func:`.potential.interaction_matrices`)."""
+    if bonded:
+        return inter[1 if sat_i == sat_j else 2, ti, tj]
+    return inter[0, ti, tj]
 
 
 @numba.njit(cache=True, inline="always")
-def _phi(d, q, A, B, C, K):
-    inv = 1.0 / d
-    inv2 = inv * inv
-    return A + B * d + C * (inv2 * inv2 * inv2) + q * K * inv
+def _pair_terms(cx, cy, qk, udx, udy, E, pen, n1, attracting, pscale, lam, A, B, C, one, eps):
+    """Φ(pscale·(‖c + u·dt‖ + eps); Q) of one neighbour for every candidate, in the precision of
+    the arrays (float32 or float64), vectorised over candidates; flags candidates that would
+    leave an attracting neighbour beyond λ."""
+    for k in range(n1):
+        dx = cx + udx[k]
+        dy = cy + udy[k]
+        d = pscale * (math.sqrt(dx * dx + dy * dy) + eps)
+        E[k] += phi(d, qk, A, B, C, one)
+        pen[k] = one if (attracting and d > lam) else pen[k]
+
+
+@numba.njit(cache=True, inline="always")
+def _consensus_all(vjx, vjy, mj, ux, uy, vrx, vry, msum, n1):
+    """A bonded neighbour in the consensus ("bonded" kinetic rule): for every candidate."""
+    for k in range(n1):
+        vrx[k] += vjx - ux[k]
+        vry[k] += vjy - uy[k]
+        msum[k] += mj
+
+
+@numba.njit(cache=True, inline="always")
+def _consensus_band(cx, cy, vjx, vjy, mj, ux, uy, udx, udy, vrx, vry, msum, n1, pscale, lam,
+                    safez):
+    """An attracting neighbour in the consensus for the candidates that leave it in the band
+    safezone < d < λ (the code's kinetic rule)."""
+    for k in range(n1):
+        dx = cx + udx[k]
+        dy = cy + udy[k]
+        d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
+        inband = (d < lam) and (d > safez)
+        vrx[k] += (vjx - ux[k]) if inband else 0.0
+        vry[k] += (vjy - uy[k]) if inband else 0.0
+        msum[k] += mj if inband else 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _kinetic_term(E, ux, uy, vrx, vry, msum, consensus, m_i, vmax, l2, n1):
+    """½M(‖sat(V_rel, 1)‖² + 1e-9) + ½M(v_max − ‖u‖²) for every candidate."""
+    if consensus:
+        for k in range(n1):
+            gx, gy = saturate(vrx[k], vry[k], 1.0, l2)
+            m = msum[k]
+            E[k] += 0.5 * m * (gx * gx + gy * gy + 1.0e-9) + \
+                0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
+    else:  # no neighbour in the consensus band: V_rel = 0, M = m_i (the shipped configs)
+        e0 = 0.5 * m_i * (0.0 * 0.0 + 0.0 * 0.0 + 1.0e-9)
+        for k in range(n1):
+            E[k] += e0 + 0.5 * m_i * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _wall_energy(off, ux_or_uy, dt, r, step, A, B, C, K, wq, wscale, E):
-    """Add the wall term of one wall (signed offset ``off`` along its normal) to E[k]."""
-    r2 = r * r
-    for k in range(E.shape[0]):
-        h = off - ux_or_uy[k] * dt
-        h2 = h * h
-        if h2 < r2:
-            s = math.sqrt(r2 - h2)
-            dc = math.sqrt(h2 + s * s) + 1.0e-9  # the two chord ends
-            acc = 2.0 * _phi(dc * wscale, wq, A, B, C, K)
-            t = -s + step
-            while t < s:
-                dd = math.sqrt(h2 + t * t) + 1.0e-9
-                acc += _phi(dd * wscale, wq, A, B, C, K)
-                t += step
-            E[k] += acc
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, pen32,
-              fparams, iparams, mass, charge):
+def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, pen32,
+              fparams, iparams, mass, inter):
     """H_i(u) for every candidate velocity (ux[k], uy[k]) of the robot whose row is ``row``.
 
-    Every argument after ``E`` is a scratch array of the same length (``*32``: float32), passed
-    in so that no robot allocates.
+    Every argument after ``E`` up to ``pen32`` is a scratch array of the same length (``*32``:
+    float32), passed in so that no robot allocates.
     """
-    nb = 3 + 3 * S + 8
+    S = mass.shape[0]
+    wb = 3 + 3 * S
+    nb = wb + iparams[I_NWALL]
     stride = 7 + S
     k_slots = (row.shape[0] - nb) // stride
     n1 = ux.shape[0]
     dt = fparams[F_DT]
-    vmax = fparams[F_VMAX]
     A = fparams[F_A]
     B = fparams[F_B]
     C = fparams[F_C]
@@ -153,22 +167,15 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E3
     pscale = fparams[F_PAIR_SCALE]
     lam = fparams[F_LAMBDA]
     safez = fparams[F_SAFEZONE]
-    h_type = iparams[I_HTYPE]
-    paper = iparams[I_INTERACTION] == 1
     kin_bonded = iparams[I_KINETIC] == 1
-    l2 = iparams[I_VBOUND] == 1
     band_possible = safez < lam
+    single = iparams[I_PRECISION] == 1
     vx = np.float64(row[0])
     vy = np.float64(row[1])
-    ti = 0
-    for k in range(S):
-        if row[2 + k] > 0.5:
-            ti = k
+    ti = _one_hot_type(row, 2, S)
     sat_i = row[2 + 3 * S] > 0.5
-    ci = charge[ti]
     E[:] = 0.0
     pen[:] = 0.0
-    single = iparams[I_PRECISION] == 1
     for k in range(n1):  # own displacement u·dt, shared by every pair term
         udx[k] = ux[k] * dt
         udy[k] = uy[k] * dt
@@ -196,21 +203,10 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E3
         b = nb + s * stride
         if row[b] < 0.5:
             break
-        tj = 0
-        for k in range(S):
-            if row[b + 5 + k] > 0.5:
-                tj = k
+        tj = _one_hot_type(row, b + 5, S)
         bonded = row[b + 5 + S] > 0.5
         sat_j = row[b + 6 + S] > 0.5
-        cj = charge[tj]
-        if paper:
-            I = abs(ci * cj) if bonded else -abs(ci * cj)
-        elif bonded:
-            I = ci * cj * (fparams[F_BONDED_FACTOR] if sat_j == sat_i else 1.0)
-        elif h_type >= 0 and (ti == h_type or tj == h_type):
-            I = fparams[F_H_STRENGTH]
-        else:
-            I = fparams[F_NONBONDED]
+        I = _interaction(inter, ti, tj, bonded, sat_i, sat_j)
         # p − p_j = (q_i − q_j) + (u − v_j)·dt, with q_j − q_i and v_j − v_i observed
         vjx = vx + np.float64(row[b + 3])
         vjy = vy + np.float64(row[b + 4])
@@ -218,77 +214,43 @@ def _energies(row, S, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E3
         cy = -np.float64(row[b + 2]) - vjy * dt
         q = -I
         attracting = I > 0.0  # then also flag candidates that would leave it beyond λ
-        if single:  # float32 pair loop, written out here (inlined) for twice the SIMD lanes
-            cx32 = np.float32(cx)
-            cy32 = np.float32(cy)
-            qk32 = np.float32(q) * K32
-            for k in range(n1):  # vectorised over candidates
-                dx = cx32 + udx32[k]
-                dy = cy32 + udy32[k]
-                d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
-                inv = one32 / d
-                inv2 = inv * inv
-                E32[k] += A32 + B32 * d + C32 * (inv2 * inv2 * inv2) + qk32 * inv
-                pen32[k] = one32 if (attracting and d > lam32) else pen32[k]
+        if single:  # float32 pair terms: twice the SIMD lanes
+            _pair_terms(np.float32(cx), np.float32(cy), np.float32(q) * K32, udx32, udy32, E32,
+                        pen32, n1, attracting, ps32, lam32, A32, B32, C32, one32, eps32)
         else:
-            for k in range(n1):
-                dx = cx + udx[k]
-                dy = cy + udy[k]
-                d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
-                E[k] += _phi(d, q, A, B, C, K)
-                pen[k] = 1.0 if (attracting and d > lam) else pen[k]
+            _pair_terms(cx, cy, q * K, udx, udy, E, pen, n1, attracting, pscale, lam, A, B, C,
+                        1.0, 1.0e-9)
         if attracting:
             penalised = True
         if kin_bonded:
             if bonded:
                 consensus = True
-                mj = mass[tj]
-                for k in range(n1):
-                    vrx[k] += vjx - ux[k]
-                    vry[k] += vjy - uy[k]
-                    msum[k] += mj
+                _consensus_all(vjx, vjy, mass[tj], ux, uy, vrx, vry, msum, n1)
         elif band_possible and I > 0.0:
             consensus = True
-            mj = mass[tj]
-            for k in range(n1):
-                dx = cx + udx[k]
-                dy = cy + udy[k]
-                d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
-                inband = (d < lam) and (d > safez)
-                vrx[k] += (vjx - ux[k]) if inband else 0.0
-                vry[k] += (vjy - uy[k]) if inband else 0.0
-                msum[k] += mj if inband else 0.0
+            _consensus_band(cx, cy, vjx, vjy, mass[tj], ux, uy, udx, udy, vrx, vry, msum, n1,
+                            pscale, lam, safez)
     if single:
         for k in range(n1):
             E[k] += np.float64(E32[k])
             pen[k] = max(pen[k], np.float64(pen32[k]))
-    if consensus:
-        for k in range(n1):
-            gx, gy = _saturate(vrx[k], vry[k], 1.0, l2)
-            m = msum[k]
-            E[k] += 0.5 * m * (gx * gx + gy * gy + 1.0e-9) + \
-                0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
-    else:  # no neighbour in the consensus band: V_rel = 0, M = m_i (the shipped configs)
-        m = mass[ti]
-        e0 = 0.5 * m * (0.0 * 0.0 + 0.0 * 0.0 + 1.0e-9)
-        for k in range(n1):
-            E[k] += e0 + 0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
+    _kinetic_term(E, ux, uy, vrx, vry, msum, consensus, mass[ti], fparams[F_VMAX],
+                  iparams[I_VBOUND] == 1, n1)
     if penalised:
         for k in range(n1):
             if pen[k] > 0.0:
                 E[k] = fparams[F_PENALTY]
     # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
-    wb = 3 + 3 * S
-    for w in range(4):
-        if row[wb + 4 + w] > 0.5:
-            _wall_energy(np.float64(row[wb + w]), ux if w < 2 else uy, dt, fparams[F_WALL_R],
-                         fparams[F_WALL_STEP], A, B, C, K, fparams[F_WALL_Q],
-                         fparams[F_WALL_SCALE], E)
+    wall_energy(iparams[I_ARENA], row, wb, ux, uy, dt, fparams[F_WALL_R], fparams[F_WALL_STEP],
+                A, B, C, fparams[F_WALL_Q] * K, fparams[F_WALL_SCALE], E)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, mass, charge):
+def gibbs_velocities(obs, robot_ids, step, seed, fparams, iparams, mass, inter):
     """New velocities (n, 2) float64 from observation rows (n, obs_size) float32.
+
+    ``fparams``/``iparams``: :func:`controller_params`; ``mass`` (S,) and ``inter`` (3, S, S):
+    the species tables' masses and interaction matrices.
 
     ``robot_ids`` and ``step`` key each robot's random draws (with ``seed``), so a robot's new
     velocity depends only on its own row, its id, the step and the seed.
@@ -332,14 +294,14 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
         uy[0] = vy
         fill_normals(key, z, zbits)
         for k in range(1, n1):
-            px, py = _saturate(vx + sigma * z[2 * k - 2], vy + sigma * z[2 * k - 1], vmax, l2)
+            px, py = saturate(vx + sigma * z[2 * k - 2], vy + sigma * z[2 * k - 1], vmax, l2)
             ux[k] = px
             uy[k] = py
         for k in range(n1, n1p):
             ux[k] = vx
             uy[k] = vy
-        _energies(row, n_species, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32,
-                  pen32, fparams, iparams, mass, charge)
+        _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, pen32,
+                  fparams, iparams, mass, inter)
         # Metropolis–Hastings chain over the precomputed energies
         cur_x = ux[0]
         cur_y = uy[0]
@@ -360,7 +322,7 @@ def gibbs_velocities(obs, robot_ids, step, seed, n_species, fparams, iparams, ma
                 sx += cur_x
                 sy += cur_y
         cnt = n1 - burn
-        nx, ny = _saturate(sx / cnt, sy / cnt, vmax, l2)
+        nx, ny = saturate(sx / cnt, sy / cnt, vmax, l2)
         out[i, 0] = nx
         out[i, 1] = ny
     return out
@@ -376,10 +338,11 @@ def proposal_energies(obs_row, velocities, config) -> np.ndarray:
     u = np.ascontiguousarray(velocities, dtype=np.float64)
     if u.ndim != 2 or u.shape[1] != 2 or u.shape[0] < 1:
         raise ValueError(f"proposal_energies: velocities must be (m, 2), found {u.shape}")
-    f, i, mass, charge = controller_params(config)
+    f, i = controller_params(config)
+    tables = SpeciesTables.from_config(config)
     m = u.shape[0]
     bufs = [np.empty(m) for _ in range(7)] + [np.empty(m, np.float32) for _ in range(4)]
     E = bufs[0]
-    _energies(row, config.n_species, np.ascontiguousarray(u[:, 0]),
-              np.ascontiguousarray(u[:, 1]), E, *bufs[1:], f, i, mass, charge)
+    _energies(row, np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1]), E, *bufs[1:],
+              f, i, tables.mass, tables.interaction)
     return E

@@ -1,0 +1,163 @@
+"""One way to make a video of a swarm: :func:`animate`, and the snapshot adapter it is fed by.
+
+:func:`animate` writes any iterable of RGB frames to a ``.gif``/``.mp4`` file, pulling one frame
+at a time (a generator of frames is never stacked).  A simulation is turned into such frames by
+:func:`snapshot_frames`, which renders each :class:`Snapshot` (positions, species, bonds, ...)
+with :func:`~swarm_chem_env.render.raster.render_frame` when the writer asks for it::
+
+    def snapshots():
+        yield Snapshot.from_state(sim.state, text="start")
+        for _ in range(steps):
+            m = sim.step()
+            yield Snapshot.from_state(sim.state, text=f"molecules {m.molecules}")
+
+    animate(snapshot_frames(snapshots(), half_width=cfg.world.half_width,
+                            radii=[s.radius for s in cfg.species],
+                            species_names=cfg.species_names), "run.gif", fps=20)
+
+This is what ``envs.parallel.record_episode`` (an env + policy episode) and
+``reproduce.report.write_run_video`` (the report's run video) do; each only decides which steps
+become frames and what text they carry.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .raster import _check_colors, _check_half_width, _check_radii, _check_size, render_frame
+from .video import write_video
+
+__all__ = ["Snapshot", "snapshot_frames", "animate"]
+
+
+class Snapshot(NamedTuple):
+    """The arrays one frame is drawn from (see :func:`render_frame` for shapes and meaning).
+
+    ``bounded``, ``step``, ``text`` and ``velocities`` are optional; velocities are drawn as
+    arrows when given.  :meth:`from_state` takes them from a ``SwarmState``-like object.
+    """
+
+    positions: np.ndarray
+    species: np.ndarray
+    bonds: np.ndarray
+    bond_counts: np.ndarray
+    bounded: np.ndarray | None = None
+    step: int | None = None
+    text: str | None = None
+    velocities: np.ndarray | None = None
+
+    @classmethod
+    def from_state(
+        cls, state: Any, *, text: str | None = None, show_velocities: bool = False
+    ) -> Snapshot:
+        """Snapshot (with copies of the arrays) of any object with ``positions, species, bonds,
+        bond_counts`` and optionally ``bounded, step, velocities`` (e.g. ``sim.state``).
+
+        The copies make a snapshot safe to keep while the simulation steps on.  Velocities are
+        taken only with ``show_velocities=True``.
+        """
+        bounded = getattr(state, "bounded", None)
+        return cls(
+            np.array(state.positions),
+            np.array(state.species),
+            np.array(state.bonds),
+            np.array(state.bond_counts),
+            None if bounded is None else np.array(bounded),
+            getattr(state, "step", None),
+            text,
+            np.array(state.velocities) if show_velocities else None,
+        )
+
+
+def _as_snapshot(item: Any, index: int) -> Snapshot:
+    if isinstance(item, Snapshot):
+        return item
+    try:
+        if isinstance(item, Mapping):
+            return Snapshot(**item)
+        if isinstance(item, tuple):
+            return Snapshot(*item)
+    except TypeError as exc:
+        raise TypeError(
+            f"snapshot {index}: {exc}; expected the fields {Snapshot._fields}"
+        ) from None
+    raise TypeError(
+        f"snapshot {index}: expected a Snapshot (or a tuple / mapping of its fields "
+        f"{Snapshot._fields}), found {type(item).__name__}. Wrap a simulator state with "
+        "Snapshot.from_state(state, text=...)."
+    )
+
+
+def snapshot_frames(
+    snapshots: Iterable[Snapshot],
+    *,
+    half_width: float,
+    radii,
+    species_names: Sequence[str] | None = None,
+    colors=None,
+    size: tuple[int, int] = (600, 600),
+) -> Iterator[np.ndarray]:
+    """Lazily render each snapshot with :func:`render_frame` and the same drawing parameters.
+
+    ``half_width``, ``radii`` (one per species type), ``species_names`` (legend of the types
+    present), ``colors`` and ``size`` are checked here, before any snapshot is read; each
+    snapshot is drawn only when the returned iterator is advanced, so ``animate`` streams a
+    simulation one frame at a time.  Items are :class:`Snapshot` (or tuples / mappings of its
+    fields).
+    """
+    hw = _check_half_width(half_width)
+    r = _check_radii(radii)
+    col = _check_colors(colors, r.shape[0])
+    wh = _check_size(size)
+    names = None
+    if species_names is not None:
+        names = [species_names] if isinstance(species_names, str) else list(species_names)
+        if len(names) != r.shape[0]:
+            raise ValueError(
+                f"species_names must have one name per species type ({r.shape[0]} radii), "
+                f"found {len(names)}: {names!r}"
+            )
+
+    def frames() -> Iterator[np.ndarray]:
+        for k, item in enumerate(snapshots):
+            s = _as_snapshot(item, k)
+            yield render_frame(
+                s.positions,
+                s.species,
+                s.bonds,
+                s.bond_counts,
+                half_width=hw,
+                radii=r,
+                colors=col,
+                bounded=s.bounded,
+                step=s.step,
+                text=s.text,
+                size=wh,
+                velocities=s.velocities,
+                species_names=names,
+            )
+
+    return frames()
+
+
+def animate(frames: Iterable[np.ndarray], path, *, fps: float = 30) -> Path:
+    """Write ``frames`` ((H, W, 3) uint8 RGB arrays, all one size) to ``path``; returns the path.
+
+    The format follows the suffix: ``.gif`` (needs imageio) or ``.mp4`` (also imageio-ffmpeg);
+    see :func:`write_video` for the checks and the clean-up of a partly written file.  Frames are
+    pulled one at a time, so a generator (e.g. :func:`snapshot_frames` over a running
+    simulation) is never stacked in memory; the suffix, ``fps`` and the imports are checked
+    before the first frame is pulled.  A generator given here is closed when writing ends, also
+    on error.
+    """
+    iterator = iter(frames)
+    try:
+        return write_video(iterator, path, fps=fps)
+    finally:
+        close = getattr(iterator, "close", None)
+        if callable(close):
+            close()

@@ -1,0 +1,119 @@
+"""Matplotlib figures of a swarm: :func:`plot_snapshot`.
+
+The same picture as :func:`~swarm_chem_env.render.raster.render_frame`, drawn into a matplotlib
+``Axes`` with the robots' true radii in data units, for publication figures (the paper's Fig. 3
+panels).  matplotlib is imported when a figure is drawn, and only through its object API.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .raster import (
+    BOND_COLOR,
+    WALL_COLOR,
+    _bond_pairs,
+    _check_half_width,
+    _luminance,
+    _present_species,
+    _validate_swarm,
+)
+
+__all__ = ["plot_snapshot"]
+
+
+def plot_snapshot(
+    ax,
+    positions,
+    species,
+    bonds,
+    bond_counts,
+    *,
+    half_width: float,
+    radii,
+    colors=None,
+    bounded=None,
+    title: str | None = None,
+    species_names: Sequence[str] | None = None,
+    margin: float = 0.1,
+):
+    """Draw a swarm snapshot into a matplotlib ``Axes`` (for publication figures).
+
+    Walls as a square, bonds as grey lines (each unordered pair once), robots as circles with
+    their true radii in data units (metres), saturated robots with a small inner dot; equal
+    aspect, no ticks.  ``species_names`` (one name per species TYPE) adds a legend of the types
+    present in ``species`` (a type no robot has is left out).  Returns ``ax``.
+    """
+    hw = _check_half_width(half_width)
+    pos, spc, bnd, cnt, r, col, sat, _ = _validate_swarm(
+        positions, species, bonds, bond_counts, radii, colors, bounded, None
+    )
+    if species_names is not None and len(species_names) != r.shape[0]:
+        raise ValueError(
+            f"species_names must have one name per species type ({r.shape[0]}), "
+            f"found {len(species_names)}"
+        )
+    try:
+        from matplotlib.collections import LineCollection, PatchCollection
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Circle, Rectangle
+    except ImportError as exc:
+        raise ImportError("plot_snapshot needs matplotlib: pip install matplotlib") from exc
+
+    rgb = col.astype(np.float64) / 255.0
+    wall = np.array(WALL_COLOR) / 255.0
+    ax.add_patch(
+        Rectangle((-hw, -hw), 2 * hw, 2 * hw, fill=False, edgecolor=wall, linewidth=1.5, zorder=0)
+    )
+    pairs = _bond_pairs(bnd, cnt)
+    if pairs.size:
+        segs = np.stack([pos[pairs[:, 0]], pos[pairs[:, 1]]], axis=1)
+        ax.add_collection(
+            LineCollection(segs, colors=[np.array(BOND_COLOR) / 255.0], linewidths=1.0, zorder=1)
+        )
+    finite = np.all(np.isfinite(pos), axis=1)
+    idx = np.nonzero(finite)[0]
+    if idx.size:
+        circles = [Circle((pos[i, 0], pos[i, 1]), r[spc[i]]) for i in idx]
+        face = rgb[spc[idx]]
+        ax.add_collection(
+            PatchCollection(
+                circles, facecolors=face, edgecolors=face * 0.6, linewidths=0.5, zorder=2
+            )
+        )
+        if sat is not None and np.any(sat[idx]):
+            sidx = idx[sat[idx]]
+            dots = [Circle((pos[i, 0], pos[i, 1]), 0.35 * r[spc[i]]) for i in sidx]
+            dot_col = [
+                (0.16, 0.16, 0.16) if _luminance(col[spc[i]]) > 140 else (1.0, 1.0, 1.0)
+                for i in sidx
+            ]
+            ax.add_collection(
+                PatchCollection(dots, facecolors=dot_col, edgecolors="none", zorder=3)
+            )
+    if species_names is not None:
+        names = [str(s) for s in species_names]
+        handles = [
+            Line2D(
+                [],
+                [],
+                marker="o",
+                linestyle="",
+                markerfacecolor=rgb[k],
+                markeredgecolor=rgb[k] * 0.6,
+                label=names[k],
+            )
+            for k in _present_species(spc)
+        ]
+        ax.legend(handles=handles, loc="upper right", fontsize="small", frameon=False)
+    lim = hw + margin
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    if title is not None:
+        ax.set_title(title)
+    return ax

@@ -1,0 +1,489 @@
+"""The numpy rasteriser: one swarm snapshot to an ``(H, W, 3)`` uint8 RGB frame.
+
+:func:`render_frame` draws in pure numpy (disc stamping, sampled line segments, the 5x7 bitmap
+font of :mod:`.font`), so ``render_mode="rgb_array"`` works headless and costs a few milliseconds
+for the paper's 180 robots.  Also here: the colours (:data:`SPECIES_COLORS`,
+:func:`species_colors`), :func:`world_to_pixel`, and the input checks shared by the window, the
+video writer and the matplotlib figures.
+
+Layout of a frame: a text band on top ("step N" and optional text), the arena ``[-W, W]^2`` as a
+square in the middle (world +y points up), and a band of the same height at the bottom that holds
+the species legend when names are given (only the species present in the swarm).  Because the two
+bands are equal, the arena centre is the image centre.  :func:`world_to_pixel` gives the pixel a
+world point falls in.
+"""
+
+from __future__ import annotations
+
+import colorsys
+from collections.abc import Sequence
+
+import numpy as np
+
+from .font import _ADVANCE, _FONT_SCALE, _GLYPH_H, _blit_text
+
+__all__ = [
+    "SPECIES_COLORS",
+    "BACKGROUND_COLOR",
+    "WALL_COLOR",
+    "BOND_COLOR",
+    "TEXT_COLOR",
+    "VELOCITY_COLOR",
+    "species_colors",
+    "world_to_pixel",
+    "render_frame",
+]
+
+# Default palette, indexed by species TYPE (RGB, 0-255).  The first four follow the chemistry
+# convention of the paper's figures (CPK-like): hydrogen light grey, oxygen red, nitrogen blue,
+# carbon dark grey.  Further types get a qualitative palette, then golden-angle hues.
+SPECIES_COLORS: tuple[tuple[int, int, int], ...] = (
+    (200, 200, 200),  # 0 hydrogen: light grey (drawn with a darker rim so it shows on white)
+    (220, 40, 40),  # 1 oxygen: red
+    (48, 96, 240),  # 2 nitrogen: blue
+    (60, 60, 60),  # 3 carbon: dark grey
+    (255, 127, 14),  # qualitative palette for further types
+    (44, 160, 44),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (188, 189, 34),
+    (23, 190, 207),
+    (31, 119, 180),
+)
+
+BACKGROUND_COLOR: tuple[int, int, int] = (255, 255, 255)
+WALL_COLOR: tuple[int, int, int] = (40, 40, 40)
+BOND_COLOR: tuple[int, int, int] = (140, 140, 140)
+TEXT_COLOR: tuple[int, int, int] = (20, 20, 20)
+VELOCITY_COLOR: tuple[int, int, int] = (150, 60, 170)
+
+_MIN_RADIUS_PX = 1.5  # smaller robots would vanish at 600 px for a 10 m arena
+_BAND_PAD = 5
+_BAND = _GLYPH_H * _FONT_SCALE + 2 * _BAND_PAD  # height of the top (text) and bottom (legend) bands
+_SIDE_MARGIN = 6
+_WALL_WIDTH = 2
+_BOND_WIDTH = 2
+_VELOCITY_SECONDS = 0.5  # a velocity arrow shows the displacement over this many seconds
+_MIN_SIZE = 2 * _BAND + 16
+
+
+def species_colors(n_species: int) -> list[tuple[int, int, int]]:
+    """Default colours for ``n_species`` types: :data:`SPECIES_COLORS`, then golden-angle hues.
+
+    >>> species_colors(2)
+    [(200, 200, 200), (220, 40, 40)]
+    """
+    if isinstance(n_species, bool) or not isinstance(n_species, (int, np.integer)):
+        raise ValueError(f"n_species must be an int >= 0, found {n_species!r}")
+    if n_species < 0:
+        raise ValueError(f"n_species must be >= 0, found {n_species}")
+    out = list(SPECIES_COLORS[:n_species])
+    golden = 0.618033988749895
+    for k in range(len(out), n_species):
+        h = (0.11 + golden * (k - len(SPECIES_COLORS))) % 1.0
+        r, g, b = colorsys.hsv_to_rgb(h, 0.75, 0.85)
+        out.append((round(255 * r), round(255 * g), round(255 * b)))
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Geometry
+# ---------------------------------------------------------------------------------------------
+
+
+def _check_size(size) -> tuple[int, int]:
+    try:
+        width, height = (int(s) for s in size)
+        ok = all(float(s) == int(s) for s in size)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or width < _MIN_SIZE or height < _MIN_SIZE:
+        raise ValueError(
+            f"size must be (width, height) in whole pixels, each >= {_MIN_SIZE}; found {size!r}. "
+            "Pass e.g. size=(600, 600)."
+        )
+    return width, height
+
+
+def _check_half_width(half_width) -> float:
+    try:
+        hw = float(half_width)
+    except (TypeError, ValueError):
+        hw = float("nan")
+    if not np.isfinite(hw) or hw <= 0:
+        raise ValueError(
+            f"half_width must be a finite number > 0 (the arena is [-W, W]^2 metres); "
+            f"found {half_width!r}. Use config.world.half_width."
+        )
+    return hw
+
+
+class _Layout:
+    """World metres to continuous pixel coordinates; pixel (r, c) spans [r, r+1) x [c, c+1)."""
+
+    def __init__(self, half_width: float, size: tuple[int, int]):
+        self.half_width = half_width
+        self.width, self.height = size
+        side = min(self.width - 2 * _SIDE_MARGIN, self.height - 2 * _BAND)
+        self.scale = side / (2.0 * half_width)  # pixels per metre
+        self.cx = self.width / 2.0
+        self.cy = self.height / 2.0
+
+    def rows_cols(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.cy - xy[..., 1] * self.scale, self.cx + xy[..., 0] * self.scale
+
+
+def world_to_pixel(points, *, half_width: float, size: tuple[int, int] = (600, 600)) -> np.ndarray:
+    """Integer ``(row, col)`` of the pixel each world point ``(x, y)`` (metres) falls in.
+
+    ``points`` has shape (..., 2); the result has the same shape, dtype int64.  Uses the same
+    layout as :func:`render_frame` with the same ``half_width`` and ``size`` (width, height).
+    """
+    layout = _Layout(_check_half_width(half_width), _check_size(size))
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim < 1 or pts.shape[-1] != 2:
+        raise ValueError(f"points must have shape (..., 2), found {pts.shape}")
+    rows, cols = layout.rows_cols(pts)
+    return np.stack([np.floor(rows), np.floor(cols)], axis=-1).astype(np.int64)
+
+
+# ---------------------------------------------------------------------------------------------
+# Input validation
+# ---------------------------------------------------------------------------------------------
+
+
+def _check_radii(radii) -> np.ndarray:
+    r = np.asarray(radii, dtype=np.float64)
+    if r.ndim != 1 or r.size == 0:
+        raise ValueError(
+            f"radii must be a 1-D array with one radius (metres) per species TYPE, found shape "
+            f"{r.shape}. Pass e.g. [s.radius for s in config.species]."
+        )
+    if not np.all(np.isfinite(r)) or np.any(r < 0):
+        raise ValueError(f"radii must be finite and >= 0 metres, found {r.tolist()}")
+    return r
+
+
+def _check_colors(colors, n_types: int) -> np.ndarray:
+    if colors is None:
+        return np.array(species_colors(n_types), dtype=np.uint8).reshape(n_types, 3)
+    c = np.asarray(colors)
+    if c.ndim != 2 or c.shape[1] != 3 or c.shape[0] < n_types:
+        raise ValueError(
+            f"colors must be one RGB triple (0-255) per species type, shape ({n_types}, 3); "
+            f"found shape {c.shape}. Omit colors to use SPECIES_COLORS."
+        )
+    if not np.issubdtype(c.dtype, np.number) or not np.all(np.isfinite(c)):
+        raise ValueError(f"colors must be numeric RGB triples in 0-255, found {colors!r}")
+    if np.any(c < 0) or np.any(c > 255):
+        raise ValueError(f"colors must be RGB triples in 0-255, found values {c.min()}..{c.max()}")
+    return np.rint(c[:n_types]).astype(np.uint8)
+
+
+def _as_int_array(a, name: str, ndim: int) -> np.ndarray:
+    arr = np.asarray(a)
+    if arr.ndim != ndim:
+        raise ValueError(f"{name} must be a {ndim}-D integer array, found shape {arr.shape}")
+    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+        if np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)):
+            arr = arr.astype(np.int64)
+        else:
+            raise ValueError(f"{name} must hold integers, found dtype {arr.dtype}")
+    return arr.astype(np.int64, copy=False)
+
+
+def _validate_swarm(positions, species, bonds, bond_counts, radii, colors, bounded, velocities):
+    pos = np.asarray(positions, dtype=np.float64)
+    if pos.ndim != 2 or pos.shape[1] != 2:
+        raise ValueError(f"positions must have shape (n, 2) metres, found {pos.shape}")
+    n = pos.shape[0]
+    r = _check_radii(radii)
+    n_types = r.shape[0]
+    spc = _as_int_array(species, "species", 1)
+    if spc.shape != (n,):
+        raise ValueError(
+            f"species must have shape (n,) = ({n},) to match positions, found {spc.shape}"
+        )
+    if n and (spc.min() < 0 or spc.max() >= n_types):
+        raise ValueError(
+            f"species holds type indices {spc.min()}..{spc.max()} but radii has {n_types} "
+            f"entries (types 0..{n_types - 1}); give one radius per species type."
+        )
+    bnd = _as_int_array(bonds, "bonds", 3)
+    cnt = _as_int_array(bond_counts, "bond_counts", 2)
+    if bnd.shape[0] != n:
+        raise ValueError(f"bonds must have shape (n, S, M) with n = {n}, found {bnd.shape}")
+    if cnt.shape != bnd.shape[:2]:
+        raise ValueError(
+            f"bond_counts must have shape (n, S) = {bnd.shape[:2]} to match bonds {bnd.shape}, "
+            f"found {cnt.shape}"
+        )
+    if cnt.size and (cnt.min() < 0 or cnt.max() > bnd.shape[2]):
+        raise ValueError(
+            f"bond_counts must lie in 0..M = 0..{bnd.shape[2]}, found {cnt.min()}..{cnt.max()}"
+        )
+    col = _check_colors(colors, n_types)
+    if bounded is None:
+        sat = None
+    else:
+        sat = np.asarray(bounded)
+        if sat.shape != (n,):
+            raise ValueError(f"bounded must have shape (n,) = ({n},), found {sat.shape}")
+        sat = sat.astype(bool)
+    if velocities is None:
+        vel = None
+    else:
+        vel = np.asarray(velocities, dtype=np.float64)
+        if vel.shape != (n, 2):
+            raise ValueError(f"velocities must have shape (n, 2) = ({n}, 2), found {vel.shape}")
+    return pos, spc, bnd, cnt, r, col, sat, vel
+
+
+def _present_species(species: np.ndarray) -> np.ndarray:
+    """Sorted type indices that at least one robot has (the legend lists only these)."""
+    return np.unique(species)
+
+
+def _bond_pairs(bonds: np.ndarray, bond_counts: np.ndarray) -> np.ndarray:
+    """Unique unordered pairs (i, j), i < j, from the directed bond lists; shape (p, 2)."""
+    n, _, m = bonds.shape
+    if n == 0 or m == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    valid = np.arange(m)[None, None, :] < bond_counts[:, :, None]
+    partner = np.where(valid, bonds, -1)
+    src, kind, slot = np.nonzero(partner >= 0)
+    dst = partner[src, kind, slot]
+    if dst.size and dst.max() >= n:
+        raise ValueError(
+            f"bonds lists robot id {dst.max()} but there are only {n} robots (ids 0..{n - 1})"
+        )
+    keep = src != dst
+    a = np.minimum(src[keep], dst[keep])
+    b = np.maximum(src[keep], dst[keep])
+    key = np.unique(a * n + b)
+    return np.stack([key // n, key % n], axis=1)
+
+
+# ---------------------------------------------------------------------------------------------
+# Rasterisation
+# ---------------------------------------------------------------------------------------------
+
+
+def _draw_segments(img, r0, c0, r1, c1, color, width: int) -> None:
+    """Draw straight segments by sampling each at <= 1 px steps (all segments at once)."""
+    if r0.size == 0:
+        return
+    h, w = img.shape[:2]
+    ok = np.isfinite(r0) & np.isfinite(c0) & np.isfinite(r1) & np.isfinite(c1)
+    r0, c0, r1, c1 = r0[ok], c0[ok], r1[ok], c1[ok]
+    if r0.size == 0:
+        return
+    # a segment far outside the image would need many samples for nothing: clamp its length
+    span = np.ceil(np.maximum(np.abs(r1 - r0), np.abs(c1 - c0)))
+    counts = (np.minimum(span, 4 * (h + w)) + 1).astype(np.int64)
+    seg = np.repeat(np.arange(r0.size), counts)
+    starts = np.cumsum(counts) - counts
+    t = (np.arange(seg.size) - starts[seg]) / np.maximum(counts[seg] - 1, 1)
+    rr = np.floor(r0[seg] + t * (r1[seg] - r0[seg])).astype(np.int64)
+    cc = np.floor(c0[seg] + t * (c1[seg] - c0[seg])).astype(np.int64)
+    offs = np.arange(-(width // 2), width - width // 2)
+    rr = (rr[:, None, None] + offs[None, :, None]).repeat(offs.size, axis=2).ravel()
+    cc = (cc[:, None, None] + offs[None, None, :]).repeat(offs.size, axis=1).ravel()
+    inside = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+    img[rr[inside], cc[inside]] = color
+
+
+def _disc_pixels(rows, cols, radius: float):
+    """Pixels whose centres lie within ``radius`` of each (row, col) centre.
+
+    Returns (rr, cc, d2) flattened over robots, with d2 the squared distance to the robot centre.
+    """
+    k = int(np.ceil(radius)) + 1
+    off = np.arange(-k, k + 1)
+    base_r = np.floor(rows).astype(np.int64)
+    base_c = np.floor(cols).astype(np.int64)
+    pr = base_r[:, None, None] + off[None, :, None]  # (n, 2k+1, 1)
+    pc = base_c[:, None, None] + off[None, None, :]  # (n, 1, 2k+1)
+    d2 = (pr + 0.5 - rows[:, None, None]) ** 2 + (pc + 0.5 - cols[:, None, None]) ** 2
+    inside = d2 <= radius * radius
+    pr = np.broadcast_to(pr, d2.shape)[inside]
+    pc = np.broadcast_to(pc, d2.shape)[inside]
+    return pr, pc, d2[inside]
+
+
+def _stamp(img, rr, cc, color) -> None:
+    h, w = img.shape[:2]
+    ok = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+    img[rr[ok], cc[ok]] = color
+
+
+def _luminance(rgb) -> float:
+    r, g, b = (float(v) for v in rgb)
+    return 0.299 * r + 0.587 * g + 0.114 * b
+
+
+def _draw_robots(img, rows, cols, species, radius_px, colors, bounded) -> None:
+    finite = np.isfinite(rows) & np.isfinite(cols)
+    for t in range(radius_px.shape[0]):
+        sel = finite & (species == t)
+        if not np.any(sel):
+            continue
+        rad = float(radius_px[t])
+        fill = colors[t]
+        rr, cc, d2 = _disc_pixels(rows[sel], cols[sel], rad)
+        _stamp(img, rr, cc, fill)
+        if rad >= 2.5:
+            # a darker rim keeps light colours (hydrogen grey) visible on the white background
+            rim = np.rint(fill.astype(np.float64) * 0.6).astype(np.uint8)
+            ring = d2 > (rad - 1.0) ** 2
+            _stamp(img, rr[ring], cc[ring], rim)
+        if bounded is not None:
+            sat = bounded[sel]
+            if np.any(sat):
+                dot = (40, 40, 40) if _luminance(fill) > 140 else (255, 255, 255)
+                dr, dc, _ = _disc_pixels(rows[sel][sat], cols[sel][sat], max(0.75, 0.35 * rad))
+                _stamp(img, dr, dc, dot)
+
+
+def _draw_walls(img, layout: _Layout) -> None:
+    h, w = img.shape[:2]
+    hw = layout.half_width
+    top, left = layout.rows_cols(np.array([-hw, hw]))
+    bottom, right = layout.rows_cols(np.array([hw, -hw]))
+    half = _WALL_WIDTH / 2.0
+
+    def band(lo_edge: float, hi_edge: float, limit: int) -> tuple[int, int]:
+        # pixels whose centre lies within the line's half width of [lo_edge, hi_edge]
+        lo = int(np.ceil(lo_edge - half - 0.5))
+        hi = int(np.floor(hi_edge + half - 0.5))
+        return max(lo, 0), min(hi, limit - 1)
+
+    r_lo, r_hi = band(top, bottom, h)
+    c_lo, c_hi = band(left, right, w)
+    for edge_r in (top, bottom):
+        a, b = band(edge_r, edge_r, h)
+        img[a : b + 1, c_lo : c_hi + 1] = WALL_COLOR
+    for edge_c in (left, right):
+        a, b = band(edge_c, edge_c, w)
+        img[r_lo : r_hi + 1, a : b + 1] = WALL_COLOR
+
+
+def _draw_legend(img, names: Sequence[str], colors: np.ndarray) -> None:
+    h, w = img.shape[:2]
+    row = h - _BAND + _BAND_PAD
+    col = _SIDE_MARGIN
+    box = _GLYPH_H * _FONT_SCALE
+    for name, color in zip(names, colors, strict=False):
+        need = box + _FONT_SCALE * 2 + len(name) * _ADVANCE
+        if col + need > w:
+            break
+        img[row : row + box, col : col + box] = np.rint(color * 0.6).astype(np.uint8)
+        img[row + 1 : row + box - 1, col + 1 : col + box - 1] = color
+        col = _blit_text(img, name, row, col + box + 2 * _FONT_SCALE, TEXT_COLOR)
+        col += 2 * _ADVANCE
+
+
+def render_frame(
+    positions,
+    species,
+    bonds,
+    bond_counts,
+    *,
+    half_width: float,
+    radii,
+    colors=None,
+    bounded=None,
+    step: int | None = None,
+    text: str | None = None,
+    size: tuple[int, int] = (600, 600),
+    velocities=None,
+    species_names: Sequence[str] | None = None,
+) -> np.ndarray:
+    """Rasterise one swarm snapshot into an RGB image.
+
+    Args:
+        positions: (n, 2) float metres.
+        species: (n,) int type index per robot (0..S-1).
+        bonds: (n, S, M) int directed bond lists, padded with -1.
+        bond_counts: (n, S) int number of valid entries of ``bonds[i, k]``.
+        half_width: W, the arena is [-W, W]^2 metres (``config.world.half_width``).
+        radii: (S,) float robot radius per species TYPE in metres; drawn at
+            ``max(radius * pixels_per_metre, 1.5)`` pixels.
+        colors: (S, 3) RGB 0-255 per type; default :func:`species_colors`.
+        bounded: (n,) bool saturated robots, marked with a small inner dot.
+        step: iteration shown as "step N" in the top band.
+        text: extra text after the step (e.g. "molecules 58  remaining 2").
+        size: (width, height) of the image in pixels.
+        velocities: (n, 2) m/s; if given, each robot gets a line showing its displacement
+            over 0.5 s.
+        species_names: one name per species TYPE; if given, the bottom band holds a legend of
+            coloured squares and names for the types present in ``species`` (a type no robot
+            has, such as carbon in the water preset, is left out).
+
+    Returns:
+        (height, width, 3) uint8 RGB array.  White background; arena walls, bonds (grey, each
+        unordered pair once), robots as filled discs, then the text band.
+    """
+    width, height = _check_size(size)
+    hw = _check_half_width(half_width)
+    pos, spc, bnd, cnt, r, col, sat, vel = _validate_swarm(
+        positions, species, bonds, bond_counts, radii, colors, bounded, velocities
+    )
+    if species_names is not None and len(species_names) != r.shape[0]:
+        raise ValueError(
+            f"species_names must have one name per species type ({r.shape[0]}), "
+            f"found {len(species_names)}"
+        )
+    layout = _Layout(hw, (width, height))
+    img = np.empty((height, width, 3), dtype=np.uint8)
+    img[...] = BACKGROUND_COLOR
+    _draw_walls(img, layout)
+
+    rows, cols = layout.rows_cols(pos)
+    pairs = _bond_pairs(bnd, cnt)
+    if pairs.size:
+        i, j = pairs[:, 0], pairs[:, 1]
+        _draw_segments(img, rows[i], cols[i], rows[j], cols[j], BOND_COLOR, _BOND_WIDTH)
+    if vel is not None:
+        tip_r, tip_c = layout.rows_cols(pos + _VELOCITY_SECONDS * vel)
+        _draw_segments(img, rows, cols, tip_r, tip_c, VELOCITY_COLOR, 1)
+
+    radius_px = np.maximum(r * layout.scale, _MIN_RADIUS_PX)
+    _draw_robots(img, rows, cols, spc, radius_px, col, sat)
+
+    # the bands are cleared so robots pushed past the walls never hide the text
+    img[:_BAND] = BACKGROUND_COLOR
+    line = "" if step is None else f"step {int(step)}"
+    if text:
+        line = f"{line}  {text}" if line else str(text)
+    if line:
+        _blit_text(img, line, _BAND_PAD, _SIDE_MARGIN, TEXT_COLOR)
+    if species_names is not None:
+        img[height - _BAND :] = BACKGROUND_COLOR
+        names = [str(s) for s in species_names]
+        present = _present_species(spc)
+        _draw_legend(img, [names[k] for k in present], col[present])
+    return img
+
+
+# ---------------------------------------------------------------------------------------------
+# Frame checks (shared by the window and the video writer)
+# ---------------------------------------------------------------------------------------------
+
+
+def _check_frame(frame, expected: tuple[int, int] | None, index: int | None) -> np.ndarray:
+    where = "frame" if index is None else f"frame {index}"
+    arr = np.asarray(frame)
+    if arr.ndim != 3 or arr.shape[2] != 3 or arr.dtype != np.uint8:
+        raise ValueError(
+            f"{where} must be an (H, W, 3) uint8 RGB array, found shape {arr.shape} dtype "
+            f"{arr.dtype}. Use render_frame / Viewer.frame, or env.render() with "
+            "render_mode='rgb_array'."
+        )
+    if expected is not None and arr.shape[:2] != tuple(expected):
+        raise ValueError(
+            f"{where} has size (H, W) = {arr.shape[:2]} but expected {tuple(expected)}; "
+            "all frames of a video must have the same size."
+        )
+    return arr

@@ -1,0 +1,175 @@
+"""The pygame window of ``render_mode="human"``: :class:`Viewer`.
+
+pygame is an optional extra and is imported only when a window is first opened
+(:meth:`Viewer.show`); without it that call raises ImportError with the install hint.  Drawing
+frames (:meth:`Viewer.frame`) needs only numpy.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .raster import (
+    _check_colors,
+    _check_frame,
+    _check_half_width,
+    _check_radii,
+    _check_size,
+    render_frame,
+)
+
+__all__ = ["Viewer"]
+
+_PYGAME_HINT = (
+    "pip install pygame, or the media extra: pip install 'swarm_chem_env[media]' "
+    '(from a checkout: pip install -e ".[media]")'
+)
+
+
+class Viewer:
+    """Draws one swarm's frames with fixed arena, radii, colours and size; shows them in a window.
+
+    ``Viewer(config.world.half_width, [s.radius for s in config.species], config.species_names)``.
+    :meth:`frame` returns an RGB array (``render_mode="rgb_array"``); :meth:`show` displays one in
+    a pygame window opened on first use (``render_mode="human"``).  The SDL video driver comes
+    from the environment (``SDL_VIDEODRIVER=dummy`` runs headless).  :meth:`show` returns False
+    once the user has closed the window; later calls are then no-ops.
+    """
+
+    def __init__(
+        self,
+        half_width: float,
+        radii,
+        species_names: Sequence[str],
+        size: tuple[int, int] = (600, 600),
+        *,
+        colors=None,
+        fps: float | None = None,
+        title: str = "swarm_chem_env",
+    ):
+        self.half_width = _check_half_width(half_width)
+        self.radii = _check_radii(radii)
+        names = [species_names] if isinstance(species_names, str) else list(species_names)
+        if len(names) != self.radii.shape[0]:
+            raise ValueError(
+                f"species_names must have one name per species type ({self.radii.shape[0]} "
+                f"radii), found {len(names)}: {names!r}"
+            )
+        self.species_names = tuple(str(s) for s in names)
+        self.size = _check_size(size)
+        self.colors = _check_colors(colors, self.radii.shape[0])
+        if fps is not None and not (np.isfinite(fps) and fps > 0):
+            raise ValueError(f"fps must be None or a number > 0, found {fps!r}")
+        self.fps = fps
+        self.title = title
+        self._pygame: Any = None
+        self._screen: Any = None
+        self._clock: Any = None
+        self.user_closed = False
+
+    def __repr__(self) -> str:
+        return (
+            f"Viewer(half_width={self.half_width}, species={self.species_names}, size={self.size})"
+        )
+
+    def frame(
+        self,
+        positions,
+        species,
+        bonds,
+        bond_counts,
+        bounded=None,
+        *,
+        step: int | None = None,
+        text: str | None = None,
+        velocities=None,
+        legend: bool = True,
+    ) -> np.ndarray:
+        """RGB frame (H, W, 3) uint8 of the given arrays (see :func:`render_frame`)."""
+        return render_frame(
+            positions,
+            species,
+            bonds,
+            bond_counts,
+            half_width=self.half_width,
+            radii=self.radii,
+            colors=self.colors,
+            bounded=bounded,
+            step=step,
+            text=text,
+            size=self.size,
+            velocities=velocities,
+            species_names=self.species_names if legend else None,
+        )
+
+    def frame_from_state(
+        self, state, *, text: str | None = None, show_velocities: bool = False
+    ) -> np.ndarray:
+        """Frame of any object with ``positions, species, bonds, bond_counts, bounded, step``."""
+        return self.frame(
+            state.positions,
+            state.species,
+            state.bonds,
+            state.bond_counts,
+            getattr(state, "bounded", None),
+            step=getattr(state, "step", None),
+            text=text,
+            velocities=state.velocities if show_velocities else None,
+        )
+
+    def _open(self) -> None:
+        os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+        try:
+            import pygame
+        except ImportError as exc:
+            raise ImportError(
+                f"render_mode='human' (Viewer.show) needs pygame, which could not be imported "
+                f"({exc}); install it: {_PYGAME_HINT}"
+            ) from exc
+        pygame.display.init()
+        self._screen = pygame.display.set_mode(self.size)
+        pygame.display.set_caption(self.title)
+        self._clock = pygame.time.Clock()
+        self._pygame = pygame
+
+    def show(self, frame: np.ndarray) -> bool:
+        """Display ``frame`` (H, W, 3) uint8 in the window; False if the user closed it."""
+        if self.user_closed:
+            return False
+        img = _check_frame(frame, expected=(self.size[1], self.size[0]), index=None)
+        if self._screen is None:
+            self._open()
+        pg = self._pygame
+        for event in pg.event.get():
+            if event.type == pg.QUIT:
+                self.close()
+                self.user_closed = True
+                return False
+        surface = pg.surfarray.make_surface(np.ascontiguousarray(img.swapaxes(0, 1)))
+        self._screen.blit(surface, (0, 0))
+        pg.display.flip()
+        if self.fps is not None:
+            self._clock.tick(self.fps)
+        return True
+
+    @property
+    def is_open(self) -> bool:
+        return self._screen is not None
+
+    def close(self) -> None:
+        """Close the window (if any).  Safe to call more than once."""
+        if self._pygame is not None:
+            self._pygame.display.quit()
+        self._pygame = None
+        self._screen = None
+        self._clock = None
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
