@@ -11,7 +11,7 @@ $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	# torch first, pinned: the CPU wheel; an unpinned torch would pull a multi-GB CUDA build
 	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e ".[rl,ray,media,dev]"
+	$(BIN)/python -m pip install --quiet -e ".[rl,ray,torchrl,rllib,media,dev]"
 	touch $@
 
 install: $(VENV)/.installed

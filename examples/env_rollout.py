@@ -53,10 +53,11 @@ def main() -> int:
     while env.agents:
         obs, rewards, terminations, truncations, infos = env.step(policy(obs))
     info = infos[env.possible_agents[0]]
-    print(json.dumps({"preset": env.config.name, "steps": info["iteration"] + 1,
-                      "seed": args.seed, "molecules": info["molecules"],
-                      "remaining_bonds": info["remaining_bonds"],
-                      "velocity_error": info["velocity_error"], "census": info["census"]}))
+    # infos hold numpy scalars: int()/float() for JSON; the census is env.census()
+    print(json.dumps({"preset": env.config.name, "steps": int(info["iteration"]) + 1,
+                      "seed": args.seed, "molecules": int(info["molecules"]),
+                      "remaining_bonds": int(info["remaining_bonds"]),
+                      "velocity_error": float(info["velocity_error"]), "census": env.census()}))
     if args.compare:
         sim = Simulator(env.config, args.seed)
         sim.run(args.steps)

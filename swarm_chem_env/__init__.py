@@ -8,6 +8,7 @@ so that the core never imports them.
 from __future__ import annotations
 
 from .configs import (
+    PRESETS,
     ConfigError,
     ControllerConfig,
     Species,
@@ -15,17 +16,17 @@ from .configs import (
     WorldConfig,
     from_reference_yaml,
     load_config,
-    PRESETS,
 )
 from .simulator import RunResult, Simulator, StepMetrics, run_swarm
-from .state import SwarmState, load_state, save_state
+from .state import StateFileError, SwarmState, load_state, save_state
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError", "ControllerConfig", "Species", "SwarmConfig", "WorldConfig",
     "from_reference_yaml", "load_config", "PRESETS", "RunResult", "Simulator", "StepMetrics",
-    "run_swarm", "SwarmState", "load_state", "save_state", "parallel_env", "env", "__version__",
+    "run_swarm", "SwarmState", "StateFileError", "load_state", "save_state", "parallel_env",
+    "env", "__version__",
 ]
 
 

@@ -13,17 +13,14 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["main"]
+from ._checks import int_arg
+from .protocol import PAPER_ITERATIONS
+
+__all__ = ["main", "CLIError"]
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, found {v}")
-    return v
+class CLIError(Exception):
+    """A request the command cannot carry out; ``main`` prints ``error: <message>``, exits 2."""
 
 
 def _add_simulate(sub) -> None:
@@ -34,10 +31,11 @@ def _add_simulate(sub) -> None:
     p.add_argument("config", metavar="PRESET_OR_YAML",
                    help="preset (water, methane, polyamines, oxocarbon, bridge) or a YAML file "
                         "(ours, or the authors' robots: format)")
-    p.add_argument("--steps", type=_positive_int, default=20000,
+    p.add_argument("--steps", type=int_arg(min=0), default=PAPER_ITERATIONS,
                    help="iterations in total; a run resumed with --load-state continues until "
-                        "its state has done this many (default 20000, the paper's horizon)")
-    p.add_argument("--seed", type=_positive_int, default=None,
+                        "its state has done this many (default %(default)s, the paper's "
+                        "horizon)")
+    p.add_argument("--seed", type=int_arg(min=0), default=None,
                    help="run seed (default: the config's seed, 1)")
     p.add_argument("--csv", type=Path, default=None,
                    help="write per-iteration metrics (iteration, velocity_error, "
@@ -50,39 +48,68 @@ def _add_simulate(sub) -> None:
 
 
 def _simulate(args) -> int:
+    from ._io import check_writable_file
     from .configs import load_config
-    from .simulator import METRIC_COLUMNS, Simulator
+    from .simulator import Simulator
+    from .state import StateFileError
 
     config = load_config(args.config)
+    # Every output path is checked (parents created) before anything runs: a bad path fails now,
+    # not after the whole simulation.
+    if args.csv is not None:
+        check_writable_file(args.csv, "--csv", example="metrics.csv")
+    if args.save_state is not None:
+        check_writable_file(args.save_state, "--save-state", example="state.npz")
     if args.load_state is not None:
-        sim = Simulator.load(args.load_state, config)
+        try:
+            sim = Simulator.load(args.load_state, config)
+        except StateFileError:
+            raise
+        except ValueError as exc:  # a valid state file, but of another swarm
+            raise CLIError(f"--load-state {args.load_state}: the state does not fit the "
+                           f"config {config.name!r} ({exc}); pass the config it was saved "
+                           "with") from None
         if args.seed is not None and args.seed != sim.state.seed:
-            raise SystemExit(f"error: --seed {args.seed} differs from the seed of the state in "
-                             f"{args.load_state} ({sim.state.seed}); drop --seed to resume it")
+            raise CLIError(f"--seed {args.seed} differs from the seed of the state in "
+                           f"{args.load_state} ({sim.state.seed}); drop --seed to resume it")
         todo = args.steps - sim.state.step
         if todo < 1:
-            raise SystemExit(f"error: the state in {args.load_state} has already done "
-                             f"{sim.state.step} iterations; --steps is the total, so pass "
-                             f"--steps greater than {sim.state.step}")
+            raise CLIError(f"the state in {args.load_state} has already done "
+                           f"{sim.state.step} iterations; --steps is the total, so pass "
+                           f"--steps greater than {sim.state.step}")
         print(f"resuming at iteration {sim.state.step}, {todo} to go", file=sys.stderr)
     else:
-        sim = Simulator(config, args.seed)
         todo = args.steps
         if todo < 1:
-            raise SystemExit("error: --steps must be at least 1")
+            raise CLIError("--steps must be at least 1")
+        sim = Simulator(config, args.seed)
     progress = (not args.no_progress) and sys.stderr.isatty() and not os.environ.get("CI")
     res = sim.run(todo, progress=progress)
+    # The state first: it is what a resumed run needs. Both are written atomically (.tmp, then
+    # renamed); a failure now (disk full, the directory removed meanwhile) is one line too.
+    if args.save_state is not None:
+        try:
+            sim.save(args.save_state)
+        except OSError as exc:
+            raise CLIError(f"--save-state {args.save_state}: writing failed after the run "
+                           f"({exc.strerror or exc})") from None
     if args.csv is not None:
         import numpy as np
 
-        args.csv.parent.mkdir(parents=True, exist_ok=True)
+        from .metrics import METRICS
+
+        cols = tuple(res.columns)  # METRICS.names: the paper's columns, then any registered
+        fmt = ["%d" if c in METRICS and METRICS[c].dtype == "int" else "%.17g" for c in cols]
         tmp = args.csv.with_name(args.csv.name + ".tmp")
-        np.savetxt(tmp, res.metrics, delimiter=",", header=",".join(METRIC_COLUMNS),
-                   comments="", fmt=["%d", "%.17g", "%d", "%d"])
-        tmp.replace(args.csv)
-    if args.save_state is not None:
-        args.save_state.parent.mkdir(parents=True, exist_ok=True)
-        sim.save(args.save_state)
+        try:
+            np.savetxt(tmp, res.metrics, delimiter=",", header=",".join(cols), comments="",
+                       fmt=fmt)
+            tmp.replace(args.csv)
+        except OSError as exc:
+            raise CLIError(f"--csv {args.csv}: writing failed after the run "
+                           f"({exc.strerror or exc})") from None
+        finally:
+            tmp.unlink(missing_ok=True)
     fin = res.final
     out = {"preset": config.name, "steps": sim.state.step, "seed": sim.state.seed,
            "molecules": fin["molecules"], "remaining_bonds": fin["remaining_bonds"],
@@ -108,11 +135,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    from ._io import OutputPathError
     from .configs import ConfigError
+    from .state import StateFileError
 
     try:
         return int(args.func(args) or 0)
-    except ConfigError as exc:
+    except (CLIError, ConfigError, StateFileError, OutputPathError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 

@@ -42,8 +42,14 @@ Public API:
 - :func:`census` -> saturated molecules counted per formula (Hill order), via :func:`formula`.
 - :func:`saturation_by_species`, :func:`bond_graph_is_mutual`: diagnostics.
 
-The wrappers validate their inputs (array layout of ``CONTRACT.md``: bonds ``(n, S, M)`` padded
-with -1, bond_counts ``(n, S)``, bounded ``(n,)`` bool, bound ``(n,)``, velocities ``(n, 2)``)
+**The metrics table.** :data:`METRICS` declares the per-iteration columns once — name, dtype,
+format, label, one-line meaning — and every user loops over it: the simulator's per-iteration
+array, the CLI's CSV and JSON, the sweep store, the report's table and figure panels and the
+env's infos. :func:`register_metric` adds a column (e.g. a design target's score) computed from
+the simulator after every step; that one call is the whole change.
+
+The wrappers validate their inputs (the layout of :class:`~swarm_chem_env.state.SwarmState`:
+bonds ``(n, S, M)`` padded with -1, bond_counts ``(n, S)``, bounded ``(n,)`` bool, bound ``(n,)``, velocities ``(n, 2)``)
 and raise one ``ValueError`` saying what was expected, what was found and how to fix it. The
 ``*_kernel`` functions skip validation; callers in a hot loop may use them with contiguous
 arrays of the exact dtypes (float64 velocities, int32 bonds/bond_counts/bound, bool bounded).
@@ -52,12 +58,18 @@ arrays of the exact dtypes (float64 velocities, int32 bonds/bond_counts/bound, b
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 __all__ = [
+    "METRICS",
+    "MetricColumn",
+    "MetricTable",
+    "register_metric",
+    "unregister_metric",
     "bond_graph_is_mutual",
     "census",
     "formula",
@@ -67,6 +79,140 @@ __all__ = [
     "swarm_metrics",
     "swarm_metrics_kernel",
 ]
+
+
+# --------------------------------------------------------------------------------------------
+# The metrics table: every per-iteration column, declared once
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MetricColumn:
+    """One per-iteration metric.
+
+    ``dtype`` is ``"int"`` or ``"float"``; ``fmt`` a format spec for tables (``".2f"``);
+    ``label`` the axis/table label; ``doc`` its one-line meaning. ``compute(sim) -> number``
+    evaluates an added metric on the simulator after each step; the built-in columns have none
+    (one compiled pass computes them). ``paper`` marks the paper's three metrics, the ones its
+    table and Fig. 4 report.
+    """
+
+    name: str
+    dtype: str
+    fmt: str
+    label: str
+    doc: str
+    compute: Callable | None = None
+    paper: bool = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ValueError(f"metric name: expected an identifier, found {self.name!r}")
+        if self.dtype not in ("int", "float"):
+            raise ValueError(f"metric {self.name!r}: dtype expected 'int' or 'float', found "
+                             f"{self.dtype!r}")
+        try:
+            format(1.5 if self.dtype == "float" else 1, self.fmt)
+        except (ValueError, TypeError):
+            raise ValueError(f"metric {self.name!r}: fmt {self.fmt!r} is not a format spec for "
+                             f"a {self.dtype}, e.g. '.3f' or 'd'") from None
+        if self.compute is not None and not callable(self.compute):
+            raise ValueError(f"metric {self.name!r}: compute expected a callable(sim) -> "
+                             f"number, found {self.compute!r}")
+
+    def cast(self, value):
+        """``value`` as this column's Python type."""
+        return int(value) if self.dtype == "int" else float(value)
+
+    def format(self, value) -> str:
+        return format(self.cast(value), self.fmt)
+
+
+class MetricTable:
+    """The ordered metric columns (``iteration`` first); iterate, index by name, or
+    :meth:`register` more."""
+
+    def __init__(self, columns: Sequence[MetricColumn]):
+        self._cols: dict[str, MetricColumn] = {}
+        for c in columns:
+            self.register(c)
+
+    def register(self, column: MetricColumn) -> MetricColumn:
+        if not isinstance(column, MetricColumn):
+            raise TypeError(f"register: expected a MetricColumn, found {column!r}")
+        if column.name in self._cols:
+            raise ValueError(f"metric {column.name!r} is already registered; unregister it "
+                             "first or choose another name")
+        self._cols[column.name] = column
+        return column
+
+    def unregister(self, name: str) -> None:
+        col = self._cols.get(name)
+        if col is None:
+            raise KeyError(f"no metric {name!r}; metrics are {self.names}")
+        if col.compute is None:
+            raise ValueError(f"metric {name!r} is built in and cannot be removed")
+        del self._cols[name]
+
+    def __iter__(self) -> Iterator[MetricColumn]:
+        return iter(tuple(self._cols.values()))
+
+    def __len__(self) -> int:
+        return len(self._cols)
+
+    def __getitem__(self, name: str) -> MetricColumn:
+        try:
+            return self._cols[name]
+        except KeyError:
+            raise KeyError(f"no metric {name!r}; metrics are {self.names}") from None
+
+    def __contains__(self, name) -> bool:
+        return name in self._cols
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._cols)
+
+    @property
+    def paper(self) -> tuple[MetricColumn, ...]:
+        """The paper's three metrics, in table order."""
+        return tuple(c for c in self._cols.values() if c.paper)
+
+    @property
+    def extra(self) -> tuple[MetricColumn, ...]:
+        """The registered (computed) columns."""
+        return tuple(c for c in self._cols.values() if c.compute is not None)
+
+    def row_dict(self, row) -> dict:
+        """One row of a metrics array as ``{name: value}`` with each column's type."""
+        return {c.name: c.cast(v) for c, v in zip(self, row)}
+
+
+METRICS = MetricTable([
+    MetricColumn("iteration", "int", "d", "iteration",
+                 "index of the iteration just run (0 for the first)"),
+    MetricColumn("velocity_error", "float", ".2f", "velocity error (m/s)",
+                 "mean over robots of the spread of velocities within each robot's bond group "
+                 "(spec §4.1)", paper=True),
+    MetricColumn("remaining_bonds", "int", ".2f", "remaining bonds",
+                 "Σ over robots of bound − bonds held (spec §4.2)", paper=True),
+    MetricColumn("molecules", "int", ".2f", "molecules",
+                 "bond groups of the directed traversal whose robots are all saturated "
+                 "(spec §4.3)", paper=True),
+])
+
+
+def register_metric(name: str, compute: Callable, *, dtype: str = "float", fmt: str = ".3f",
+                    label: str | None = None, doc: str = "") -> MetricColumn:
+    """Add a per-iteration metric ``compute(sim) -> number`` to :data:`METRICS` (evaluated after
+    every step of every simulator, and carried by every consumer of the table)."""
+    return METRICS.register(MetricColumn(name, dtype, fmt, label or name.replace("_", " "), doc,
+                                         compute))
+
+
+def unregister_metric(name: str) -> None:
+    """Remove a metric added by :func:`register_metric`."""
+    METRICS.unregister(name)
 
 
 # --------------------------------------------------------------------------------------------

@@ -35,44 +35,53 @@ from .physics.kinematics import HOLONOMIC, saturate_rows
 from .physics.sampler import controller_params, gibbs_velocities
 from .physics.step import advance, integrate
 from .physics.tables import SpeciesTables
+from .metrics import METRICS, swarm_metrics_kernel
 from .metrics import census as _census
-from .metrics import swarm_metrics_kernel
 from .physics.neighbours import neighbour_lists
 from .physics.observation import ObsLayout, build_observations
 from .physics.rng import STREAM_INIT, uniforms
 from .state import SwarmState, load_state, save_state
 
-__all__ = ["Simulator", "StepMetrics", "RunResult", "Sensing", "run_swarm", "initial_state",
-           "METRIC_COLUMNS"]
-
-METRIC_COLUMNS = ("iteration", "velocity_error", "remaining_bonds", "molecules")
+__all__ = ["Simulator", "StepMetrics", "RunResult", "Sensing", "run_swarm", "initial_state"]
 
 
 @dataclass(frozen=True)
 class StepMetrics:
+    """The metrics of one iteration: the paper's three, and ``extra`` = the values of the
+    columns added with :func:`~swarm_chem_env.metrics.register_metric`, by name."""
+
     iteration: int
     velocity_error: float
     remaining_bonds: int
     molecules: int
+    extra: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        return {"iteration": self.iteration, "velocity_error": self.velocity_error,
-                "remaining_bonds": self.remaining_bonds, "molecules": self.molecules}
+        """``{name: value}`` over :data:`~swarm_chem_env.metrics.METRICS`, in table order."""
+        d = {"iteration": self.iteration, "velocity_error": self.velocity_error,
+             "remaining_bonds": self.remaining_bonds, "molecules": self.molecules, **self.extra}
+        return {c.name: d[c.name] for c in METRICS if c.name in d}
+
+    def row(self) -> tuple:
+        """The values in the order of :data:`~swarm_chem_env.metrics.METRICS`."""
+        d = self.as_dict()
+        return tuple(d.get(c.name, np.nan) for c in METRICS)
 
 
 @dataclass
 class RunResult:
-    metrics: np.ndarray  # (steps, 4) float64: iteration, velocity_error, remaining_bonds, molecules
+    metrics: np.ndarray  # (steps, len(METRICS)) float64, columns METRICS.names
     census: dict  # formula (Hill order) -> count, final state
     state: SwarmState  # final state
     config: SwarmConfig
     wall_time: float = 0.0  # seconds
+    columns: tuple = field(default_factory=lambda: METRICS.names)
 
     @property
     def final(self) -> dict:
-        it, ve, rb, mo = self.metrics[-1]
-        return {"iteration": int(it), "velocity_error": float(ve), "remaining_bonds": int(rb),
-                "molecules": int(mo)}
+        """The last iteration's metrics, ``{name: value}`` with each column's type."""
+        return {c: METRICS[c].cast(v) if c in METRICS else float(v)
+                for c, v in zip(self.columns, self.metrics[-1])}
 
 
 @dataclass
@@ -301,7 +310,7 @@ class Simulator:
         it = st.step
         st.step += 1
         self._sensing = None
-        return StepMetrics(it, float(ve), int(rb), int(mo))
+        return self._metrics(it, ve, rb, mo)
 
     def _advance(self) -> StepMetrics:
         st = self.state
@@ -314,7 +323,14 @@ class Simulator:
             f, i, t.mass, t.interaction, self._ids)
         it = st.step
         st.step += 1
-        return StepMetrics(it, float(ve), int(rb), int(mo))
+        return self._metrics(it, ve, rb, mo)
+
+    def _metrics(self, it, ve, rb, mo) -> StepMetrics:
+        extra = METRICS.extra
+        if not extra:
+            return StepMetrics(it, float(ve), int(rb), int(mo))
+        return StepMetrics(it, float(ve), int(rb), int(mo),
+                           {c.name: c.cast(c.compute(self)) for c in extra})
 
     def bound_velocities(self, v: np.ndarray) -> np.ndarray:
         """The robots' velocity bound (config ``velocity_bound``) applied to commands (n, 2);
@@ -327,7 +343,9 @@ class Simulator:
         """Run ``steps`` iterations of the built-in controller; metrics per iteration."""
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise ValueError(f"steps: expected an integer >= 1, found {steps!r}")
-        out = np.empty((int(steps), 4))
+        columns = METRICS.names
+        out = np.empty((int(steps), len(columns)))
+        plain = not METRICS.extra
         bar = None
         if progress:
             from tqdm.auto import tqdm
@@ -336,7 +354,8 @@ class Simulator:
         t0 = time.perf_counter()
         for t in range(int(steps)):
             m = self.step()
-            out[t] = (m.iteration, m.velocity_error, m.remaining_bonds, m.molecules)
+            out[t] = (m.iteration, m.velocity_error, m.remaining_bonds, m.molecules) if plain \
+                else m.row()
             if callback is not None:
                 callback(self, m)
             if bar is not None and (t % 50 == 49 or t == steps - 1):
@@ -345,7 +364,7 @@ class Simulator:
         if bar is not None:
             bar.close()
         return RunResult(out, self.census(), self.state.copy(), self.config,
-                         time.perf_counter() - t0)
+                         time.perf_counter() - t0, columns)
 
     # ---- diagnostics ----------------------------------------------------------------------
     def metrics(self) -> StepMetrics:
@@ -353,7 +372,7 @@ class Simulator:
         st = self.state
         ve, rb, mo = swarm_metrics_kernel(st.velocities, st.bonds, st.bond_counts, st.bounded,
                                           self._bound)
-        return StepMetrics(st.step - 1, float(ve), int(rb), int(mo))
+        return self._metrics(st.step - 1, ve, rb, mo)
 
     def census(self) -> dict:
         st = self.state

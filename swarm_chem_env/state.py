@@ -3,13 +3,17 @@
 
 from __future__ import annotations
 
+import io
 import json
+import os
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SwarmState", "save_state", "load_state"]
+__all__ = ["SwarmState", "StateFileError", "save_state", "load_state"]
 
 STATE_FORMAT = 1
 
@@ -49,34 +53,132 @@ class SwarmState:
 _ARRAYS = ("positions", "velocities", "species", "bonds", "bond_counts", "bounded", "anchor")
 
 
-def save_state(state: SwarmState, path: str | Path, config=None) -> Path:
-    """Write ``state`` (and the config it runs under, if given) to a compressed ``.npz``."""
+# Fixed date for the zip entries (the earliest a zip can hold), so that equal states give
+# byte-identical files (``np.savez_compressed`` stamps the current time).
+_ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
+_RESERVED = frozenset(("format", "step", "seed", "config", *_ARRAYS))
+_HINT = "pass a file written by `swarm-chem simulate --save-state` or save_state()"
+
+
+class StateFileError(ValueError):
+    """A state file cannot be read as one; the one-line message names the file and the fix."""
+
+
+def _write_npz(fh, arrays: dict[str, np.ndarray]) -> None:
+    """Like ``np.savez_compressed``, with fixed entry dates and sorted names: deterministic."""
+    with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name in sorted(arrays):
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, np.asanyarray(arrays[name]), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_EPOCH)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, buf.getvalue())
+
+
+def save_state(state: SwarmState, path: str | Path, config=None, *,
+               extra: dict[str, np.ndarray] | None = None) -> Path:
+    """Write ``state`` (and the config it runs under, if given) to a compressed ``.npz``.
+
+    The file is written to ``<path>.tmp``, synced and renamed onto ``path``, so ``path`` is
+    either the old file or the complete new one. Equal inputs give byte-identical files.
+    ``extra`` adds arrays under other names (e.g. drawing metadata); :func:`load_state` ignores
+    them.
+    """
     path = Path(path)
-    extra = {"config": np.array(json.dumps(config.to_dict()))} if config is not None else {}
+    extra = dict(extra or {})
+    clash = sorted(_RESERVED & set(extra))
+    if clash:
+        raise ValueError(f"save_state extra: the names {clash} are the state's own; rename them")
+    if config is not None:
+        extra["config"] = np.array(json.dumps(config.to_dict()))
+    arrays = {"format": np.array(STATE_FORMAT), "step": np.array(state.step),
+              "seed": np.array(state.seed), **{f: getattr(state, f) for f in _ARRAYS}, **extra}
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        np.savez_compressed(fh, format=np.array(STATE_FORMAT), step=np.array(state.step),
-                            seed=np.array(state.seed),
-                            **{f: getattr(state, f) for f in _ARRAYS}, **extra)
-    tmp.replace(path)
+    try:
+        with open(tmp, "wb") as fh:
+            _write_npz(fh, arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return path
 
 
+def _fail(path: Path, what: str, fix: str = _HINT) -> StateFileError:
+    return StateFileError(f"state file {path}: {what}; {fix}")
+
+
 def load_state(path: str | Path) -> tuple[SwarmState, dict | None]:
-    """``(state, config_dict_or_None)`` from a file written by :func:`save_state`."""
+    """``(state, config_dict_or_None)`` from a file written by :func:`save_state`.
+
+    Raises :class:`StateFileError` (a ``ValueError``) for anything that is not such a file:
+    missing, a directory, unreadable, not an ``.npz``, fields missing or inconsistent.
+    """
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"state file {str(path)!r} does not exist")
-    with np.load(path, allow_pickle=False) as z:
-        missing = [f for f in _ARRAYS + ("step", "seed") if f not in z]
-        if missing:
-            raise ValueError(f"state file {str(path)!r}: expected fields {list(_ARRAYS)}, "
-                             f"missing {missing}")
-        st = SwarmState(
-            positions=z["positions"].astype(np.float64), velocities=z["velocities"].astype(
-                np.float64), species=z["species"].astype(np.int32),
-            bonds=z["bonds"].astype(np.int32), bond_counts=z["bond_counts"].astype(np.int32),
-            bounded=z["bounded"].astype(bool), anchor=z["anchor"].astype(bool),
-            step=int(z["step"]), seed=int(z["seed"]))
-        cfg = json.loads(str(z["config"])) if "config" in z else None
+    if path.is_dir():
+        raise _fail(path, "is a directory, expected a .npz file")
+    if not path.exists():
+        raise _fail(path, "does not exist", "check the path")
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4)
+    except OSError as exc:
+        raise _fail(path, f"cannot be read ({exc.strerror or exc})", "check its permissions") \
+            from None
+    if not head:
+        raise _fail(path, "is empty (0 bytes), expected a .npz state file")
+    if not zipfile.is_zipfile(path):
+        raise _fail(path, "is not a .npz file (not a complete zip archive)")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            names = set(z.files)
+            if not names & {"positions", "step"}:
+                held = sorted(names)
+                shown = ", ".join(held[:6]) + (", ..." if len(held) > 6 else "")
+                raise _fail(path, f"holds no swarm state (its entries: {shown or 'none'}; a "
+                                  f"state has {', '.join(_ARRAYS)}, step, seed)")
+            missing = [f for f in (*_ARRAYS, "step", "seed") if f not in names]
+            if missing:
+                raise _fail(path, f"is missing the fields {', '.join(missing)} (a foreign or "
+                                  "damaged file?)")
+            fmt = int(z["format"]) if "format" in names else STATE_FORMAT
+            if fmt != STATE_FORMAT:
+                raise _fail(path, f"has state format {fmt}, this version reads {STATE_FORMAT}",
+                            "save it again with this version")
+            st = SwarmState(
+                positions=z["positions"].astype(np.float64),
+                velocities=z["velocities"].astype(np.float64),
+                species=z["species"].astype(np.int32), bonds=z["bonds"].astype(np.int32),
+                bond_counts=z["bond_counts"].astype(np.int32), bounded=z["bounded"].astype(bool),
+                anchor=z["anchor"].astype(bool), step=int(z["step"]), seed=int(z["seed"]))
+            cfg = json.loads(str(z["config"])) if "config" in names else None
+    except StateFileError:
+        raise
+    except (OSError, EOFError, ValueError, TypeError, KeyError, zipfile.BadZipFile,
+            zlib.error) as exc:  # a corrupt member, a non-numeric field, bad config JSON
+        kind = "corrupt compressed data" if isinstance(exc, zlib.error) else type(exc).__name__
+        detail = str(exc).splitlines()[0] if str(exc) else ""
+        raise _fail(path, f"is damaged or not a state file ({kind}: {detail})") from None
+    _check_shapes(path, st)
     return st, cfg
+
+
+def _check_shapes(path: Path, st: SwarmState) -> None:
+    """Every field's shape consistent with n robots, S types and M bond slots."""
+    pos, bonds = st.positions, st.bonds
+    if pos.ndim != 2 or pos.shape[1] != 2 or bonds.ndim != 3:
+        bad = "positions" if pos.ndim != 2 or pos.shape[1] != 2 else "bonds"
+        want = "(n, 2)" if bad == "positions" else "(n, S, M)"
+        raise _fail(path, f"field {bad} has shape {getattr(st, bad).shape}, expected {want}",
+                    "the file is damaged; save the state again")
+    n, s = pos.shape[0], bonds.shape[1]
+    expect = {"velocities": (n, 2), "species": (n,), "bonds": (n, s, bonds.shape[2]),
+              "bond_counts": (n, s), "bounded": (n,), "anchor": (n,)}
+    for f, shp in expect.items():
+        if getattr(st, f).shape != shp:
+            raise _fail(path, f"field {f} has shape {getattr(st, f).shape}, expected {shp} "
+                              f"(n = {n} robots, S = {s} types)",
+                        "the file is damaged; save the state again")

@@ -27,7 +27,8 @@ BOUND = {H: 1, O: 2, N: 3, C: 4}
 
 
 def make_state(species, lists, n_types=4, bound=None, velocities=None):
-    """Arrays in the CONTRACT.md layout from per-robot partner lists (split by partner type).
+    """Arrays in the layout of ``SwarmState`` (swarm_chem_env/state.py) from per-robot partner
+    lists (split by partner type).
 
     ``bounded`` is derived as the simulator derives it: bond_counts.sum() == bound.
     """

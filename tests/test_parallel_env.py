@@ -106,7 +106,7 @@ def test_spaces_and_repr():
     act = env.action_space(a)
     assert act.shape == (2,) and act.dtype == np.float32
     np.testing.assert_array_equal(act.high, [1.0, 1.0])
-    M = env.config.max_orbital
+    M = env.config.max_bond
     assert env.state_space.shape == (12 * (4 + S + S * M),)
     assert env.metadata == {"name": "swarm_chem_v0", "render_modes": ["human", "rgb_array"],
                             "render_fps": 30, "is_parallelizable": True}
@@ -153,7 +153,7 @@ def test_state_layout():
     for _ in range(150):
         obs = env.step(pol(obs))[0]
     st = env.sim.state
-    S, M = env.config.n_species, env.config.max_orbital
+    S, M = env.config.n_species, env.config.max_bond
     rows = env.state().reshape(12, 4 + S + S * M)
     np.testing.assert_array_equal(rows[:, :2], st.positions.astype(np.float32))
     np.testing.assert_array_equal(rows[:, 2:4], st.velocities.astype(np.float32))
@@ -175,22 +175,46 @@ def test_reset_infos_and_step_infos():
     info = infos["oxygen_0"]
     bound_total = 8 * 1 + 4 * 2
     assert info == {"molecules": 0, "remaining_bonds": bound_total, "velocity_error": 0.0,
-                    "census": {}, "iteration": -1}
+                    "iteration": -1}
+    assert env.census() == {}
     assert all(v is info for v in infos.values())  # one shared dict
-    pol = GibbsPolicy(env.config, seed=4)
+    dtypes = {"molecules": np.int64, "remaining_bonds": np.int64, "velocity_error": np.float64,
+              "iteration": np.int64}
+    # opt-in census counts: a fixed list of formulas, one int64 array of that length
+    formulas = ("H2O", "H2", "HO")
+    env2 = make("water", 4, info_census=formulas)
+    obs2, infos2 = env2.reset(seed=4)
+    assert env2.info_census == formulas
+    np.testing.assert_array_equal(infos2["oxygen_0"]["census_counts"], [0, 0, 0])
+    pol, pol2 = GibbsPolicy(env.config, seed=4), GibbsPolicy(env.config, seed=4)
+    seen = set()
     for t in range(200):
         obs, rew, term, trunc, infos = env.step(pol(obs))
         info = infos["hydrogen_0"]
-        assert set(info) == {"molecules", "remaining_bonds", "velocity_error", "census",
-                             "iteration"}
+        assert {k: type(v) for k, v in info.items()} == dtypes  # fixed keys, numpy scalars
         assert info["iteration"] == t
-        assert sum(info["census"].values()) == info["molecules"]
-        assert info["census"] == env.sim.census()
+        census = env.census()
+        assert sum(census.values()) == info["molecules"]
+        assert census == env.sim.census() and list(census) == list(env.sim.census())
         m = env.sim.metrics()
         assert (info["molecules"], info["remaining_bonds"], info["velocity_error"]) == (
             m.molecules, m.remaining_bonds, m.velocity_error)
         assert not any(term.values()) and not any(trunc.values())
+        obs2, _, _, _, infos2 = env2.step(pol2(obs2))
+        counts = infos2["oxygen_0"]["census_counts"]
+        assert counts.dtype == np.int64 and counts.shape == (3,)
+        np.testing.assert_array_equal(counts, [census.get(f, 0) for f in formulas])
+        seen |= {f for f in census if census[f]}
     assert info["molecules"] > 0
+    assert "H2O" in seen
+    with pytest.raises(ValueError, match="Hill order.*'H2O'"):
+        make("water", 4, info_census=("OH2",))
+    with pytest.raises(ValueError, match="not a formula"):
+        make("water", 4, info_census=("Xe2",))
+    with pytest.raises(ValueError, match="tuple of formulas"):
+        make("water", 4, info_census="H2O")
+    with pytest.raises(RuntimeError, match="reset"):
+        make("water", 4).census()
 
 
 @pytest.mark.parametrize("preset", ["water", "methane", "polyamines", "oxocarbon"])
@@ -349,7 +373,7 @@ def test_gibbs_policy_forms_water():
         obs, rew, term, trunc, infos = env.step(pol(obs))
     info = infos["oxygen_0"]
     assert info["molecules"] >= 55, info
-    assert info["census"].get("H2O", 0) >= 50
+    assert env.census().get("H2O", 0) >= 50
 
 
 # ---- rewards --------------------------------------------------------------------------------

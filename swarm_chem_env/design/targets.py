@@ -81,7 +81,6 @@ import re
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Union
 
 import networkx as nx
 import numpy as np
@@ -802,7 +801,7 @@ def _check_weights(weights, k: int, names: Sequence[str]) -> tuple[float, ...]:
 # Parsing
 # --------------------------------------------------------------------------------------------
 
-TargetLike = Union[str, Mapping, Target]
+TargetLike = str | Mapping | Target
 
 
 def _split_item(item: str, whole: str) -> tuple[str, str | None]:

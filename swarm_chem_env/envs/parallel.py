@@ -59,12 +59,26 @@ Rewards, infos, episode end
 ---------------------------
 ``reward_fn(sim, metrics, prev_metrics)`` (:mod:`swarm_chem_env.envs.rewards`), default
 ``MoleculeCountReward("delta")``: every agent gets molecules_t − molecules_{t−1}. Every agent's
-info holds the swarm metrics under the CLI's names — ``molecules``, ``remaining_bonds``,
-``velocity_error``, ``census`` (formula → count, Hill order) and ``iteration`` (index of the
-iteration just run, as in ``swarm-chem simulate --csv``; −1 after ``reset``). All agents share
-one info dict per step (read it, don't modify it), except at the last step, where each agent gets
-its own copy (vector wrappers write a terminal observation into each). Terminations are always
-False; every agent is truncated after ``max_cycles`` steps (default 20000, the paper's horizon).
+info holds the swarm metrics under the CLI's names, as numpy scalars of fixed dtype (the same
+keys, dtypes and shapes at every step, so tensor-based libraries such as TorchRL's
+``PettingZooWrapper`` can stack them; convert with ``int()``/``float()`` for JSON):
+
+======================  ===============  =======================================================
+``molecules``           ``np.int64``     saturated molecules (spec §4.3)
+``remaining_bonds``     ``np.int64``     bonds still missing
+``velocity_error``      ``np.float64``   the paper's velocity error
+``iteration``           ``np.int64``     index of the iteration just run, as in
+                                         ``swarm-chem simulate --csv``; −1 after ``reset``
+``census_counts``       int64 ``(L,)``   only with ``info_census=(f_1, …, f_L)``: the number of
+                                         molecules of each formula f_j, in that order
+======================  ===============  =======================================================
+
+The full census (formula → count, Hill-order formulas, most frequent first) is
+``env.census()``, computed on demand: its keys change from step to step, so it is not an info.
+All agents share one info dict per step (read it, don't modify it), except at the last step,
+where each agent gets its own copy (vector wrappers write a terminal observation into each).
+Terminations are always False; every agent is truncated after ``max_cycles`` steps (default
+20000, the paper's horizon).
 
 Usage
 -----
@@ -75,23 +89,30 @@ Usage
 >>> policy = GibbsPolicy(env.config, seed=7)
 >>> for _ in range(100):
 ...     obs, rewards, terminations, truncations, infos = env.step(policy(obs))
->>> infos["hydrogen_0"]["molecules"], infos["hydrogen_0"]["census"]  # doctest: +SKIP
+>>> infos["hydrogen_0"]["molecules"], env.census()  # doctest: +SKIP
 
 Arguments
 ---------
 ``parallel_env(config="water", *, k_neighbours=48, max_cycles=20000, reward_fn=None,
-render_mode=None, render_size=(600, 600), initial_state=None)``: ``config`` is a preset name, a
-YAML path, a mapping or a :class:`~swarm_chem_env.configs.SwarmConfig`; ``initial_state`` an
-optional ``callable(config, seed) -> SwarmState`` for the simulator. ``reset(seed)``: the first
+render_mode=None, render_size=(600, 600), initial_state=None, info_census=None)``: ``config`` is
+a preset name, a YAML path, a mapping or a :class:`~swarm_chem_env.configs.SwarmConfig`;
+``initial_state`` an optional ``callable(config, seed) -> SwarmState`` for the simulator;
+``info_census`` an optional tuple of formulas, written in Hill order over the config's symbols
+(e.g. ``("H2O", "H2")``), whose counts go into every info as ``census_counts``.
+``reset(seed)``: the first
 unseeded reset uses ``config.seed``; later unseeded resets draw a fresh episode seed from a
 generator seeded by the last explicit seed. ``env.episode_seed`` is the seed of the running
-episode (pass it to ``GibbsPolicy``). ``reset`` options are not used.
+episode (pass it to ``GibbsPolicy``). ``reset(options={"constraints": {"orbitals": (S, S),
+"bound": (S,)}})`` starts the episode under other bond constraints (either key may be left out);
+``env.set_constraints(orbitals=..., bound=...)`` changes them mid-episode (from the next step's
+bond partition on); a reset without that option returns to the config's constraints.
 """
 
 from __future__ import annotations
 
 import math
 import operator
+import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -103,8 +124,10 @@ from pettingzoo.utils.conversions import parallel_to_aec
 
 from ..batch import BatchedDict, batch_of
 from ..configs import SwarmConfig, load_config
-from ..metrics import swarm_metrics
-from ..physics.observation import ObsLayout, wall_range
+from ..metrics import METRICS, formula
+from ..physics.arena import arena_for
+from ..physics.observation import ObsLayout
+from ..protocol import PAPER_ITERATIONS
 from ..simulator import Simulator, StepMetrics
 from ._census import CensusCounter
 from .rewards import MoleculeCountReward
@@ -113,14 +136,14 @@ __all__ = ["SwarmChemParallelEnv", "parallel_env", "raw_env", "env", "agent_name
            "observation_bounds", "record_episode", "DEFAULT_K_NEIGHBOURS"]
 
 DEFAULT_K_NEIGHBOURS = 48
-DEFAULT_MAX_CYCLES = 20000
+DEFAULT_MAX_CYCLES = PAPER_ITERATIONS
 _ACTION_TOL = 1.0e-6  # relative to v_max: float32 Box samples / float64 policy outputs at ±v_max
 
 
 def agent_names(config) -> list[str]:
-    """Agent names in robot-id order (= simulator row order): ``"<species name>_<k>"``."""
-    c = load_config(config)
-    return [f"{c.species[t].name}_{k}" for t in c.spawn_blocks for k in range(c.species[t].count)]
+    """Agent names in robot-id order (= simulator row order): ``"<species name>_<k>"``
+    (``config.robot_names``)."""
+    return list(load_config(config).robot_names)
 
 
 def _velocity_bound(config: SwarmConfig) -> float:
@@ -133,16 +156,16 @@ def _velocity_bound(config: SwarmConfig) -> float:
 def observation_bounds(config, k_neighbours: int) -> tuple[np.ndarray, np.ndarray]:
     """``(low, high)`` float64 of one observation row (see the module docstring)."""
     c = load_config(config)
-    lay = ObsLayout(c.n_species, int(k_neighbours))
+    arena = arena_for(c)
+    lay = ObsLayout(c.n_species, int(k_neighbours), arena.n_features)
     sl = lay.slices()
     vb = _velocity_bound(c)
     low = np.zeros(lay.size)
     high = np.ones(lay.size)
     low[sl["own_velocity"]], high[sl["own_velocity"]] = -vb, vb
-    high[sl["bonds_used"]] = c.max_orbital
-    high[sl["bonds_free"]] = c.max_orbital
-    wr = wall_range(c)
-    low[sl["wall_offset"]], high[sl["wall_offset"]] = -wr, wr
+    high[sl["bonds_used"]] = c.max_bond
+    high[sl["bonds_free"]] = c.max_bond
+    low[sl["walls"]], high[sl["walls"]] = arena.feature_bounds()
     nl, nh = lay.neighbours(low), lay.neighbours(high)  # views (K, 7 + S)
     lam = c.world.sensing
     nl[:, 1:3], nh[:, 1:3] = -lam, lam
@@ -160,7 +183,8 @@ class SwarmChemParallelEnv(ParallelEnv):
                  max_cycles: int = DEFAULT_MAX_CYCLES,
                  reward_fn: Callable | None = None, render_mode: str | None = None,
                  render_size: tuple[int, int] = (600, 600),
-                 initial_state: Callable | None = None):
+                 initial_state: Callable | None = None,
+                 info_census: tuple[str, ...] | None = None):
         self.config = load_config(config)
         self.k_neighbours = _int_option("k_neighbours", k_neighbours, 0)
         self.max_cycles = _int_option("max_cycles", max_cycles, 1)
@@ -176,6 +200,7 @@ class SwarmChemParallelEnv(ParallelEnv):
         self.render_mode = render_mode
         self.render_size = render_size
         self.sim = Simulator(self.config, initial_state=initial_state)
+        self._config_constraints = self.sim.constraints
 
         c = self.config
         self.possible_agents = agent_names(c)
@@ -188,10 +213,9 @@ class SwarmChemParallelEnv(ParallelEnv):
         self._obs_low, self._obs_high = (b.astype(np.float32)
                                          for b in observation_bounds(c, self.k_neighbours))
         self._vel_bound = _velocity_bound(c)
-        self._bound_r = None  # per-robot capacity, set at reset
         self._obs_spaces: dict[str, spaces.Box] = {}
         self._act_spaces: dict[str, spaces.Box] = {}
-        S, M = c.n_species, c.max_orbital
+        S, M = c.n_species, c.max_bond
         self._state_width = 4 + S + S * M
         hi = np.concatenate([[np.inf, np.inf, self._vel_bound, self._vel_bound], np.ones(S),
                              np.full(S * M, self._n - 1.0)])
@@ -200,6 +224,7 @@ class SwarmChemParallelEnv(ParallelEnv):
         self.state_space = spaces.Box(np.tile(lo, self._n).astype(np.float32),
                                       np.tile(hi, self._n).astype(np.float32), dtype=np.float32)
         self._census = CensusCounter(c.symbols, self._n)
+        self.info_census = None if info_census is None else _census_formulas(c, info_census)
         self._seed_rng: np.random.Generator | None = None
         self._metrics: StepMetrics | None = None
         self._t = 0
@@ -247,6 +272,7 @@ class SwarmChemParallelEnv(ParallelEnv):
                                  f"found {seed!r}")
             seed = int(seed)
             self._seed_rng = np.random.default_rng(seed)
+        constraints = self._reset_constraints(options)
         st = self.sim.reset(seed)
         peak = float(np.abs(st.velocities).max()) if st.velocities.size else 0.0
         if peak > self._vel_bound:
@@ -254,10 +280,8 @@ class SwarmChemParallelEnv(ParallelEnv):
                 f"initial state: expected velocity components within ±{self._vel_bound} "
                 f"(max(v_max, init_velocity_spread·W), the observation bounds), found {peak}; "
                 "make initial_state respect world.init_velocity_spread")
-        self._bound_r = np.array([s.bound for s in self.config.species], np.int32)[st.species]
-        ve, rb, mo = swarm_metrics(st.velocities, st.bonds, st.bond_counts, st.bounded,
-                                   self._bound_r)
-        self._metrics = StepMetrics(st.step - 1, ve, rb, mo)
+        self.sim.set_constraints(*constraints)
+        self._metrics = self.sim.metrics()
         self._t = 0
         if hasattr(self.reward_fn, "reset"):
             self.reward_fn.reset(self.sim)
@@ -271,11 +295,57 @@ class SwarmChemParallelEnv(ParallelEnv):
             self.render()
         return obs, dict.fromkeys(self.agents, info)
 
+    def _reset_constraints(self, options) -> tuple:
+        """The (orbitals, bound) an episode starts with: the config's, or ``options`` ones."""
+        orb, bound = self._config_constraints
+        if options is None:
+            return orb, bound
+        if not isinstance(options, Mapping):
+            raise TypeError(f"reset(options=...): expected None or a mapping, found "
+                            f"{type(options).__name__}")
+        unknown = sorted(set(options) - {"constraints"})
+        if unknown:
+            raise ValueError(f"reset(options=...): unknown key(s) {unknown}; the only option is "
+                             "'constraints': {'orbitals': (S, S), 'bound': (S,)}")
+        cons = options.get("constraints")
+        if cons is None:
+            return orb, bound
+        if not isinstance(cons, Mapping) or set(cons) - {"orbitals", "bound"}:
+            raise ValueError("reset(options={'constraints': ...}): expected a mapping with keys "
+                             f"'orbitals' and/or 'bound', found {cons!r}")
+        # validated now, before the episode starts (same checks as set_constraints)
+        t = self.sim.tables.with_constraints(cons.get("orbitals", orb), cons.get("bound", bound))
+        return t.orbitals, t.bound
+
+    def set_constraints(self, orbitals=None, bound=None) -> None:
+        """Change the bond constraints mid-episode (``Simulator.set_constraints``): the next
+        ``step``'s bond partition uses them. ``reset()`` goes back to the config's constraints
+        unless ``options={"constraints": {...}}`` is given."""
+        self.sim.set_constraints(orbitals, bound)
+
+    @property
+    def constraints(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(orbitals (S, S), bound (S,))`` in force."""
+        return self.sim.constraints
+
     def _info(self, m: StepMetrics) -> dict[str, Any]:
-        # the census counts sum to the molecule metric (same traversal): none -> no census pass
-        census = self._census(self.sim.state) if m.molecules else {}
-        return {"molecules": m.molecules, "remaining_bonds": m.remaining_bonds,
-                "velocity_error": m.velocity_error, "census": census, "iteration": m.iteration}
+        # every column of the metrics table, as fixed-type numpy scalars
+        info = {c.name: (np.int64 if c.dtype == "int" else np.float64)(v)
+                for c, v in zip(METRICS, m.row())}
+        if self.info_census is not None:
+            # the census counts sum to the molecule metric (same traversal): none -> no pass
+            census = self._census(self.sim.state) if m.molecules else {}
+            info["census_counts"] = np.array([census.get(f, 0) for f in self.info_census],
+                                             np.int64)
+        return info
+
+    def census(self) -> dict[str, int]:
+        """The molecules of the current state by formula: ``{formula: count}``, Hill-order
+        formulas, most frequent first (ties by formula) — ``Simulator.census()``'s value, from
+        one compiled pass. ``{}`` when no molecule is complete."""
+        if self._metrics is None:
+            raise RuntimeError("census(): call reset() first")
+        return self._census(self.sim.state)
 
     def step(self, actions: Mapping[str, np.ndarray]):
         agents = self.agents
@@ -354,7 +424,7 @@ class SwarmChemParallelEnv(ParallelEnv):
 
     def state(self) -> np.ndarray:
         st = self.sim.state
-        n, S, M = self._n, self.config.n_species, self.config.max_orbital
+        n, S, M = self._n, self.config.n_species, self.config.max_bond
         out = np.empty((n, self._state_width), np.float32)
         out[:, 0:2] = st.positions
         out[:, 2:4] = st.velocities
@@ -406,8 +476,38 @@ def _int_option(name: str, value, minimum: int) -> int:
     return int(value)
 
 
+def _census_formulas(config: SwarmConfig, formulas) -> tuple[str, ...]:
+    """``info_census`` checked: distinct formulas in Hill order over the config's symbols (a
+    misspelt formula would silently count 0 forever)."""
+    try:
+        fs = None if isinstance(formulas, str) else tuple(formulas)
+    except TypeError:
+        fs = None
+    if fs is None or not all(isinstance(f, str) for f in fs):
+        raise ValueError(f"info_census: expected None or a tuple of formulas such as "
+                         f"('H2O', 'H2'), found {formulas!r}")
+    formulas = fs
+    if len(set(formulas)) != len(formulas):
+        raise ValueError(f"info_census: expected distinct formulas, found {formulas!r}")
+    syms = sorted(set(config.symbols), key=len, reverse=True)
+    token = re.compile("(" + "|".join(map(re.escape, syms)) + r")(\d*)")
+    for f in formulas:
+        atoms: dict[str, int] = {}
+        pos = 0
+        while pos < len(f) and (t := token.match(f, pos)):
+            atoms[t[1]] = atoms.get(t[1], 0) + (int(t[2]) if t[2] else 1)
+            pos = t.end()
+        if not f or pos < len(f) or not all(atoms.values()):
+            raise ValueError(f"info_census: {f!r} is not a formula over this config's symbols "
+                             f"{config.symbols}")
+        if formula(atoms) != f:
+            raise ValueError(f"info_census: write {f!r} in Hill order, as the census does: "
+                             f"{formula(atoms)!r}")
+    return formulas
+
+
 _OPTIONS = ("k_neighbours", "max_cycles", "reward_fn", "render_mode", "render_size",
-            "initial_state")
+            "initial_state", "info_census")
 
 
 def parallel_env(config="water", **options) -> SwarmChemParallelEnv:
@@ -415,7 +515,8 @@ def parallel_env(config="water", **options) -> SwarmChemParallelEnv:
 
     Options: ``k_neighbours`` (48), ``max_cycles`` (20000), ``reward_fn``
     (``MoleculeCountReward("delta")``), ``render_mode`` (None, "human", "rgb_array"),
-    ``render_size`` ((600, 600)), ``initial_state`` (``callable(config, seed) -> SwarmState``).
+    ``render_size`` ((600, 600)), ``initial_state`` (``callable(config, seed) -> SwarmState``),
+    ``info_census`` (None; a tuple of formulas whose counts go into infos as ``census_counts``).
     """
     unknown = sorted(set(options) - set(_OPTIONS))
     if unknown:
@@ -439,13 +540,14 @@ def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
                    seed: int | None = None, fps: float | None = None) -> Path:
     """Run ``policy`` (``obs dict -> actions dict``) in ``env`` for up to ``steps`` steps and
     write every ``every``-th frame (and the first and last) to ``path`` (``.gif``/``.mp4``, via
-    :func:`swarm_chem_env.render.write_video`); returns the path.
+    :func:`swarm_chem_env.render.animate`); returns the path.
 
     ``env`` is a ``swarm_chem_v0`` ParallelEnv in any render mode. It is reset with ``seed``;
     ``policy.reset(env.episode_seed)`` is called first if the policy has a ``reset`` method
-    (so a GibbsPolicy replays the built-in controller).
+    (so a GibbsPolicy replays the built-in controller). Frames are drawn like ``render()``
+    (``render_size``, "molecules / remaining" text) and streamed to the file one at a time.
     """
-    from ..render import write_video
+    from ..render import Snapshot, animate, snapshot_frames
 
     base = env.unwrapped
     if not isinstance(base, SwarmChemParallelEnv):
@@ -456,14 +558,23 @@ def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
     if hasattr(policy, "reset"):
         policy.reset(base.episode_seed)
 
-    def frames():
+    def snapshot() -> Snapshot:
+        m = base._metrics
+        return Snapshot.from_state(
+            base.sim.state, text=f"molecules {m.molecules}  remaining {m.remaining_bonds}")
+
+    def snapshots():
         nonlocal obs
-        yield base._frame()
+        yield snapshot()
         for t in range(1, steps + 1):
             obs, *_ = env.step(policy(obs))
             if t % every == 0 or t == steps or not env.agents:
-                yield base._frame()
+                yield snapshot()
             if not env.agents:
                 break
 
-    return write_video(frames(), path, fps=fps or base.metadata["render_fps"])
+    c = base.config
+    frames = snapshot_frames(snapshots(), half_width=c.world.half_width,
+                             radii=[s.radius for s in c.species], species_names=c.species_names,
+                             size=base.render_size)
+    return animate(frames, path, fps=fps or base.metadata["render_fps"])

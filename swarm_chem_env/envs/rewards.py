@@ -76,12 +76,13 @@ class BondSatisfactionReward:
     """Per-robot reward: bonds held in the robot's new partition / its capacity ``bound``.
 
     In [0, 1]; 1 for a saturated robot. Dense and local (a robot's value depends on its own bond
-    lists only), but it rewards bonds, not finished molecules.
+    lists only), but it rewards bonds, not finished molecules. The capacity is the one in force
+    (``sim.tables.bound``: it follows ``set_constraints``).
     """
 
     def __call__(self, sim, metrics, prev_metrics) -> np.ndarray:
         st = sim.state
-        bound = np.array([s.bound for s in sim.config.species], np.float64)[st.species]
+        bound = sim.tables.bound[st.species].astype(np.float64)
         return st.bond_counts.sum(axis=1) / bound
 
     def __repr__(self) -> str:

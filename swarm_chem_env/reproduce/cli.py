@@ -1,41 +1,26 @@
 """``swarm-chem reproduce`` and ``swarm-chem summarize``: the paper's Sec. IV-A campaign.
 
-The lead's ``swarm_chem_env.cli`` calls :func:`add_parsers` on its subparsers; each subcommand
-sets ``func`` to a handler ``handler(args) -> int`` (exit status). ``python -m
-swarm_chem_env.reproduce`` runs the same two subcommands stand-alone.
+``swarm_chem_env.cli`` calls :func:`add_parsers` on its subparsers; each subcommand sets
+``func`` to a handler ``handler(args) -> int`` (exit status). ``python -m swarm_chem_env.reproduce``
+runs the same two subcommands stand-alone. Every output path (``--out``, the table, figures and
+video inside it) is checked before the first run starts; errors are one ``error: ...`` line on
+stderr and exit status 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import signal
 import sys
 from pathlib import Path
 
-from .runner import (
-    DEFAULT_OUT,
-    DEFAULT_SEED,
-    PAPER_EXPERIMENTS,
-    PAPER_RUNS,
-    PAPER_STEPS,
-    available_cpus,
-)
+from .._checks import int_arg
+from ..protocol import DEFAULT_SEED, PAPER_EXPERIMENTS, PAPER_ITERATIONS, PAPER_RUNS
+from .runner import DEFAULT_OUT, available_cpus
 from .store import ReproduceError, RunsFailedError
 
 __all__ = ["add_parsers", "cmd_reproduce", "cmd_summarize", "main"]
-
-
-def _int_at_least(lo: int):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, found {text!r}") from None
-        if v < lo:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {lo}, found {v}")
-        return v
-
-    return parse
 
 
 def add_parsers(subparsers) -> None:
@@ -55,15 +40,15 @@ def add_parsers(subparsers) -> None:
                    default=list(PAPER_EXPERIMENTS),
                    help="preset names or YAML config paths (default: the paper's four, "
                         f"{' '.join(PAPER_EXPERIMENTS)})")
-    p.add_argument("--runs", "-R", type=_int_at_least(1), default=PAPER_RUNS,
+    p.add_argument("--runs", "-R", type=int_arg(min=1), default=PAPER_RUNS,
                    help="runs per experiment (default: %(default)s, as the paper)")
-    p.add_argument("--steps", "-T", type=_int_at_least(1), default=PAPER_STEPS,
+    p.add_argument("--steps", "-T", type=int_arg(min=1), default=PAPER_ITERATIONS,
                    help="iterations per run (default: %(default)s, as the paper)")
-    p.add_argument("--seed", "-S", type=_int_at_least(0), default=DEFAULT_SEED,
+    p.add_argument("--seed", "-S", type=int_arg(min=0), default=DEFAULT_SEED,
                    help="base seed: run r uses seed S + r (default: %(default)s)")
     p.add_argument("--out", "-o", type=Path, default=Path(DEFAULT_OUT),
                    help="output directory DIR (default: %(default)s)")
-    p.add_argument("--workers", "-W", type=_int_at_least(1), default=available_cpus(),
+    p.add_argument("--workers", "-W", type=int_arg(min=1), default=available_cpus(),
                    help="parallel single-threaded workers (default: the CPUs available, "
                         "%(default)s)")
     p.add_argument("--backend", choices=("local", "ray"), default="local",
@@ -111,9 +96,19 @@ def _print_report(report) -> None:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from .report import summarize, write_run_video
+    from .report import check_outputs, summarize, write_run_video
     from .runner import run_sweep
 
+    # Fail now, not after the sweep: --out and every file the report writes into it, and the
+    # video's optional dependency.
+    try:
+        check_outputs(args.out, figures=args.figures)
+    except ValueError as exc:
+        _err(str(exc))
+        return 2
+    if args.video and importlib.util.find_spec("imageio") is None:
+        _err("--video needs imageio, which is not installed: pip install 'swarm_chem_env[media]'")
+        return 2
     old = None
     try:
         old = signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
@@ -139,7 +134,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     except RunsFailedError as exc:
         _err(str(exc))
         return 1
-    except (ReproduceError, ValueError, KeyError, FileNotFoundError, ImportError) as exc:
+    except (ReproduceError, ValueError, KeyError, OSError, ImportError) as exc:
         # KeyError's str() is the quoted message
         _err(exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc))
         return 2
@@ -154,7 +149,7 @@ def cmd_summarize(args: argparse.Namespace) -> int:
 
     try:
         report = summarize(args.out, args.experiments, figures=args.figures)
-    except (ReproduceError, ValueError, FileNotFoundError, ImportError) as exc:
+    except (ReproduceError, ValueError, OSError, ImportError) as exc:
         _err(str(exc))
         return 2
     _print_report(report)

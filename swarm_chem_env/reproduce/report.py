@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from .._io import check_writable_dir, check_writable_file
+from ..protocol import PAPER_ITERATIONS, PAPER_RUNS
 from . import store
 from .stats import mean_ci
 from .store import ExperimentRuns, ReproduceError
@@ -39,6 +41,9 @@ __all__ = [
     "PAPER_RUNS",
     "PAPER_ITERATIONS",
     "PLOT_START",
+    "SUMMARY_FILES",
+    "FIGURE_FILES",
+    "check_outputs",
     "SummaryRow",
     "Report",
     "summary_rows",
@@ -61,7 +66,8 @@ METRIC_LABELS = {
 
 # The paper's reported values: Rezeck & Chaimowicz, Sec. IV ("Experiments and Results"),
 # subsection "Diversity of patterns", text accompanying the analysis figure (Fig. 4 a-d).
-# Each is the last-iteration mean over 100 runs of 20000 iterations ± the half-width of the 99 %
+# Each is the last-iteration mean over PAPER_RUNS runs of PAPER_ITERATIONS iterations (100 x 20000,
+# :mod:`swarm_chem_env.protocol`) ± the half-width of the 99 %
 # confidence interval (spec reference-model.md §4, "Paper reporting"): (mean, half_width).
 PAPER_VALUES: dict[str, dict[str, tuple[float, float]]] = {
     "water": {
@@ -85,9 +91,18 @@ PAPER_VALUES: dict[str, dict[str, tuple[float, float]]] = {
         "molecules": (16.75, 1.15),
     },
 }
-PAPER_RUNS = 100
-PAPER_ITERATIONS = 20000
 PLOT_START = 5  # the paper's plots start at iteration 5 (iteration 0 over-counts molecules)
+SUMMARY_FILES = ("summary.csv", "summary.md")  # what summarize writes into DIR
+FIGURE_FILES = ("fig_metrics.png", "fig_snapshots.png")  # ... and with figures=True
+
+
+def check_outputs(out: str | Path, *, figures: bool = True, what: str = "--out") -> Path:
+    """Fail at once (:class:`~swarm_chem_env._io.OutputPathError`) unless ``out`` is, or can be
+    created as, a writable directory where :func:`summarize` can write all its files."""
+    out = check_writable_dir(out, what)
+    for name in SUMMARY_FILES + (FIGURE_FILES if figures else ()):
+        check_writable_file(out / name, what)
+    return out
 
 
 # ---- table -------------------------------------------------------------------------------
@@ -336,39 +351,31 @@ def write_run_video(
     """Re-simulate one run (config, seed, steps) and write ~``frames`` frames as a video.
 
     Uses :class:`swarm_chem_env.simulator.Simulator` step by step and
-    :func:`swarm_chem_env.render.render_frame`; ``.gif`` needs imageio, ``.mp4`` also
-    imageio-ffmpeg (``pip install 'swarm_chem_env[media]'``).
+    :func:`swarm_chem_env.render.animate` (frames drawn by ``render_frame``, streamed; the legend
+    lists the species present); ``.gif`` needs imageio, ``.mp4`` also imageio-ffmpeg
+    (``pip install 'swarm_chem_env[media]'``).
     """
     from ..configs import load_config
-    from ..render import render_frame, write_video
+    from ..render import Snapshot, animate, snapshot_frames
     from ..simulator import Simulator
 
     cfg = load_config(config)
     sim = Simulator(cfg, seed=int(seed))
-    radii = np.array([s.radius for s in cfg.species], dtype=np.float64)
-    names = np.array(cfg.species_names, dtype=str)
     every = max(1, int(steps) // max(1, int(frames)))
 
-    def frame(text: str) -> np.ndarray:
-        s = sim.state
-        view = _present_types({"species": np.asarray(s.species), "bonds": np.asarray(s.bonds),
-                               "bond_counts": np.asarray(s.bond_counts), "radii": radii,
-                               "species_names": names})
-        return render_frame(
-            s.positions, view["species"], view["bonds"], view["bond_counts"],
-            half_width=cfg.world.half_width, radii=view["radii"], colors=view["colors"],
-            bounded=s.bounded, step=s.step, text=text, size=size,
-            species_names=view["species_names"],
-        )
-
-    def gen():
-        yield frame(f"{cfg.name} seed {seed}")
+    def snapshots():
+        yield Snapshot.from_state(sim.state, text=f"{cfg.name} seed {seed}")
         for t in range(int(steps)):
             m = sim.step()
             if (t + 1) % every == 0 or t == int(steps) - 1:
-                yield frame(f"molecules {int(m.molecules)}  remaining {int(m.remaining_bonds)}")
+                yield Snapshot.from_state(
+                    sim.state,
+                    text=f"molecules {int(m.molecules)}  remaining {int(m.remaining_bonds)}")
 
-    return write_video(gen(), path, fps=fps)
+    video_frames = snapshot_frames(snapshots(), half_width=cfg.world.half_width,
+                                   radii=[s.radius for s in cfg.species],
+                                   species_names=cfg.species_names, size=size)
+    return animate(video_frames, path, fps=fps)
 
 
 # ---- summarize -------------------------------------------------------------------------------
@@ -411,7 +418,9 @@ def summarize(
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     out = Path(out)
     if not out.is_dir():
-        raise ReproduceError(f"{out}: expected a sweep directory, found nothing there")
+        found = "a file" if out.exists() else "nothing there"
+        raise ReproduceError(f"{out}: expected a sweep directory, found {found}")
+    check_outputs(out, figures=figures, what="")  # before loading anything
     names = list(experiments) if experiments is not None else discover_experiments(out)
     if not names:
         raise ReproduceError(

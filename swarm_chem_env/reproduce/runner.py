@@ -1,7 +1,8 @@
 """Running a reproduction sweep: many seeded swarms per experiment, in parallel, resumably.
 
 The paper's protocol (Sec. IV-A, "Diversity of patterns") is 100 runs of 20000 iterations for
-each of the four experiments water, methane, polyamines and oxocarbon. Here **run r of an
+each of the four experiments water, methane, polyamines and oxocarbon
+(:mod:`swarm_chem_env.protocol`). Here **run r of an
 experiment uses seed S + r** (S = ``--seed``, default 1), so any single run can be re-run on its
 own: ``swarm-chem simulate water --seed S+r --steps T`` gives the numbers stored in
 ``DIR/water/run_<r>/``. The ``seed`` field inside a config is ignored by a sweep.
@@ -39,13 +40,17 @@ from typing import Any
 
 import numpy as np
 
+from .._checks import check_int
+from .._io import check_writable_dir
+from ..protocol import DEFAULT_SEED, PAPER_EXPERIMENTS, PAPER_ITERATIONS, PAPER_RUNS
+from ..state import SwarmState
 from . import store
 from .store import ReproduceError, RunsFailedError
 
 __all__ = [
     "PAPER_EXPERIMENTS",
     "PAPER_RUNS",
-    "PAPER_STEPS",
+    "PAPER_ITERATIONS",
     "DEFAULT_SEED",
     "DEFAULT_OUT",
     "SINGLE_THREAD_ENV",
@@ -59,11 +64,6 @@ __all__ = [
     "available_cpus",
 ]
 
-# The paper's protocol (Sec. IV-A): four experiments, 100 runs each, 20000 iterations.
-PAPER_EXPERIMENTS = ("water", "methane", "polyamines", "oxocarbon")
-PAPER_RUNS = 100
-PAPER_STEPS = 20000
-DEFAULT_SEED = 1
 DEFAULT_OUT = "runs/reproduce"
 
 # One thread per worker: the workers already use every core, and a run's result must not depend
@@ -223,15 +223,18 @@ def execute_run(
         "version": package_version(),
     }
     st = res.state
-    state = {
-        "positions": np.asarray(st.positions, dtype=np.float64),
-        "velocities": np.asarray(st.velocities, dtype=np.float64),
-        "species": np.asarray(st.species, dtype=np.int32),
-        "bonds": np.asarray(st.bonds, dtype=np.int32),
-        "bond_counts": np.asarray(st.bond_counts, dtype=np.int32),
-        "bounded": np.asarray(st.bounded, dtype=bool),
-        "anchor": np.asarray(getattr(st, "anchor", np.zeros(len(st.species), bool)), dtype=bool),
-        # drawing metadata, so the snapshot figure needs no config
+    state = SwarmState(
+        positions=np.asarray(st.positions, dtype=np.float64),
+        velocities=np.asarray(st.velocities, dtype=np.float64),
+        species=np.asarray(st.species, dtype=np.int32),
+        bonds=np.asarray(st.bonds, dtype=np.int32),
+        bond_counts=np.asarray(st.bond_counts, dtype=np.int32),
+        bounded=np.asarray(st.bounded, dtype=bool),
+        anchor=np.asarray(getattr(st, "anchor", np.zeros(len(st.species), bool)), dtype=bool),
+        step=int(getattr(st, "step", steps)),
+        seed=int(getattr(st, "seed", seed)),
+    )
+    drawing = {  # drawing metadata, so the snapshot figure needs no config
         "radii": np.array([s.radius for s in cfg.species], dtype=np.float64),
         "half_width": np.float64(cfg.world.half_width),
         "species_names": np.array(list(cfg.species_names), dtype=str),
@@ -243,7 +246,8 @@ def execute_run(
         "finished_at": _now(),
         **store.host_info(),
     }
-    store.write_run(out_dir, metrics=metrics, summary=summary, state=state, timing=timing)
+    store.write_run(out_dir, metrics=metrics, summary=summary, state=state, timing=timing,
+                    config=cfg, state_extra=drawing)
     return {**summary, "wall_time": wall, "path": str(out_dir)}
 
 
@@ -389,7 +393,7 @@ def run_sweep(
     experiments: Sequence[Any] = PAPER_EXPERIMENTS,
     *,
     runs: int = PAPER_RUNS,
-    steps: int = PAPER_STEPS,
+    steps: int = PAPER_ITERATIONS,
     seed: int = DEFAULT_SEED,
     out: str | Path = DEFAULT_OUT,
     workers: int | None = None,
@@ -410,13 +414,13 @@ def run_sweep(
     """
     t_start = time.perf_counter()
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
-    for what, v, lo in (("runs", runs, 1), ("steps", steps, 1), ("seed", seed, 0)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
-            raise ReproduceError(f"{what}: expected an integer >= {lo}, found {v!r}")
     if workers is None:
         workers = available_cpus()
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise ReproduceError(f"workers: expected an integer >= 1, found {workers!r}")
+    try:
+        runs, steps = check_int("runs", runs, min=1), check_int("steps", steps, min=1)
+        seed, workers = check_int("seed", seed, min=0), check_int("workers", workers, min=1)
+    except ValueError as exc:
+        raise ReproduceError(str(exc)) from None
     if backend not in ("local", "ray"):
         raise ReproduceError(f"backend: expected 'local' or 'ray', found {backend!r}")
     if ray_address and backend != "ray":
@@ -429,10 +433,7 @@ def run_sweep(
                 f"--backend ray needs Ray, which is not installed: {_RAY_HINT}"
             ) from None
     exps = resolve_experiments(experiments)
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ReproduceError(f"--out {out}: expected a directory, found a file; choose another")
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_writable_dir(out, "--out")  # OutputPathError (a ValueError) before any run
     store.clean_stale_tmp(out, [e.name for e in exps])
 
     # Decide what to run; refuse mismatching stored runs before anything starts.

@@ -6,35 +6,38 @@ Layout under the sweep directory ``DIR``::
     DIR/<experiment>/run_<r:03d>/
         metrics.csv.gz                     iteration,velocity_error,remaining_bonds,molecules
         final.json                         seed, steps, config, final metrics, census
-        final_state.npz                    positions, velocities, species, bonds, bond_counts,
-                                           bounded, anchor, radii, half_width (for Fig. 3)
+        final_state.npz                    the final SwarmState and its config, written by
+                                           swarm_chem_env.state.save_state (so `swarm-chem
+                                           simulate --load-state` resumes it), plus radii,
+                                           half_width, species_names (for Fig. 3)
         timing.json                        wall time and dates (never compared for equality)
     DIR/summary.csv, DIR/summary.md, DIR/fig_metrics.png, DIR/fig_snapshots.png
 
 A run is written into ``DIR/<experiment>/.run_<r:03d>.tmp-<pid>`` and moved into place with one
 ``os.replace`` as the last step, so a ``run_<r>`` directory exists only when it is complete and an
 interrupted sweep loses at most the runs in flight. Everything but ``timing.json`` is
-byte-deterministic: gzip with ``mtime=0`` and no file name, JSON with sorted keys, and zip
-entries with a fixed date, so identical runs give identical files.
+byte-deterministic: gzip with ``mtime=0`` and no file name, JSON with sorted keys, and
+``save_state``'s zip entries with a fixed date, so identical runs give identical files.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import gzip
-import io
 import json
 import os
 import re
 import shutil
 import socket
-import zipfile
+import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ..state import SwarmState, save_state
 
 __all__ = [
     "METRIC_COLUMNS",
@@ -72,8 +75,6 @@ MANIFEST_FILE = "manifest.json"
 _RUN_RE = re.compile(r"^run_(\d+)$")
 _TMP_RE = re.compile(r"^\.run_(\d+)\.tmp-(\d+)$")
 _MANIFEST_TMP_RE = re.compile(r"^\.manifest\.json\.tmp-(\d+)$")
-# Fixed date for zip entries (the earliest a zip can hold), so .npz files are byte-identical.
-_ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
 
 
 class ReproduceError(RuntimeError):
@@ -167,21 +168,6 @@ def read_metrics(path: Path) -> np.ndarray:
     return m.reshape(-1, len(METRIC_COLUMNS))
 
 
-def _write_npz(path: Path, arrays: Mapping[str, np.ndarray]) -> None:
-    """Like ``np.savez_compressed`` but with fixed entry dates, hence byte-deterministic."""
-    with open(path, "wb") as fh:
-        with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_DEFLATED) as zf:
-            for name in sorted(arrays):
-                buf = io.BytesIO()
-                np.lib.format.write_array(buf, np.asanyarray(arrays[name]), allow_pickle=False)
-                info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_EPOCH)
-                info.compress_type = zipfile.ZIP_DEFLATED
-                info.external_attr = 0o644 << 16
-                zf.writestr(info, buf.getvalue())
-        fh.flush()
-        os.fsync(fh.fileno())
-
-
 # ---- one run ---------------------------------------------------------------------------
 def run_dir(out: str | Path, experiment: str, run: int) -> Path:
     """``DIR/<experiment>/run_<r:03d>``."""
@@ -197,10 +183,15 @@ def write_run(
     *,
     metrics: np.ndarray,
     summary: Mapping[str, Any],
-    state: Mapping[str, np.ndarray],
+    state: SwarmState,
     timing: Mapping[str, Any],
+    config: Any = None,
+    state_extra: Mapping[str, np.ndarray] | None = None,
 ) -> Path:
     """Write one finished run atomically into the directory ``final`` (which must not exist).
+
+    ``state`` (with ``config``, a ``SwarmConfig``, and the arrays ``state_extra``) goes to
+    ``final_state.npz`` through :func:`swarm_chem_env.state.save_state`.
 
     If another process completed the same run meanwhile (e.g. an orphaned worker of an
     interrupted sweep), its directory is kept when it records the same run, and ours dropped.
@@ -214,7 +205,7 @@ def write_run(
     try:
         write_metrics(tmp / METRICS_FILE, metrics)
         _write_text(tmp / FINAL_FILE, _dumps(summary))
-        _write_npz(tmp / STATE_FILE, state)
+        save_state(state, tmp / STATE_FILE, config, extra=dict(state_extra or {}))
         _write_text(tmp / TIMING_FILE, _dumps(timing))
         try:
             os.replace(tmp, final)
@@ -366,8 +357,19 @@ def load_experiment(
     finals, mats, paths = [], [], []
     for r in idx:
         p = found[r]
-        finals.append(read_final(p))
-        mats.append(read_metrics(p / METRICS_FILE))
+        try:
+            finals.append(read_final(p))
+            int(finals[-1]["seed"])
+            mats.append(read_metrics(p / METRICS_FILE))
+        except ReproduceError:
+            raise
+        except (OSError, EOFError, ValueError, KeyError, TypeError, zlib.error) as exc:
+            why = f"{FINAL_FILE} has no key {exc}" if isinstance(exc, KeyError) else (
+                str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+            raise ReproduceError(
+                f"{p}: this stored run cannot be read ({why}); delete that directory and run "
+                "the sweep again to recompute it (finished runs are skipped)"
+            ) from None
         paths.append(p)
     lengths = sorted({m.shape[0] for m in mats})
     if len(lengths) != 1:

@@ -1,0 +1,88 @@
+"""Output paths checked before any work starts, so a bad path fails at once, not after a run.
+
+:func:`check_writable_file` and :func:`check_writable_dir` create missing parent directories (as
+the writers would), then prove the location writable by creating and removing a probe file
+there. Whatever is wrong raises one :class:`OutputPathError` whose one-line message names the
+path, says what is wrong and how to fix it. Used by ``swarm-chem simulate`` (``--csv``,
+``--save-state``), ``swarm-chem reproduce`` (``--out``, figures, video) and ``summarize``.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+__all__ = ["OutputPathError", "check_writable_file", "check_writable_dir"]
+
+
+class OutputPathError(ValueError):
+    """An output path cannot be written; the message names it, why, and how to fix it."""
+
+
+def _label(what: str, path: Path) -> str:
+    return f"{what} {path}" if what else str(path)
+
+
+def _why(exc: OSError) -> str:
+    return exc.strerror or type(exc).__name__
+
+
+def _make_dir(d: Path, what: str, path: Path) -> None:
+    """Create ``d`` (and its parents), or raise OutputPathError naming the obstacle."""
+    if d.is_dir():
+        return
+    for a in (d, *d.parents):  # the nearest existing ancestor: is it a directory?
+        if a.exists() or a.is_symlink():
+            if not a.is_dir():
+                raise OutputPathError(f"{_label(what, path)}: {a} is a file, not a directory; "
+                                      "choose another path")
+            break
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputPathError(f"{_label(what, path)}: cannot create the directory {d} "
+                              f"({_why(exc)}); choose a writable location") from None
+
+
+def _probe(d: Path, what: str, path: Path) -> None:
+    """Create and remove a file in ``d``: the one test that covers permissions, ACLs and
+    read-only filesystems alike (``os.access`` says yes to root)."""
+    try:
+        fd, name = tempfile.mkstemp(dir=d, prefix=".swarm-chem-probe-")
+    except OSError as exc:
+        raise OutputPathError(f"{_label(what, path)}: cannot write in {d} ({_why(exc)}); "
+                              "choose a writable location") from None
+    os.close(fd)
+    os.unlink(name)
+
+
+def check_writable_file(path: str | Path, what: str = "", *, example: str | None = None) -> Path:
+    """Make sure a file can be written at ``path`` (creating its parent directories); return it.
+
+    ``what`` names the path in the message, e.g. ``"--csv"``; ``example`` is a file name
+    suggested when ``path`` is a directory. An existing file is fine (it will be replaced); a
+    directory at ``path`` is not.
+    """
+    path = Path(path)
+    if path.is_dir():
+        fix = (f"give a file path, e.g. {path / example}" if example
+               else "move it away or choose another path")
+        raise OutputPathError(f"{_label(what, path)}: is a directory, expected a file; {fix}")
+    _make_dir(path.parent, what, path)
+    _probe(path.parent, what, path)
+    if path.exists() and not os.access(path, os.W_OK):
+        raise OutputPathError(f"{_label(what, path)}: the existing file is read-only; remove it "
+                              "or choose another path")
+    return path
+
+
+def check_writable_dir(path: str | Path, what: str = "") -> Path:
+    """Make sure ``path`` is (or can be created as) a writable directory; create it; return it."""
+    path = Path(path)
+    if (path.exists() or path.is_symlink()) and not path.is_dir():
+        raise OutputPathError(f"{_label(what, path)}: is a file, expected a directory; "
+                              "choose another path")
+    _make_dir(path, what, path)
+    _probe(path, what, path)
+    return path

@@ -1,0 +1,174 @@
+"""Bond constraints swapped mid-run: the species tables, ``Simulator.set_constraints``, and the
+bond-slot width ``max_bond``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from swarm_chem_env import ConfigError, Simulator, SwarmState, load_config
+from swarm_chem_env.physics.bonds import empty_bonds
+from swarm_chem_env.physics.step import advance
+from swarm_chem_env.physics.tables import SpeciesTables
+
+H, O = 0, 1
+WATER = load_config("water")
+
+
+def _triad(config=WATER):
+    """One O at the origin with an H at 0.20 m and another at 0.30 m, at rest."""
+    pos = np.array([(0.0, 0.0), (0.20, 0.0), (-0.30, 0.0)])
+    S, M = config.n_species, config.max_bond
+    b, c = empty_bonds(3, S, M)
+    st = SwarmState(positions=pos, velocities=np.zeros((3, 2)), species=np.array([O, H, H]),
+                    bonds=b, bond_counts=c, bounded=np.zeros(3, bool),
+                    anchor=np.zeros(3, bool), step=0, seed=1)
+    sim = Simulator(config, seed=1)
+    sim.set_state(st)
+    return sim
+
+
+def _hold(sim, steps=1):
+    """Partition steps with the robots held in place (zero velocity commands)."""
+    for _ in range(steps):
+        sim.step(np.zeros((sim.n, 2)))
+
+
+def _list(sim, i, k):
+    st = sim.state
+    return st.bonds[i, k, :st.bond_counts[i, k]].tolist()
+
+
+def test_tables_are_built_once_from_the_config_and_frozen():
+    t = SpeciesTables.from_config(WATER)
+    assert t.orbitals.tolist() == [list(s.orbitals) for s in WATER.species]
+    assert t.bound.tolist() == [1, 2, 3, 4] and t.max_bond == 4
+    assert t.interaction.shape == (3, 4, 4)
+    assert t.interaction[0, H, O] == 7.0 and t.interaction[0, O, O] == -0.5  # the H rule
+    assert t.interaction[1, H, O] == 5.0 * 15.0 * 5.0 / 3.0 and t.interaction[2, H, O] == 75.0
+    with pytest.raises(ValueError, match="read-only"):
+        t.orbitals[0, 0] = 3
+
+
+def test_lowered_capacity_drops_the_extra_bond_by_the_rule():
+    sim = _triad()
+    _hold(sim)
+    assert _list(sim, 0, H) == [1, 2] and sim.state.bounded.all()  # one H2O
+    orb = np.array(sim.constraints[0])
+    orb[O, H] = 1
+    bound = np.array(sim.constraints[1])
+    bound[O] = 1
+    sim.set_constraints(orbitals=orb, bound=bound)
+    _hold(sim)
+    # the O keeps only its nearest H; the far H still lists the O this step (it was in the O's
+    # previous partition: "connected"), and loses it at the next one (no room, not connected)
+    assert _list(sim, 0, H) == [1] and _list(sim, 2, O) == [0]
+    _hold(sim)
+    assert _list(sim, 0, H) == [1] and _list(sim, 1, O) == [0] and _list(sim, 2, O) == []
+    assert sim.state.bounded.tolist() == [True, True, False]
+    assert sim.census() == {"HO": 1}
+
+
+def test_raised_capacity_mid_run_changes_the_census_without_recompiling():
+    sim = Simulator("water", seed=2)
+    sim.run(1500)
+    before = sim.census()
+    assert before.get("H2O", 0) >= 50
+    n_sigs = len(advance.signatures)
+    orb = np.array(sim.constraints[0])
+    orb[O, H] = 3
+    bound = np.array(sim.constraints[1])
+    bound[O] = 3
+    sim.set_constraints(orbitals=orb, bound=bound)
+    sim.run(1500)
+    after = sim.census()
+    # an O with two H is no longer saturated (bound 3): the H2O are gone, H3O forms (slowly:
+    # seed 2 reaches 10 by then, 26 of at most 40 by iteration 7500)
+    assert "H2O" not in after and after.get("H3O", 0) >= 5
+    assert set(after) == {"H3O"}
+    assert len(advance.signatures) == n_sigs  # same array types: no new compilation
+    assert sim.state.bonds.shape == (180, 4, 4)
+
+
+def test_set_constraints_keeps_the_others_and_runs_like_a_fresh_config():
+    # constraints set at step 0 give exactly the run of a config built with them
+    orb = [[1, 1, 1, 1], [2, 0, 0, 0], [3, 0, 0, 1], [4, 0, 0, 0]]
+    changed = tuple(s.__class__(**{**s.__dict__, "orbitals": tuple(o)})
+                    for s, o in zip(WATER.species, [[1, 1, 1, 1], [2, 1, 0, 0], [3, 0, 0, 1],
+                                                     [4, 0, 0, 0]]))
+    cfg = WATER.replace(species=changed)
+    a = Simulator(cfg, seed=4)
+    b = Simulator(WATER, seed=4)
+    orb[O] = [2, 1, 0, 0]
+    b.set_constraints(orbitals=orb)
+    a.run(300)
+    b.run(300)
+    assert a.state.equals(b.state)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(orbitals=np.full((4, 4), 5)), r"orbitals: expected capacities in \[0, 4\] \(max_bond"),
+    (dict(orbitals=np.ones((3, 4), int)), r"orbitals: expected shape \(4, 4\), found \(3, 4\)"),
+    (dict(bound=[1, 0, 1, 1]), r"bound: expected total capacities >= 1"),
+    (dict(bound=[1, 1.5, 1, 1]), r"bound: expected integers"),
+    (dict(orbitals=-np.ones((4, 4), int)), r"orbitals: expected capacities in \[0, 4\]"),
+])
+def test_bad_constraints_raise_one_clear_error_and_change_nothing(kw, match):
+    sim = Simulator("water", seed=1)
+    before = [a.copy() for a in sim.constraints]
+    with pytest.raises(ValueError, match=match):
+        sim.set_constraints(**kw)
+    assert all(np.array_equal(a, b) for a, b in zip(before, sim.constraints))
+
+
+def test_max_bond_is_a_config_field_with_a_checked_default():
+    assert WATER.max_bond == 4 and load_config("oxocarbon").max_bond == 4
+    wide = WATER.replace(max_bond=6)
+    sim = Simulator(wide, seed=1)
+    assert sim.state.bonds.shape == (180, 4, 6)
+    orb = np.array(sim.constraints[0])
+    orb[O, H] = 6
+    sim.set_constraints(orbitals=orb)  # fits the wider slots
+    with pytest.raises(ConfigError, match=r"max_bond: expected an integer >= 4"):
+        load_config("methane").replace(max_bond=3)
+    assert load_config(WATER.to_dict()) == WATER  # round trip keeps it
+
+
+def test_state_with_narrower_bond_slots_is_padded():
+    sim = _triad()
+    _hold(sim)
+    st = sim.state.copy()
+    st.bonds = st.bonds[:, :, :2]  # as saved by a version whose slot width was the largest orbital
+    other = Simulator(WATER, seed=1)
+    other.set_state(st)
+    assert other.state.bonds.shape == (3, 4, 4) and _list(other, 0, H) == [1, 2]
+
+
+def test_env_constraints_by_reset_option_and_mid_episode():
+    import swarm_chem_env
+    from agents import GibbsPolicy
+
+    small = WATER.with_counts(hydrogen=16, oxygen=8).replace(half_width=1.5)
+    env = swarm_chem_env.parallel_env(small, k_neighbours=23, max_cycles=400)  # nothing cut
+    orb = np.array(env.constraints[0])
+    orb[O, H], orb[O, O], orb[H, O] = 3, 1, 1
+    bound = np.array(env.constraints[1])
+    bound[O] = 3
+    obs, _ = env.reset(seed=5, options={"constraints": {"orbitals": orb, "bound": bound}})
+    assert env.constraints[0][O, H] == 3 and env.constraints[1][O] == 3
+    # the same episode as a simulator with those constraints from the start
+    sim = Simulator(small, seed=5)
+    sim.set_constraints(orb, bound)
+    policy = GibbsPolicy(env.config, seed=5)
+    for _ in range(200):
+        obs, *_ = env.step(policy(obs))
+        sim.step()
+    assert env.sim.state.equals(sim.state)
+    env.set_constraints(bound=np.array([1, 2, 3, 4]))  # mid-episode
+    assert env.constraints[1][O] == 2
+    env.reset(seed=5)  # no option: back to the config's constraints
+    assert np.array_equal(env.constraints[0], SpeciesTables.from_config(small).orbitals)
+    with pytest.raises(ValueError, match="unknown key"):
+        env.reset(seed=5, options={"constraint": {}})
+    with pytest.raises(ValueError, match=r"orbitals: expected capacities in \[0, 4\]"):
+        env.reset(seed=5, options={"constraints": {"orbitals": np.full((4, 4), 9)}})
