@@ -36,3 +36,18 @@ def __getattr__(name):
 
         return getattr(_p, name)
     raise AttributeError(f"module 'swarm_chem_env' has no attribute {name!r}")
+
+
+def _register_gymnasium_envs() -> None:
+    """``gymnasium.make("swarm_chem_env/BondDesign-v0", ...)`` after ``import swarm_chem_env``
+    (the entry point is a string: the env module loads only when the env is made)."""
+    try:
+        from gymnasium.envs.registration import register, registry
+    except ImportError:  # pragma: no cover - gymnasium is a core dependency
+        return
+    if "swarm_chem_env/BondDesign-v0" not in registry:
+        register(id="swarm_chem_env/BondDesign-v0",
+                 entry_point="swarm_chem_env.design.env:BondDesignEnv")
+
+
+_register_gymnasium_envs()

@@ -35,12 +35,14 @@ from .physics.kinematics import HOLONOMIC, saturate_rows
 from .physics.sampler import controller_params, gibbs_velocities
 from .physics.step import advance, integrate
 from .physics.tables import SpeciesTables
+from .protocol import PAPER_ITERATIONS
+from ._checks import check_int
 from .metrics import METRICS, swarm_metrics_kernel
 from .metrics import census as _census
 from .physics.neighbours import neighbour_lists
 from .physics.observation import ObsLayout, build_observations
 from .physics.rng import STREAM_INIT, uniforms
-from .state import SwarmState, load_state, save_state
+from .state import StateFileError, SwarmState, load_extra, load_state, save_state
 
 __all__ = ["Simulator", "StepMetrics", "RunResult", "Sensing", "run_swarm", "initial_state"]
 
@@ -156,10 +158,8 @@ class Simulator:
     # ---- state ----------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> SwarmState:
         seed = self.config.seed if seed is None else seed
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not (
-                0 <= seed < 2**63):
-            raise ValueError(f"seed: expected an integer in [0, 2**63), found {seed!r}")
-        self.set_state(self._init_fn(self.config, int(seed)))
+        seed = check_int("seed", seed, min=0, max=2**63 - 1)
+        self.set_state(self._init_fn(self.config, seed))
         return self.state
 
     def set_state(self, state: SwarmState) -> None:
@@ -219,7 +219,11 @@ class Simulator:
         self._sensing = None
 
     def save(self, path: str | Path) -> Path:
-        return save_state(self.state, path, self.config)
+        """Write the state, the config and the bond constraints in force (``.npz``): a run
+        resumed from it continues exactly, across :meth:`set_constraints` changes too."""
+        orb, bound = self.tables.constraints()
+        return save_state(self.state, path, self.config,
+                          extra={"constraint_orbitals": orb, "constraint_bound": bound})
 
     @classmethod
     def load(cls, path: str | Path, config=None) -> Simulator:
@@ -231,6 +235,14 @@ class Simulator:
             config = SwarmConfig.from_dict(cfg)
         sim = cls(config, seed=state.seed)
         sim.set_state(state)
+        cons = load_extra(path, ("constraint_orbitals", "constraint_bound"))
+        if cons:
+            try:
+                sim.set_constraints(cons.get("constraint_orbitals"), cons.get("constraint_bound"))
+            except ValueError as exc:
+                raise StateFileError(f"state file {path}: its bond constraints do not fit the "
+                                     f"config ({exc}); pass the config it was saved with"
+                                     ) from None
         return sim
 
     @property
@@ -341,8 +353,7 @@ class Simulator:
     def run(self, steps: int, *, progress: bool = False,
             callback: Callable[[Simulator, StepMetrics], None] | None = None) -> RunResult:
         """Run ``steps`` iterations of the built-in controller; metrics per iteration."""
-        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
-            raise ValueError(f"steps: expected an integer >= 1, found {steps!r}")
+        steps = check_int("steps", steps, min=1)
         columns = METRICS.names
         out = np.empty((int(steps), len(columns)))
         plain = not METRICS.extra
@@ -379,7 +390,7 @@ class Simulator:
         return _census(st.species, st.bonds, st.bond_counts, st.bounded, self.config.symbols)
 
 
-def run_swarm(config, seed: int | None = None, steps: int = 20000, *, progress: bool = False,
+def run_swarm(config, seed: int | None = None, steps: int = PAPER_ITERATIONS, *, progress: bool = False,
               load_state_path: str | Path | None = None) -> RunResult:
     """Run one swarm with the built-in controller (``steps`` more iterations)."""
     if load_state_path is not None:

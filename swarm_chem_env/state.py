@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SwarmState", "StateFileError", "save_state", "load_state"]
+__all__ = ["load_extra", "SwarmState", "StateFileError", "save_state", "load_state"]
 
 STATE_FORMAT = 1
 
@@ -164,6 +164,17 @@ def load_state(path: str | Path) -> tuple[SwarmState, dict | None]:
         raise _fail(path, f"is damaged or not a state file ({kind}: {detail})") from None
     _check_shapes(path, st)
     return st, cfg
+
+
+def load_extra(path: str | Path, names) -> dict[str, np.ndarray]:
+    """The ``extra`` arrays among ``names`` that a state file written by :func:`save_state`
+    holds (absent ones are left out). Call after :func:`load_state` has accepted the file."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: np.array(z[k]) for k in names if k in z.files}
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error) as exc:
+        raise _fail(path, f"is damaged ({type(exc).__name__}: {exc})") from None
 
 
 def _check_shapes(path: Path, st: SwarmState) -> None:

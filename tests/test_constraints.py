@@ -168,7 +168,30 @@ def test_env_constraints_by_reset_option_and_mid_episode():
     assert env.constraints[1][O] == 2
     env.reset(seed=5)  # no option: back to the config's constraints
     assert np.array_equal(env.constraints[0], SpeciesTables.from_config(small).orbitals)
-    with pytest.raises(ValueError, match="unknown key"):
-        env.reset(seed=5, options={"constraint": {}})
+    with pytest.raises(ValueError, match="expected a mapping with keys 'orbitals'"):
+        env.reset(seed=5, options={"constraints": {"orbital": orb}})
     with pytest.raises(ValueError, match=r"orbitals: expected capacities in \[0, 4\]"):
         env.reset(seed=5, options={"constraints": {"orbitals": np.full((4, 4), 9)}})
+
+
+def test_saved_state_resumes_exactly_across_a_constraint_change(tmp_path):
+    small = WATER.with_counts(hydrogen=16, oxygen=8).replace(half_width=1.5)
+    orb = np.array(SpeciesTables.from_config(small).orbitals)
+    orb[O, O] = 1
+    bound = np.array([1, 3, 3, 4])
+
+    straight = Simulator(small, seed=6)
+    straight.run(100)
+    straight.set_constraints(orb, bound)
+    straight.run(300)
+
+    first = Simulator(small, seed=6)
+    first.run(100)
+    first.set_constraints(orb, bound)
+    first.run(120)
+    path = first.save(tmp_path / "changed.npz")
+    resumed = Simulator.load(path)
+    assert np.array_equal(resumed.constraints[0], orb)
+    assert np.array_equal(resumed.constraints[1], bound)
+    resumed.run(180)
+    assert resumed.state.equals(straight.state)

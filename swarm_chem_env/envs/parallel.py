@@ -303,10 +303,8 @@ class SwarmChemParallelEnv(ParallelEnv):
         if not isinstance(options, Mapping):
             raise TypeError(f"reset(options=...): expected None or a mapping, found "
                             f"{type(options).__name__}")
-        unknown = sorted(set(options) - {"constraints"})
-        if unknown:
-            raise ValueError(f"reset(options=...): unknown key(s) {unknown}; the only option is "
-                             "'constraints': {'orbitals': (S, S), 'bound': (S,)}")
+        # only "constraints" is read; other keys are left to wrappers (PettingZoo's API test
+        # passes arbitrary options), as Gymnasium envs do
         cons = options.get("constraints")
         if cons is None:
             return orb, bound

@@ -1,0 +1,231 @@
+"""``swarm_chem_env/BondDesign-v0``: choose the bond constraints that make a target molecule or shape.
+
+A single-agent Gymnasium env over one swarm run by the paper's controller (the inverse-design
+problem of the paper's future work: "which compounds are required to generate a given shape …
+define the binding constraints using reinforcement learning and dynamically change these
+constraints during execution").
+
+>>> import gymnasium as gym, swarm_chem_env
+>>> env = gym.make("swarm_chem_env/BondDesign-v0", target="H2O")      # 24 H + 12 O
+>>> obs, info = env.reset(seed=0)
+>>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+===================  ============================================================================
+Option               Meaning
+===================  ============================================================================
+``target``           one target (``"H2O"``, ``"ring:6"``, ``"chain:4[C2O2]"``, a mixture
+                     ``"H2O:0.5,H2O2:0.5"`` or ``{"H2O": 0.5, ...}``: :mod:`.targets`), or a list
+                     of them: one is drawn per episode from the env's generator
+                     (goal-conditioned); ``reset(options={"target": T})`` picks one
+``species``          ``{"hydrogen": 24, "oxygen": 12}`` or ``"hydrogen=24,oxygen=12"``; default:
+                     from the target (:func:`.swarm.design_swarm`); needed for unlabelled shapes,
+                     mixtures and lists of targets
+``iterations``       simulated iterations per decision (default 1000)
+``decisions``        decisions per episode (default 1: choose once; > 1: change the constraints
+                     during the run, from the state the previous ones left)
+``max_bond``         largest capacity and bound (default 4)
+``reward``           ``"graded"`` (default) or ``"exact"`` (:func:`.targets.score`)
+``early_stop``       None (default: every iteration runs), or a window w: a decision ends once
+                     every robot has been saturated with an unchanged census for w iterations
+===================  ============================================================================
+
+**Action** — ``MultiDiscrete(action_nvec(S, max_bond))``: per species i in type order,
+``[bound_i − 1, orbitals_i,0, ..., orbitals_i,S−1]`` (bound 1..max_bond, capacities
+0..max_bond). Every action is legal: the env applies its canonical form
+(:mod:`.canonical`: an orbital above the bound acts as the bound, a capacity towards a species
+with none back is inert, a bound above the usable capacity never saturates). A species left with
+no usable partner simply never bonds. ``env.unwrapped.canonical(action)`` and
+``env.unwrapped.class_id(action)`` expose the mapping.
+
+**Observation** — float32 ``Box(0, 1)``, concatenated:
+
+========================  =====  ====================================================================
+field                     size   value
+========================  =====  ====================================================================
+target counts             S      the target formula's (or labelled shape's) count per species / size
+target kind               5      one-hot: formula, ring, chain, star, mixture
+target size               1      robots per target molecule / N (a mixture: 0)
+swarm composition         S      robots per species / N
+bound                     S      bound in force / max_bond (0 before the first decision)
+orbitals                  S·S    capacities in force / max_bond (0 before the first decision)
+molecules by size         12     fraction of robots in molecules of 2, 3, ..., 12, > 12 robots
+saturated                 1      fraction of robots saturated
+scores                    2      the target's exact and graded scores now
+progress                  1      decisions made / decisions
+========================  =====  ====================================================================
+
+**Reward** — after each decision's iterations: the target's graded score of the state (or the
+exact fraction with ``reward="exact"``), in [0, 1]. ``info``: ``exact``, ``graded``,
+``census`` (formula → count of the molecules of :mod:`.targets`), ``bound``/``orbitals``
+(canonical, as applied), ``class_id``, ``iterations`` (simulated, this decision), ``target``.
+The episode terminates after ``decisions`` decisions. The same seed gives the same episode.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .canonical import action_nvec, canonical, class_id, decode_action
+from .swarm import DEFAULT_ITERATIONS, _advance, design_swarm
+from .targets import MixtureTarget, molecules, parse_target, score, target_counts
+
+__all__ = ["BondDesignEnv", "SIZE_BINS"]
+
+SIZE_BINS = 12  # molecules of 2, 3, ..., 12 robots, and > 12
+
+
+def _check_int(name: str, value, lo: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
+        raise ValueError(f"{name}: expected an integer >= {lo}, found {value!r}")
+    return int(value)
+
+
+class BondDesignEnv(gym.Env):
+    """Inverse design of bond constraints (see the module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, target="H2O", species=None, *, iterations: int = DEFAULT_ITERATIONS,
+                 decisions: int = 1, max_bond: int = 4, reward: str = "graded",
+                 early_stop: int | None = None, preset: str | None = None,
+                 render_mode: str | None = None):
+        targets = list(target) if isinstance(target, (list, tuple)) else [target]
+        if not targets:
+            raise ValueError("target: expected a target or a non-empty list of targets")
+        if len(targets) > 1 and species is None:
+            raise ValueError("species: a list of targets needs one swarm for all of them; pass "
+                             "species=, e.g. 'hydrogen=24,oxygen=12,carbon=6'")
+        self.iterations = _check_int("iterations", iterations, 1)
+        self.decisions = _check_int("decisions", decisions, 1)
+        self.max_bond = _check_int("max_bond", max_bond, 1)
+        if reward not in ("graded", "exact"):
+            raise ValueError(f"reward: expected 'graded' or 'exact', found {reward!r}")
+        self.reward_kind = reward
+        self.early_stop = None if early_stop is None else _check_int("early_stop", early_stop, 1)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
+        self.render_mode = render_mode
+        self.config = design_swarm(targets[0], species, preset=preset, max_bond=self.max_bond)
+        c = self.config
+        self.symbols = c.symbols
+        self.S = c.n_species
+        self.N = c.n_robots
+        self.counts = np.array([s.count for s in c.species], np.int64)
+        self.targets = [parse_target(t, self.symbols) for t in targets]
+        for t in self.targets:
+            size = 0 if isinstance(t, MixtureTarget) else t.size
+            if size > self.N:
+                raise ValueError(f"target {t.spec!r} has {size} robots, more than the swarm's "
+                                 f"{self.N}; pass a larger species=")
+        self.action_space = spaces.MultiDiscrete(action_nvec(self.S, self.max_bond))
+        S = self.S
+        self._obs_size = S + 5 + 1 + S + S + S * S + SIZE_BINS + 1 + 2 + 1
+        self.observation_space = spaces.Box(0.0, 1.0, (self._obs_size,), np.float32)
+        self.sim = None
+        self.target = self.targets[0]
+        self._applied = None
+        self._t = 0
+
+    # ---- the action mapping ---------------------------------------------------------------
+    def canonical(self, action) -> tuple[np.ndarray, np.ndarray]:
+        """``(bound (S,), orbitals (S, S))``: the canonical setting an action applies."""
+        bound, orb = decode_action(action, self.S, self.max_bond)
+        return canonical(bound, orb, self.counts)
+
+    def class_id(self, action) -> int:
+        """The class id (:func:`.canonical.class_id`) of an action's canonical setting."""
+        bound, orb = decode_action(action, self.S, self.max_bond)
+        return class_id(bound, orb, self.max_bond, self.counts)
+
+    # ---- Gymnasium API --------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        from ..simulator import Simulator
+
+        super().reset(seed=seed)
+        opts = options or {}
+        if "target" in opts:
+            self.target = parse_target(opts["target"], self.symbols)
+        elif len(self.targets) > 1:
+            self.target = self.targets[int(self.np_random.integers(len(self.targets)))]
+        else:
+            self.target = self.targets[0]
+        sim_seed = int(self.np_random.integers(0, 2**62))
+        if self.sim is None:
+            self.sim = Simulator(self.config, seed=sim_seed)
+        else:
+            self.sim.reset(sim_seed)
+        self._applied = None
+        self._t = 0
+        self._score = self._score_now()
+        return self._obs(), self._info(0)
+
+    def step(self, action):
+        if self.sim is None:
+            raise RuntimeError("step(): call reset() first")
+        if self._t >= self.decisions:
+            raise RuntimeError("step(): the episode has ended (terminated); call reset()")
+        a = np.asarray(action)
+        if not self.action_space.contains(a.astype(np.int64)) or a.shape != (
+                self.action_space.shape[0],):
+            raise ValueError(f"action: expected an element of {self.action_space} (per species "
+                             f"[bound - 1, orbitals...]), found {np.asarray(action).tolist()}")
+        bound, orb = self.canonical(a)
+        self.sim.set_constraints(orb, bound)
+        self._applied = (bound, orb)
+        done = _advance(self.sim, self.iterations, self.early_stop, 50)
+        self._t += 1
+        self._score = self._score_now()
+        reward = self._score.graded if self.reward_kind == "graded" else self._score.exact
+        terminated = self._t >= self.decisions
+        return self._obs(), float(reward), terminated, False, self._info(done)
+
+    def render(self):
+        if self.render_mode != "rgb_array" or self.sim is None:
+            return None
+        from ..render import render_frame
+
+        st = self.sim.state
+        return render_frame(st.positions, st.species, st.bonds, st.bond_counts,
+                            half_width=self.config.world.half_width,
+                            radii=[s.radius for s in self.config.species],
+                            species_names=self.config.species_names, bounded=st.bounded)
+
+    # ---- helpers --------------------------------------------------------------------------
+    def _score_now(self):
+        st = self.sim.state
+        return score(self.target, st.species, st.bonds, st.bond_counts, st.bounded, self.symbols)
+
+    def _obs(self) -> np.ndarray:
+        S, N, mb = self.S, self.N, self.max_bond
+        tc, code, size = target_counts(self.target, S)
+        kind = np.zeros(5)
+        kind[code] = 1.0
+        parts = [tc / max(1, tc.sum()), kind, [min(1.0, size / N)], self.counts / N]
+        if self._applied is None:
+            parts += [np.zeros(S), np.zeros(S * S)]
+        else:
+            parts += [self._applied[0] / mb, self._applied[1].ravel() / mb]
+        st = self.sim.state
+        hist = np.zeros(SIZE_BINS)
+        for m in molecules(st.species, st.bonds, st.bond_counts, st.bounded):
+            hist[min(m.size, SIZE_BINS + 1) - 2] += m.size / N
+        parts += [hist, [st.bounded.mean() if N else 0.0],
+                  [self._score.exact, self._score.graded], [self._t / self.decisions]]
+        obs = np.concatenate([np.asarray(p, np.float64).ravel() for p in parts])
+        return np.clip(obs, 0.0, 1.0).astype(np.float32)
+
+    def _info(self, iterations: int) -> dict[str, Any]:
+        sc = self._score
+        info = {"exact": float(sc.exact), "graded": float(sc.graded), "census": dict(sc.census),
+                "iterations": int(iterations), "target": self.target.spec,
+                "decision": self._t}
+        if self._applied is not None:
+            b, o = self._applied
+            info["bound"] = b.tolist()
+            info["orbitals"] = o.tolist()
+            info["class_id"] = class_id(b, o, self.max_bond, self.counts)
+        return info

@@ -1,0 +1,212 @@
+"""The swarm a design episode runs: species, counts, charges, arena — and one episode itself.
+
+:func:`design_swarm` builds the :class:`~swarm_chem_env.configs.SwarmConfig` of a design problem:
+
+* **species** are a subset of the paper's four (hydrogen, oxygen, nitrogen, carbon), kept in that
+  type order, each with its robot count. Without ``species``, a formula target (or a labelled
+  shape) gets m copies of its composition with m = max(2, round(36 / size)) (H₂O: 24 H + 12 O;
+  C₂H₈N₂: 24 H + 6 N + 6 C); unlabelled shapes and mixtures need ``species``.
+* **masses and charges** are the authors' for that set of species: the paper experiment whose
+  species are exactly these ({H, O} water, {H, C} methane, {H, N, C} polyamines, {O, C}
+  oxocarbon); any other set takes each species' charge from the first of water, methane,
+  polyamines, oxocarbon that has it (H 5, O 15, N 11, C 15). ``preset=`` picks another table.
+* **the arena** has the paper's density: W = 5·√(N / 180) (W = 5 m for 180 robots).
+* **the hydrogen rule** (non-bonded pairs involving hydrogen attract, spec §2.4) follows the
+  hydrogen species, wherever it sits in the table, and is off in a swarm without hydrogen.
+* **the bond constraints** of the config are placeholders (every capacity 1, bound 1): a design
+  episode sets its own with ``Simulator.set_constraints`` before the first step, so the config's
+  own validation ("every species can bond with something") does not constrain the design space.
+
+:func:`run_episode` runs one swarm under given constraints and scores it on a target; it is the
+unit of work of the design env, the search baselines and their cache.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..configs import ConfigError, SwarmConfig, load_config
+from ..configs.presets import PRESETS
+from ..configs.schema import ControllerConfig, WorldConfig
+from .canonical import canonical, class_id
+from .targets import FormulaTarget, ShapeTarget, Target, parse_target, score
+
+__all__ = ["DESIGN_SPECIES", "EpisodeResult", "design_swarm", "parse_species", "run_episode",
+           "DEFAULT_ITERATIONS", "swarm_key"]
+
+DESIGN_SPECIES = ("hydrogen", "oxygen", "nitrogen", "carbon")
+_CHARGE_TABLES = {frozenset({"hydrogen", "oxygen"}): "water",
+                  frozenset({"hydrogen", "carbon"}): "methane",
+                  frozenset({"hydrogen", "nitrogen", "carbon"}): "polyamines",
+                  frozenset({"oxygen", "carbon"}): "oxocarbon"}
+_FALLBACK_ORDER = ("water", "methane", "polyamines", "oxocarbon")
+#: iterations per decision: the ranking of settings after 1000 iterations equals the one after
+#: 2000 (measured on H2O with 24 H + 12 O), at half the cost
+DEFAULT_ITERATIONS = 1000
+
+
+def parse_species(spec) -> dict[str, int]:
+    """``{"hydrogen": 24, "oxygen": 12}`` from a mapping or ``"hydrogen=24,oxygen=12"``."""
+    if isinstance(spec, str):
+        out = {}
+        for item in filter(None, (p.strip() for p in spec.split(","))):
+            name, eq, count = item.partition("=")
+            if not eq:
+                raise ValueError(f"species: expected name=count items like 'hydrogen=24', found "
+                                 f"{item!r} in {spec!r}")
+            try:
+                out[name.strip()] = int(count)
+            except ValueError:
+                raise ValueError(f"species: the count of {name.strip()!r} must be an integer, "
+                                 f"found {count!r}") from None
+        spec = out
+    if not isinstance(spec, Mapping) or not spec:
+        raise ValueError(f"species: expected a non-empty mapping name -> count or "
+                         f"'hydrogen=24,oxygen=12', found {spec!r}")
+    unknown = sorted(set(spec) - set(DESIGN_SPECIES))
+    if unknown:
+        raise ValueError(f"species: unknown species {unknown}; design swarms use "
+                         f"{list(DESIGN_SPECIES)}")
+    counts = {}
+    for name in DESIGN_SPECIES:
+        if name in spec:
+            c = spec[name]
+            if isinstance(c, bool) or not isinstance(c, (int, np.integer)) or c < 1:
+                raise ValueError(f"species: the count of {name!r} must be an integer >= 1, "
+                                 f"found {c!r} (leave a species out instead of giving it 0)")
+            counts[name] = int(c)
+    return counts
+
+
+def _default_counts(target: Target) -> dict[str, int]:
+    comp = None
+    if isinstance(target, FormulaTarget):
+        comp = target.composition
+    elif isinstance(target, ShapeTarget) and target.label is not None:
+        comp = target.composition
+    if comp is None:
+        raise ValueError(f"species: target {target.spec!r} does not fix a composition "
+                         "(unlabelled shape or mixture); pass species=, e.g. "
+                         "'oxygen=12,carbon=6'")
+    size = sum(comp)
+    m = max(2, round(36 / size))
+    return {DESIGN_SPECIES[k]: m * c for k, c in enumerate(comp) if c > 0}
+
+
+def design_swarm(target=None, species=None, *, preset: str | None = None, max_bond: int = 4,
+                 seed: int = 1) -> SwarmConfig:
+    """The swarm of a design problem (see the module docstring for every choice)."""
+    if species is None:
+        if target is None:
+            raise ValueError("design_swarm: pass species= or a target that fixes a composition")
+        tgt = parse_target(target, ("H", "O", "N", "C"))
+        counts = _default_counts(tgt)
+    else:
+        counts = parse_species(species)
+    names = tuple(counts)
+    if preset is None:
+        table = _CHARGE_TABLES.get(frozenset(names))
+    else:
+        if preset not in PRESETS:
+            raise ValueError(f"preset: expected one of {sorted(PRESETS)}, found {preset!r}")
+        table = preset
+    base = {}
+    for name in names:
+        for p in ((table,) if table else ()) + _FALLBACK_ORDER:
+            sp = {s.name: s for s in load_config(p).species}
+            if name in sp:
+                base[name] = sp[name]
+                break
+    S = len(names)
+    species_t = tuple(
+        dataclasses.replace(base[name], count=counts[name], bound=1, orbitals=(1,) * S)
+        for name in names)
+    n = sum(counts.values())
+    h = names.index("hydrogen") if "hydrogen" in names else None
+    try:
+        return SwarmConfig(
+            species=species_t,
+            world=WorldConfig(half_width=5.0 * math.sqrt(n / 180.0)),
+            controller=ControllerConfig(hydrogen_type=h),
+            seed=seed, name="design:" + ",".join(f"{k}={v}" for k, v in counts.items()),
+            max_bond=max_bond)
+    except ConfigError as exc:
+        raise ValueError(f"design_swarm: {exc}") from None
+
+
+def swarm_key(config: SwarmConfig) -> str:
+    """A short stable identifier of a design swarm (species counts, arena, charges)."""
+    sp = ",".join(f"{s.symbol}{s.count}q{s.charge:g}" for s in config.species)
+    return f"{sp};W{config.world.half_width:.6g};M{config.max_bond}"
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One swarm run under one canonical setting, scored on a target."""
+
+    bound: tuple[int, ...]
+    orbitals: tuple[tuple[int, ...], ...]
+    class_id: int
+    seed: int
+    iterations: int  # simulated iterations actually run (early stop may cut them)
+    exact: float
+    graded: float
+    census: dict
+    wall_time: float
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def run_episode(config: SwarmConfig, target, bound, orbitals, *, seed: int,
+                iterations: int = DEFAULT_ITERATIONS, early_stop: int | None = None,
+                check_every: int = 50) -> EpisodeResult:
+    """Run ``config`` under the canonical form of (bound, orbitals) for ``iterations`` steps of
+    the paper's controller from seed ``seed`` and score the final state on ``target``.
+
+    ``early_stop=w`` ends the run once every robot has been saturated and the census unchanged
+    for w iterations (checked every ``check_every``); ``None`` runs every iteration.
+    """
+    from ..simulator import Simulator
+
+    counts = [s.count for s in config.species]
+    cb, co = canonical(bound, orbitals, counts)
+    tgt = parse_target(target, config.symbols)
+    sim = Simulator(config, seed=seed)
+    sim.set_constraints(co, cb)
+    t0 = time.perf_counter()
+    done = _advance(sim, int(iterations), early_stop, check_every)
+    st = sim.state
+    sc = score(tgt, st.species, st.bonds, st.bond_counts, st.bounded, config.symbols)
+    return EpisodeResult(tuple(int(x) for x in cb), tuple(tuple(int(x) for x in r) for r in co),
+                         class_id(cb, co, config.max_bond, counts), int(seed), done,
+                         float(sc.exact), float(sc.graded), dict(sc.census),
+                         time.perf_counter() - t0)
+
+
+def _advance(sim, iterations: int, early_stop: int | None, check_every: int) -> int:
+    """Step ``sim`` up to ``iterations`` times; returns the iterations run."""
+    if early_stop is None:
+        for _ in range(iterations):
+            sim.step()
+        return iterations
+    stable_since, last = None, None
+    for t in range(iterations):
+        sim.step()
+        if (t + 1) % check_every:
+            continue
+        st = sim.state
+        now = sim.census() if st.bounded.all() else None
+        if now is not None and now == last:
+            if stable_since is not None and t + 1 - stable_since >= early_stop:
+                return t + 1
+        else:
+            stable_since = t + 1 if now is not None else None
+        last = now
+    return iterations
