@@ -52,7 +52,9 @@ class GibbsPolicy:
         self.config = load_config(config)
         self._params = controller_params(self.config)
         self._tables = SpeciesTables.from_config(self.config)
-        self._n_wall = arena_for(self.config).n_features
+        arena = arena_for(self.config)
+        self._n_wall = arena.n_features
+        self._arena_params = arena.params
         self.agents = list(agents) if agents is not None else list(self.config.robot_names)
         self._index = {a: i for i, a in enumerate(self.agents)}
         self._ids = np.arange(len(self.agents), dtype=np.int64)
@@ -75,7 +77,7 @@ class GibbsPolicy:
         f, i = self._params
         return gibbs_velocities(obs, np.ascontiguousarray(robot_ids, np.int64), int(step),
                                 np.uint64(self.seed), f, i, self._tables.mass,
-                                self._tables.interaction)
+                                self._tables.pair, self._arena_params)
 
     def __call__(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """``{agent: observation}`` (any subset of agents, any order) -> ``{agent: velocity}``.

@@ -3,6 +3,7 @@
     swarm-chem simulate water --steps 5000 --seed 3 --csv water.csv
     swarm-chem reproduce water methane --runs 4 --steps 3000
     swarm-chem summarize runs/reproduce
+    swarm-chem design search --target H2O --method tpe --budget 200 --out runs/design/h2o
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ def _add_simulate(sub) -> None:
     p = sub.add_parser(
         "simulate", help="run one swarm with the built-in GRF controller",
         description="Run one seeded swarm with the paper's Gibbs/Metropolis–Hastings controller "
-                    "and print its final metrics and molecule census as one JSON object.")
+                    "and print its final metrics (every column of the metrics table, "
+                    "swarm_chem_env.metrics.METRICS) and molecule census as one JSON object.")
     p.add_argument("config", metavar="PRESET_OR_YAML",
                    help="preset (water, methane, polyamines, oxocarbon, bridge) or a YAML file "
                         "(ours, or the authors' robots: format)")
@@ -38,8 +40,9 @@ def _add_simulate(sub) -> None:
     p.add_argument("--seed", type=int_arg(min=0), default=None,
                    help="run seed (default: the config's seed, 1)")
     p.add_argument("--csv", type=Path, default=None,
-                   help="write per-iteration metrics (iteration, velocity_error, "
-                        "remaining_bonds, molecules) to this CSV file")
+                   help="write per-iteration metrics to this CSV file, one column per "
+                        "metric of the table: iteration, velocity_error, remaining_bonds, "
+                        "molecules, then any added with register_metric")
     p.add_argument("--save-state", type=Path, default=None, help="write the final state (.npz)")
     p.add_argument("--load-state", type=Path, default=None,
                    help="resume from a state written by --save-state")
@@ -110,10 +113,19 @@ def _simulate(args) -> int:
                            f"({exc.strerror or exc})") from None
         finally:
             tmp.unlink(missing_ok=True)
+    # Every column of the run: the paper's three first, most telling first (molecules,
+    # remaining_bonds, velocity_error, as always printed), then the others in table order
+    # (the bridge's, any registered; not ``iteration``: that is ``steps`` − 1), then the census.
+    # A registered name that clashes with a key of the record itself is printed as
+    # metric_<name>.
+    from .metrics import METRICS
+
     fin = res.final
-    out = {"preset": config.name, "steps": sim.state.step, "seed": sim.state.seed,
-           "molecules": fin["molecules"], "remaining_bonds": fin["remaining_bonds"],
-           "velocity_error": fin["velocity_error"], "census": res.census}
+    out = {"preset": config.name, "steps": sim.state.step, "seed": sim.state.seed}
+    first = [c.name for c in reversed(METRICS.paper) if c.name in fin]
+    for k in [*first, *(k for k in fin if k not in first and k != "iteration")]:
+        out[f"metric_{k}" if k in out or k == "census" else k] = fin[k]
+    out["census"] = res.census
     print(json.dumps(out))
     return 0
 
@@ -130,6 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .reproduce.cli import add_parsers
 
     add_parsers(sub)
+    from .design.cli import add_parsers as add_design_parsers
+
+    add_design_parsers(sub)
     return parser
 
 

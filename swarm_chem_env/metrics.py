@@ -39,7 +39,8 @@ Public API:
 
 - :func:`swarm_metrics` -> ``(velocity_error, remaining_bonds, molecules)``, one compiled pass.
 - :func:`molecule_labels` -> each robot's group from the same traversal, plus which groups count.
-- :func:`census` -> saturated molecules counted per formula (Hill order), via :func:`formula`.
+- :func:`census` -> saturated molecules counted per formula (Hill order), via :func:`formula`;
+  its compiled core :func:`molecule_codes` counts integer-coded compositions.
 - :func:`saturation_by_species`, :func:`bond_graph_is_mutual`: diagnostics.
 
 **The metrics table.** :data:`METRICS` declares the per-iteration columns once — name, dtype,
@@ -72,12 +73,16 @@ __all__ = [
     "unregister_metric",
     "bond_graph_is_mutual",
     "census",
+    "census_codes_fit",
+    "code_formula",
     "formula",
     "molecule_labels",
     "molecule_labels_kernel",
+    "molecule_codes",
     "saturation_by_species",
     "swarm_metrics",
     "swarm_metrics_kernel",
+    "tally_codes",
 ]
 
 
@@ -104,6 +109,8 @@ class MetricColumn:
     doc: str
     compute: Callable | None = None
     paper: bool = False
+    applies: Callable | None = None  # applies(config) -> bool; None: every swarm
+    builtin: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.isidentifier():
@@ -150,7 +157,7 @@ class MetricTable:
         col = self._cols.get(name)
         if col is None:
             raise KeyError(f"no metric {name!r}; metrics are {self.names}")
-        if col.compute is None:
+        if col.compute is None or col.builtin:
             raise ValueError(f"metric {name!r} is built in and cannot be removed")
         del self._cols[name]
 
@@ -180,12 +187,23 @@ class MetricTable:
 
     @property
     def extra(self) -> tuple[MetricColumn, ...]:
-        """The registered (computed) columns."""
-        return tuple(c for c in self._cols.values() if c.compute is not None)
+        """The registered (computed, not built-in) columns."""
+        return tuple(c for c in self._cols.values() if c.compute is not None and not c.builtin)
 
-    def row_dict(self, row) -> dict:
-        """One row of a metrics array as ``{name: value}`` with each column's type."""
-        return {c.name: c.cast(v) for c, v in zip(self, row)}
+    def for_config(self, config) -> tuple[MetricColumn, ...]:
+        """The columns that apply to a swarm (a config, or anything ``load_config`` takes; the
+        bridge metrics need two anchors)."""
+        from .configs import SwarmConfig, load_config
+
+        if not isinstance(config, SwarmConfig):
+            config = load_config(config)
+        return tuple(c for c in self._cols.values() if c.applies is None or c.applies(config))
+
+    def row_dict(self, row, columns=None) -> dict:
+        """One row of a metrics array as ``{name: value}`` with each column's type; ``columns``:
+        the row's column names (default: every column of the table)."""
+        cols = self if columns is None else [self[c] for c in columns]
+        return {c.name: c.cast(v) for c, v in zip(cols, row)}
 
 
 METRICS = MetricTable([
@@ -202,12 +220,42 @@ METRICS = MetricTable([
 ])
 
 
+def _two_anchors(config) -> bool:
+    return sum(s.count for s in config.species if s.anchor) >= 2
+
+
+def _anchor_path(sim) -> int:
+    st = sim.state
+    a = sim.anchor_ids
+    return int(anchor_path_kernel(st.bonds, st.bond_counts, a[0], a[1]))
+
+
+def _chain_length(sim) -> int:
+    return max(0, _anchor_path(sim))
+
+
+def _connected(sim) -> int:
+    return int(_anchor_path(sim) >= 0)
+
+
+METRICS.register(MetricColumn(
+    "connected", "int", ".2f", "anchors connected",
+    "1 if a path of mutual bonds links anchor 0 and anchor 1 (the bridge), else 0",
+    compute=_connected, applies=_two_anchors, builtin=True))
+METRICS.register(MetricColumn(
+    "chain_length", "int", ".2f", "chain length",
+    "robots on the shortest mutual-bond path between anchors 0 and 1, anchors excluded "
+    "(0 when not connected)", compute=_chain_length, applies=_two_anchors, builtin=True))
+
+
 def register_metric(name: str, compute: Callable, *, dtype: str = "float", fmt: str = ".3f",
-                    label: str | None = None, doc: str = "") -> MetricColumn:
+                    label: str | None = None, doc: str = "",
+                    applies: Callable | None = None) -> MetricColumn:
     """Add a per-iteration metric ``compute(sim) -> number`` to :data:`METRICS` (evaluated after
-    every step of every simulator, and carried by every consumer of the table)."""
+    every step of every simulator it ``applies`` to — default all — and carried by every
+    consumer of the table)."""
     return METRICS.register(MetricColumn(name, dtype, fmt, label or name.replace("_", " "), doc,
-                                         compute))
+                                         compute, applies=applies))
 
 
 def unregister_metric(name: str) -> None:
@@ -218,6 +266,40 @@ def unregister_metric(name: str) -> None:
 # --------------------------------------------------------------------------------------------
 # Compiled kernels (no validation: exact dtypes, C-contiguous)
 # --------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def anchor_path_kernel(bonds, bond_counts, a, b):
+    """The number of robots strictly between ``a`` and ``b`` on the shortest path of mutual bonds
+    (i–j iff i lists j and j lists i), breadth first; −1 if there is no such path."""
+    n = bonds.shape[0]
+    S = bonds.shape[1]
+    dist = np.full(n, -1, np.int64)
+    queue = np.empty(n, np.int64)
+    dist[a] = 0
+    queue[0] = a
+    head = 0
+    tail = 1
+    while head < tail:
+        u = queue[head]
+        head += 1
+        if u == b:
+            return dist[u] - 1
+        for k in range(S):
+            for m in range(bond_counts[u, k]):
+                v = bonds[u, k, m]
+                if dist[v] >= 0:
+                    continue
+                mutual = False
+                for k2 in range(S):
+                    for m2 in range(bond_counts[v, k2]):
+                        if bonds[v, k2, m2] == u:
+                            mutual = True
+                if mutual:
+                    dist[v] = dist[u] + 1
+                    queue[tail] = v
+                    tail += 1
+    return -1
 
 
 @numba.njit(cache=True)
@@ -317,6 +399,50 @@ def swarm_metrics_kernel(velocities, bonds, bond_counts, bounded, bound):
 
 
 @numba.njit(cache=True)
+def molecule_codes(species, bonds, bond_counts, bounded, n_types, base):
+    """Unvalidated core of :func:`census`: distinct composition codes of the saturated groups
+    and their counts.
+
+    A group with ``c[k]`` robots of type k has code Σ_k c[k]·base^(S−1−k); with base = n + 1
+    (every c[k] <= n) the code is unique, and it fits int64 while base**S < 2**62 (see
+    :func:`census_codes_fit`). Returns ``(codes (u,) int64 ascending, counts (u,) int64)``.
+    """
+    n = species.shape[0]
+    labels, is_mol = molecule_labels_kernel(bonds, bond_counts, bounded)
+    g = is_mol.shape[0]
+    comp = np.zeros((g, n_types), np.int64)
+    for i in range(n):
+        comp[labels[i], species[i]] += 1
+    m = 0
+    for j in range(g):
+        if is_mol[j]:
+            m += 1
+    codes = np.empty(m, np.int64)
+    m = 0
+    for j in range(g):
+        if is_mol[j]:
+            c = 0
+            for k in range(n_types):
+                c = c * base + comp[j, k]
+            codes[m] = c
+            m += 1
+    codes.sort()
+    u = 0
+    for j in range(m):
+        if j == 0 or codes[j] != codes[j - 1]:
+            u += 1
+    uniq = np.empty(u, np.int64)
+    cnt = np.zeros(u, np.int64)
+    u = -1
+    for j in range(m):
+        if j == 0 or codes[j] != codes[j - 1]:
+            u += 1
+            uniq[u] = codes[j]
+        cnt[u] += 1
+    return uniq, cnt
+
+
+@numba.njit(cache=True)
 def _mutual_counts(bonds, bond_counts):
     """(number of directed bonds, number whose reverse exists in any of the partner's lists)."""
     n = bonds.shape[0]
@@ -351,7 +477,8 @@ def _as_int_array(name: str, a, ndim: int, layout: str) -> np.ndarray:
     if arr.ndim != ndim:
         raise ValueError(
             f"{name}: expected a {ndim}-D integer array of shape {layout}, found shape "
-            f"{arr.shape}; fix: pass the array in the layout of CONTRACT.md ({layout})."
+            f"{arr.shape}; fix: pass the array in the layout of SwarmState "
+            f"(swarm_chem_env/state.py): {layout}."
         )
     if arr.dtype.kind not in "iub":
         raise ValueError(
@@ -519,6 +646,57 @@ def formula(counts_by_symbol: Mapping[str, int]) -> str:
     return "".join(s if items[s] == 1 else f"{s}{items[s]}" for s in order)
 
 
+def census_codes_fit(n_robots: int, n_types: int) -> bool:
+    """Whether :func:`molecule_codes` can code the compositions of ``n_robots`` robots of
+    ``n_types`` types in int64 (``(n + 1) ** S < 2**62``); otherwise :func:`census` falls back to
+    a per-group Python tally."""
+    return (int(n_robots) + 1) ** int(n_types) < 2**62
+
+
+def code_formula(code: int, base: int, symbols: Sequence[str]) -> str:
+    """The Hill-order formula of one :func:`molecule_codes` code (types sharing a symbol
+    pooled)."""
+    atoms: dict[str, int] = {}
+    rest = int(code)
+    for k in range(len(symbols) - 1, -1, -1):
+        rest, c = divmod(rest, base)
+        if c:
+            atoms[symbols[k]] = atoms.get(symbols[k], 0) + c
+    return formula(atoms)
+
+
+def tally_codes(codes: np.ndarray, counts: np.ndarray,
+                formula_of: Callable[[int], str]) -> dict[str, int]:
+    """``{formula: count}`` from :func:`molecule_codes`'s output, sorted by decreasing count, then
+    formula; ``formula_of(code)`` names a code (a cache of :func:`code_formula`)."""
+    tally: dict[str, int] = {}
+    for code, c in zip(codes.tolist(), counts.tolist(), strict=True):
+        f = formula_of(code)
+        tally[f] = tally.get(f, 0) + c
+    if len(tally) < 2:
+        return tally
+    return dict(sorted(tally.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+def _census_by_groups(species, bonds, bond_counts, bounded, symbols) -> dict[str, int]:
+    """:func:`census` for validated inputs, group by group in Python: the fallback where the
+    integer codes of :func:`molecule_codes` would overflow (and the reference the tests hold the
+    compiled path to)."""
+    n_types = bonds.shape[1]
+    labels, is_molecule = molecule_labels_kernel(bonds, bond_counts, bounded)
+    n_groups = is_molecule.shape[0]
+    # per-group composition by type index: (n_groups, S)
+    comp = np.bincount(labels.astype(np.int64) * n_types + species,
+                       minlength=n_groups * n_types).reshape(n_groups, n_types)
+    tally: Counter[str] = Counter()
+    for g in np.flatnonzero(is_molecule):
+        atoms: dict[str, int] = {}
+        for k in np.flatnonzero(comp[g]):
+            atoms[symbols[k]] = atoms.get(symbols[k], 0) + int(comp[g, k])
+        tally[formula(atoms)] += 1
+    return dict(sorted(tally.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
 def census(species, bonds, bond_counts, bounded, symbols: Sequence[str]) -> dict[str, int]:
     """Saturated molecules (the groups counted by the molecule metric) per formula.
 
@@ -531,30 +709,27 @@ def census(species, bonds, bond_counts, bounded, symbols: Sequence[str]) -> dict
     Returns:
         ``{formula: count}`` in Hill order (:func:`formula`), sorted by decreasing count, then
         formula. The counts sum to the ``molecules`` of :func:`swarm_metrics`.
+
+    One compiled pass (:func:`molecule_codes`) codes each molecule's composition as an integer;
+    Python only names the few distinct codes. A swarm too large for int64 codes
+    (:func:`census_codes_fit`) is tallied group by group instead, with the same result.
     """
     b, c = _check_bonds(bonds, bond_counts)
     n, n_types, _ = b.shape
     sat = _check_per_robot("bounded", bounded, n, "bool")
     sp = _check_species(species, n, n_types)
-    syms = list(symbols)
+    syms = tuple(symbols)
     if len(syms) != n_types or not all(isinstance(s, str) and s for s in syms):
         raise ValueError(
             f"symbols: expected {n_types} non-empty chemical symbols, one per species type "
-            f"(bonds.shape[1]), found {syms!r}; fix: pass tuple(s.symbol for s in "
+            f"(bonds.shape[1]), found {list(syms)!r}; fix: pass tuple(s.symbol for s in "
             f"config.species)."
         )
-    labels, is_molecule = molecule_labels_kernel(b, c, sat)
-    n_groups = is_molecule.shape[0]
-    # per-group composition by type index: (n_groups, S)
-    comp = np.bincount(labels.astype(np.int64) * n_types + sp, minlength=n_groups * n_types)
-    comp = comp.reshape(n_groups, n_types)
-    tally: Counter[str] = Counter()
-    for g in np.flatnonzero(is_molecule):
-        atoms: dict[str, int] = {}
-        for k in np.flatnonzero(comp[g]):
-            atoms[syms[k]] = atoms.get(syms[k], 0) + int(comp[g, k])
-        tally[formula(atoms)] += 1
-    return dict(sorted(tally.items(), key=lambda kv: (-kv[1], kv[0])))
+    if not census_codes_fit(n, n_types):
+        return _census_by_groups(sp, b, c, sat, syms)
+    base = n + 1
+    codes, counts = molecule_codes(sp, b, c, sat, n_types, base)
+    return tally_codes(codes, counts, lambda code: code_formula(code, base, syms))
 
 
 def saturation_by_species(species, bounded, n_species: int) -> np.ndarray:

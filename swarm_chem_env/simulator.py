@@ -30,8 +30,14 @@ import numpy as np
 
 from .physics.bonds import bond_partition_kernel, empty_bonds
 from .configs import SwarmConfig, load_config
-from .physics.arena import arena_for
-from .physics.kinematics import HOLONOMIC, saturate_rows
+from .physics.arena import arena_for, visible_neighbours
+from .physics.kinematics import (
+    HOLONOMIC,
+    KINEMATICS,
+    kinematics_params,
+    move_native,
+    saturate_rows,
+)
 from .physics.sampler import controller_params, gibbs_velocities
 from .physics.step import advance, integrate
 from .physics.tables import SpeciesTables
@@ -41,7 +47,7 @@ from .metrics import METRICS, swarm_metrics_kernel
 from .metrics import census as _census
 from .physics.neighbours import neighbour_lists
 from .physics.observation import ObsLayout, build_observations
-from .physics.rng import STREAM_INIT, uniforms
+from .physics.rng import STREAM_HEADING, STREAM_INIT, uniforms
 from .state import StateFileError, SwarmState, load_extra, load_state, save_state
 
 __all__ = ["Simulator", "StepMetrics", "RunResult", "Sensing", "run_swarm", "initial_state"]
@@ -59,20 +65,21 @@ class StepMetrics:
     extra: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        """``{name: value}`` over :data:`~swarm_chem_env.metrics.METRICS`, in table order."""
-        d = {"iteration": self.iteration, "velocity_error": self.velocity_error,
-             "remaining_bonds": self.remaining_bonds, "molecules": self.molecules, **self.extra}
-        return {c.name: d[c.name] for c in METRICS if c.name in d}
+        """``{name: value}``: the paper's metrics, then the others of the swarm's columns."""
+        return {"iteration": self.iteration, "velocity_error": self.velocity_error,
+                "remaining_bonds": self.remaining_bonds, "molecules": self.molecules,
+                **self.extra}
 
-    def row(self) -> tuple:
-        """The values in the order of :data:`~swarm_chem_env.metrics.METRICS`."""
+    def row(self, columns=None) -> tuple:
+        """The values in the order of ``columns`` (names; default: as :meth:`as_dict`)."""
         d = self.as_dict()
-        return tuple(d.get(c.name, np.nan) for c in METRICS)
+        return tuple(d.values()) if columns is None else tuple(d.get(c, np.nan)
+                                                                  for c in columns)
 
 
 @dataclass
 class RunResult:
-    metrics: np.ndarray  # (steps, len(METRICS)) float64, columns METRICS.names
+    metrics: np.ndarray  # (steps, len(columns)) float64: the swarm's metric columns
     census: dict  # formula (Hill order) -> count, final state
     state: SwarmState  # final state
     config: SwarmConfig
@@ -110,7 +117,9 @@ def initial_state(config: SwarmConfig, seed: int) -> SwarmState:
     Robots are created species block by species block (``config.spawn_blocks``); robot r takes
     four uniforms u: q = 2·s·W·(u − 0.5) per axis with s = ``init_spread`` (0.9), and
     v likewise with ``init_velocity_spread`` (default: the same spread, so up to ±4.5 m/s,
-    unclipped). Anchors go to ``config.anchor_positions`` at rest, when given.
+    unclipped). Anchors go to ``config.anchor_positions`` at rest, when given. Differential-drive
+    robots take a heading uniform in [−π, π) from a stream of their own (so that the positions
+    and velocities are those of holonomic robots with the same seed); others have heading 0.
     """
     w = config.world
     species = np.concatenate([np.full(config.species[k].count, k, np.int32)
@@ -125,9 +134,22 @@ def initial_state(config: SwarmConfig, seed: int) -> SwarmState:
     if config.anchor_positions:
         pos[anchor] = np.array(config.anchor_positions, float)
         vel[anchor] = 0.0
+    heading = np.zeros(n)
+    uni = robot_kinds(config, species) != HOLONOMIC
+    if uni.any():
+        h = uniforms(np.uint64(seed), STREAM_HEADING, 0, np.arange(n, dtype=np.int64), 1)[:, 0]
+        heading[uni] = 2.0 * np.pi * (h[uni] - 0.5)
     return SwarmState(positions=np.ascontiguousarray(pos), velocities=np.ascontiguousarray(vel),
                       species=species, bonds=bonds, bond_counts=counts,
-                      bounded=np.zeros(n, bool), anchor=anchor, step=0, seed=int(seed))
+                      bounded=np.zeros(n, bool), anchor=anchor, step=0, seed=int(seed),
+                      heading=heading)
+
+
+def robot_kinds(config: SwarmConfig, species: np.ndarray) -> np.ndarray:
+    """Each robot's kinematics kind (its species', else the world's), ``(n,)`` int64."""
+    per_type = np.array([KINEMATICS[s.kinematics or config.world.kinematics]
+                         for s in config.species], np.int64)
+    return per_type[species]
 
 
 class Simulator:
@@ -152,7 +174,10 @@ class Simulator:
         self._params = controller_params(c)
         self.arena = arena_for(c)
         self._arena_params = self.arena.params
-        self._kinematics = HOLONOMIC
+        self._kparams = kinematics_params()
+        self._schedule = self._compile_schedule()
+        self.metric_columns = METRICS.for_config(c)
+        self._computed = tuple(m for m in self.metric_columns if m.compute is not None)
         self.reset(seed)
 
     # ---- state ----------------------------------------------------------------------------
@@ -160,6 +185,7 @@ class Simulator:
         seed = self.config.seed if seed is None else seed
         seed = check_int("seed", seed, min=0, max=2**63 - 1)
         self.set_state(self._init_fn(self.config, seed))
+        self._apply_schedule()
         return self.state
 
     def set_state(self, state: SwarmState) -> None:
@@ -169,14 +195,14 @@ class Simulator:
         M = c.max_bond
         expect = {"positions": (n, 2), "velocities": (n, 2), "species": (n,),
                   "bonds": (n, c.n_species, M), "bond_counts": (n, c.n_species),
-                  "bounded": (n,), "anchor": (n,)}
+                  "bounded": (n,), "anchor": (n,), "heading": (n,)}
         bonds = np.asarray(state.bonds)
         if bonds.ndim == 3 and bonds.shape[:2] == (n, c.n_species) and bonds.shape[2] < M:
             # a narrower bond-slot width (e.g. a state saved with another max_bond): pad
             bonds = np.concatenate(
                 [bonds, np.full((n, c.n_species, M - bonds.shape[2]), -1, bonds.dtype)], axis=2)
         for f, shp in expect.items():
-            a = bonds if f == "bonds" else getattr(state, f)
+            a = bonds if f == "bonds" else np.asarray(getattr(state, f))
             if a.shape != shp:
                 raise ValueError(f"state.{f}: expected shape {shp}, found {a.shape}")
         if n and int(np.max(state.bond_counts, initial=0)) > M:
@@ -194,10 +220,69 @@ class Simulator:
             bond_counts=np.ascontiguousarray(state.bond_counts, np.int32),
             bounded=np.ascontiguousarray(state.bounded, bool),
             anchor=np.ascontiguousarray(state.anchor, bool), step=int(state.step),
-            seed=int(state.seed))
+            seed=int(state.seed), heading=np.ascontiguousarray(
+                np.zeros(n) if state.heading is None else state.heading, np.float64))
         self._bound = self.tables.bound[self.state.species].astype(np.int32)
         self._ids = np.arange(n, dtype=np.int64)
+        self._kinds = robot_kinds(c, self.state.species)
+        self._anchor_ids = np.flatnonzero(self.state.anchor)
         self._sensing: Sensing | None = None
+
+    # ---- anchors --------------------------------------------------------------------------
+    @property
+    def anchor_ids(self) -> np.ndarray:
+        """Robot ids of the anchors, in order (anchor k is ``anchor_ids[k]``)."""
+        return self._anchor_ids
+
+    def move_anchor(self, k: int, position, velocity=(0.0, 0.0)) -> None:
+        """Put anchor ``k`` (index among the anchors) at ``position`` (x, y) metres, with the
+        velocity its neighbours will sense (default at rest), as the paper's experimenters did
+        by hand; takes effect at the next step (its sensing is redone)."""
+        na = self._anchor_ids.size
+        k = check_int("anchor", k, min=0, max=na - 1) if na else None
+        if k is None:
+            raise ValueError("move_anchor: this swarm has no anchor robots")
+        p = np.asarray(position, np.float64)
+        v = np.asarray(velocity, np.float64)
+        if p.shape != (2,) or not np.all(np.isfinite(p)) or v.shape != (2,) or not np.all(
+                np.isfinite(v)):
+            raise ValueError(f"move_anchor: expected finite (x, y) position and velocity, found "
+                             f"{position!r}, {velocity!r}")
+        i = self._anchor_ids[k]
+        self.state.positions[i] = p
+        self.state.velocities[i] = v
+        self._sensing = None
+
+    def _compile_schedule(self) -> list:
+        """The anchor schedule as (first step, last step or None, anchor, kind, x, y)."""
+        dt = self.config.world.dt
+        out = []
+        for m in self.config.anchor_schedule:
+            s0 = int(np.ceil(m.t / dt - 1e-9))
+            if m.position is not None:
+                out.append((s0, None, m.anchor, "position", *m.position))
+            else:
+                s1 = int(np.ceil(m.until / dt - 1e-9))
+                out.append((s0, s1, m.anchor, "velocity", *m.velocity))
+        return out
+
+    def _apply_schedule(self) -> None:
+        """Scheduled anchor moves due before the step ``state.step`` runs."""
+        if not self._schedule:
+            return
+        s = self.state.step
+        dt = self.config.world.dt
+        for s0, s1, k, kind, x, y in self._schedule:
+            if kind == "position":
+                if s == s0:
+                    self.move_anchor(k, (x, y))
+            elif s0 <= s < s1:
+                i = self._anchor_ids[k]
+                p = self.state.positions[i]
+                self.move_anchor(k, (p[0] + x * dt, p[1] + y * dt), (x, y))
+            elif s == s1:
+                i = self._anchor_ids[k]
+                self.move_anchor(k, self.state.positions[i])
 
     # ---- bond constraints -----------------------------------------------------------------
     @property
@@ -258,6 +343,8 @@ class Simulator:
             return s
         t = self.tables
         start, index, _ = neighbour_lists(st.positions, self.config.world.sensing)
+        start, index = visible_neighbours(self.arena.kind, self._arena_params, st.positions,
+                                          start, index)
         bonds, counts, bounded = bond_partition_kernel(
             st.species, t.orbitals, t.bound, t.precedence, st.bonds, st.bond_counts, start,
             index)
@@ -292,36 +379,56 @@ class Simulator:
         f, i = self._params
         return gibbs_velocities(self.observations(None), self._ids, self.state.step,
                                 np.uint64(self.state.seed), f, i, self.tables.mass,
-                                self.tables.interaction)
+                                self.tables.pair, self._arena_params)
 
     def step(self, velocities: np.ndarray | None = None) -> StepMetrics:
-        """Advance one iteration; ``velocities`` (n, 2) replaces the built-in controller."""
+        """Advance one iteration; ``velocities`` (n, 2) replaces the built-in controller.
+
+        Velocities are holonomic commands for every robot (differential-drive robots follow
+        them through their heading controller); :meth:`step_native` takes (linear, angular)
+        for those instead."""
         if velocities is None and self._sensing is None:
             return self._advance()
         if velocities is None:
             v = self.controller_velocities()
         else:
-            v = np.array(velocities, dtype=np.float64)
-            if v.shape != (self.n, 2):
-                raise ValueError(f"velocities: expected shape ({self.n}, 2), found {v.shape}")
-            if not np.all(np.isfinite(v)):
-                raise ValueError("velocities: contain NaN or inf")
+            v = self._commands(velocities, "velocities")
         return self._apply(v)
 
-    def _apply(self, v: np.ndarray) -> StepMetrics:
+    def step_native(self, commands: np.ndarray) -> StepMetrics:
+        """Advance one iteration with each robot's own commands (n, 2): a velocity for a
+        holonomic robot, (linear m/s, angular rad/s) for a differential-drive one."""
+        v = self._commands(commands, "commands")
+        return self._apply(v, native=True)
+
+    def _commands(self, a, name: str) -> np.ndarray:
+        v = np.array(a, dtype=np.float64)
+        if v.shape != (self.n, 2):
+            raise ValueError(f"{name}: expected shape ({self.n}, 2), found {v.shape}")
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"{name}: contain NaN or inf")
+        return v
+
+    def _apply(self, v: np.ndarray, native: bool = False) -> StepMetrics:
         """Steps 5–6 with commands ``v`` (n, 2) float64, finite (checked by the caller): the
         velocity bound, Euler (anchors fixed), the new partitions, metrics."""
         s = self.sense()
         st = self.state
         st.bonds, st.bond_counts, st.bounded = s.bonds, s.bond_counts, s.bounded
-        integrate(self._kinematics, st.positions, st.velocities, v, st.anchor,
-                  self.config.world.dt, self.config.world.v_max,
-                  self.config.controller.velocity_bound == "l2")
+        w = self.config.world
+        l2 = self.config.controller.velocity_bound == "l2"
+        if native:
+            move_native(self._kinds, st.positions, st.velocities, st.heading, v, st.anchor, w.dt,
+                        w.v_max, l2)
+        else:
+            integrate(self._kinds, self._kparams, st.positions, st.velocities, st.heading, v,
+                      st.anchor, w.dt, w.v_max, l2)
         ve, rb, mo = swarm_metrics_kernel(st.velocities, st.bonds, st.bond_counts, st.bounded,
                                           self._bound)
         it = st.step
         st.step += 1
         self._sensing = None
+        self._apply_schedule()
         return self._metrics(it, ve, rb, mo)
 
     def _advance(self) -> StepMetrics:
@@ -329,16 +436,17 @@ class Simulator:
         f, i = self._params
         t = self.tables
         st.bonds, st.bond_counts, st.bounded, ve, rb, mo = advance(
-            st.positions, st.velocities, st.species, st.bonds, st.bond_counts, st.bounded,
-            st.anchor, self._bound, t.orbitals, t.bound, t.precedence, st.step,
-            np.uint64(st.seed), self.config.world.sensing, self._arena_params, self._kinematics,
-            f, i, t.mass, t.interaction, self._ids)
+            st.positions, st.velocities, st.heading, st.species, st.bonds, st.bond_counts,
+            st.bounded, st.anchor, self._bound, t.orbitals, t.bound, t.precedence, st.step,
+            np.uint64(st.seed), self.config.world.sensing, self._arena_params, self._kinds,
+            self._kparams, f, i, t.mass, t.pair, self._ids)
         it = st.step
         st.step += 1
+        self._apply_schedule()
         return self._metrics(it, ve, rb, mo)
 
     def _metrics(self, it, ve, rb, mo) -> StepMetrics:
-        extra = METRICS.extra
+        extra = self._computed
         if not extra:
             return StepMetrics(it, float(ve), int(rb), int(mo))
         return StepMetrics(it, float(ve), int(rb), int(mo),
@@ -354,9 +462,9 @@ class Simulator:
             callback: Callable[[Simulator, StepMetrics], None] | None = None) -> RunResult:
         """Run ``steps`` iterations of the built-in controller; metrics per iteration."""
         steps = check_int("steps", steps, min=1)
-        columns = METRICS.names
+        columns = tuple(c.name for c in self.metric_columns)
         out = np.empty((int(steps), len(columns)))
-        plain = not METRICS.extra
+        plain = not self._computed
         bar = None
         if progress:
             from tqdm.auto import tqdm
@@ -366,7 +474,7 @@ class Simulator:
         for t in range(int(steps)):
             m = self.step()
             out[t] = (m.iteration, m.velocity_error, m.remaining_bonds, m.molecules) if plain \
-                else m.row()
+                else m.row(columns)
             if callback is not None:
                 callback(self, m)
             if bar is not None and (t % 50 == 49 or t == steps - 1):

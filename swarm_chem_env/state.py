@@ -35,6 +35,13 @@ class SwarmState:
     anchor: np.ndarray  # (n,) bool, frozen robots
     step: int = 0  # iterations done
     seed: int = 1
+    # (n,) float64 rad in [−π, π): the heading of differential-drive robots (unused, 0, for
+    # holonomic ones); None: zeros
+    heading: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.heading is None:
+            self.heading = np.zeros(np.shape(self.positions)[0])
 
     @property
     def n(self) -> int:
@@ -42,12 +49,12 @@ class SwarmState:
 
     def copy(self) -> SwarmState:
         return SwarmState(*(np.array(getattr(self, f)) for f in _ARRAYS), step=self.step,
-                          seed=self.seed)
+                          seed=self.seed, heading=np.array(self.heading))
 
     def equals(self, other: SwarmState) -> bool:
         """Bit-for-bit equality of every field."""
         return (self.step == other.step and self.seed == other.seed and all(
-            np.array_equal(getattr(self, f), getattr(other, f)) for f in _ARRAYS))
+            np.array_equal(getattr(self, f), getattr(other, f)) for f in _ARRAYS + ("heading",)))
 
 
 _ARRAYS = ("positions", "velocities", "species", "bonds", "bond_counts", "bounded", "anchor")
@@ -56,7 +63,7 @@ _ARRAYS = ("positions", "velocities", "species", "bonds", "bond_counts", "bounde
 # Fixed date for the zip entries (the earliest a zip can hold), so that equal states give
 # byte-identical files (``np.savez_compressed`` stamps the current time).
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
-_RESERVED = frozenset(("format", "step", "seed", "config", *_ARRAYS))
+_RESERVED = frozenset(("format", "step", "seed", "config", "heading", *_ARRAYS))
 _HINT = "pass a file written by `swarm-chem simulate --save-state` or save_state()"
 
 
@@ -93,7 +100,8 @@ def save_state(state: SwarmState, path: str | Path, config=None, *,
     if config is not None:
         extra["config"] = np.array(json.dumps(config.to_dict()))
     arrays = {"format": np.array(STATE_FORMAT), "step": np.array(state.step),
-              "seed": np.array(state.seed), **{f: getattr(state, f) for f in _ARRAYS}, **extra}
+              "seed": np.array(state.seed), **{f: getattr(state, f) for f in _ARRAYS},
+              "heading": np.asarray(state.heading, np.float64), **extra}
     tmp = path.with_name(path.name + ".tmp")
     try:
         with open(tmp, "wb") as fh:
@@ -153,7 +161,8 @@ def load_state(path: str | Path) -> tuple[SwarmState, dict | None]:
                 velocities=z["velocities"].astype(np.float64),
                 species=z["species"].astype(np.int32), bonds=z["bonds"].astype(np.int32),
                 bond_counts=z["bond_counts"].astype(np.int32), bounded=z["bounded"].astype(bool),
-                anchor=z["anchor"].astype(bool), step=int(z["step"]), seed=int(z["seed"]))
+                anchor=z["anchor"].astype(bool), step=int(z["step"]), seed=int(z["seed"]),
+                heading=z["heading"].astype(np.float64) if "heading" in names else None)
             cfg = json.loads(str(z["config"])) if "config" in names else None
     except StateFileError:
         raise
@@ -187,7 +196,7 @@ def _check_shapes(path: Path, st: SwarmState) -> None:
                     "the file is damaged; save the state again")
     n, s = pos.shape[0], bonds.shape[1]
     expect = {"velocities": (n, 2), "species": (n,), "bonds": (n, s, bonds.shape[2]),
-              "bond_counts": (n, s), "bounded": (n,), "anchor": (n,)}
+              "bond_counts": (n, s), "bounded": (n,), "anchor": (n,), "heading": (n,)}
     for f, shp in expect.items():
         if getattr(st, f).shape != shp:
             raise _fail(path, f"field {f} has shape {getattr(st, f).shape}, expected {shp} "

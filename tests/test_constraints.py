@@ -43,7 +43,7 @@ def test_tables_are_built_once_from_the_config_and_frozen():
     t = SpeciesTables.from_config(WATER)
     assert t.orbitals.tolist() == [list(s.orbitals) for s in WATER.species]
     assert t.bound.tolist() == [1, 2, 3, 4] and t.max_bond == 4
-    assert t.interaction.shape == (3, 4, 4)
+    assert t.interaction.shape == (3, 4, 4) and t.pair.shape[1:] == (4, 4)
     assert t.interaction[0, H, O] == 7.0 and t.interaction[0, O, O] == -0.5  # the H rule
     assert t.interaction[1, H, O] == 5.0 * 15.0 * 5.0 / 3.0 and t.interaction[2, H, O] == 75.0
     with pytest.raises(ValueError, match="read-only"):

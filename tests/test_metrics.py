@@ -130,6 +130,32 @@ def test_census_pools_types_with_same_symbol():
     assert census_of(s, symbols=("H", "H")) == {"H2": 1}
 
 
+def test_census_compiled_codes_equal_the_group_by_group_tally(monkeypatch):
+    # metrics.census counts integer-coded compositions in one compiled pass; the Python tally
+    # (the fallback when the codes would overflow int64) must give the same dict, order included
+    from swarm_chem_env import Simulator, load_config
+    from swarm_chem_env import metrics as M
+
+    for preset in ("water", "polyamines", "oxocarbon"):
+        cfg = load_config(preset)
+        sim = Simulator(cfg, seed=2)
+        for t in range(201):
+            sim.step()
+            if t in (0, 1, 60, 200):
+                st_ = sim.state
+                args = (st_.species, st_.bonds, st_.bond_counts, st_.bounded, cfg.symbols)
+                fast = census(*args)
+                slow = M._census_by_groups(*args)
+                assert list(fast.items()) == list(slow.items()), (preset, t)
+                assert sum(fast.values()) == sim.metrics().molecules
+    # the overflow guard: too many robots or types for int64 codes -> the Python tally
+    assert M.census_codes_fit(180, 4) and not M.census_codes_fit(10**6, 4)
+    s = make_state([O, H, H, H, H], [[1, 2], [0], [0], [4], [3]])
+    calls = []
+    monkeypatch.setattr(M, "census_codes_fit", lambda n, k: calls.append((n, k)) or False)
+    assert list(census_of(s).items()) == [("H2", 1), ("H2O", 1)] and calls == [(5, 4)]
+
+
 # ------------------------------------------------------------------------------------------
 # Directed-bond subtleties (spec §4)
 # ------------------------------------------------------------------------------------------

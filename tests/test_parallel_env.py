@@ -220,6 +220,7 @@ def test_reset_infos_and_step_infos():
 @pytest.mark.parametrize("preset", ["water", "methane", "polyamines", "oxocarbon"])
 def test_fast_census_equals_metrics_census(preset):
     from swarm_chem_env.envs._census import CensusCounter
+    from swarm_chem_env.metrics import _census_by_groups
 
     cfg = load_config(preset)
     sim = Simulator(cfg, seed=5)
@@ -232,6 +233,9 @@ def test_fast_census_equals_metrics_census(preset):
             c = count(st)
             assert c == slow_census(st.species, st.bonds, st.bond_counts, st.bounded,
                                     cfg.symbols)
+            # ... and the group-by-group Python tally, which shares no code with the kernel
+            assert list(c.items()) == list(_census_by_groups(
+                st.species, st.bonds, st.bond_counts, st.bounded, cfg.symbols).items())
             assert list(c) == list(sim.census())  # same order
             seen.update(c)
     assert seen  # molecules were counted

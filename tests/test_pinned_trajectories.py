@@ -1,7 +1,8 @@
 """Pinned trajectories: the refactors must not change a single bit of any preset's run.
 
 The golden hashes were taken from the code before the physics/configs/render layout move
-(commit d07f509) and must stay equal through every later commit. A hash covers the positions,
+(commit d07f509; the numerical-model bridge was the preset ``bridge`` then, now
+``bridge-numerical``) and must stay equal through every later commit. A hash covers the positions,
 velocities, species, the valid entries of every bond list (so it does not depend on the width
 of the bond-slot padding), the saturation flags and the step counter.
 """
@@ -17,7 +18,7 @@ from swarm_chem_env import Simulator
 
 STEPS = 1500
 GOLDEN_1500 = {  # preset -> state hash after 1500 iterations with seed 1
-    "bridge": "19f3f217da69565fbf91d29d515c9041fce174325341fd04b8056dd7d692bba8",
+    "bridge-numerical": "19f3f217da69565fbf91d29d515c9041fce174325341fd04b8056dd7d692bba8",
     "methane": "c4a7a7fef91d013161af221c6bb0f49bcf599d679f15c8dde445c2d32c611859",
     "oxocarbon": "50e1a44bed3cdbd68f68618912fb9a4f39e9576bc1a23634f1654c68b5875599",
     "polyamines": "4cc2fd6b5d718751aa3b0faeffe8c5447a7014785af4b1872741e73d8889af85",

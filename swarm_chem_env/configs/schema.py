@@ -44,6 +44,7 @@ __all__ = [
     "ControllerConfig",
     "SwarmConfig",
     "AUTHORS_RADIUS_TO_METRES",
+    "AnchorMove",
 ]
 
 # Chemical symbols for the species names the paper uses; others default to a capitalised prefix.
@@ -51,6 +52,9 @@ _KNOWN_SYMBOLS = {"hydrogen": "H", "oxygen": "O", "nitrogen": "N", "carbon": "C"
 
 # The authors' viewer draws a robot of YAML radius r as a disc of r * 0.0018 metres.
 AUTHORS_RADIUS_TO_METRES = 0.0018
+
+
+KINEMATICS_NAMES = ("holonomic", "unicycle-gazebo", "unicycle-real")
 
 
 class ConfigError(ValueError):
@@ -109,6 +113,7 @@ class Species:
     radius: float = 0.1
     anchor: bool = False
     symbol: str = ""
+    kinematics: str | None = None  # None: the world's
 
     def __post_init__(self) -> None:
         where = f"species {self.name!r}"
@@ -137,6 +142,9 @@ class Species:
                 f"{where}: bound={self.bound} exceeds the sum of its orbitals ({sum(orbs)}); "
                 "lower bound or raise an orbital"
             )
+        if self.kinematics is not None and self.kinematics not in KINEMATICS_NAMES:
+            raise _fail(f"{where}: kinematics", f"one of {list(KINEMATICS_NAMES)} or null",
+                        self.kinematics)
         if not isinstance(self.anchor, bool):
             raise _fail(f"{where}: anchor", "true or false", self.anchor)
         if not self.symbol:
@@ -145,7 +153,17 @@ class Species:
 
 @dataclass(frozen=True)
 class WorldConfig:
-    """Arena and sensing. The arena is the square [-half_width, half_width]^2 (spec §2.1: W = 5)."""
+    """Arena, sensing and kinematics.
+
+    ``arena="square"`` (default): the square [−W, W]² of the numerical model (spec §2.1: W = 5),
+    walls sensed as four offsets. ``arena="polygon"``: ``walls`` as closed polygons (default the
+    square of W), sensed by ``n_rays`` rays every ``ray_step`` rad of range ``ray_range``
+    (default λ), wall points counted within ``wall_cutoff`` (default 2·safezone), neighbours
+    behind a wall edge hidden when ``line_of_sight`` (the authors' Gazebo node, spec §5; see
+    :mod:`swarm_chem_env.physics.arena`). ``kinematics``: ``"holonomic"`` (default),
+    ``"unicycle-gazebo"`` or ``"unicycle-real"`` for every species without its own
+    (:mod:`swarm_chem_env.physics.kinematics`).
+    """
 
     half_width: float = 5.0  # metres; walls at x = ±W, y = ±W (act only through the potential)
     sensing: float = 0.8  # λ, metres: neighbourhood radius (sim.yaml `sensing`)
@@ -155,8 +173,46 @@ class WorldConfig:
     init_spread: float = 0.9  # initial positions uniform in ±init_spread·W (spec §2.1)
     init_velocity_spread: float | None = None  # velocities uniform in ±this·W; None: = init_spread
     dim: int = 2
+    arena: str = "square"
+    walls: tuple[tuple[tuple[float, float], ...], ...] = ()
+    n_rays: int = 32
+    ray_step: float = 0.2
+    ray_range: float | None = None
+    wall_cutoff: float | None = None
+    line_of_sight: bool = True
+    kinematics: str = "holonomic"
 
     def __post_init__(self) -> None:
+        if self.arena not in ("square", "polygon"):
+            raise _fail("world.arena", "'square' or 'polygon'", self.arena)
+        if self.kinematics not in KINEMATICS_NAMES:
+            raise _fail("world.kinematics", f"one of {list(KINEMATICS_NAMES)}", self.kinematics)
+        polys = []
+        for i, poly in enumerate(self.walls):
+            if isinstance(poly, (str, bytes)) or not isinstance(poly, Sequence) or len(poly) < 2:
+                raise _fail(f"world.walls[{i}]", "a polygon: a list of >= 2 (x, y) vertices",
+                            poly)
+            pts = []
+            for j, p in enumerate(poly):
+                if isinstance(p, (str, bytes)) or not isinstance(p, Sequence) or len(p) != 2:
+                    raise _fail(f"world.walls[{i}][{j}]", "an (x, y) pair", p)
+                pts.append(tuple(_number(f"world.walls[{i}][{j}]", c) for c in p))
+            polys.append(tuple(pts))
+        object.__setattr__(self, "walls", tuple(polys))
+        if polys and self.arena != "polygon":
+            raise _fail("world.walls", "no walls for arena 'square'", "polygons",
+                        "set arena: polygon to use them")
+        object.__setattr__(self, "n_rays", _number("world.n_rays", self.n_rays, integer=True))
+        if self.n_rays < 1:
+            raise _fail("world.n_rays", "an integer >= 1", self.n_rays)
+        object.__setattr__(self, "ray_step", _number("world.ray_step", self.ray_step,
+                                                     positive=True))
+        for f in ("ray_range", "wall_cutoff"):
+            if getattr(self, f) is not None:
+                object.__setattr__(self, f, _number(f"world.{f}", getattr(self, f),
+                                                    positive=True))
+        if not isinstance(self.line_of_sight, bool):
+            raise _fail("world.line_of_sight", "true or false", self.line_of_sight)
         for f in ("half_width", "sensing", "safezone", "v_max", "dt", "init_spread"):
             object.__setattr__(self, f, _number(f"world.{f}", getattr(self, f), positive=True))
         if self.init_velocity_spread is not None:
@@ -195,6 +251,13 @@ class ControllerConfig:
     hydrogen_type: int | None = 0  # type index of the H-like species; None disables the rule
     bonded_factor: float = 5.0 / 3.0  # I = c_i c_j * factor when both bounded flags agree
     out_of_range_penalty: float = 1.0e4
+    # the Gazebo/real-robot model of the bridge experiment (spec §5), as options of this one
+    # model; None/1.0 keep the numerical model's behaviour
+    pair_scale_bonded: float | None = None  # scale for partners in the bond partition
+    pair_scale_anchor: float | None = None  # scale for bonded partners that are anchors
+    phi_scale: float = 1.0  # Φ is evaluated at phi_scale·d (d: the scaled distance λ is tested on)
+    anchor_penalty: float | None = None  # out-of-range penalty towards an anchor
+    anchor_bonded_factor: float | None = None  # I = c_i c_anchor · this when bonded to an anchor
     velocity_bound: str = "linf"
     precedence: str = "index"
     kinetic: str = "band"
@@ -227,6 +290,13 @@ class ControllerConfig:
         for f in ("epsilon", "alpha", "wall_charge", "nonbonded_strength", "hydrogen_strength",
                   "bonded_factor", "out_of_range_penalty"):
             set_(self, f, _number(f"controller.{f}", getattr(self, f)))
+        set_(self, "phi_scale", _number("controller.phi_scale", self.phi_scale, positive=True))
+        for f in ("pair_scale_bonded", "pair_scale_anchor", "anchor_penalty"):
+            if getattr(self, f) is not None:
+                set_(self, f, _number(f"controller.{f}", getattr(self, f), positive=True))
+        if self.anchor_bonded_factor is not None:
+            set_(self, "anchor_bonded_factor", _number("controller.anchor_bonded_factor",
+                                                       self.anchor_bonded_factor))
         if self.alpha == 6.0:
             raise _fail("controller.alpha", "a value other than 6 (Φ divides by α − 6)", 6.0)
         if self.hydrogen_type is not None:
@@ -244,7 +314,49 @@ class ControllerConfig:
 
 DEFAULT_MAX_BOND = 4  # the octet rule's largest valence (carbon): capacities 0..4 always fit
 
+@dataclass(frozen=True)
+class AnchorMove:
+    """One scheduled move of an anchor robot (the paper's experimenters moved them by hand).
+
+    ``anchor`` is the anchor's index among the anchors (id order). At simulated time ``t``
+    (seconds, = iteration·dt) it jumps to ``position``; or, with ``velocity`` and ``until``, it
+    moves at that velocity (m/s) from ``t`` to ``until``.
+    """
+
+    t: float
+    anchor: int
+    position: tuple[float, float] | None = None
+    velocity: tuple[float, float] | None = None
+    until: float | None = None
+
+    def __post_init__(self) -> None:
+        w = "anchor_schedule"
+        set_ = object.__setattr__
+        set_(self, "t", _number(f"{w}: t", self.t, nonneg=True))
+        set_(self, "anchor", _number(f"{w}: anchor", self.anchor, integer=True))
+        if self.anchor < 0:
+            raise _fail(f"{w}: anchor", "an anchor index >= 0", self.anchor)
+        if (self.position is None) == (self.velocity is None):
+            raise _fail(w, "each move with either position: [x, y] or velocity: [vx, vy] and "
+                           "until", {"position": self.position, "velocity": self.velocity})
+        for f in ("position", "velocity"):
+            v = getattr(self, f)
+            if v is not None:
+                if isinstance(v, (str, bytes)) or not isinstance(v, Sequence) or len(v) != 2:
+                    raise _fail(f"{w}: {f}", "an (x, y) pair", v)
+                set_(self, f, tuple(_number(f"{w}: {f}", c) for c in v))
+        if self.velocity is not None:
+            if self.until is None:
+                raise _fail(f"{w}: until", "the end time of a velocity move", None)
+            set_(self, "until", _number(f"{w}: until", self.until))
+            if not self.until > self.t:
+                raise _fail(f"{w}: until", f"a time after t = {self.t}", self.until)
+        elif self.until is not None:
+            raise _fail(f"{w}: until", "no end time for a position move", self.until)
+
+
 _SWARM_KEYS = ("name", "species", "world", "controller", "seed", "spawn_order", "max_bond",
+               "anchor_schedule",
                "anchor_positions")
 
 
@@ -267,6 +379,7 @@ class SwarmConfig:
     # bond-slot width M of the state's bond lists (n, S, M): the largest capacity any
     # constraints may set during a run; None: max(4, the largest orbital)
     max_bond: int | None = None
+    anchor_schedule: tuple[AnchorMove, ...] = ()  # anchors moved during the run
 
     def __post_init__(self) -> None:
         if isinstance(self.species, Mapping) or not isinstance(self.species, Sequence):
@@ -321,6 +434,18 @@ class SwarmConfig:
             raise _fail("anchor_positions", f"{n_anchor} (x, y) pairs, one per anchor robot",
                         self.anchor_positions, "or leave it empty for random anchor positions")
         object.__setattr__(self, "anchor_positions", ap)
+        moves = []
+        for i, m in enumerate(self.anchor_schedule):
+            if isinstance(m, Mapping):
+                _check_keys(f"anchor_schedule[{i}]", m, [f.name for f in fields(AnchorMove)])
+                m = AnchorMove(**m)
+            if not isinstance(m, AnchorMove):
+                raise _fail(f"anchor_schedule[{i}]", "an AnchorMove or a mapping", m)
+            if m.anchor >= n_anchor:
+                raise _fail(f"anchor_schedule[{i}]: anchor", f"an index below {n_anchor} (the "
+                            "number of anchor robots)", m.anchor)
+            moves.append(m)
+        object.__setattr__(self, "anchor_schedule", tuple(sorted(moves, key=lambda m: m.t)))
         largest = max(max(s.orbitals) for s in sp)
         if self.max_bond is None:
             object.__setattr__(self, "max_bond", max(DEFAULT_MAX_BOND, largest))
@@ -419,10 +544,15 @@ class SwarmConfig:
             "spawn_order": self.spawn_order,
             "anchor_positions": [list(p) for p in self.anchor_positions],
             "max_bond": self.max_bond,
+            "anchor_schedule": [
+                {k: (list(v) if isinstance(v, tuple) else v)
+                 for k, v in dataclasses.asdict(m).items() if v is not None}
+                for m in self.anchor_schedule],
             "species": [
                 {**dataclasses.asdict(s), "orbitals": list(s.orbitals)} for s in self.species
             ],
-            "world": dataclasses.asdict(self.world),
+            "world": {**dataclasses.asdict(self.world),
+                      "walls": [[list(p) for p in poly] for poly in self.world.walls]},
             "controller": dataclasses.asdict(self.controller),
         }
 
@@ -459,6 +589,8 @@ class SwarmConfig:
         for k in ("seed", "name", "spawn_order", "max_bond"):
             if k in data:
                 kw[k] = data[k]
+        if data.get("anchor_schedule"):
+            kw["anchor_schedule"] = tuple(data["anchor_schedule"])
         if data.get("anchor_positions"):
             kw["anchor_positions"] = tuple(tuple(p) for p in data["anchor_positions"])
         return cls(**kw)

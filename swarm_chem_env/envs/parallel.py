@@ -69,6 +69,8 @@ keys, dtypes and shapes at every step, so tensor-based libraries such as TorchRL
 ``velocity_error``      ``np.float64``   the paper's velocity error
 ``iteration``           ``np.int64``     index of the iteration just run, as in
                                          ``swarm-chem simulate --csv``; −1 after ``reset``
+each added metric       by its dtype     every column added with
+                                         :func:`~swarm_chem_env.metrics.register_metric`
 ``census_counts``       int64 ``(L,)``   only with ``info_census=(f_1, …, f_L)``: the number of
                                          molecules of each formula f_j, in that order
 ======================  ===============  =======================================================
@@ -328,8 +330,9 @@ class SwarmChemParallelEnv(ParallelEnv):
 
     def _info(self, m: StepMetrics) -> dict[str, Any]:
         # every column of the metrics table, as fixed-type numpy scalars
+        cols = self.sim.metric_columns
         info = {c.name: (np.int64 if c.dtype == "int" else np.float64)(v)
-                for c, v in zip(METRICS, m.row())}
+                for c, v in zip(cols, m.row([c.name for c in cols]))}
         if self.info_census is not None:
             # the census counts sum to the molecule metric (same traversal): none -> no pass
             census = self._census(self.sim.state) if m.molecules else {}

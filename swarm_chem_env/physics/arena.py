@@ -1,4 +1,5 @@
-"""The walls: what a robot senses of them (its observation's wall features) and their energy.
+"""The walls: what a robot senses of them (its observation's wall features), their energy, and
+whom they hide.
 
 Both the observation builder and the sampler's energy go through this module, selected by an
 integer arena ``kind``, so that adding an arena is a change here only:
@@ -11,11 +12,22 @@ kind   name        walls
                    (1 where that wall is within ``wall_range``). Energy (spec §2.4): for each
                    sensed wall, Σ Φ(0.5·‖p − o‖; +16) over wall points o every 0.1 m on the
                    wall's chord inside a circle of radius 0.8·safezone around the predicted
-                   position p = q + u·dt (the chord's two ends included).
+                   position p = q + u·dt (the chord's two ends included). Every robot sees
+                   every other (the arena is convex).
+1      polygon     walls and obstacles as closed polygons (``world.walls``; default: the square
+                   of ``half_width``). Features (R = ``world.n_rays``, 32): the length of each
+                   ray θ_r = r·``ray_step`` (0.2 rad, world frame) from the robot to the first
+                   wall edge it hits, or ``ray_range`` (λ) without a hit — the simulated laser
+                   of the authors' Gazebo node (spec §5). Energy: every ray's hit point (or end
+                   point) o counts if ‖p − o‖ < ``wall_cutoff`` (2·safezone), with Φ(0.5·‖p −
+                   o‖; +16). Line of sight: a neighbour whose connecting segment crosses a wall
+                   edge is not sensed (it neither bonds nor interacts).
 =====  ==========  =============================================================================
 
-The arena parameters travel as one float64 array ``params`` (square: ``[W, wall_range]``); the
-wall energy's constants come from the sampler's parameter vector.
+The arena parameters travel as one float64 array ``params`` (square: ``[W, wall_range]``;
+polygon: ``[n_edges, ray_range, wall_cutoff, n_rays, line_of_sight, cos θ_r…, sin θ_r…,
+edges (x1, y1, x2, y2)…]``); the wall energy's constants come from the sampler's parameter
+vector.
 """
 
 from __future__ import annotations
@@ -28,10 +40,13 @@ import numpy as np
 
 from .potential import phi
 
-__all__ = ["SQUARE", "SquareArena", "arena_for", "wall_features", "wall_energy", "wall_range"]
+__all__ = ["SQUARE", "POLYGON", "SquareArena", "PolygonArena", "arena_for", "wall_features",
+           "wall_energy", "wall_range", "visible_neighbours", "cast_ray", "segments_cross"]
 
 SQUARE = 0
+POLYGON = 1
 SQUARE_FEATURES = 8
+_PH = 5  # polygon params header: n_edges, ray_range, wall_cutoff, n_rays, line_of_sight
 
 
 def wall_range(config) -> float:
@@ -64,9 +79,125 @@ class SquareArena:
         return (np.array([-r] * 4 + [0.0] * 4), np.array([r] * 4 + [1.0] * 4))
 
 
-def arena_for(config) -> SquareArena:
-    """The arena of a config (the square arena of ``world.half_width``)."""
-    return SquareArena(float(config.world.half_width), float(wall_range(config)))
+@dataclass(frozen=True)
+class PolygonArena:
+    """Walls and obstacles as closed polygons, sensed by rays; line of sight."""
+
+    edges: tuple[tuple[float, float, float, float], ...]
+    ray_range: float
+    wall_cutoff: float
+    n_rays: int
+    ray_step: float
+    line_of_sight: bool = True
+    kind: int = POLYGON
+
+    @property
+    def n_features(self) -> int:
+        return self.n_rays
+
+    @property
+    def params(self) -> np.ndarray:
+        ang = np.arange(self.n_rays) * self.ray_step
+        head = [len(self.edges), self.ray_range, self.wall_cutoff, self.n_rays,
+                1.0 if self.line_of_sight else 0.0]
+        return np.concatenate([np.array(head, np.float64), np.cos(ang), np.sin(ang),
+                               np.array(self.edges, np.float64).reshape(-1)])
+
+    def feature_slices(self, base: int) -> dict[str, slice]:
+        return {"wall_rays": slice(base, base + self.n_rays)}
+
+    def feature_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros(self.n_rays), np.full(self.n_rays, self.ray_range)
+
+
+def polygon_edges(polygons) -> tuple[tuple[float, float, float, float], ...]:
+    """The edges of closed polygons (each a sequence of (x, y) vertices, last joined to first)."""
+    out = []
+    for poly in polygons:
+        pts = [(float(x), float(y)) for x, y in poly]
+        for a, b in zip(pts, pts[1:] + pts[:1]):
+            out.append((a[0], a[1], b[0], b[1]))
+    return tuple(out)
+
+
+def arena_for(config) -> SquareArena | PolygonArena:
+    """The arena of a config (``world.arena``: ``"square"`` or ``"polygon"``)."""
+    w = config.world
+    if w.arena == "square":
+        return SquareArena(float(w.half_width), float(wall_range(config)))
+    hw = w.half_width
+    polys = w.walls or (((-hw, -hw), (hw, -hw), (hw, hw), (-hw, hw)),)
+    return PolygonArena(polygon_edges(polys), float(w.ray_range or w.sensing),
+                        float(w.wall_cutoff or 2.0 * w.safezone), int(w.n_rays),
+                        float(w.ray_step), bool(w.line_of_sight))
+
+
+@numba.njit(cache=True, inline="always")
+def cast_ray(x, y, c, s, rng, params, e0, n_edges):
+    """Distance from (x, y) along (c, s) to the first edge hit, or ``rng`` without a hit."""
+    best = rng
+    for e in range(n_edges):
+        b = e0 + 4 * e
+        x1 = params[b]
+        y1 = params[b + 1]
+        ex = params[b + 2] - x1
+        ey = params[b + 3] - y1
+        den = c * ey - s * ex
+        if den == 0.0:
+            continue
+        wx = x1 - x
+        wy = y1 - y
+        t = (wx * ey - wy * ex) / den  # along the ray
+        u = (wx * s - wy * c) / den  # along the edge
+        if t >= 0.0 and 0.0 <= u <= 1.0 and t < best:
+            best = t
+    return best
+
+
+@numba.njit(cache=True, inline="always")
+def segments_cross(ax, ay, bx, by, params, e0, n_edges):
+    """True if the segment a–b crosses (or touches) a wall edge."""
+    dx = bx - ax
+    dy = by - ay
+    for e in range(n_edges):
+        b = e0 + 4 * e
+        x1 = params[b]
+        y1 = params[b + 1]
+        ex = params[b + 2] - x1
+        ey = params[b + 3] - y1
+        den = dx * ey - dy * ex
+        if den == 0.0:
+            continue
+        wx = x1 - ax
+        wy = y1 - ay
+        t = (wx * ey - wy * ex) / den
+        u = (wx * dy - wy * dx) / den
+        if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def visible_neighbours(kind, params, pos, start, index):
+    """The neighbour lists (CSR) without the neighbours hidden behind a wall edge (the polygon
+    arena with line of sight); the lists themselves otherwise."""
+    if kind != POLYGON or params[4] < 0.5:
+        return start, index
+    n_edges = int(params[0])
+    e0 = _PH + 2 * int(params[3])
+    n = start.shape[0] - 1
+    out_start = np.zeros(n + 1, np.int64)
+    out = np.empty(index.shape[0], np.int64)
+    m = 0
+    for i in range(n):
+        for s in range(start[i], start[i + 1]):
+            j = index[s]
+            if not segments_cross(pos[i, 0], pos[i, 1], pos[j, 0], pos[j, 1], params, e0,
+                                  n_edges):
+                out[m] = j
+                m += 1
+        out_start[i + 1] = m
+    return out_start, out[:m]
 
 
 @numba.njit(cache=True, inline="always")
@@ -80,6 +211,13 @@ def wall_features(kind, params, x, y, out, base):
             if abs(offs[w]) <= rng:
                 out[base + w] = offs[w]
                 out[base + 4 + w] = 1.0
+    elif kind == POLYGON:
+        n_edges = int(params[0])
+        n_rays = int(params[3])
+        e0 = _PH + 2 * n_rays
+        for r in range(n_rays):
+            out[base + r] = cast_ray(x, y, params[_PH + r], params[_PH + n_rays + r], params[1],
+                                     params, e0, n_edges)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -101,8 +239,25 @@ def _chord_energy(off, ux_or_uy, dt, r, step, A, B, C, qk, wscale, E):
             E[k] += acc
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _ray_energy(row, base, params, ux, uy, dt, A, B, C, qk, wscale, E):
+    """Add Φ(wscale·‖p − o_r‖; +16) of every ray point o_r within the cutoff of p to E[k]."""
+    n_rays = int(params[3])
+    cut = params[2]
+    for r in range(n_rays):
+        L = np.float64(row[base + r])
+        ox = L * params[_PH + r]
+        oy = L * params[_PH + n_rays + r]
+        for k in range(E.shape[0]):
+            dx = ux[k] * dt - ox
+            dy = uy[k] * dt - oy
+            d = math.sqrt(dx * dx + dy * dy) + 1.0e-9
+            if d < cut:
+                E[k] += phi(d * wscale, qk, A, B, C, 1.0)
+
+
 @numba.njit(cache=True, inline="always")
-def wall_energy(kind, row, base, ux, uy, dt, r, step, A, B, C, qk, wscale, E):
+def wall_energy(kind, params, row, base, ux, uy, dt, r, step, A, B, C, qk, wscale, E):
     """Add the wall term of every candidate velocity (ux[k], uy[k]) to E[k], from the wall
     features the robot observed (``row[base:]``)."""
     if kind == SQUARE:
@@ -110,3 +265,5 @@ def wall_energy(kind, row, base, ux, uy, dt, r, step, A, B, C, qk, wscale, E):
             if row[base + 4 + w] > 0.5:
                 _chord_energy(np.float64(row[base + w]), ux if w < 2 else uy, dt, r, step, A, B,
                               C, qk, wscale, E)
+    elif kind == POLYGON:
+        _ray_energy(row, base, params, ux, uy, dt, A, B, C, qk, wscale, E)

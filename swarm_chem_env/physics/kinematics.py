@@ -1,18 +1,31 @@
 """How a commanded velocity becomes motion.
 
-The robots' kinematics sit behind one compiled entry point, :func:`move`, selected by an integer
-``kind`` so that the step kernel stays one compiled call:
+The robots' kinematics sit behind one compiled entry point, :func:`move`; every robot has a
+kinematics ``kind`` (per species, default the world's), so that the step stays one compiled
+call:
 
-==========  ===================  =========================================================
-kind        name                 motion
-==========  ===================  =========================================================
-0           ``"holonomic"``      the velocity bound sat(v, v_max) (the identity on commands
-                                 inside it), then explicit Euler q ← q + v·dt (the paper's
-                                 numerical model, spec §2.2)
-==========  ===================  =========================================================
+==========  =====================  =====================================================
+kind        name                   motion
+==========  =====================  =====================================================
+0           ``"holonomic"``        the velocity bound sat(v, v_max) (the identity on
+                                   commands inside it), then explicit Euler
+                                   q ← q + v·dt (the paper's numerical model, spec §2.2)
+1           ``"unicycle-gazebo"``  differential drive with the authors' Gazebo heading
+                                   controller (spec §5): linear = min(‖v‖, 0.08),
+                                   angular = 4.5·wrap(atan2(v_y, v_x) − θ)
+2           ``"unicycle-real"``    the real robots' controller (spec §5): linear =
+                                   0.25·‖v‖ clamped to [0.045, 0.045] when the heading
+                                   error exceeds 5°, else to [0.045, 0.075];
+                                   angular = wrap(atan2(v_y, v_x) − θ) (gain 1)
+==========  =====================  =====================================================
 
-Anchors keep their position and velocity whatever they are commanded. :func:`saturate` is the
-velocity bound shared with the sampler (whose proposals are bounded the same way).
+A unicycle robot's state is (q, θ): it moves q ← q + linear·(cos θ, sin θ)·dt, then turns
+θ ← wrap(θ + angular·dt), and its velocity (what it and its neighbours sense) is
+linear·(cos θ, sin θ) of that step. A command of zero length leaves the heading alone (no
+direction to turn to). The holonomic velocity that the sampler proposes is the *command*; its
+bound sat(v, v_max) applies first, as for holonomic robots. Direct (linear, angular) commands go
+through :func:`move_unicycle`. Anchors keep their position, velocity and heading whatever they
+are commanded. :func:`saturate` is the velocity bound shared with the sampler.
 """
 
 from __future__ import annotations
@@ -22,10 +35,28 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["KINEMATICS", "HOLONOMIC", "kinematics_kind", "move", "saturate", "saturate_rows"]
+__all__ = ["KINEMATICS", "HOLONOMIC", "UNICYCLE_GAZEBO", "UNICYCLE_REAL", "kinematics_kind",
+           "kinematics_params", "move", "move_native", "saturate", "saturate_rows", "wrap",
+           "heading_command"]
 
 HOLONOMIC = 0
-KINEMATICS = {"holonomic": HOLONOMIC}
+UNICYCLE_GAZEBO = 1
+UNICYCLE_REAL = 2
+KINEMATICS = {"holonomic": HOLONOMIC, "unicycle-gazebo": UNICYCLE_GAZEBO,
+              "unicycle-real": UNICYCLE_REAL}
+# per kind: [linear gain, linear min, linear max, linear max while turning, turn threshold
+# (rad), angular gain, angular limit]
+(K_LIN_GAIN, K_LIN_MIN, K_LIN_MAX, K_LIN_MAX_TURN, K_TURN, K_ANG_GAIN, K_ANG_MAX,
+ K_SIZE) = range(8)
+
+
+def kinematics_params() -> np.ndarray:
+    """The controller gains and limits of every kind, ``(len(KINEMATICS), K_SIZE)`` float64."""
+    p = np.zeros((len(KINEMATICS), K_SIZE))
+    inf = np.inf
+    p[UNICYCLE_GAZEBO] = (1.0, 0.0, 0.08, 0.08, inf, 4.5, inf)
+    p[UNICYCLE_REAL] = (0.25, 0.045, 0.075, 0.045, math.radians(5.0), 1.0, inf)
+    return p
 
 
 def kinematics_kind(name: str) -> int:
@@ -70,20 +101,68 @@ def saturate_rows(v, a, l2):
 
 
 @numba.njit(cache=True, inline="always")
-def _holonomic(pos, vel, v, anchor, dt, vmax, l2):
+def wrap(a):
+    """An angle wrapped to [−π, π)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@numba.njit(cache=True, inline="always")
+def heading_command(vx, vy, theta, p):
+    """(linear, angular) of the heading controller with gains ``p`` for the holonomic command
+    (vx, vy) of a robot heading θ."""
+    speed = math.sqrt(vx * vx + vy * vy)
+    if speed == 0.0:
+        return 0.0, 0.0
+    err = wrap(math.atan2(vy, vx) - theta)
+    hi = p[K_LIN_MAX_TURN] if abs(err) > p[K_TURN] else p[K_LIN_MAX]
+    lin = min(max(p[K_LIN_GAIN] * speed, p[K_LIN_MIN]), hi)
+    ang = min(max(p[K_ANG_GAIN] * err, -p[K_ANG_MAX]), p[K_ANG_MAX])
+    return lin, ang
+
+
+@numba.njit(cache=True, inline="always")
+def _unicycle(i, lin, ang, pos, vel, heading, dt):
+    th = heading[i]
+    cx = lin * math.cos(th)
+    cy = lin * math.sin(th)
+    vel[i, 0] = cx
+    vel[i, 1] = cy
+    pos[i, 0] += cx * dt
+    pos[i, 1] += cy * dt
+    heading[i] = wrap(th + ang * dt)
+
+
+@numba.njit(cache=True)
+def move(kinds, kparams, pos, vel, heading, v, anchor, dt, vmax, l2):
+    """Apply the commanded velocities ``v`` (n, 2) in place for one step, each robot by its
+    kinematics ``kinds[i]`` (gains ``kparams``, :func:`kinematics_params`)."""
     for i in range(pos.shape[0]):
-        if not anchor[i]:
-            x, y = saturate(v[i, 0], v[i, 1], vmax, l2)
+        if anchor[i]:
+            continue
+        x, y = saturate(v[i, 0], v[i, 1], vmax, l2)
+        k = kinds[i]
+        if k == HOLONOMIC:
             vel[i, 0] = x
             vel[i, 1] = y
             pos[i, 0] += x * dt
             pos[i, 1] += y * dt
+        else:
+            lin, ang = heading_command(x, y, heading[i], kparams[k])
+            _unicycle(i, lin, ang, pos, vel, heading, dt)
 
 
 @numba.njit(cache=True)
-def move(kind, pos, vel, v, anchor, dt, vmax, l2):
-    """Apply the commanded velocities ``v`` (n, 2) to ``pos``/``vel`` in place for one step."""
-    if kind == HOLONOMIC:
-        _holonomic(pos, vel, v, anchor, dt, vmax, l2)
-    else:
-        raise ValueError("move: unknown kinematics kind")
+def move_native(kinds, pos, vel, heading, cmd, anchor, dt, vmax, l2):
+    """Each robot's own commands ``cmd`` (n, 2), in place: a velocity (bounded by sat) for a
+    holonomic robot, (linear, angular) for a unicycle one (applied as given)."""
+    for i in range(pos.shape[0]):
+        if anchor[i]:
+            continue
+        if kinds[i] == HOLONOMIC:
+            x, y = saturate(cmd[i, 0], cmd[i, 1], vmax, l2)
+            vel[i, 0] = x
+            vel[i, 1] = y
+            pos[i, 0] += x * dt
+            pos[i, 1] += y * dt
+        else:
+            _unicycle(i, cmd[i, 0], cmd[i, 1], pos, vel, heading, dt)

@@ -24,7 +24,14 @@ __all__ = [
     "buckingham_coefficients",
     "interaction_strength",
     "interaction_matrices",
+    "pair_table",
+    "P_I_NONBONDED", "P_I_BONDED_SAME", "P_I_BONDED_DIFF", "P_SCALE_NONBONDED", "P_SCALE_BONDED",
+    "P_PENALTY_CODE",
 ]
+
+# rows of the pair table (pair_table): interaction strengths, distance scales, penalty code
+(P_I_NONBONDED, P_I_BONDED_SAME, P_I_BONDED_DIFF, P_SCALE_NONBONDED, P_SCALE_BONDED,
+ P_PENALTY_CODE, P_SIZE) = range(7)
 
 
 def buckingham_coefficients(epsilon=0.04, epsilon0=0.04, r0=0.8, alpha=1.0):
@@ -93,4 +100,39 @@ def interaction_matrices(config):
                 out[m, i, j] = interaction_strength(i, j, *args, bonded, same, mode,
                                                     c.nonbonded_strength, c.hydrogen_strength, h,
                                                     c.bonded_factor)
+    factor = c.anchor_bonded_factor
+    if factor is not None:  # the Gazebo rule: I = c_i c_anchor · factor when bonded to an anchor
+        for i, si in enumerate(config.species):
+            for j, sj in enumerate(config.species):
+                if si.anchor or sj.anchor:
+                    out[1, i, j] = out[2, i, j] = si.charge * sj.charge * factor
     return out[0], out[1], out[2]
+
+
+def pair_table(config) -> np.ndarray:
+    """Everything the energy reads per species pair (i, j), ``(P_SIZE, S, S)`` float64:
+
+    ===================  =====================================================================
+    row                  value
+    ===================  =====================================================================
+    ``P_I_NONBONDED``    I_ij, j not in i's partition (:func:`interaction_matrices`)
+    ``P_I_BONDED_SAME``  I_ij, bonded, both saturation flags equal
+    ``P_I_BONDED_DIFF``  I_ij, bonded, flags differ
+    ``P_SCALE_*``        the distance scale s of the pair term Φ(phi_scale · s·(r + 1e-9)):
+                         ``pair_scale`` (non-bonded), ``pair_scale_bonded`` (bonded; towards an
+                         anchor ``pair_scale_anchor``); the numerical model uses 0.7 for all
+    ``P_PENALTY_CODE``   1: the out-of-range penalty, 2: the anchor penalty (j is an anchor and
+                         ``anchor_penalty`` is set)
+    ===================  =====================================================================
+    """
+    c = config.controller
+    S = config.n_species
+    out = np.zeros((P_SIZE, S, S))
+    out[P_I_NONBONDED], out[P_I_BONDED_SAME], out[P_I_BONDED_DIFF] = interaction_matrices(config)
+    bonded = c.pair_scale if c.pair_scale_bonded is None else c.pair_scale_bonded
+    to_anchor = bonded if c.pair_scale_anchor is None else c.pair_scale_anchor
+    out[P_SCALE_NONBONDED] = c.pair_scale
+    for j, sj in enumerate(config.species):
+        out[P_SCALE_BONDED, :, j] = to_anchor if sj.anchor else bonded
+        out[P_PENALTY_CODE, :, j] = 2.0 if (sj.anchor and c.anchor_penalty is not None) else 1.0
+    return out

@@ -13,11 +13,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["STREAM_INIT", "STREAM_MH", "robot_key", "uniform", "uniforms", "normal", "normals",
+__all__ = ["STREAM_INIT", "STREAM_MH", "STREAM_HEADING", "robot_key", "uniform", "uniforms", "normal", "normals",
            "fill_neg_log_uniforms"]
 
 STREAM_INIT = 1  # initial positions and velocities
 STREAM_MH = 2  # Metropolis–Hastings proposals and accept tests
+STREAM_HEADING = 3  # initial headings of differential-drive robots
 
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)

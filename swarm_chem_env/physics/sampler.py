@@ -33,15 +33,24 @@ import numpy as np
 
 from .arena import arena_for, wall_energy
 from .kinematics import saturate
-from .potential import buckingham_coefficients, phi
+from .potential import (
+    P_I_BONDED_DIFF,
+    P_I_BONDED_SAME,
+    P_I_NONBONDED,
+    P_PENALTY_CODE,
+    P_SCALE_BONDED,
+    P_SCALE_NONBONDED,
+    buckingham_coefficients,
+    phi,
+)
 from .rng import STREAM_MH, fill_neg_log_uniforms, fill_normals, robot_key
 from .tables import SpeciesTables
 
 __all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "proposal_energies"]
 
 # float parameter vector
-(F_DT, F_VMAX, F_SIGMA, F_TEMP, F_A, F_B, F_C, F_K, F_PAIR_SCALE, F_WALL_SCALE, F_WALL_R,
- F_WALL_STEP, F_WALL_Q, F_PENALTY, F_LAMBDA, F_SAFEZONE, F_SIZE) = range(17)
+(F_DT, F_VMAX, F_SIGMA, F_TEMP, F_A, F_B, F_C, F_K, F_PHI_SCALE, F_WALL_SCALE, F_WALL_R,
+ F_WALL_STEP, F_WALL_Q, F_PENALTY, F_ANCHOR_PENALTY, F_LAMBDA, F_SAFEZONE, F_SIZE) = range(18)
 # int parameter vector
 I_ITER, I_BURN, I_KINETIC, I_VBOUND, I_PRECISION, I_ARENA, I_NWALL, I_SIZE = range(8)
 
@@ -60,10 +69,12 @@ def controller_params(config) -> ControllerParams:
     f = np.zeros(F_SIZE)
     f[F_DT], f[F_VMAX], f[F_SIGMA], f[F_TEMP] = w.dt, w.v_max, c.proposal_sigma, c.temperature
     f[F_A], f[F_B], f[F_C], f[F_K] = a, b, cc, k
-    f[F_PAIR_SCALE], f[F_WALL_SCALE] = c.pair_scale, c.wall_scale
+    f[F_PHI_SCALE], f[F_WALL_SCALE] = c.phi_scale, c.wall_scale
     f[F_WALL_R], f[F_WALL_STEP], f[F_WALL_Q] = c.wall_radius_factor * w.safezone, c.wall_step, \
         c.wall_charge
     f[F_PENALTY], f[F_LAMBDA], f[F_SAFEZONE] = c.out_of_range_penalty, w.sensing, w.safezone
+    f[F_ANCHOR_PENALTY] = c.out_of_range_penalty if c.anchor_penalty is None else \
+        c.anchor_penalty
     i = np.zeros(I_SIZE, np.int64)
     i[I_ITER], i[I_BURN] = c.mh_iterations, c.burn_in_index
     i[I_KINETIC] = 1 if c.kinetic == "bonded" else 0
@@ -86,24 +97,25 @@ def _one_hot_type(row, base, S):
 
 
 @numba.njit(cache=True, inline="always")
-def _interaction(inter, ti, tj, bonded, sat_i, sat_j):
-    """I_ij from the species tables' interaction matrices (:func:`.potential.interaction_matrices`)."""
+def _interaction(pair, ti, tj, bonded, sat_i, sat_j):
+    """I_ij from the species tables' pair table (:func:`.potential.pair_table`)."""
     if bonded:
-        return inter[1 if sat_i == sat_j else 2, ti, tj]
-    return inter[0, ti, tj]
+        return pair[P_I_BONDED_SAME if sat_i == sat_j else P_I_BONDED_DIFF, ti, tj]
+    return pair[P_I_NONBONDED, ti, tj]
 
 
 @numba.njit(cache=True, inline="always")
-def _pair_terms(cx, cy, qk, udx, udy, E, pen, n1, attracting, pscale, lam, A, B, C, one, eps):
-    """Φ(pscale·(‖c + u·dt‖ + eps); Q) of one neighbour for every candidate, in the precision of
-    the arrays (float32 or float64), vectorised over candidates; flags candidates that would
-    leave an attracting neighbour beyond λ."""
+def _pair_terms(cx, cy, qk, udx, udy, E, pen, n1, attracting, pscale, lam, A, B, C, one, eps,
+                phs, code, zero):
+    """Φ(phs·d; Q) with d = pscale·(‖c + u·dt‖ + eps) of one neighbour for every candidate, in
+    the precision of the arrays (float32 or float64), vectorised over candidates; candidates
+    that would leave an attracting neighbour beyond λ (d > λ) get its penalty code."""
     for k in range(n1):
         dx = cx + udx[k]
         dy = cy + udy[k]
         d = pscale * (math.sqrt(dx * dx + dy * dy) + eps)
-        E[k] += phi(d, qk, A, B, C, one)
-        pen[k] = one if (attracting and d > lam) else pen[k]
+        E[k] += phi(phs * d, qk, A, B, C, one)
+        pen[k] = max(pen[k], code if (attracting and d > lam) else zero)
 
 
 @numba.njit(cache=True, inline="always")
@@ -147,7 +159,7 @@ def _kinetic_term(E, ux, uy, vrx, vry, msum, consensus, m_i, vmax, l2, n1):
 
 @numba.njit(cache=True, error_model="numpy")
 def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, pen32,
-              fparams, iparams, mass, inter):
+              fparams, iparams, mass, pair, arena_params):
     """H_i(u) for every candidate velocity (ux[k], uy[k]) of the robot whose row is ``row``.
 
     Every argument after ``E`` up to ``pen32`` is a scratch array of the same length (``*32``:
@@ -164,7 +176,7 @@ def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, 
     B = fparams[F_B]
     C = fparams[F_C]
     K = fparams[F_K]
-    pscale = fparams[F_PAIR_SCALE]
+    phs = fparams[F_PHI_SCALE]
     lam = fparams[F_LAMBDA]
     safez = fparams[F_SAFEZONE]
     kin_bonded = iparams[I_KINETIC] == 1
@@ -187,7 +199,8 @@ def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, 
             pen32[k] = 0.0
     one32 = np.float32(1.0)
     eps32 = np.float32(1.0e-9)
-    ps32 = np.float32(pscale)
+    phs32 = np.float32(phs)
+    zero32 = np.float32(0.0)
     lam32 = np.float32(lam)
     A32 = np.float32(A)
     B32 = np.float32(B)
@@ -206,7 +219,9 @@ def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, 
         tj = _one_hot_type(row, b + 5, S)
         bonded = row[b + 5 + S] > 0.5
         sat_j = row[b + 6 + S] > 0.5
-        I = _interaction(inter, ti, tj, bonded, sat_i, sat_j)
+        I = _interaction(pair, ti, tj, bonded, sat_i, sat_j)
+        pscale = pair[P_SCALE_BONDED if bonded else P_SCALE_NONBONDED, ti, tj]
+        code = pair[P_PENALTY_CODE, ti, tj]
         # p − p_j = (q_i − q_j) + (u − v_j)·dt, with q_j − q_i and v_j − v_i observed
         vjx = vx + np.float64(row[b + 3])
         vjy = vy + np.float64(row[b + 4])
@@ -216,10 +231,11 @@ def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, 
         attracting = I > 0.0  # then also flag candidates that would leave it beyond λ
         if single:  # float32 pair terms: twice the SIMD lanes
             _pair_terms(np.float32(cx), np.float32(cy), np.float32(q) * K32, udx32, udy32, E32,
-                        pen32, n1, attracting, ps32, lam32, A32, B32, C32, one32, eps32)
+                        pen32, n1, attracting, np.float32(pscale), lam32, A32, B32, C32, one32,
+                        eps32, phs32, np.float32(code), zero32)
         else:
             _pair_terms(cx, cy, q * K, udx, udy, E, pen, n1, attracting, pscale, lam, A, B, C,
-                        1.0, 1.0e-9)
+                        1.0, 1.0e-9, phs, code, 0.0)
         if attracting:
             penalised = True
         if kin_bonded:
@@ -236,21 +252,24 @@ def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, 
             pen[k] = max(pen[k], np.float64(pen32[k]))
     _kinetic_term(E, ux, uy, vrx, vry, msum, consensus, mass[ti], fparams[F_VMAX],
                   iparams[I_VBOUND] == 1, n1)
-    if penalised:
+    if penalised:  # pen[k]: 0 none, 1 the out-of-range penalty, 2 the anchor penalty
         for k in range(n1):
-            if pen[k] > 0.0:
+            if pen[k] > 1.5:
+                E[k] = fparams[F_ANCHOR_PENALTY]
+            elif pen[k] > 0.0:
                 E[k] = fparams[F_PENALTY]
     # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
-    wall_energy(iparams[I_ARENA], row, wb, ux, uy, dt, fparams[F_WALL_R], fparams[F_WALL_STEP],
+    wall_energy(iparams[I_ARENA], arena_params, row, wb, ux, uy, dt, fparams[F_WALL_R], fparams[F_WALL_STEP],
                 A, B, C, fparams[F_WALL_Q] * K, fparams[F_WALL_SCALE], E)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def gibbs_velocities(obs, robot_ids, step, seed, fparams, iparams, mass, inter):
+def gibbs_velocities(obs, robot_ids, step, seed, fparams, iparams, mass, pair, arena_params):
     """New velocities (n, 2) float64 from observation rows (n, obs_size) float32.
 
-    ``fparams``/``iparams``: :func:`controller_params`; ``mass`` (S,) and ``inter`` (3, S, S):
-    the species tables' masses and interaction matrices.
+    ``fparams``/``iparams``: :func:`controller_params`; ``mass`` (S,) and ``pair`` (P, S, S):
+    the species tables' masses and pair table; ``arena_params``: the arena's
+    (:mod:`.arena`).
 
     ``robot_ids`` and ``step`` key each robot's random draws (with ``seed``), so a robot's new
     velocity depends only on its own row, its id, the step and the seed.
@@ -301,7 +320,7 @@ def gibbs_velocities(obs, robot_ids, step, seed, fparams, iparams, mass, inter):
             ux[k] = vx
             uy[k] = vy
         _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, pen32,
-                  fparams, iparams, mass, inter)
+                  fparams, iparams, mass, pair, arena_params)
         # Metropolis–Hastings chain over the precomputed energies
         cur_x = ux[0]
         cur_y = uy[0]
@@ -344,5 +363,5 @@ def proposal_energies(obs_row, velocities, config) -> np.ndarray:
     bufs = [np.empty(m) for _ in range(7)] + [np.empty(m, np.float32) for _ in range(4)]
     E = bufs[0]
     _energies(row, np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1]), E, *bufs[1:],
-              f, i, tables.mass, tables.interaction)
+              f, i, tables.mass, tables.pair, arena_for(config).params)
     return E

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..metrics import swarm_metrics_kernel
 from .bonds import bond_partition_kernel
+from .arena import visible_neighbours
 from .kinematics import move
 from .neighbours import neighbour_lists
 from .observation import build_observations
@@ -23,12 +24,15 @@ __all__ = ["advance", "integrate"]
 
 
 @numba.njit(cache=True)
-def advance(pos, vel, species, bonds, counts, bounded, anchor, bound_r, orbitals, bound_t, prec,
-            step, seed, lam, arena_params, kin_kind, fparams, iparams, mass, inter, ids):
-    """One iteration in place on pos/vel; returns (bonds, counts, bounded, metrics triple)."""
+def advance(pos, vel, heading, species, bonds, counts, bounded, anchor, bound_r, orbitals,
+            bound_t, prec, step, seed, lam, arena_params, kinds, kparams, fparams, iparams, mass,
+            pair, ids):
+    """One iteration in place on pos/vel/heading; returns (bonds, counts, bounded, metrics
+    triple)."""
     n = pos.shape[0]
     S = orbitals.shape[0]
     start, index, _ = neighbour_lists(pos, lam)
+    start, index = visible_neighbours(iparams[I_ARENA], arena_params, pos, start, index)
     nb, nc, nbd = bond_partition_kernel(species, orbitals, bound_t, prec, bonds, counts, start,
                                         index)
     kmax = 0
@@ -38,16 +42,16 @@ def advance(pos, vel, species, bonds, counts, bounded, anchor, bound_r, orbitals
     obs = np.empty((n, 3 + 3 * S + n_wall + kmax * (7 + S)), np.float32)
     build_observations(pos, vel, species, orbitals, nb, nc, nbd, bounded, start, index, kmax,
                        iparams[I_ARENA], arena_params, n_wall, obs)
-    v = gibbs_velocities(obs, ids, step, seed, fparams, iparams, mass, inter)
+    v = gibbs_velocities(obs, ids, step, seed, fparams, iparams, mass, pair, arena_params)
     # the controller's velocities are already within the bound (sat is exact and idempotent)
-    integrate(kin_kind, pos, vel, v, anchor, fparams[F_DT], fparams[F_VMAX],
+    integrate(kinds, kparams, pos, vel, heading, v, anchor, fparams[F_DT], fparams[F_VMAX],
               iparams[I_VBOUND] == 1)
     ve, rb, mo = swarm_metrics_kernel(vel, nb, nc, nbd, bound_r)
     return nb, nc, nbd, ve, rb, mo
 
 
 @numba.njit(cache=True)
-def integrate(kin_kind, pos, vel, v, anchor, dt, vmax, l2):
-    """Externally commanded velocities ``v`` (n, 2) moved in place on pos/vel by the robots'
-    kinematics (:func:`.kinematics.move`; anchors keep theirs)."""
-    move(kin_kind, pos, vel, v, anchor, dt, vmax, l2)
+def integrate(kinds, kparams, pos, vel, heading, v, anchor, dt, vmax, l2):
+    """Externally commanded velocities ``v`` (n, 2) moved in place on pos/vel/heading by the
+    robots' kinematics (:func:`.kinematics.move`; anchors keep theirs)."""
+    move(kinds, kparams, pos, vel, heading, v, anchor, dt, vmax, l2)

@@ -15,8 +15,10 @@ field              shape         meaning
 ``mass``           (S,) float64  kinetic-term mass
 ``charge``         (S,) float64  charge c_i (the interaction strengths are built from it)
 ``precedence``     (S,) int64    partner types from highest to lowest bond precedence
-``interaction``    (3, S, S)     I_ij for [non-bonded, bonded with equal saturation flags,
-                   float64       bonded with different flags] (:func:`interaction_matrices`)
+``pair``           (P, S, S)     per species pair: I_ij [non-bonded, bonded with equal
+                   float64       saturation flags, bonded with different flags], the distance
+                                 scales and the penalty code (:func:`.potential.pair_table`)
+``anchor``         (S,) bool     the species' robots are anchors
 ``max_bond``       int           bond-slot width M of the state's bond lists
 =================  ============  ============================================================
 """
@@ -28,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .potential import interaction_matrices
+from .potential import P_I_BONDED_DIFF, pair_table
 
 __all__ = ["SpeciesTables", "check_constraints"]
 
@@ -85,7 +87,8 @@ class SpeciesTables:
     mass: np.ndarray
     charge: np.ndarray
     precedence: np.ndarray
-    interaction: np.ndarray
+    pair: np.ndarray
+    anchor: np.ndarray
     max_bond: int
 
     @classmethod
@@ -97,8 +100,14 @@ class SpeciesTables:
                    mass=_frozen([s.mass for s in sp], np.float64),
                    charge=_frozen([s.charge for s in sp], np.float64),
                    precedence=_frozen(config.precedence_order, np.int64),
-                   interaction=_frozen(np.stack(interaction_matrices(config)), np.float64),
+                   pair=_frozen(pair_table(config), np.float64),
+                   anchor=_frozen([s.anchor for s in sp], np.bool_),
                    max_bond=int(config.max_bond))
+
+    @property
+    def interaction(self) -> np.ndarray:
+        """I_ij, ``(3, S, S)``: [non-bonded, bonded with equal flags, bonded with different]."""
+        return self.pair[:P_I_BONDED_DIFF + 1]
 
     @property
     def n_species(self) -> int:
@@ -112,7 +121,7 @@ class SpeciesTables:
                                      self.max_bond)
         return SpeciesTables(orbitals=_frozen(orb, np.int64), bound=_frozen(bnd, np.int64),
                              mass=self.mass, charge=self.charge, precedence=self.precedence,
-                             interaction=self.interaction, max_bond=self.max_bond)
+                             pair=self.pair, anchor=self.anchor, max_bond=self.max_bond)
 
     def constraints(self) -> tuple[np.ndarray, np.ndarray]:
         """``(orbitals, bound)`` in force (read-only views)."""

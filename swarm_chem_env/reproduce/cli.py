@@ -48,9 +48,9 @@ def add_parsers(subparsers) -> None:
                    help="base seed: run r uses seed S + r (default: %(default)s)")
     p.add_argument("--out", "-o", type=Path, default=Path(DEFAULT_OUT),
                    help="output directory DIR (default: %(default)s)")
-    p.add_argument("--workers", "-W", type=int_arg(min=1), default=available_cpus(),
+    p.add_argument("--workers", "-W", type=int_arg(min=0), default=available_cpus(),
                    help="parallel single-threaded workers (default: the CPUs available, "
-                        "%(default)s)")
+                        "%(default)s); 0 runs every run inline in this process")
     p.add_argument("--backend", choices=("local", "ray"), default="local",
                    help="local process pool (default), or Ray tasks "
                         "(pip install 'swarm_chem_env[ray]')")

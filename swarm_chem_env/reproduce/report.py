@@ -9,6 +9,10 @@ iteration 5, and quotes the last-iteration mean ± the half-width of that interv
   last-iteration mean ± 99 % t half-width (:func:`~swarm_chem_env.reproduce.stats.mean_ci`)
   next to :data:`PAPER_VALUES`;
 - ``fig_metrics.png`` (like Fig. 4): experiments × metrics, mean line and shaded 99 % band;
+
+The metrics are the paper's three (``METRICS.paper`` of :mod:`swarm_chem_env.metrics`), then any
+other column the runs stored (one added with ``register_metric``), each with the label and
+format of its declaration; the paper reports values for its three only.
 - ``fig_snapshots.png`` (like Fig. 3): the final state of the lowest-numbered run of each
   experiment, bonds drawn, via :func:`swarm_chem_env.render.plot_snapshot`.
 
@@ -29,14 +33,13 @@ from typing import Any
 import numpy as np
 
 from .._io import check_writable_dir, check_writable_file
+from ..metrics import METRICS, MetricColumn
 from ..protocol import PAPER_ITERATIONS, PAPER_RUNS
 from . import store
 from .stats import mean_ci
 from .store import ExperimentRuns, ReproduceError
 
 __all__ = [
-    "METRICS",
-    "METRIC_LABELS",
     "PAPER_VALUES",
     "PAPER_RUNS",
     "PAPER_ITERATIONS",
@@ -46,6 +49,7 @@ __all__ = [
     "check_outputs",
     "SummaryRow",
     "Report",
+    "report_columns",
     "summary_rows",
     "format_table",
     "to_markdown",
@@ -56,13 +60,6 @@ __all__ = [
     "discover_experiments",
     "summarize",
 ]
-
-METRICS = ("velocity_error", "remaining_bonds", "molecules")
-METRIC_LABELS = {
-    "velocity_error": "velocity error (m/s)",
-    "remaining_bonds": "remaining bonds",
-    "molecules": "molecules",
-}
 
 # The paper's reported values: Rezeck & Chaimowicz, Sec. IV ("Experiments and Results"),
 # subsection "Diversity of patterns", text accompanying the analysis figure (Fig. 4 a-d).
@@ -105,6 +102,43 @@ def check_outputs(out: str | Path, *, figures: bool = True, what: str = "--out")
     return out
 
 
+# ---- which columns -----------------------------------------------------------------------
+def _declared(name: str) -> MetricColumn:
+    """The declaration of a stored column; one stored by a process that had registered it, and
+    not registered here, gets a plain float description."""
+    if name in METRICS:
+        return METRICS[name]
+    return MetricColumn(name, "float", ".3f", name.replace("_", " "),
+                        "stored by the sweep; not registered in this process")
+
+
+def report_columns(exps: Sequence[ExperimentRuns]) -> tuple[MetricColumn, ...]:
+    """The metrics a report shows: the paper's three (which every experiment must have stored),
+    then every other stored column, in the order the runs stored them."""
+    paper = METRICS.paper
+    for e in exps:
+        missing = [c.name for c in paper if c.name not in e.columns]
+        if missing:
+            raise ReproduceError(
+                f"{e.experiment}: its runs store the columns {', '.join(e.columns)}, without the "
+                f"paper's {', '.join(missing)}; run the sweep again with --overwrite"
+            )
+    names = {c.name for c in paper} | {"iteration"}
+    extra: list[str] = []
+    for e in exps:
+        extra += [n for n in e.columns if n not in names and n not in extra]
+    return paper + tuple(_declared(n) for n in extra)
+
+
+def _mean_fmt(col: MetricColumn) -> str:
+    """The format of a mean ± half-width of ``col``: its own, unless it only formats ints."""
+    try:
+        format(1.5, col.fmt)
+    except ValueError:
+        return ".2f"
+    return col.fmt
+
+
 # ---- table -------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class SummaryRow:
@@ -115,28 +149,37 @@ class SummaryRow:
     steps: int
     seeds: tuple[int, ...]
     confidence: float
-    values: dict[str, tuple[float, float]]  # metric -> (mean, half_width)
+    values: dict[str, tuple[float, float]]  # metric -> (mean, half_width), the stored ones
     paper: dict[str, tuple[float, float]] | None  # PAPER_VALUES entry, if any
+    # the report's metrics (:func:`report_columns` over every experiment of the report)
+    columns: tuple[MetricColumn, ...] = field(default_factory=lambda: METRICS.paper)
 
 
 def summary_rows(exps: Sequence[ExperimentRuns], confidence: float = 0.99) -> list[SummaryRow]:
+    cols = report_columns(exps)
     rows = []
     for e in exps:
-        values = {m: mean_ci(e.column(m)[:, -1], confidence) for m in METRICS}
+        values = {c.name: mean_ci(e.metric(c.name)[:, -1], confidence) for c in cols
+                  if c.name in e.columns}
         rows.append(SummaryRow(
             experiment=e.experiment, n_runs=e.n_runs, steps=e.steps, seeds=e.seeds,
             confidence=confidence, values=values, paper=PAPER_VALUES.get(e.experiment),
+            columns=cols,
         ))
     return rows
 
 
-def _pm(v: tuple[float, float] | None, digits: int = 2) -> str:
+def _pm(v: tuple[float, float] | None, fmt: str = ".2f") -> str:
     if v is None:
         return "—"
     mean, hw = v
     if math.isnan(hw):
-        return f"{mean:.{digits}f} ± n/a"
-    return f"{mean:.{digits}f} ± {hw:.{digits}f}"
+        return f"{mean:{fmt}} ± n/a"
+    return f"{mean:{fmt}} ± {hw:{fmt}}"
+
+
+def _columns(rows: Sequence[SummaryRow]) -> tuple[MetricColumn, ...]:
+    return rows[0].columns if rows else METRICS.paper
 
 
 def _seed_range(seeds: Sequence[int]) -> str:
@@ -149,14 +192,18 @@ def _seed_range(seeds: Sequence[int]) -> str:
 
 
 def _table_cells(rows: Sequence[SummaryRow]) -> tuple[list[str], list[list[str]]]:
+    """The paper's metrics each with a "paper" column beside; the others without one."""
+    cols = _columns(rows)
     header = ["experiment", "runs", "steps", "seeds"]
-    for m in METRICS:
-        header += [METRIC_LABELS[m].split(" (")[0], "paper"]
+    for c in cols:
+        header += [c.label.split(" (")[0]] + (["paper"] if c.paper else [])
     body = []
     for r in rows:
         cells = [r.experiment, str(r.n_runs), str(r.steps), _seed_range(r.seeds)]
-        for m in METRICS:
-            cells += [_pm(r.values[m]), _pm(r.paper[m] if r.paper else None)]
+        for c in cols:
+            cells.append(_pm(r.values.get(c.name), _mean_fmt(c)))
+            if c.paper:
+                cells.append(_pm(r.paper.get(c.name) if r.paper else None))
         body.append(cells)
     return header, body
 
@@ -174,6 +221,12 @@ def _notes(rows: Sequence[SummaryRow]) -> list[str]:
         notes.append(
             f"This sweep ran {', '.join(map(str, short))} steps, not the paper's "
             f"{PAPER_ITERATIONS}: its values are not comparable with the paper's."
+        )
+    extra = [c for c in _columns(rows) if not c.paper]
+    if extra:
+        notes.append(
+            f"Added metrics (register_metric; not in the paper): "
+            f"{'; '.join(f'{c.label}: {c.doc}' if c.doc else c.label for c in extra)}."
         )
     return notes
 
@@ -204,19 +257,23 @@ def to_markdown(rows: Sequence[SummaryRow]) -> str:
 
 def write_summary_csv(rows: Sequence[SummaryRow], path: str | Path) -> Path:
     path = Path(path)
+    cols = _columns(rows)
     header = ["experiment", "n_runs", "steps", "seed_first", "seed_last", "confidence"]
-    for m in METRICS:
-        header += [f"{m}_mean", f"{m}_ci", f"paper_{m}_mean", f"paper_{m}_ci"]
+    for c in cols:
+        m = c.name
+        header += [f"{m}_mean", f"{m}_ci"] + ([f"paper_{m}_mean", f"paper_{m}_ci"] if c.paper
+                                              else [])
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(header)
         for r in rows:
             cells: list[Any] = [r.experiment, r.n_runs, r.steps, min(r.seeds), max(r.seeds),
                                 r.confidence]
-            for m in METRICS:
-                mean, hw = r.values[m]
-                p = r.paper[m] if r.paper else ("", "")
-                cells += [repr(float(mean)), repr(float(hw)), *p]
+            for c in cols:
+                v = r.values.get(c.name)
+                cells += ["", ""] if v is None else [repr(float(v[0])), repr(float(v[1]))]
+                if c.paper:
+                    cells += r.paper[c.name] if r.paper else ("", "")
             w.writerow(cells)
     return path
 
@@ -241,17 +298,28 @@ def plot_metrics(
     confidence: float = 0.99,
     dpi: int = 110,
 ) -> Path:
-    """Fig. 4 analogue: one row per experiment, one column per metric, mean ± CI band."""
+    """Fig. 4 analogue: one row per experiment, one column per metric (:func:`report_columns`),
+    mean ± CI band."""
     if not exps:
         raise ReproduceError("plot_metrics: no experiments to plot")
-    fig = _figure((12.0, 2.5 * len(exps) + 0.6))
-    axes = fig.subplots(len(exps), len(METRICS), squeeze=False)
+    cols = report_columns(exps)
+    fig = _figure((4.0 * len(cols), 2.5 * len(exps) + 0.6))
+    axes = fig.subplots(len(exps), len(cols), squeeze=False)
     for i, e in enumerate(exps):
         s0 = start if e.steps > start else 0
-        it = e.metrics[0, s0:, 0]
-        for j, m in enumerate(METRICS):
+        it = e.metric("iteration")[0, s0:]
+        for j, col in enumerate(cols):
+            m = col.name
             ax = axes[i, j]
-            mean, hw = mean_ci(e.column(m)[:, s0:], confidence, axis=0)
+            if i == 0:
+                ax.set_title(col.label)
+            if m not in e.columns:  # an added metric that this experiment's runs lack
+                ax.text(0.5, 0.5, "not stored", ha="center", va="center",
+                        transform=ax.transAxes, color="0.5")
+                ax.set_xticks([])
+                ax.set_yticks([])
+                continue
+            mean, hw = mean_ci(e.metric(m)[:, s0:], confidence, axis=0)
             color = f"C{j}"
             ax.plot(it, mean, color=color, linewidth=0.9, label=f"mean of {e.n_runs} runs")
             if e.n_runs > 1:
@@ -262,13 +330,11 @@ def plot_metrics(
                 ax.axhline(paper[0], color="k", linestyle=":", linewidth=1.0,
                            label=f"paper, iteration {PAPER_ITERATIONS - 1}")
             ax.grid(True, alpha=0.3)
-            if i == 0:
-                ax.set_title(METRIC_LABELS[m])
             if j == 0:
                 ax.set_ylabel(f"{e.experiment}\n(n = {e.n_runs})")
             if i == len(exps) - 1:
                 ax.set_xlabel("iteration")
-            if i == 0 and j == len(METRICS) - 1:
+            if i == 0 and j == len(METRICS.paper) - 1:  # the last panel with a paper line
                 ax.legend(fontsize="x-small", loc="best")
     fig.suptitle(f"Swarm metrics: mean and {confidence:.0%} confidence band "
                  f"(from iteration {start})")

@@ -12,12 +12,18 @@ Every run goes through one pure function, :func:`execute_run`, whatever the back
 - ``backend="local"``: a :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn``
   context and ``workers`` processes (default ``os.cpu_count()``); each worker is single-threaded
   (``NUMBA_NUM_THREADS=1``, ``OMP_NUM_THREADS=1``, set before numba is imported), so W workers use
-  W cores.
+  W cores. ``workers=0`` runs every run inline, one after the other, in the calling process
+  (no pool: for debugging, tests and notebooks).
 - ``backend="ray"``: the same calls as Ray tasks, on ``ray.init(address=...)`` or a local
   ``ray.init(num_cpus=workers)``. On a cluster the output directory must be on a filesystem that
   all nodes share, and the package must be installed on every node.
 
 Both give byte-identical run files, because a run depends only on (config, seed, steps).
+
+Every run stores every column of :data:`swarm_chem_env.metrics.METRICS`, including those added
+with :func:`~swarm_chem_env.metrics.register_metric` in the calling process: the pool's workers
+and Ray's tasks register them too before they run (their ``compute`` must then be picklable, a
+module-level function, for the local pool; Ray's cloudpickle also takes lambdas).
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import pickle
 import re
 import shutil
 import signal
@@ -42,6 +49,7 @@ import numpy as np
 
 from .._checks import check_int
 from .._io import check_writable_dir
+from ..metrics import METRICS, MetricColumn
 from ..protocol import DEFAULT_SEED, PAPER_EXPERIMENTS, PAPER_ITERATIONS, PAPER_RUNS
 from ..state import SwarmState
 from . import store
@@ -163,6 +171,14 @@ def resolve_experiments(specs: Sequence[Any]) -> list[Experiment]:
 
 
 # ---- one run ---------------------------------------------------------------------------
+def _final_value(name: str, v: float) -> int | float:
+    """A last-iteration value for ``final.json``: an ``int`` column's integral value as int."""
+    col = METRICS[name] if name in METRICS else None
+    if name == "iteration" or (col is not None and col.dtype == "int" and float(v).is_integer()):
+        return int(v)
+    return float(v)
+
+
 def _run_index(out_dir: Path) -> int | None:
     m = re.match(r"^run_(\d+)$", out_dir.name)
     return int(m.group(1)) if m else None
@@ -183,8 +199,10 @@ def execute_run(
     run directory ``DIR/<experiment>/run_<r:03d>`` (if it appears meanwhile holding the same
     result, e.g. from an orphaned worker, that one is kept). ``run_fn`` defaults
     to :func:`swarm_chem_env.simulator.run_swarm` and is called as ``run_fn(config, seed,
-    steps)``; it returns an object with ``metrics`` (steps, 4), ``census``, ``state`` and
-    ``wall_time``. The returned dict is ``final.json`` plus ``wall_time`` and ``path``.
+    steps)``; it returns an object with ``metrics`` (steps, len(columns)), ``columns`` (the names,
+    ``iteration`` first; default :data:`~swarm_chem_env.metrics.METRICS`' names), ``census``,
+    ``state`` and ``wall_time``. The returned dict is ``final.json`` (whose ``final`` holds the
+    last row, every column) plus ``wall_time`` and ``path``.
     """
     from ..configs import load_config
 
@@ -198,20 +216,14 @@ def execute_run(
     wall = time.perf_counter() - t0
 
     metrics = np.asarray(res.metrics, dtype=np.float64)
-    if metrics.shape != (int(steps), len(store.METRIC_COLUMNS)):
+    columns = tuple(getattr(res, "columns", None) or METRICS.names)
+    if metrics.shape != (int(steps), len(columns)) or columns[0] != "iteration":
         raise RuntimeError(
-            f"run_fn returned metrics of shape {metrics.shape}, expected ({steps}, 4)"
+            f"run_fn returned metrics of shape {metrics.shape} with the columns {columns}, "
+            f"expected ({steps}, {len(columns)}) with 'iteration' first"
         )
-    last = metrics[-1]
-    final = {
-        "iteration": int(last[0]),
-        "velocity_error": float(last[1]),
-        "remaining_bonds": float(last[2]),
-        "molecules": float(last[3]),
-    }
-    for k in ("remaining_bonds", "molecules"):
-        if final[k].is_integer():
-            final[k] = int(final[k])
+    final = {name: _final_value(name, v) for name, v in zip(columns, metrics[-1].tolist(),
+                                                              strict=True)}
     summary = {
         "experiment": experiment,
         "run": _run_index(out_dir),
@@ -247,7 +259,7 @@ def execute_run(
         **store.host_info(),
     }
     store.write_run(out_dir, metrics=metrics, summary=summary, state=state, timing=timing,
-                    config=cfg, state_extra=drawing)
+                    config=cfg, state_extra=drawing, columns=columns)
     return {**summary, "wall_time": wall, "path": str(out_dir)}
 
 
@@ -292,10 +304,40 @@ def _env(values: Mapping[str, str]) -> Iterator[None]:
                 os.environ[k] = v
 
 
-def _init_worker() -> None:
+def _extra_metrics(backend: str) -> tuple[MetricColumn, ...]:
+    """The metrics registered in this process, checked to reach a spawned worker."""
+    extra = METRICS.extra
+    if extra and backend == "local":
+        for c in extra:
+            try:
+                pickle.dumps(c)
+            except Exception as exc:  # noqa: BLE001 - PicklingError, AttributeError, TypeError
+                raise ReproduceError(
+                    f"metric {c.name!r} (register_metric) cannot be sent to the worker "
+                    f"processes: its compute {c.compute!r} is not picklable ({exc}); define "
+                    "it as a module-level function, or run the sweep inline with workers=0"
+                ) from None
+    return extra
+
+
+def _register_extra(extra: Sequence[MetricColumn]) -> None:
+    """In a worker: register the parent's added metrics (once per process)."""
+    for c in extra:
+        if c.name not in METRICS:
+            METRICS.register(c)
+
+
+def _init_worker(extra: Sequence[MetricColumn] = ()) -> None:
     os.environ.update(SINGLE_THREAD_ENV)
     # The parent handles Ctrl-C and stops the workers; a worker must not die half-way first.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _register_extra(extra)
+
+
+def _execute_with_metrics(extra: Sequence[MetricColumn], *args, **kwargs) -> dict[str, Any]:
+    """:func:`execute_run` in a Ray task, after registering the parent's added metrics."""
+    _register_extra(extra)
+    return execute_run(*args, **kwargs)
 
 
 def _terminate_pool(ex: ProcessPoolExecutor) -> None:
@@ -309,10 +351,23 @@ def _terminate_pool(ex: ProcessPoolExecutor) -> None:
             p.join(timeout=5)
 
 
-def _run_local(tasks, workers, run_fn, on_done) -> None:
+def _run_inline(tasks, run_fn, on_done) -> None:
+    """``workers=0``: every run in this process, in order (an exception is one failed run)."""
+    for t in tasks:
+        try:
+            summary = execute_run(t.experiment, t.config, t.seed, t.steps, t.out_dir,
+                                  run_fn=run_fn)
+        except Exception as exc:  # noqa: BLE001 - reported like a worker's failure
+            on_done(t, None, _format_exc(exc))
+        else:
+            on_done(t, summary, None)
+
+
+def _run_local(tasks, workers, run_fn, on_done, extra=()) -> None:
     ctx = multiprocessing.get_context("spawn")
     with _env(SINGLE_THREAD_ENV):
-        ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
+        ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(tuple(extra),))
         try:
             pending = {}
             for t in tasks:
@@ -338,7 +393,7 @@ def _format_exc(exc: BaseException) -> str:
     return "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)).rstrip()
 
 
-def _run_ray(tasks, workers, address, run_fn, on_done) -> None:
+def _run_ray(tasks, workers, address, run_fn, on_done, extra=()) -> None:
     try:
         import ray
     except ImportError:
@@ -356,12 +411,12 @@ def _run_ray(tasks, workers, address, run_fn, on_done) -> None:
         ray.init(**kwargs)
         started = True
     try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(execute_run)
+        remote = ray.remote(num_cpus=1, max_retries=0)(_execute_with_metrics)
         pending = {}
         for t in tasks:
             ref = remote.options(runtime_env=runtime_env).remote(
-                t.experiment, t.config, t.seed, t.steps, str(t.out_dir.absolute()),
-                run_fn=run_fn
+                tuple(extra), t.experiment, t.config, t.seed, t.steps,
+                str(t.out_dir.absolute()), run_fn=run_fn
             )
             pending[ref] = t
         try:
@@ -411,6 +466,7 @@ def run_sweep(
     requested experiments first). Raises :class:`ReproduceError` at the end if a run failed;
     every other run is stored regardless. ``progress=None`` shows a tqdm bar only on a terminal
     when ``CI`` is unset; otherwise one line per finished experiment goes to ``log``.
+    ``workers=0`` (local backend only) runs the runs inline in this process, without a pool.
     """
     t_start = time.perf_counter()
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
@@ -418,11 +474,14 @@ def run_sweep(
         workers = available_cpus()
     try:
         runs, steps = check_int("runs", runs, min=1), check_int("steps", steps, min=1)
-        seed, workers = check_int("seed", seed, min=0), check_int("workers", workers, min=1)
+        seed, workers = check_int("seed", seed, min=0), check_int("workers", workers, min=0)
     except ValueError as exc:
         raise ReproduceError(str(exc)) from None
     if backend not in ("local", "ray"):
         raise ReproduceError(f"backend: expected 'local' or 'ray', found {backend!r}")
+    if workers == 0 and backend != "local":
+        raise ReproduceError("workers=0 (inline, no pool) needs backend 'local'; give Ray at "
+                             "least one worker")
     if ray_address and backend != "ray":
         raise ReproduceError("--ray-address needs --backend ray")
     if backend == "ray":
@@ -448,7 +507,9 @@ def run_sweep(
         for r in range(runs):
             t = RunTask(e.name, r, seed + r, steps, e.config, store.run_dir(out, e.name, r))
             if t.out_dir.is_dir():
-                why = store.check_existing(t.out_dir, seed=t.seed, steps=steps, config=e.config)
+                cols = tuple(c.name for c in METRICS.for_config(e.config))
+                why = store.check_existing(t.out_dir, seed=t.seed, steps=steps, config=e.config,
+                                           columns=cols)
                 if why is None:
                     skipped.append(t)
                 else:
@@ -465,6 +526,8 @@ def run_sweep(
             "Use a new --out directory, or pass --overwrite to delete the stored runs of these "
             "experiments and run them again."
         )
+    # metrics added with register_metric go to the workers too: fail now if they cannot
+    extra = _extra_metrics(backend) if workers and tasks else ()
 
     manifest = store.read_manifest(out) or {}
     invocation = {
@@ -554,10 +617,12 @@ def run_sweep(
     try:
         if tasks:
             n_workers = min(workers, len(tasks))
-            if backend == "local":
-                _run_local(tasks, n_workers, run_fn, on_done)
+            if workers == 0:
+                _run_inline(tasks, run_fn, on_done)
+            elif backend == "local":
+                _run_local(tasks, n_workers, run_fn, on_done, extra)
             else:
-                _run_ray(tasks, workers, ray_address, run_fn, on_done)
+                _run_ray(tasks, workers, ray_address, run_fn, on_done, extra)
         status = "failed" if failed else "complete"
     finally:
         if bar is not None:

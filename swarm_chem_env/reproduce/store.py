@@ -4,7 +4,9 @@ Layout under the sweep directory ``DIR``::
 
     DIR/manifest.json                      experiments, configs, seeds, steps, version, timing
     DIR/<experiment>/run_<r:03d>/
-        metrics.csv.gz                     iteration,velocity_error,remaining_bonds,molecules
+        metrics.csv.gz                     one row per iteration; header = the run's columns:
+                                           iteration,velocity_error,remaining_bonds,molecules,
+                                           then any added with register_metric
         final.json                         seed, steps, config, final metrics, census
         final_state.npz                    the final SwarmState and its config, written by
                                            swarm_chem_env.state.save_state (so `swarm-chem
@@ -37,10 +39,10 @@ from typing import Any
 
 import numpy as np
 
+from ..metrics import METRICS
 from ..state import SwarmState, save_state
 
 __all__ = [
-    "METRIC_COLUMNS",
     "METRICS_FILE",
     "FINAL_FILE",
     "STATE_FILE",
@@ -54,6 +56,8 @@ __all__ = [
     "write_run",
     "write_metrics",
     "read_metrics",
+    "read_metrics_table",
+    "read_metrics_header",
     "read_final",
     "read_state",
     "check_existing",
@@ -65,7 +69,6 @@ __all__ = [
     "write_json_atomic",
 ]
 
-METRIC_COLUMNS = ("iteration", "velocity_error", "remaining_bonds", "molecules")
 METRICS_FILE = "metrics.csv.gz"
 FINAL_FILE = "final.json"
 STATE_FILE = "final_state.npz"
@@ -141,12 +144,44 @@ def _fmt(v: float) -> str:
     return repr(v)  # shortest string that round-trips; 'nan' / 'inf' for non-finite values
 
 
-def write_metrics(path: Path, metrics: np.ndarray) -> None:
-    """``metrics`` (steps, 4) -> gzip CSV, byte-identical for identical input (mtime 0)."""
+def _header_problem(cols: tuple[str, ...]) -> str | None:
+    """Why ``cols`` is not a metrics header (distinct identifiers, ``iteration`` first), or None.
+
+    The names need not be registered now: a sweep may have stored a column added with
+    ``register_metric`` in the process that ran it. :func:`load_experiment` requires the runs of
+    one experiment to agree.
+    """
+    if not cols or cols[0] != "iteration":
+        return "it does not start with 'iteration'"
+    bad = [c for c in cols if not c.isidentifier()]
+    if bad:
+        return f"{bad} are not column names"
+    dups = sorted({c for c in cols if cols.count(c) > 1})
+    if dups:
+        return f"{dups} appear more than once"
+    return None
+
+
+def _universal_columns() -> tuple[str, ...]:
+    """The columns every swarm has (those without an ``applies`` condition)."""
+    return tuple(c.name for c in METRICS if c.applies is None)
+
+
+def write_metrics(path: Path, metrics: np.ndarray, columns: Sequence[str] | None = None) -> None:
+    """``metrics`` (steps, len(columns)) -> gzip CSV with the header ``columns``, byte-identical
+    for identical input (mtime 0). ``columns`` defaults to the columns of
+    :data:`~swarm_chem_env.metrics.METRICS` every swarm has (pass the run's
+    ``RunResult.columns``)."""
+    cols = tuple(_universal_columns() if columns is None else columns)
+    why = _header_problem(cols)
+    if why:
+        raise ValueError(f"columns: expected 'iteration' and then distinct metric names (e.g. "
+                         f"{METRICS.names}), found {cols}: {why}")
     m = np.asarray(metrics, dtype=np.float64)
-    if m.ndim != 2 or m.shape[1] != len(METRIC_COLUMNS):
-        raise ValueError(f"metrics: expected shape (steps, 4), found {m.shape}")
-    lines = [",".join(METRIC_COLUMNS)]
+    if m.ndim != 2 or m.shape[1] != len(cols):
+        raise ValueError(f"metrics: expected shape (steps, {len(cols)}) for the columns "
+                         f"{','.join(cols)}, found {m.shape}")
+    lines = [",".join(cols)]
     lines.extend(",".join(_fmt(v) for v in row) for row in m.tolist())
     data = ("\n".join(lines) + "\n").encode("ascii")
     with open(path, "wb") as fh:
@@ -156,16 +191,27 @@ def write_metrics(path: Path, metrics: np.ndarray) -> None:
         os.fsync(fh.fileno())
 
 
-def read_metrics(path: Path) -> np.ndarray:
-    """The (steps, 4) float64 metrics array of one run."""
+def read_metrics_table(path: Path) -> tuple[tuple[str, ...], np.ndarray]:
+    """``(columns, metrics)`` of one run: its header and its (steps, len(columns)) float64 array."""
     with gzip.open(path, "rt", encoding="ascii") as fh:
-        header = fh.readline().strip().split(",")
-        if tuple(header) != METRIC_COLUMNS:
+        cols = tuple(c.strip() for c in fh.readline().strip().split(","))
+        why = _header_problem(cols)
+        if why:
             raise ReproduceError(
-                f"{path}: expected the header {','.join(METRIC_COLUMNS)}, found {','.join(header)}"
+                f"{path}: expected a metrics header 'iteration,<metric>,...' (e.g. "
+                f"{','.join(METRICS.names)}), found {','.join(cols)!r}: {why}; delete that run "
+                "directory and run the sweep again to recompute it (finished runs are skipped)"
             )
         m = np.loadtxt(fh, delimiter=",", dtype=np.float64, ndmin=2)
-    return m.reshape(-1, len(METRIC_COLUMNS))
+    if m.size and m.shape[1] != len(cols):
+        raise ValueError(f"{len(cols)} columns in the header, {m.shape[1]} in the rows")
+    return cols, m.reshape(-1, len(cols))
+
+
+def read_metrics(path: Path) -> np.ndarray:
+    """The (steps, columns) float64 metrics array of one run (:func:`read_metrics_table` without
+    the header)."""
+    return read_metrics_table(path)[1]
 
 
 # ---- one run ---------------------------------------------------------------------------
@@ -187,11 +233,13 @@ def write_run(
     timing: Mapping[str, Any],
     config: Any = None,
     state_extra: Mapping[str, np.ndarray] | None = None,
+    columns: Sequence[str] | None = None,
 ) -> Path:
     """Write one finished run atomically into the directory ``final`` (which must not exist).
 
     ``state`` (with ``config``, a ``SwarmConfig``, and the arrays ``state_extra``) goes to
-    ``final_state.npz`` through :func:`swarm_chem_env.state.save_state`.
+    ``final_state.npz`` through :func:`swarm_chem_env.state.save_state`; ``columns`` names the
+    columns of ``metrics`` (default: :data:`~swarm_chem_env.metrics.METRICS`' names).
 
     If another process completed the same run meanwhile (e.g. an orphaned worker of an
     interrupted sweep), its directory is kept when it records the same run, and ours dropped.
@@ -203,7 +251,7 @@ def write_run(
         shutil.rmtree(tmp)
     tmp.mkdir()
     try:
-        write_metrics(tmp / METRICS_FILE, metrics)
+        write_metrics(tmp / METRICS_FILE, metrics, columns)
         _write_text(tmp / FINAL_FILE, _dumps(summary))
         save_state(state, tmp / STATE_FILE, config, extra=dict(state_extra or {}))
         _write_text(tmp / TIMING_FILE, _dumps(timing))
@@ -237,8 +285,18 @@ def read_state(path: Path) -> dict[str, np.ndarray]:
         return {k: z[k] for k in z.files}
 
 
-def check_existing(path: Path, *, seed: int, steps: int, config: Mapping[str, Any]) -> str | None:
-    """``None`` if the complete run at ``path`` is the requested one, else why it is not."""
+def read_metrics_header(path: Path) -> tuple[str, ...]:
+    """The column names of one run's ``metrics.csv.gz`` (its first line only)."""
+    with gzip.open(path, "rt", encoding="ascii") as fh:
+        return tuple(c.strip() for c in fh.readline().strip().split(","))
+
+
+def check_existing(path: Path, *, seed: int, steps: int, config: Mapping[str, Any],
+                   columns: Sequence[str] | None = None) -> str | None:
+    """``None`` if the complete run at ``path`` is the requested one, else why it is not.
+
+    ``columns`` (e.g. :data:`~swarm_chem_env.metrics.METRICS`' names) also requires the stored
+    metrics to have exactly those columns."""
     try:
         rec = read_final(path)
     except (OSError, ValueError) as exc:
@@ -254,6 +312,14 @@ def check_existing(path: Path, *, seed: int, steps: int, config: Mapping[str, An
             k for k in set(stored) | set(config) if stored.get(k) != config.get(k)
         )
         diffs.append(f"a different config (differs in {keys})")
+    if columns is not None and not diffs:
+        try:
+            stored_cols = read_metrics_header(Path(path) / METRICS_FILE)
+        except (OSError, EOFError, ValueError, zlib.error) as exc:
+            return f"its {METRICS_FILE} cannot be read ({exc})"
+        if stored_cols != tuple(columns):
+            diffs.append(f"the metric columns {','.join(stored_cols)} (requested "
+                         f"{','.join(columns)}: metrics registered with register_metric differ)")
     return "; ".join(diffs) or None
 
 
@@ -322,17 +388,25 @@ class ExperimentRuns:
     runs: tuple[int, ...]  # run indices r
     seeds: tuple[int, ...]  # seed of each run (S + r)
     steps: int
-    metrics: np.ndarray  # (n_runs, steps, 4) float64, columns METRIC_COLUMNS
+    metrics: np.ndarray  # (n_runs, steps, len(columns)) float64
     finals: tuple[dict[str, Any], ...]  # final.json of each run
     paths: tuple[Path, ...]
+    columns: tuple[str, ...]  # the stored header, ``iteration`` first (the same for every run)
 
     @property
     def n_runs(self) -> int:
         return len(self.runs)
 
-    def column(self, name: str) -> np.ndarray:
-        """(n_runs, steps) values of one metric."""
-        return self.metrics[:, :, METRIC_COLUMNS.index(name)]
+    def metric(self, name: str) -> np.ndarray:
+        """(n_runs, steps) values of one stored column."""
+        try:
+            k = self.columns.index(name)
+        except ValueError:
+            raise KeyError(f"{self.experiment}: no stored metric {name!r}; its runs store "
+                           f"{', '.join(self.columns)}") from None
+        return self.metrics[:, :, k]
+
+    column = metric  # the former name
 
 
 def load_experiment(
@@ -354,13 +428,15 @@ def load_experiment(
         raise ReproduceError(
             f"{Path(out) / experiment}: expected stored runs (run_000/, ...), found none"
         )
-    finals, mats, paths = [], [], []
+    finals, mats, headers, paths = [], [], [], []
     for r in idx:
         p = found[r]
         try:
             finals.append(read_final(p))
             int(finals[-1]["seed"])
-            mats.append(read_metrics(p / METRICS_FILE))
+            cols, m = read_metrics_table(p / METRICS_FILE)
+            headers.append(cols)
+            mats.append(m)
         except ReproduceError:
             raise
         except (OSError, EOFError, ValueError, KeyError, TypeError, zlib.error) as exc:
@@ -371,6 +447,16 @@ def load_experiment(
                 "the sweep again to recompute it (finished runs are skipped)"
             ) from None
         paths.append(p)
+    if len(set(headers)) != 1:
+        by_header: dict[str, list[int]] = {}
+        for r, h in zip(idx, headers, strict=True):
+            by_header.setdefault(",".join(h), []).append(r)
+        raise ReproduceError(
+            f"{Path(out) / experiment}: runs store different metric columns {by_header} (a "
+            "metric was registered with register_metric for some runs only); summarize the "
+            "runs of one set (runs=...), or run them all again with `swarm-chem reproduce "
+            "--overwrite`"
+        )
     lengths = sorted({m.shape[0] for m in mats})
     if len(lengths) != 1:
         by_len = {
@@ -388,6 +474,7 @@ def load_experiment(
         metrics=np.stack(mats),
         finals=tuple(finals),
         paths=tuple(paths),
+        columns=headers[0],
     )
 
 

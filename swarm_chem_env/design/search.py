@@ -1,0 +1,863 @@
+"""Search baselines for inverse design: exhaustive, random and TPE search over canonical classes.
+
+The unit of work is one **episode**: the design swarm run under one canonical bond-constraint
+setting (a *class*, :mod:`.canonical`) from one seed, scored on the target
+(:func:`.swarm.run_episode`). A class is **evaluated** on k seeds (default k = 2, seeds
+0..k − 1), costing k episodes; its value is the mean graded score over the seeds (the mean exact
+score is reported beside it). The best class maximises (mean graded, mean exact) and, among
+ties, has the smallest :func:`~.canonical.class_id` — so ties break the same way whatever the
+order of evaluation.
+
+Methods
+-------
+``exhaustive``
+    every class of :func:`~.canonical.enumerate_classes` (S, max_bond, counts), in class-id
+    order. Refused when there are more than ``max_classes`` (20 000) classes: use ``random`` or
+    ``tpe``. The budget, if given, must cover classes × seeds.
+``random``
+    raw actions drawn uniformly from ``MultiDiscrete(action_nvec(S, max_bond))`` with
+    ``numpy.random.default_rng(seed)``, canonicalised, skipping classes already drawn, until
+    ``budget // seeds`` classes are chosen (or every class is). The classes are fixed before any
+    episode runs, so the result does not depend on the number of workers.
+``tpe``
+    Optuna's ``TPESampler(seed=seed)``: one ``suggest_int`` per MultiDiscrete entry
+    (``bound[<species>]`` in 1..max_bond, ``orbitals[<a>-><b>]`` in 0..max_bond); the suggestion
+    is canonicalised, and a class already evaluated by this search is told its value at once
+    without spending budget. Trials are asked ``batch`` (default: ``workers``) at a time,
+    evaluated in parallel, then told; the result is deterministic for a given seed and batch.
+    It stops early if the sampler proposes only evaluated classes 2000 times in a row.
+
+Budget and cache
+----------------
+The **budget** counts the episodes of the distinct classes a search evaluates (classes ×
+seeds). Every episode goes through a cache keyed by (target spec, :func:`.swarm.swarm_key`,
+class id, seed, iterations, early-stop window, check interval), stored as JSON lines in
+``DIR/cache.jsonl`` (append-only, flushed per episode, loaded at start; a truncated or
+corrupt line is skipped). An episode found there is a **cache hit**: it costs no simulation.
+``SearchResult.episodes`` and ``simulated_iterations`` count only what was actually simulated,
+``cache_hits`` the rest. Hits still count against the budget, so a search run a second time
+takes the same path and returns the same result at no cost (with an empty cache the two counts
+coincide). The cache is only valid for one simulator version: delete ``cache.jsonl`` after
+changing the physics.
+
+Outputs (``out=DIR``): ``cache.jsonl``, ``result.json`` (the request, the best class with its
+per-seed scores, the counts, and every evaluated class ranked) and ``history.csv`` (one row per
+evaluated class: ``episode`` (budget used so far), ``class_id``, ``score``, ``exact``,
+``best_score``, ``best_class_id``) for learning curves.
+
+Episodes run in the calling process (``workers=1``), on a spawn process pool of
+single-threaded workers (``workers > 1``, as :mod:`swarm_chem_env.reproduce.runner`) or as Ray
+tasks (``backend="ray"``). Every bad argument raises one :class:`SearchError` (a
+``ValueError``; an unwritable ``out``: :class:`~swarm_chem_env._io.OutputPathError`, also a
+``ValueError``) before any episode runs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import json
+import math
+import multiprocessing
+import os
+import sys
+import time
+import warnings
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .._checks import check_int
+from .._io import check_writable_dir
+from .canonical import (
+    _canonical_lists,
+    action_nvec,
+    canonical,
+    class_id,
+    count_classes,
+    decode_action,
+    enumerate_classes,
+)
+from .swarm import DEFAULT_ITERATIONS, EpisodeResult, design_swarm, run_episode, swarm_key
+from .targets import parse_target
+
+__all__ = [
+    "CHECK_EVERY",
+    "MAX_EXHAUSTIVE_CLASSES",
+    "METHODS",
+    "EpisodeCache",
+    "Evaluation",
+    "SearchError",
+    "SearchResult",
+    "evaluate",
+    "search",
+]
+
+METHODS = ("exhaustive", "random", "tpe")
+#: exhaustive search refuses spaces with more classes than this
+MAX_EXHAUSTIVE_CLASSES = 20_000
+#: iterations between two early-stop checks (``run_episode(check_every=)``)
+CHECK_EVERY = 50
+#: TPE stops after this many consecutive suggestions of already evaluated classes
+_MAX_DUPLICATES = 2000
+_CACHE_FORMAT = 1
+
+ClassSetting = tuple[tuple[int, ...], tuple[tuple[int, ...], ...]]
+
+
+class SearchError(ValueError):
+    """A search cannot run as asked; the message says what was found and how to fix it."""
+
+
+# --------------------------------------------------------------------------------------------
+# Cache
+# --------------------------------------------------------------------------------------------
+
+CacheKey = tuple[str, str, int, int, int, Any, int]
+
+
+def _result_from_dict(d: dict) -> EpisodeResult:
+    return EpisodeResult(
+        bound=tuple(int(x) for x in d["bound"]),
+        orbitals=tuple(tuple(int(x) for x in row) for row in d["orbitals"]),
+        class_id=int(d["class_id"]), seed=int(d["seed"]), iterations=int(d["iterations"]),
+        exact=float(d["exact"]), graded=float(d["graded"]),
+        census={str(k): int(v) for k, v in d["census"].items()},
+        wall_time=float(d["wall_time"]))
+
+
+class EpisodeCache:
+    """Episode results by (target spec, swarm key, class id, seed, iterations, early stop,
+    check interval), in memory and, with ``path``, appended to a JSON-lines file.
+
+    ``hits`` and ``misses`` count :meth:`get` calls; ``skipped_lines`` the lines of the file
+    that could not be read (a truncated last line after an interrupted search, typically).
+    """
+
+    def __init__(self, path: str | Path | None = None):
+        self.path = None if path is None else Path(path)
+        self._data: dict[CacheKey, EpisodeResult] = {}
+        self.hits = 0
+        self.misses = 0
+        self.skipped_lines = 0
+        self._fh = None
+        if self.path is not None and self.path.is_file():
+            self._load()
+
+    @staticmethod
+    def key(target_spec: str, swarm: str, cid: int, seed: int, iterations: int,
+            early_stop: int | None, check_every: int = CHECK_EVERY) -> CacheKey:
+        return (str(target_spec), str(swarm), int(cid), int(seed), int(iterations),
+                None if early_stop is None else int(early_stop),
+                int(check_every) if early_stop is not None else 0)
+
+    def _load(self) -> None:
+        with open(self.path, encoding="utf-8") as fh:
+            for line in fh:
+                if not line.strip():
+                    continue
+                try:
+                    rec = json.loads(line)
+                    k = self.key(rec["target"], rec["swarm"], rec["class_id"], rec["seed"],
+                                 rec["iterations"], rec["early_stop"], rec.get("check_every", 0))
+                    self._data[k] = _result_from_dict(rec["result"])
+                except (ValueError, KeyError, TypeError, AttributeError):
+                    self.skipped_lines += 1
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __contains__(self, key: CacheKey) -> bool:
+        return key in self._data
+
+    def get(self, key: CacheKey) -> EpisodeResult | None:
+        r = self._data.get(key)
+        if r is None:
+            self.misses += 1
+        else:
+            self.hits += 1
+        return r
+
+    def put(self, key: CacheKey, result: EpisodeResult) -> None:
+        self._data[key] = result
+        if self.path is None:
+            return
+        if self._fh is None:
+            # a line cut short by an interrupted writer must not swallow the next record
+            needs_newline = False
+            if self.path.is_file() and self.path.stat().st_size:
+                with open(self.path, "rb") as fh:
+                    fh.seek(-1, os.SEEK_END)
+                    needs_newline = fh.read(1) != b"\n"
+            self._fh = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - kept open
+            if needs_newline:
+                self._fh.write("\n")
+        t, s, cid, seed, it, es, ce = key
+        rec = {"format": _CACHE_FORMAT, "target": t, "swarm": s, "class_id": cid, "seed": seed,
+               "iterations": it, "early_stop": es, "check_every": ce,
+               "result": result.as_dict()}
+        self._fh.write(json.dumps(rec, separators=(",", ":")) + "\n")
+        self._fh.flush()
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+    def __enter__(self) -> EpisodeCache:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+# --------------------------------------------------------------------------------------------
+# Evaluating one class
+# --------------------------------------------------------------------------------------------
+
+
+class Evaluation(NamedTuple):
+    """One class evaluated on k seeds: ``graded, exact, results = evaluate(...)``."""
+
+    graded: float  # mean graded score over the seeds
+    exact: float  # mean exact score over the seeds
+    results: tuple[EpisodeResult, ...]  # per seed, in seed order
+
+    @property
+    def class_id(self) -> int:
+        return self.results[0].class_id
+
+    @property
+    def bound(self) -> tuple[int, ...]:
+        return self.results[0].bound
+
+    @property
+    def orbitals(self) -> tuple[tuple[int, ...], ...]:
+        return self.results[0].orbitals
+
+    @property
+    def sort_key(self) -> tuple[float, float, int]:
+        """Ascending = best first: higher graded, then higher exact, then lower class id."""
+        return (-self.graded, -self.exact, self.class_id)
+
+    def summary(self) -> dict:
+        return {"class_id": self.class_id, "bound": list(self.bound),
+                "orbitals": [list(r) for r in self.orbitals], "score": self.graded,
+                "exact": self.exact,
+                "per_seed": [{"seed": r.seed, "graded": r.graded, "exact": r.exact,
+                              "iterations": r.iterations, "census": r.census}
+                             for r in self.results]}
+
+
+def _make_evaluation(results: Sequence[EpisodeResult]) -> Evaluation:
+    k = len(results)
+    return Evaluation(math.fsum(r.graded for r in results) / k,
+                      math.fsum(r.exact for r in results) / k, tuple(results))
+
+
+def _seed_list(seeds) -> tuple[int, ...]:
+    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+        k = check_int("seeds", seeds, min=1)
+        return tuple(range(k))
+    try:
+        out = tuple(check_int("seeds", s, min=0) for s in seeds)
+    except TypeError:
+        raise SearchError(f"seeds: expected a count >= 1 or a sequence of seeds >= 0, found "
+                          f"{seeds!r}") from None
+    except ValueError as exc:
+        raise SearchError(str(exc)) from None
+    if not out or len(set(out)) != len(out):
+        raise SearchError(f"seeds: expected at least one seed, all distinct, found {seeds!r}")
+    return out
+
+
+def _check_early_stop(early_stop) -> int | None:
+    if early_stop is None:
+        return None
+    return check_int("early_stop", early_stop, min=1)
+
+
+def evaluate(config, target, bound, orbitals, seeds, iterations: int = DEFAULT_ITERATIONS,
+             early_stop: int | None = None, cache: EpisodeCache | None = None) -> Evaluation:
+    """Evaluate one setting (canonicalised) on ``seeds`` (a count k: seeds 0..k−1, or a
+    sequence of seeds), in this process: k episodes, minus those found in ``cache``.
+
+    Returns ``Evaluation(graded, exact, results)``: the mean graded and exact scores over the
+    seeds and the per-seed :class:`~.swarm.EpisodeResult` (``cache.hits`` counts the episodes
+    that were not simulated).
+    """
+    seed_t = _seed_list(seeds)
+    iterations = check_int("iterations", iterations, min=1)
+    early_stop = _check_early_stop(early_stop)
+    counts = [s.count for s in config.species]
+    b, o = _canonical_setting(bound, orbitals, counts)
+    cid = class_id(b, o, config.max_bond, counts)
+    spec = parse_target(target, config.symbols).spec
+    skey = swarm_key(config)
+    results = []
+    for s in seed_t:
+        key = EpisodeCache.key(spec, skey, cid, s, iterations, early_stop)
+        r = cache.get(key) if cache is not None else None
+        if r is None:
+            r = run_episode(config, spec, b, o, seed=s, iterations=iterations,
+                            early_stop=early_stop, check_every=CHECK_EVERY)
+            if cache is not None:
+                cache.put(key, r)
+        results.append(r)
+    return _make_evaluation(results)
+
+
+def _canonical_setting(bound, orbitals, counts) -> ClassSetting:
+    cb, co = canonical(bound, orbitals, counts)
+    return tuple(int(x) for x in cb), tuple(tuple(int(x) for x in r) for r in co)
+
+
+# --------------------------------------------------------------------------------------------
+# Executing episodes: in process, on a process pool, or as Ray tasks
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Task:
+    bound: tuple[int, ...]
+    orbitals: tuple[tuple[int, ...], ...]
+    seed: int
+
+
+def _episode_task(config, target_spec: str, bound, orbitals, seed: int, iterations: int,
+                  early_stop: int | None) -> EpisodeResult:
+    """One episode in a worker (module level, so that it pickles)."""
+    return run_episode(config, target_spec, bound, orbitals, seed=seed, iterations=iterations,
+                       early_stop=early_stop, check_every=CHECK_EVERY)
+
+
+class _Executor:
+    """Runs episode tasks; results come back in task order, ``on_done`` fires on completion."""
+
+    def __init__(self, config, target_spec: str, iterations: int, early_stop: int | None,
+                 workers: int, backend: str, ray_address: str | None):
+        self.args = (config, target_spec)
+        self.iterations, self.early_stop = iterations, early_stop
+        self.workers, self.backend, self.ray_address = workers, backend, ray_address
+        self._pool = None
+        self._ray_started = False
+        self._remote = None
+
+    def __enter__(self) -> _Executor:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if self._pool is not None:
+            from ..reproduce.runner import _terminate_pool
+
+            if exc_type is None:
+                self._pool.shutdown(wait=True)
+            else:
+                _terminate_pool(self._pool)
+            self._pool = None
+        if self._ray_started:
+            import ray
+
+            ray.shutdown()
+            self._ray_started = False
+
+    def run(self, tasks: Sequence[_Task],
+            on_done: Callable[[int, EpisodeResult], None]) -> list[EpisodeResult]:
+        if not tasks:
+            return []
+        if self.backend == "ray":
+            return self._run_ray(tasks, on_done)
+        if self.workers == 1:
+            out = []
+            for i, t in enumerate(tasks):
+                r = _episode_task(*self.args, t.bound, t.orbitals, t.seed, self.iterations,
+                                  self.early_stop)
+                on_done(i, r)
+                out.append(r)
+            return out
+        return self._run_pool(tasks, on_done)
+
+    def _run_pool(self, tasks, on_done) -> list[EpisodeResult]:
+        from ..reproduce.runner import SINGLE_THREAD_ENV, _env, _init_worker
+
+        if self._pool is None:
+            ctx = multiprocessing.get_context("spawn")
+            with _env(SINGLE_THREAD_ENV):
+                self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                                 initializer=_init_worker)
+        out: list[EpisodeResult | None] = [None] * len(tasks)
+        pending = {self._pool.submit(_episode_task, *self.args, t.bound, t.orbitals, t.seed,
+                                     self.iterations, self.early_stop): i
+                   for i, t in enumerate(tasks)}
+        while pending:
+            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            for fut in sorted(done, key=pending.__getitem__):
+                i = pending.pop(fut)
+                out[i] = fut.result()  # a worker's exception propagates (the pool is stopped)
+                on_done(i, out[i])
+        return out  # type: ignore[return-value]
+
+    def _run_ray(self, tasks, on_done) -> list[EpisodeResult]:
+        import ray
+
+        from ..reproduce.runner import SINGLE_THREAD_ENV
+
+        runtime_env = {"env_vars": dict(SINGLE_THREAD_ENV)}
+        if self._remote is None:
+            if not ray.is_initialized():
+                kwargs: dict[str, Any] = {"runtime_env": runtime_env,
+                                          "include_dashboard": False,
+                                          "logging_level": "WARNING"}
+                if self.ray_address:
+                    kwargs["address"] = self.ray_address
+                else:
+                    kwargs["num_cpus"] = self.workers
+                ray.init(**kwargs)
+                self._ray_started = True
+            self._remote = ray.remote(num_cpus=1, max_retries=0)(_episode_task)
+            self._cfg_ref = ray.put(self.args[0])
+        refs = {self._remote.options(runtime_env=runtime_env).remote(
+            self._cfg_ref, self.args[1], t.bound, t.orbitals, t.seed, self.iterations,
+            self.early_stop): i for i, t in enumerate(tasks)}
+        out: list[EpisodeResult | None] = [None] * len(tasks)
+        try:
+            while refs:
+                done, _ = ray.wait(list(refs), num_returns=1)
+                for ref in done:
+                    i = refs.pop(ref)
+                    out[i] = ray.get(ref)
+                    on_done(i, out[i])
+        except BaseException:
+            for ref in refs:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+            raise
+        return out  # type: ignore[return-value]
+
+
+# --------------------------------------------------------------------------------------------
+# Search
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class SearchResult:
+    """What :func:`search` found and what it cost."""
+
+    target: str  # the target's spec
+    species: dict[str, int]
+    method: str
+    best_bound: tuple[int, ...]
+    best_orbitals: tuple[tuple[int, ...], ...]
+    best_class_id: int
+    best_score: float  # mean graded score of the best class
+    best_exact: float  # its mean exact score
+    episodes: int  # episodes simulated
+    simulated_iterations: int  # iterations simulated (early stop and cache hits excluded)
+    cache_hits: int  # episodes taken from the cache
+    classes_evaluated: int
+    budget: int  # episodes allowed (classes x seeds)
+    budget_used: int  # episodes of the evaluated classes, simulated or cached
+    history: list[tuple[int, float]]  # (budget used, best score so far), per evaluated class
+    wall_time: float
+    evaluations: list[Evaluation] = field(repr=False)  # in evaluation order
+    seed: int = 0
+    seeds: tuple[int, ...] = ()
+    iterations: int = DEFAULT_ITERATIONS  # iterations per episode (the cap, with early stop)
+    early_stop: int | None = None
+    out: Path | None = None
+    note: str | None = None  # why a search stopped before its budget, if it did
+
+    @property
+    def best(self) -> Evaluation:
+        return min(self.evaluations, key=lambda e: e.sort_key)
+
+    def ranking(self) -> list[Evaluation]:
+        """Evaluated classes, best first."""
+        return sorted(self.evaluations, key=lambda e: e.sort_key)
+
+    def summary(self) -> dict:
+        """The one-line JSON of ``swarm-chem design search``."""
+        return {"target": self.target, "species": dict(self.species), "method": self.method,
+                "best": {"bound": list(self.best_bound),
+                         "orbitals": [list(r) for r in self.best_orbitals],
+                         "class_id": self.best_class_id},
+                "score": self.best_score, "exact": self.best_exact, "episodes": self.episodes,
+                "iterations": self.simulated_iterations, "cache_hits": self.cache_hits,
+                "wall_time_s": round(self.wall_time, 3),
+                "out": None if self.out is None else str(self.out)}
+
+
+class _Search:
+    """State shared by the methods: the swarm, the cache, the executor and the counters."""
+
+    def __init__(self, config, spec: str, seeds: tuple[int, ...], iterations: int,
+                 early_stop: int | None, cache: EpisodeCache, executor: _Executor, bar):
+        self.config, self.spec, self.seeds = config, spec, seeds
+        self.iterations, self.early_stop = iterations, early_stop
+        self.cache, self.executor, self.bar = cache, executor, bar
+        self.counts = [s.count for s in config.species]
+        self.skey = swarm_key(config)
+        self.evaluated: dict[int, Evaluation] = {}
+        self.order: list[Evaluation] = []
+        self.episodes = 0
+        self.sim_iterations = 0
+        self.hits = 0
+        self.history: list[tuple[int, float]] = []
+        self.rows: list[tuple[int, int, float, float, float, int]] = []
+        self._best: Evaluation | None = None
+
+    def _key(self, cid: int, seed: int) -> CacheKey:
+        return EpisodeCache.key(self.spec, self.skey, cid, seed, self.iterations,
+                                self.early_stop)
+
+    def evaluate_many(self, classes: Sequence[tuple[int, ClassSetting]]) -> list[Evaluation]:
+        """Evaluate distinct new classes ``[(class_id, (bound, orbitals)), ...]`` in order."""
+        found: dict[tuple[int, int], EpisodeResult] = {}
+        tasks: list[_Task] = []
+        task_keys: list[tuple[int, int]] = []
+        n_hits = 0
+        for cid, (b, o) in classes:
+            for s in self.seeds:
+                r = self.cache.get(self._key(cid, s))
+                if r is None:
+                    tasks.append(_Task(b, o, s))
+                    task_keys.append((cid, s))
+                else:
+                    found[(cid, s)] = r
+                    n_hits += 1
+        self.hits += n_hits
+        if self.bar is not None and n_hits:
+            self.bar.update(n_hits)
+
+        def on_done(i: int, r: EpisodeResult) -> None:
+            cid, s = task_keys[i]
+            self.cache.put(self._key(cid, s), r)
+            self.episodes += 1
+            self.sim_iterations += r.iterations
+            if self.bar is not None:
+                self.bar.update(1)
+
+        for key, r in zip(task_keys, self.executor.run(tasks, on_done), strict=True):
+            found[key] = r
+        out = []
+        for cid, _setting in classes:
+            ev = _make_evaluation([found[(cid, s)] for s in self.seeds])
+            self._record(ev)
+            out.append(ev)
+        return out
+
+    def _record(self, ev: Evaluation) -> None:
+        self.evaluated[ev.class_id] = ev
+        self.order.append(ev)
+        if self._best is None or ev.sort_key < self._best.sort_key:
+            self._best = ev
+            if self.bar is not None:
+                self.bar.set_postfix(best=f"{ev.graded:.3f}", refresh=False)
+        used = len(self.order) * len(self.seeds)
+        self.history.append((used, self._best.graded))
+        self.rows.append((used, ev.class_id, ev.graded, ev.exact, self._best.graded,
+                          self._best.class_id))
+
+    @property
+    def used(self) -> int:
+        return len(self.order) * len(self.seeds)
+
+
+def _total_classes(S: int, max_bond: int, counts) -> int | None:
+    try:
+        return count_classes(S, max_bond, counts)
+    except ValueError:  # too many raw orbital matrices to count
+        return None
+
+
+def _setting_of(action, S: int, max_bond: int, counts) -> tuple[int, ClassSetting]:
+    b, o = decode_action(action, S)
+    cb, co = _canonical_lists(b.tolist(), o.tolist(), counts)
+    setting = (tuple(cb), tuple(tuple(r) for r in co))
+    return class_id(cb, co, max_bond, counts), setting
+
+
+def _run_exhaustive(st: _Search, S: int, max_bond: int, counts, chunk: int) -> str | None:
+    keys = enumerate_classes(S, max_bond, counts)
+    classes = sorted(((class_id(b, o, max_bond, counts), (b, o)) for b, o in keys),
+                     key=lambda c: c[0])
+    for i in range(0, len(classes), chunk):  # chunks: the cache file grows as the search goes
+        st.evaluate_many(classes[i:i + chunk])
+    return None
+
+
+def _run_random(st: _Search, S: int, max_bond: int, counts, n_classes: int, total: int | None,
+                seed: int, chunk: int) -> str | None:
+    rng = np.random.default_rng(seed)
+    nvec = action_nvec(S, max_bond)
+    chosen: list[tuple[int, ClassSetting]] = []
+    seen: set[int] = set()
+    streak = 0
+    note = None
+    target_n = n_classes if total is None else min(n_classes, total)
+    while len(chosen) < target_n:
+        cid, setting = _setting_of(rng.integers(0, nvec), S, max_bond, counts)
+        if cid in seen:
+            streak += 1
+            if streak >= 100 * _MAX_DUPLICATES:
+                note = (f"random: {streak} draws in a row gave classes already drawn; stopped "
+                        f"after {len(chosen)} classes")
+                break
+            continue
+        streak = 0
+        seen.add(cid)
+        chosen.append((cid, setting))
+    if total is not None and len(chosen) == total and n_classes > total:
+        note = f"random: every class ({total}) evaluated before the budget ran out"
+    for i in range(0, len(chosen), chunk):
+        st.evaluate_many(chosen[i:i + chunk])
+    return note
+
+
+def _run_tpe(st: _Search, S: int, max_bond: int, counts, n_classes: int, total: int | None,
+             seed: int, batch: int, names: Sequence[str]) -> str | None:
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        sampler = optuna.samplers.TPESampler(seed=seed, constant_liar=True)
+    study = optuna.create_study(direction="maximize", sampler=sampler)
+    params = []
+    for i in range(S):
+        params.append((f"bound[{names[i]}]", 1, max_bond))
+        params.extend((f"orbitals[{names[i]}->{names[k]}]", 0, max_bond) for k in range(S))
+    remaining = n_classes if total is None else min(n_classes, total)
+    note = None
+    while remaining > 0:
+        want = min(batch, remaining)
+        new: dict[int, ClassSetting] = {}
+        trials: list[tuple[Any, int]] = []
+        streak = 0
+        while len(new) < want:
+            trial = study.ask()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                raw = [trial.suggest_int(n, lo, hi) for n, lo, hi in params]
+            action = [v - 1 if j % (S + 1) == 0 else v for j, v in enumerate(raw)]
+            cid, setting = _setting_of(action, S, max_bond, counts)
+            if cid in st.evaluated:  # free: the study learns the value again
+                study.tell(trial, st.evaluated[cid].graded)
+            elif cid in new:  # already in this batch: told once the batch is evaluated
+                trials.append((trial, cid))
+            else:
+                streak = 0
+                trials.append((trial, cid))
+                new[cid] = setting
+                continue
+            streak += 1
+            if streak >= _MAX_DUPLICATES:
+                break
+        if new:
+            st.evaluate_many(list(new.items()))
+        for trial, cid in trials:
+            study.tell(trial, st.evaluated[cid].graded)
+        remaining -= len(new)
+        if streak >= _MAX_DUPLICATES:
+            note = (f"tpe: {_MAX_DUPLICATES} suggestions in a row were classes already "
+                    f"evaluated; stopped after {len(st.order)} classes")
+            break
+    if note is None and total is not None and len(st.order) == total and n_classes > total:
+        note = f"tpe: every class ({total}) evaluated before the budget ran out"
+    return note
+
+
+def _show_progress(progress: bool | None) -> bool:
+    if progress is None:
+        return sys.stderr.isatty() and not os.environ.get("CI")
+    return bool(progress)
+
+
+def search(target, species=None, *, method: str = "tpe", budget: int | None = None,
+           seeds=2, iterations: int = DEFAULT_ITERATIONS, workers: int = 1,
+           backend: str = "local", out: str | Path | None = None, seed: int = 0,
+           early_stop: int | None = None, progress: bool | None = True, max_bond: int = 4,
+           preset: str | None = None, batch: int | None = None, ray_address: str | None = None,
+           max_classes: int = MAX_EXHAUSTIVE_CLASSES, cache: EpisodeCache | None = None,
+           ) -> SearchResult:
+    """Search the canonical bond-constraint classes for the best one on ``target``.
+
+    Parameters
+    ----------
+    target : str or mapping
+        A target of :func:`.targets.parse_target` (``"H2O"``, ``"ring:6[C2O4]"``, ...).
+    species : mapping or str, optional
+        The swarm (``"hydrogen=24,oxygen=12"``); default from the target (:func:`design_swarm`).
+    method : ``"exhaustive"``, ``"random"`` or ``"tpe"`` (see the module docstring).
+    budget : int
+        Episodes (classes × seeds); required for random and tpe, optional for exhaustive.
+    seeds : int or sequence of int
+        k (seeds 0..k−1) or the episode seeds themselves.
+    iterations : int
+        Iterations per episode (the cap, with ``early_stop``).
+    workers, backend, ray_address
+        ``workers`` single-threaded processes (``backend="local"``) or Ray tasks.
+    out : path, optional
+        Directory for ``cache.jsonl``, ``result.json`` and ``history.csv`` (checked writable
+        before any work). Without it, nothing is written and the cache lives in memory
+        (or pass ``cache=``).
+    seed : int
+        Seed of the random and TPE samplers (exhaustive ignores it).
+    early_stop : int, optional
+        :func:`.swarm.run_episode` window (checked every :data:`CHECK_EVERY` iterations).
+    progress : bool or None
+        tqdm bar on stderr (None: only on a terminal with ``CI`` unset).
+    batch : int, optional
+        TPE trials asked per round (default ``workers``).
+    max_classes : int
+        Exhaustive search refuses spaces with more classes.
+    """
+    t0 = time.perf_counter()
+    try:
+        if method not in METHODS:
+            raise SearchError(f"method: expected one of {', '.join(METHODS)}, found {method!r}")
+        if backend not in ("local", "ray"):
+            raise SearchError(f"backend: expected 'local' or 'ray', found {backend!r}")
+        if ray_address and backend != "ray":
+            raise SearchError("ray_address needs backend='ray'")
+        seed_t = _seed_list(seeds)
+        iterations = check_int("iterations", iterations, min=1)
+        workers = check_int("workers", workers, min=1)
+        seed = check_int("seed", seed, min=0)
+        early_stop = _check_early_stop(early_stop)
+        max_classes = check_int("max_classes", max_classes, min=1)
+        batch = workers if batch is None else check_int("batch", batch, min=1)
+        if budget is not None:
+            budget = check_int("budget", budget, min=1)
+        config = design_swarm(target, species, preset=preset, max_bond=max_bond)
+        spec = parse_target(target, config.symbols).spec
+    except SearchError:
+        raise
+    except ValueError as exc:
+        raise SearchError(str(exc)) from None
+    k = len(seed_t)
+    S, mb = config.n_species, config.max_bond
+    counts = [s.count for s in config.species]
+    total = _total_classes(S, mb, counts)
+    if method == "exhaustive":
+        if total is None or total > max_classes:
+            how_many = "too many classes to count" if total is None else f"{total:,} classes"
+            raise SearchError(
+                f"exhaustive: the space has {how_many} (S = {S}, max_bond = {mb}), more than "
+                f"the limit of {max_classes:,}; use method random or tpe with a budget, or a "
+                f"smaller max_bond")
+        need = total * k
+        if budget is None:
+            budget = need
+        elif budget < need:
+            raise SearchError(
+                f"exhaustive: evaluating all {total:,} classes on {k} seed(s) takes {need:,} "
+                f"episodes, more than the budget of {budget:,}; raise the budget (or leave it "
+                f"out), or use method random or tpe")
+    elif budget is None:
+        raise SearchError(f"budget: method {method} needs a budget of episodes (classes × "
+                          f"seeds), e.g. {50 * k}")
+    if budget < k:
+        raise SearchError(f"budget: expected at least one class's worth of episodes (seeds = "
+                          f"{k}), found {budget}; raise the budget or use fewer seeds")
+    if method == "tpe":
+        try:
+            import optuna  # noqa: F401
+        except ImportError:
+            raise SearchError("method tpe needs Optuna, which is not installed: "
+                              "pip install optuna") from None
+    if backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise SearchError("backend ray needs Ray, which is not installed: "
+                              "pip install 'swarm_chem_env[ray]'") from None
+    out_dir = None if out is None else check_writable_dir(out, "--out")
+    own_cache = cache is None
+    if own_cache:
+        cache = EpisodeCache(None if out_dir is None else out_dir / "cache.jsonl")
+    n_classes = budget // k
+    bar_total = (min(n_classes, total) if total is not None else n_classes) * k
+    bar = None
+    if _show_progress(progress):
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=bar_total, desc=f"design {method}", unit="ep", file=sys.stderr,
+                   dynamic_ncols=True, smoothing=0.05)
+    chunk = max(64, 8 * workers)
+    try:
+        with _Executor(config, spec, iterations, early_stop, workers, backend,
+                       ray_address) as ex:
+            st = _Search(config, spec, seed_t, iterations, early_stop, cache, ex, bar)
+            if method == "exhaustive":
+                note = _run_exhaustive(st, S, mb, counts, chunk)
+            elif method == "random":
+                note = _run_random(st, S, mb, counts, n_classes, total, seed, chunk)
+            else:
+                names = [s.name for s in config.species]
+                note = _run_tpe(st, S, mb, counts, n_classes, total, seed, batch, names)
+    finally:
+        if bar is not None:
+            bar.close()
+        if own_cache:
+            cache.close()
+    if not st.order:
+        raise SearchError(f"{method}: no class was evaluated")
+    best = min(st.order, key=lambda e: e.sort_key)
+    res = SearchResult(
+        target=spec, species={s.name: s.count for s in config.species}, method=method,
+        best_bound=best.bound, best_orbitals=best.orbitals, best_class_id=best.class_id,
+        best_score=best.graded, best_exact=best.exact, episodes=st.episodes,
+        simulated_iterations=st.sim_iterations, cache_hits=st.hits,
+        classes_evaluated=len(st.order), budget=budget, budget_used=st.used,
+        history=list(st.history), wall_time=time.perf_counter() - t0, evaluations=st.order,
+        seed=seed, seeds=seed_t, iterations=iterations, early_stop=early_stop, out=out_dir,
+        note=note)
+    if out_dir is not None:
+        _write_outputs(res, st.rows, config, batch)
+    return res
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _write_outputs(res: SearchResult, rows: Iterable[tuple], config, batch: int) -> None:
+    from ..reproduce.runner import package_version
+
+    doc = {
+        "format": 1, "version": package_version(),
+        "target": res.target, "species": res.species, "swarm": swarm_key(config),
+        "method": res.method, "seed": res.seed, "seeds": list(res.seeds),
+        "iterations_per_episode": res.iterations, "early_stop": res.early_stop,
+        "check_every": CHECK_EVERY if res.early_stop is not None else None,
+        "max_bond": config.max_bond, "budget": res.budget,
+        "batch": batch if res.method == "tpe" else None,
+        **{k: v for k, v in res.summary().items() if k not in ("out",)},
+        "best": res.best.summary(),
+        "budget_used": res.budget_used, "classes_evaluated": res.classes_evaluated,
+        "note": res.note,
+        "ranking": [{k: v for k, v in e.summary().items() if k != "per_seed"}
+                    for e in res.ranking()],
+    }
+    _atomic_write(res.out / "result.json", json.dumps(doc, indent=1) + "\n")
+    tmp = res.out / "history.csv.tmp"
+    try:
+        with open(tmp, "w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(["episode", "class_id", "score", "exact", "best_score", "best_class_id"])
+            for used, cid, g, e, bg, bcid in rows:
+                w.writerow([used, cid, repr(g), repr(e), repr(bg), bcid])
+        tmp.replace(res.out / "history.csv")
+    finally:
+        tmp.unlink(missing_ok=True)
