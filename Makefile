@@ -5,13 +5,13 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test bench install clean
+.PHONY: demo test bench install clean clean-cache
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	# torch first, pinned: the CPU wheel; an unpinned torch would pull a multi-GB CUDA build
 	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e ".[rl,ray,torchrl,rllib,media,dev]"
+	$(BIN)/python -m pip install --quiet -e ".[rl,ray,torchrl,rllib,media,design,dev]"
 	touch $@
 
 install: $(VENV)/.installed
@@ -26,5 +26,10 @@ bench: $(VENV)/.installed
 	$(BIN)/python benchmarks/bench_step.py
 	$(BIN)/python benchmarks/bench_env.py
 
-clean:
+# numba's on-disk cache does not notice edits to functions inlined from other modules: after
+# changing swarm_chem_env/physics, drop it (a fresh install never has one)
+clean-cache:
+	find swarm_chem_env -name '*.nbi' -delete -o -name '*.nbc' -delete
+
+clean: clean-cache
 	rm -rf $(VENV) runs

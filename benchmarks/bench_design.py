@@ -30,6 +30,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
+import resource  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 
@@ -68,11 +69,22 @@ def episode_rate(species: str, iterations: int, n_classes: int, max_bond: int) -
 
 def exhaustive(species: str, seeds: int, iterations: int, workers: int, max_bond: int,
                early_stop: int | None) -> dict:
+    def cpu() -> float:  # CPU seconds of this process and its finished children (the pool)
+        a = resource.getrusage(resource.RUSAGE_SELF)
+        b = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+    c0 = cpu()
     with tempfile.TemporaryDirectory() as d:  # an empty cache: every episode simulated
         res = search("H2O", species, method="exhaustive", seeds=seeds, iterations=iterations,
                      workers=workers, max_bond=max_bond, early_stop=early_stop, out=d,
                      progress=None)
-    return {"wall_time_s": res.wall_time, "classes": res.classes_evaluated,
+    cpu_s = cpu() - c0
+    return {"wall_time_s": res.wall_time, "cpu_s": cpu_s,
+            # what the wall time would be with the CPUs to itself (the cores may be shared)
+            "wall_time_dedicated_est_s": cpu_s / workers,
+            "cpu_share": cpu_s / (workers * res.wall_time),
+            "classes": res.classes_evaluated,
             "episodes": res.episodes, "simulated_iterations": res.simulated_iterations,
             "episodes_per_s": res.episodes / res.wall_time,
             "best": {"bound": list(res.best_bound),
@@ -110,12 +122,15 @@ def main() -> None:
     full = exhaustive(species, seeds, iters, args.workers, mb, None)
     print(f"exhaustive, {full['classes']} classes x {seeds} seeds x {iters} iterations, "
           f"{args.workers} workers: {full['wall_time_s']:.1f} s ({full['episodes_per_s']:.2f} "
-          f"episodes/s), best {full['best']['bound']} {full['best']['orbitals']} "
+          f"episodes/s; {full['cpu_s']:.0f} CPU s, {100 * full['cpu_share']:.0f} % of "
+          f"{args.workers} cores: {full['wall_time_dedicated_est_s']:.0f} s on dedicated "
+          f"cores), best {full['best']['bound']} {full['best']['orbitals']} "
           f"score {full['best']['score']:.3f}", flush=True)
     es = exhaustive(species, seeds, iters, args.workers, mb, args.early_stop)
     saved = 1.0 - es["simulated_iterations"] / full["simulated_iterations"]
     print(f"  with --early-stop {args.early_stop} (checked every {CHECK_EVERY}): "
-          f"{es['wall_time_s']:.1f} s, {es['simulated_iterations']:,} of "
+          f"{es['wall_time_s']:.1f} s ({es['wall_time_dedicated_est_s']:.0f} s on dedicated "
+          f"cores), {es['simulated_iterations']:,} of "
           f"{full['simulated_iterations']:,} iterations ({100 * saved:.1f} % saved), best "
           f"{es['best']['bound']} {es['best']['orbitals']} score {es['best']['score']:.3f}",
           flush=True)
@@ -127,6 +142,8 @@ def main() -> None:
                                     full["best"]["class_id"],
                                     "same_top5": es["top5"] == full["top5"]}
     out["goal_exhaustive_under_300_s"] = min(full["wall_time_s"], es["wall_time_s"]) < 300
+    out["goal_under_300_s_on_dedicated_cores"] = min(
+        full["wall_time_dedicated_est_s"], es["wall_time_dedicated_est_s"]) < 300
     print(json.dumps(out))
 
 

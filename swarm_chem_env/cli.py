@@ -4,6 +4,7 @@
     swarm-chem reproduce water methane --runs 4 --steps 3000
     swarm-chem summarize runs/reproduce
     swarm-chem design search --target H2O --method tpe --budget 200 --out runs/design/h2o
+    swarm-chem play water --speed 10
 """
 
 from __future__ import annotations
@@ -145,6 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .design.cli import add_parsers as add_design_parsers
 
     add_design_parsers(sub)
+    from .play.cli import add_parser as add_play_parser
+
+    add_play_parser(sub)
     return parser
 
 

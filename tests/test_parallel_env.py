@@ -41,16 +41,26 @@ SMALL = {
     "oxocarbon": load_config("oxocarbon").with_counts(oxygen=8, carbon=4)
     .replace(half_width=1.5),
 }
+# ... and, for the API checkers only, the bridge (20 differential-drive robots with native
+# (linear, angular) actions, two anchors, a polygon arena sensed by rays)
+CONFIGS = {**SMALL, "bridge": load_config("bridge"),
+           "bridge-holonomic": load_config("bridge")}
 REWARDS = {"delta": lambda: MoleculeCountReward("delta"),
            "count": lambda: MoleculeCountReward("count"),
            "bond": BondSatisfactionReward}
 GRID = [("water", 4, "delta"), ("water", 48, "bond"), ("methane", 48, "delta"),
-        ("methane", 4, "bond"), ("oxocarbon", 4, "count"), ("oxocarbon", 48, "bond")]
+        ("methane", 4, "bond"), ("oxocarbon", 4, "count"), ("oxocarbon", 48, "bond"),
+        ("bridge", 48, "delta"), ("bridge-holonomic", 8, "bond")]
 GRID_IDS = [f"{c}-K{k}-{r}" for c, k, r in GRID]
 
 
+def _mode(preset: str) -> dict:
+    return {"action_mode": "holonomic"} if preset == "bridge-holonomic" else {}
+
+
 def make(preset="water", k=4, reward="delta", **kw):
-    return P.parallel_env(SMALL[preset], k_neighbours=k, reward_fn=REWARDS[reward](), **kw)
+    return P.parallel_env(CONFIGS[preset], k_neighbours=k, reward_fn=REWARDS[reward](),
+                          **_mode(preset), **kw)
 
 
 @pytest.fixture
@@ -73,7 +83,8 @@ def test_parallel_seed(preset, k, reward, no_warnings):
 
 @pytest.mark.parametrize("preset,k,reward", GRID, ids=GRID_IDS)
 def test_aec_api(preset, k, reward, no_warnings):
-    env = P.env(SMALL[preset], k_neighbours=k, reward_fn=REWARDS[reward](), max_cycles=150)
+    env = P.env(CONFIGS[preset], k_neighbours=k, reward_fn=REWARDS[reward](), max_cycles=150,
+                **_mode(preset))
     api_test(env, num_cycles=200)  # play_test runs into the truncation at 150
 
 

@@ -2,10 +2,11 @@
 
 Every robot of Rezeck & Chaimowicz's swarm (paper Sec. III) is an agent. At each step every
 robot senses its neighbourhood within λ, takes its new bond partition by the authors' rule (spec
-§2.3), observes the local row of :mod:`swarm_chem_env.physics.observation`, and the agents' actions —
-velocity commands — replace the paper's Gibbs/Metropolis–Hastings controller (Alg. 2) before the
-explicit Euler step. ``agents.GibbsPolicy`` is that controller as a policy over these very
-observations: with it the env follows the built-in controller's trajectory bit for bit.
+§2.3), observes the local row of :mod:`swarm_chem_env.physics.observation`, and the agents'
+actions — velocity commands (or, for differential-drive robots, linear and angular speeds) —
+replace the paper's Gibbs/Metropolis–Hastings controller (Alg. 2) before the explicit Euler
+step. ``agents.GibbsPolicy`` is that controller as a policy over these very observations: with
+it the env follows the built-in controller's trajectory bit for bit.
 
 ===========================  ===================================================================
 Import                       ``from swarm_chem_env import parallel_env`` (AEC: ``env``)
@@ -17,9 +18,13 @@ Agents names                 ``"<species>_<k>"``, k counting within the species,
                              order: water ``carbon``/``nitrogen`` absent, then ``hydrogen_0`` …
                              ``hydrogen_119``, ``oxygen_0`` … ``oxygen_59``
 Action shape                 ``(2,)``
-Action values                ``Box(-v_max, v_max, (2,), float32)``: velocity command (m/s)
-Observation shape            ``(3 + 3·S + 8 + K·(7 + S),)``; water/methane (S = 4), K = 48:
-                             ``(551,)``
+Action values                ``Box(-v_max, v_max, (2,), float32)``: velocity command (m/s);
+                             differential-drive robots under ``action_mode="native"``:
+                             ``Box([0, -w_max], [lin_max, w_max])`` (linear m/s, angular
+                             rad/s; see "Differential-drive robots" below)
+Observation shape            ``(3 + 3·S + F + K·(7 + S),)`` (F wall features: 8 in the square
+                             arena, ``n_rays`` in a polygon one), + 2 with ``observe_heading``;
+                             water/methane (S = 4), K = 48: ``(551,)``
 Observation values           float32, finite bounds (see "Observation" below)
 State shape                  ``(n·(4 + S + S·M),)``; water: ``(180·24,) = (4320,)``
 ===========================  ===================================================================
@@ -32,9 +37,39 @@ clipped silently. The commands, stacked in robot order as float64, go to
 ``Simulator.step(velocities)``, which applies the config's velocity bound (the identity on
 in-box commands under the default per-axis ``"linf"`` bound). Anchors ignore their command.
 
+Differential-drive robots
+-------------------------
+Swarms whose robots have unicycle kinematics (``world.kinematics`` / a species'
+``kinematics``: ``"unicycle-gazebo"``, ``"unicycle-real"``, e.g. the ``bridge`` presets) take
+``action_mode``:
+
+- ``"native"`` (their default): each differential-drive agent acts with (linear, angular) in
+  ``Box([0, -w_max], [lin_max, w_max])``, applied as given by ``Simulator.step_native``;
+  ``lin_max`` is the kinematics' linear limit (Gazebo 0.08 m/s, real robots 0.075 m/s, capped
+  at the observation's velocity bound) and ``w_max`` the largest turn rate its heading
+  controller commands, gain·π (Gazebo 4.5·π ≈ 14.14 rad/s, real robots π rad/s: the heading
+  error is wrapped to [−π, π)). Holonomic agents of the same swarm keep their velocity Box.
+  Their observations end with (cos θ, sin θ) of their own heading (``observe_heading``, default
+  on in this mode: a robot at rest senses no velocity to tell its heading from), bounds ±1.
+- ``"holonomic"`` (the default of swarms without such robots): every agent gives a velocity
+  command (the Box above); differential-drive robots follow it through their heading controller,
+  as the paper's controller path does, so that ``GibbsPolicy`` reproduces
+  ``Simulator.step()`` bit for bit.
+
+``env.action_mode`` says which is in force. An anchor's action is ignored (any in-box value).
+
+Anchors
+-------
+In a swarm with anchor robots (``anchor: true`` species; ``env.anchor_agents`` names them in
+anchor order) the config's ``anchor_schedule`` moves them during an episode as in the simulator;
+``env.move_anchor(k, (x, y))`` puts anchor k (index among the anchors) there from the next step
+on, and ``reset(options={"anchors": [[x, y], ...]})`` starts the episode with the anchors at
+those places (one entry per anchor, ``None`` keeps an anchor's configured place).
+
 Observation
 -----------
-Robot i's row of ``sim.observations(K)`` (layout: :class:`swarm_chem_env.physics.observation.ObsLayout`):
+Robot i's row of ``sim.observations(K)`` (layout:
+:class:`swarm_chem_env.physics.observation.ObsLayout`):
 own velocity (2), own species one-hot (S), own bonds used / free per partner species (S each),
 own saturated flag (1), signed wall offsets + mask (4 + 4, offsets within ``wall_range``), then
 K neighbour slots, nearest first, each [mask, Δx, Δy, Δvx, Δvy, species one-hot (S),
@@ -96,18 +131,22 @@ Usage
 Arguments
 ---------
 ``parallel_env(config="water", *, k_neighbours=48, max_cycles=20000, reward_fn=None,
-render_mode=None, render_size=(600, 600), initial_state=None, info_census=None)``: ``config`` is
+render_mode=None, render_size=(600, 600), initial_state=None, info_census=None,
+action_mode=None, observe_heading=None)``: ``config`` is
 a preset name, a YAML path, a mapping or a :class:`~swarm_chem_env.configs.SwarmConfig`;
 ``initial_state`` an optional ``callable(config, seed) -> SwarmState`` for the simulator;
 ``info_census`` an optional tuple of formulas, written in Hill order over the config's symbols
-(e.g. ``("H2O", "H2")``), whose counts go into every info as ``census_counts``.
-``reset(seed)``: the first
+(e.g. ``("H2O", "H2")``), whose counts go into every info as ``census_counts``;
+``action_mode`` ``"native"`` or ``"holonomic"`` (default: native for swarms with
+differential-drive robots, else holonomic) and ``observe_heading`` (default: on in native mode
+for such swarms) as "Differential-drive robots" says. ``reset(seed)``: the first
 unseeded reset uses ``config.seed``; later unseeded resets draw a fresh episode seed from a
 generator seeded by the last explicit seed. ``env.episode_seed`` is the seed of the running
 episode (pass it to ``GibbsPolicy``). ``reset(options={"constraints": {"orbitals": (S, S),
 "bound": (S,)}})`` starts the episode under other bond constraints (either key may be left out);
 ``env.set_constraints(orbitals=..., bound=...)`` changes them mid-episode (from the next step's
 bond partition on); a reset without that option returns to the config's constraints.
+``reset(options={"anchors": [[x, y], ...]})`` places the anchors (see "Anchors").
 """
 
 from __future__ import annotations
@@ -126,20 +165,29 @@ from pettingzoo.utils.conversions import parallel_to_aec
 
 from ..batch import BatchedDict, batch_of
 from ..configs import SwarmConfig, load_config
-from ..metrics import METRICS, formula
+from ..metrics import formula
 from ..physics.arena import arena_for
+from ..physics.kinematics import (
+    HOLONOMIC,
+    K_ANG_GAIN,
+    K_ANG_MAX,
+    K_LIN_MAX,
+    kinematics_params,
+)
 from ..physics.observation import ObsLayout
 from ..protocol import PAPER_ITERATIONS
-from ..simulator import Simulator, StepMetrics
+from ..simulator import Simulator, StepMetrics, robot_kinds
 from ._census import CensusCounter
 from .rewards import MoleculeCountReward
 
 __all__ = ["SwarmChemParallelEnv", "parallel_env", "raw_env", "env", "agent_names",
-           "observation_bounds", "record_episode", "DEFAULT_K_NEIGHBOURS"]
+           "observation_bounds", "native_action_bounds", "record_episode",
+           "DEFAULT_K_NEIGHBOURS", "ACTION_MODES"]
 
 DEFAULT_K_NEIGHBOURS = 48
 DEFAULT_MAX_CYCLES = PAPER_ITERATIONS
 _ACTION_TOL = 1.0e-6  # relative to v_max: float32 Box samples / float64 policy outputs at ±v_max
+ACTION_MODES = ("native", "holonomic")
 
 
 def agent_names(config) -> list[str]:
@@ -175,6 +223,31 @@ def observation_bounds(config, k_neighbours: int) -> tuple[np.ndarray, np.ndarra
     return low, high
 
 
+def native_action_bounds(config, kinds=None) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` (n, 2) float64 of every robot's action under ``action_mode="native"``:
+    (linear, angular) ``[0, lin_max] x [-w_max, w_max]`` for differential-drive robots (see the
+    module docstring), the velocity box ``[-v_max, v_max]^2`` for holonomic ones. ``kinds``: the
+    robots' kinematics kinds (default: those of the config's robots in id order)."""
+    c = load_config(config)
+    if kinds is None:
+        species = np.concatenate([np.full(c.species[k].count, k, np.int32)
+                                  for k in c.spawn_blocks])
+        kinds = robot_kinds(c, species)
+    kinds = np.asarray(kinds)
+    kp = kinematics_params()
+    vmax = c.world.v_max
+    low = np.full((kinds.size, 2), -vmax)
+    high = np.full((kinds.size, 2), vmax)
+    for k in np.unique(kinds[kinds != HOLONOMIC]):
+        p = kp[k]
+        lin = min(p[K_LIN_MAX], _velocity_bound(c))
+        w = min(p[K_ANG_MAX], p[K_ANG_GAIN] * math.pi)
+        sel = kinds == k
+        low[sel] = (0.0, -w)
+        high[sel] = (lin, w)
+    return low, high
+
+
 class SwarmChemParallelEnv(ParallelEnv):
     """The swarm as a ParallelEnv (see the module docstring for spaces, rewards and infos)."""
 
@@ -186,7 +259,8 @@ class SwarmChemParallelEnv(ParallelEnv):
                  reward_fn: Callable | None = None, render_mode: str | None = None,
                  render_size: tuple[int, int] = (600, 600),
                  initial_state: Callable | None = None,
-                 info_census: tuple[str, ...] | None = None):
+                 info_census: tuple[str, ...] | None = None,
+                 action_mode: str | None = None, observe_heading: bool | None = None):
         self.config = load_config(config)
         self.k_neighbours = _int_option("k_neighbours", k_neighbours, 0)
         self.max_cycles = _int_option("max_cycles", max_cycles, 1)
@@ -211,9 +285,33 @@ class SwarmChemParallelEnv(ParallelEnv):
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         vmax = c.world.v_max
         self._action_limit = vmax * (1.0 + _ACTION_TOL)
+        kinds = robot_kinds(c, self.sim.state.species)
+        self._unicycle = kinds != HOLONOMIC
+        if action_mode is None:
+            action_mode = "native" if self._unicycle.any() else "holonomic"
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode: expected one of {list(ACTION_MODES)}, found "
+                             f"{action_mode!r}")
+        self.action_mode = action_mode
+        self._native = action_mode == "native" and bool(self._unicycle.any())
+        if self._native:
+            self._act_low, self._act_high = native_action_bounds(c, kinds)
+        else:
+            self._act_low = np.full((self._n, 2), -vmax)
+            self._act_high = np.full((self._n, 2), vmax)
+        tol = _ACTION_TOL * np.maximum(np.abs(self._act_low), np.abs(self._act_high))
+        self._act_lo_lim, self._act_hi_lim = self._act_low - tol, self._act_high + tol
+        if observe_heading is None:
+            observe_heading = self._native
+        if not isinstance(observe_heading, (bool, np.bool_)):
+            raise ValueError(f"observe_heading: expected None, True or False, found "
+                             f"{observe_heading!r}")
+        self.observe_heading = bool(observe_heading)
         # float32 bounds: rounding is monotonic, so float32(x) <= float32(high) for x <= high
-        self._obs_low, self._obs_high = (b.astype(np.float32)
-                                         for b in observation_bounds(c, self.k_neighbours))
+        low, high = observation_bounds(c, self.k_neighbours)
+        if self.observe_heading:
+            low, high = np.concatenate([low, [-1.0, -1.0]]), np.concatenate([high, [1.0, 1.0]])
+        self._obs_low, self._obs_high = low.astype(np.float32), high.astype(np.float32)
         self._vel_bound = _velocity_bound(c)
         self._obs_spaces: dict[str, spaces.Box] = {}
         self._act_spaces: dict[str, spaces.Box] = {}
@@ -250,9 +348,47 @@ class SwarmChemParallelEnv(ParallelEnv):
         sp = self._act_spaces.get(agent)
         if sp is None:
             self._check_agent(agent)
-            v = np.float32(self.config.world.v_max)
-            sp = self._act_spaces[agent] = spaces.Box(-v, v, (2,), dtype=np.float32)
+            i = self._index[agent]
+            sp = self._act_spaces[agent] = spaces.Box(self._act_low[i].astype(np.float32),
+                                                      self._act_high[i].astype(np.float32),
+                                                      dtype=np.float32)
         return sp
+
+    # ---- anchors --------------------------------------------------------------------------
+    @property
+    def anchor_agents(self) -> list[str]:
+        """Names of the anchor robots, in anchor order (anchor k is ``anchor_agents[k]``)."""
+        return [self.possible_agents[i] for i in self.sim.anchor_ids]
+
+    def move_anchor(self, k: int, position) -> None:
+        """Put anchor ``k`` (index among the anchors) at ``position`` (x, y) metres, at rest; its
+        neighbours sense it there from the next ``step`` on (``Simulator.move_anchor``)."""
+        self.sim.move_anchor(k, position)
+
+    def _reset_anchors(self, options) -> list | None:
+        """``options["anchors"]`` checked: one (x, y) or None per anchor."""
+        if not isinstance(options, Mapping) or options.get("anchors") is None:
+            return None
+        a = options["anchors"]
+        na = self.sim.anchor_ids.size
+        try:
+            places = [None if p is None else np.asarray(p, np.float64) for p in a]
+        except (TypeError, ValueError):
+            places = None
+        if places is None or len(places) != na or not all(
+                p is None or (p.shape == (2,) and np.all(np.isfinite(p))) for p in places):
+            raise ValueError(f"reset(options={{'anchors': ...}}): expected {na} entries (one per "
+                             f"anchor, in anchor order), each a finite (x, y) or None, found "
+                             f"{a!r}")
+        return places
+
+    def _observations(self) -> BatchedDict:
+        rows = self.sim.observations(self.k_neighbours)
+        if self.observe_heading:
+            h = self.sim.state.heading
+            rows = np.concatenate([rows, np.cos(h).astype(np.float32)[:, None],
+                                   np.sin(h).astype(np.float32)[:, None]], axis=1)
+        return BatchedDict(self.agents, rows)
 
     # ---- episode --------------------------------------------------------------------------
     @property
@@ -275,7 +411,11 @@ class SwarmChemParallelEnv(ParallelEnv):
             seed = int(seed)
             self._seed_rng = np.random.default_rng(seed)
         constraints = self._reset_constraints(options)
+        anchors = self._reset_anchors(options)
         st = self.sim.reset(seed)
+        for k, p in enumerate(anchors or ()):
+            if p is not None:
+                self.sim.move_anchor(k, p)
         peak = float(np.abs(st.velocities).max()) if st.velocities.size else 0.0
         if peak > self._vel_bound:
             raise ValueError(
@@ -291,7 +431,7 @@ class SwarmChemParallelEnv(ParallelEnv):
         self._all_false = dict.fromkeys(self.agents, False)
         getter = operator.itemgetter(*self.agents)
         self._gather = getter if self._n > 1 else (lambda d: (getter(d),))
-        obs = BatchedDict(self.agents, self.sim.observations(self.k_neighbours))
+        obs = self._observations()
         info = self._info(self._metrics)
         if self.render_mode == "human":
             self.render()
@@ -305,8 +445,8 @@ class SwarmChemParallelEnv(ParallelEnv):
         if not isinstance(options, Mapping):
             raise TypeError(f"reset(options=...): expected None or a mapping, found "
                             f"{type(options).__name__}")
-        # only "constraints" is read; other keys are left to wrappers (PettingZoo's API test
-        # passes arbitrary options), as Gymnasium envs do
+        # only "constraints" (and "anchors", read by reset) are read; other keys are left to
+        # wrappers (PettingZoo's API test passes arbitrary options), as Gymnasium envs do
         cons = options.get("constraints")
         if cons is None:
             return orb, bound
@@ -332,7 +472,7 @@ class SwarmChemParallelEnv(ParallelEnv):
         # every column of the metrics table, as fixed-type numpy scalars
         cols = self.sim.metric_columns
         info = {c.name: (np.int64 if c.dtype == "int" else np.float64)(v)
-                for c, v in zip(cols, m.row([c.name for c in cols]))}
+                for c, v in zip(cols, m.row([c.name for c in cols]), strict=True)}
         if self.info_census is not None:
             # the census counts sum to the molecule metric (same traversal): none -> no pass
             census = self._census(self.sim.state) if m.molecules else {}
@@ -363,12 +503,17 @@ class SwarmChemParallelEnv(ParallelEnv):
                 raise self._bad_action(actions) from None
         else:
             v = np.asarray(v, dtype=np.float64)
-        if v.shape != (self._n, 2) or not np.abs(v).max() <= self._action_limit:
+        if self._native:
+            if v.shape != (self._n, 2) or not ((v >= self._act_lo_lim).all()
+                                               and (v <= self._act_hi_lim).all()):
+                raise self._bad_action(actions)  # also NaN (comparisons with NaN are False)
+        elif v.shape != (self._n, 2) or not np.abs(v).max() <= self._action_limit:
             raise self._bad_action(actions)  # also NaN (comparisons with NaN are False)
         if len(actions) != self._n:
             raise self._missing(actions)
         prev = self._metrics
-        m = self._metrics = self.sim._apply(np.ascontiguousarray(v))  # checked finite above
+        # checked finite above
+        m = self._metrics = self.sim._apply(np.ascontiguousarray(v), native=self._native)
         self._t += 1
         r = self.reward_fn(self.sim, m, prev)
         if np.ndim(r) == 0:
@@ -384,7 +529,7 @@ class SwarmChemParallelEnv(ParallelEnv):
                                  f"shape ({self._n},), found shape {r.shape} "
                                  f"(finite: {bool(np.isfinite(r).all())})")
             rewards = dict(zip(agents, r.tolist(), strict=True))
-        obs = BatchedDict(agents, self.sim.observations(self.k_neighbours))
+        obs = self._observations()
         info = self._info(m)
         terminations = self._all_false.copy()  # copying a dict is ~10x cheaper than fromkeys
         if self._t >= self.max_cycles:
@@ -411,11 +556,21 @@ class SwarmChemParallelEnv(ParallelEnv):
         vmax = self.config.world.v_max
         for a in self.agents:
             x = actions[a]
+            i = self._index[a]
             try:
                 arr = np.asarray(x, dtype=np.float64)
-                ok = arr.shape == (2,) and bool(np.abs(arr).max() <= self._action_limit)
+                ok = arr.shape == (2,) and bool(
+                    (arr >= self._act_lo_lim[i]).all() and (arr <= self._act_hi_lim[i]).all()
+                    if self._native else np.abs(arr).max() <= self._action_limit)
             except (TypeError, ValueError):
                 ok = False
+            if not ok and self._native and self._unicycle[i]:
+                lo, hi = self._act_low[i], self._act_high[i]
+                return ValueError(
+                    f"actions[{a!r}]: expected a finite (linear m/s, angular rad/s) command of "
+                    f"shape (2,) inside the action box [{lo[0]:g}, {hi[0]:g}] x [{lo[1]:g}, "
+                    f"{hi[1]:g}] (action_mode='native'), found {x!r}; actions are not clipped "
+                    "— clip them in the policy (np.clip(a, space.low, space.high))")
             if not ok:
                 return ValueError(
                     f"actions[{a!r}]: expected a finite velocity of shape (2,) inside the action "
@@ -444,7 +599,8 @@ class SwarmChemParallelEnv(ParallelEnv):
             c = self.config
             self._viewer = Viewer(c.world.half_width, [s.radius for s in c.species],
                                   c.species_names, size=self.render_size,
-                                  fps=self.metadata["render_fps"], title=str(self))
+                                  fps=self.metadata["render_fps"], title=str(self),
+                                  walls=_drawn_walls(c), flag_anchors=True)
         m = self._metrics
         return self._viewer.frame_from_state(
             self.sim.state, text=f"molecules {m.molecules}  remaining {m.remaining_bonds}")
@@ -466,9 +622,16 @@ class SwarmChemParallelEnv(ParallelEnv):
             self._viewer = None
 
     def __repr__(self) -> str:
+        mode = f", action_mode={self.action_mode!r}" if self._unicycle.any() else ""
         return (f"SwarmChemParallelEnv(config={self.config.name!r}, n_robots={self._n}, "
                 f"k_neighbours={self.k_neighbours}, max_cycles={self.max_cycles}, "
-                f"reward_fn={self.reward_fn!r}, render_mode={self.render_mode!r})")
+                f"reward_fn={self.reward_fn!r}, render_mode={self.render_mode!r}{mode})")
+
+
+def _drawn_walls(config):
+    """The polygons a frame draws as walls (a polygon arena's), or None for the square."""
+    w = config.world
+    return w.walls if w.arena == "polygon" and w.walls else None
 
 
 def _int_option(name: str, value, minimum: int) -> int:
@@ -508,7 +671,7 @@ def _census_formulas(config: SwarmConfig, formulas) -> tuple[str, ...]:
 
 
 _OPTIONS = ("k_neighbours", "max_cycles", "reward_fn", "render_mode", "render_size",
-            "initial_state", "info_census")
+            "initial_state", "info_census", "action_mode", "observe_heading")
 
 
 def parallel_env(config="water", **options) -> SwarmChemParallelEnv:
@@ -517,7 +680,9 @@ def parallel_env(config="water", **options) -> SwarmChemParallelEnv:
     Options: ``k_neighbours`` (48), ``max_cycles`` (20000), ``reward_fn``
     (``MoleculeCountReward("delta")``), ``render_mode`` (None, "human", "rgb_array"),
     ``render_size`` ((600, 600)), ``initial_state`` (``callable(config, seed) -> SwarmState``),
-    ``info_census`` (None; a tuple of formulas whose counts go into infos as ``census_counts``).
+    ``info_census`` (None; a tuple of formulas whose counts go into infos as ``census_counts``),
+    ``action_mode`` (None: ``"native"`` for swarms with differential-drive robots, else
+    ``"holonomic"``), ``observe_heading`` (None: on in native mode for such swarms).
     """
     unknown = sorted(set(options) - set(_OPTIONS))
     if unknown:
@@ -562,7 +727,8 @@ def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
     def snapshot() -> Snapshot:
         m = base._metrics
         return Snapshot.from_state(
-            base.sim.state, text=f"molecules {m.molecules}  remaining {m.remaining_bonds}")
+            base.sim.state, text=f"molecules {m.molecules}  remaining {m.remaining_bonds}",
+            flag_anchors=True)
 
     def snapshots():
         nonlocal obs
@@ -577,5 +743,5 @@ def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
     c = base.config
     frames = snapshot_frames(snapshots(), half_width=c.world.half_width,
                              radii=[s.radius for s in c.species], species_names=c.species_names,
-                             size=base.render_size)
+                             size=base.render_size, walls=_drawn_walls(c))
     return animate(frames, path, fps=fps or base.metadata["render_fps"])

@@ -44,6 +44,7 @@ from .figures import plot_snapshot
 from .raster import (
     BACKGROUND_COLOR,
     BOND_COLOR,
+    FLAG_COLOR,
     SPECIES_COLORS,
     TEXT_COLOR,
     VELOCITY_COLOR,
@@ -62,6 +63,7 @@ __all__ = [
     "BOND_COLOR",
     "TEXT_COLOR",
     "VELOCITY_COLOR",
+    "FLAG_COLOR",
     "species_colors",
     "world_to_pixel",
     "render_frame",

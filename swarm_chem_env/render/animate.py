@@ -28,7 +28,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .raster import _check_colors, _check_half_width, _check_radii, _check_size, render_frame
+from .raster import (
+    _check_colors,
+    _check_half_width,
+    _check_radii,
+    _check_size,
+    _check_walls,
+    render_frame,
+)
 from .video import write_video
 
 __all__ = ["Snapshot", "snapshot_frames", "animate"]
@@ -37,8 +44,9 @@ __all__ = ["Snapshot", "snapshot_frames", "animate"]
 class Snapshot(NamedTuple):
     """The arrays one frame is drawn from (see :func:`render_frame` for shapes and meaning).
 
-    ``bounded``, ``step``, ``text`` and ``velocities`` are optional; velocities are drawn as
-    arrows when given.  :meth:`from_state` takes them from a ``SwarmState``-like object.
+    ``bounded``, ``step``, ``text``, ``velocities`` and ``flags`` are optional; velocities are
+    drawn as arrows and flagged robots (``flags`` (n,) bool, e.g. the anchors) with a red pennant
+    when given.  :meth:`from_state` takes them from a ``SwarmState``-like object.
     """
 
     positions: np.ndarray
@@ -49,16 +57,19 @@ class Snapshot(NamedTuple):
     step: int | None = None
     text: str | None = None
     velocities: np.ndarray | None = None
+    flags: np.ndarray | None = None
 
     @classmethod
     def from_state(
-        cls, state: Any, *, text: str | None = None, show_velocities: bool = False
+        cls, state: Any, *, text: str | None = None, show_velocities: bool = False,
+        flag_anchors: bool = False,
     ) -> Snapshot:
         """Snapshot (with copies of the arrays) of any object with ``positions, species, bonds,
-        bond_counts`` and optionally ``bounded, step, velocities`` (e.g. ``sim.state``).
+        bond_counts`` and optionally ``bounded, step, velocities, anchor`` (e.g. ``sim.state``).
 
         The copies make a snapshot safe to keep while the simulation steps on.  Velocities are
-        taken only with ``show_velocities=True``.
+        taken only with ``show_velocities=True``; ``flag_anchors=True`` flags the state's anchor
+        robots (``state.anchor``).
         """
         bounded = getattr(state, "bounded", None)
         return cls(
@@ -70,6 +81,8 @@ class Snapshot(NamedTuple):
             getattr(state, "step", None),
             text,
             np.array(state.velocities) if show_velocities else None,
+            np.array(state.anchor, bool) if flag_anchors and getattr(state, "anchor", None)
+            is not None else None,
         )
 
 
@@ -100,11 +113,13 @@ def snapshot_frames(
     species_names: Sequence[str] | None = None,
     colors=None,
     size: tuple[int, int] = (600, 600),
+    walls=None,
 ) -> Iterator[np.ndarray]:
     """Lazily render each snapshot with :func:`render_frame` and the same drawing parameters.
 
     ``half_width``, ``radii`` (one per species type), ``species_names`` (legend of the types
-    present), ``colors`` and ``size`` are checked here, before any snapshot is read; each
+    present), ``colors``, ``size`` and ``walls`` (polygons drawn instead of the square, as
+    :func:`render_frame` takes them) are checked here, before any snapshot is read; each
     snapshot is drawn only when the returned iterator is advanced, so ``animate`` streams a
     simulation one frame at a time.  Items are :class:`Snapshot` (or tuples / mappings of its
     fields).
@@ -113,6 +128,7 @@ def snapshot_frames(
     r = _check_radii(radii)
     col = _check_colors(colors, r.shape[0])
     wh = _check_size(size)
+    polys = None if walls is None else _check_walls(walls)
     names = None
     if species_names is not None:
         names = [species_names] if isinstance(species_names, str) else list(species_names)
@@ -139,6 +155,8 @@ def snapshot_frames(
                 size=wh,
                 velocities=s.velocities,
                 species_names=names,
+                walls=polys,
+                flags=s.flags,
             )
 
     return frames()

@@ -13,9 +13,11 @@ import numpy as np
 
 from .raster import (
     BOND_COLOR,
+    FLAG_COLOR,
     WALL_COLOR,
     _bond_pairs,
     _check_half_width,
+    _check_walls,
     _luminance,
     _present_species,
     _validate_swarm,
@@ -38,13 +40,18 @@ def plot_snapshot(
     title: str | None = None,
     species_names: Sequence[str] | None = None,
     margin: float = 0.1,
+    walls=None,
+    flags=None,
 ):
     """Draw a swarm snapshot into a matplotlib ``Axes`` (for publication figures).
 
     Walls as a square, bonds as grey lines (each unordered pair once), robots as circles with
     their true radii in data units (metres), saturated robots with a small inner dot; equal
     aspect, no ticks.  ``species_names`` (one name per species TYPE) adds a legend of the types
-    present in ``species`` (a type no robot has is left out).  Returns ``ax``.
+    present in ``species`` (a type no robot has is left out).  ``walls`` (closed polygons of
+    (x, y) vertices, e.g. a polygon arena's ``config.world.walls``) are drawn instead of the
+    square of ``half_width``; ``flags`` ((n,) bool) marks robots with a red flag (the paper's
+    flagged anchors).  Returns ``ax``.
     """
     hw = _check_half_width(half_width)
     pos, spc, bnd, cnt, r, col, sat, _ = _validate_swarm(
@@ -58,15 +65,19 @@ def plot_snapshot(
     try:
         from matplotlib.collections import LineCollection, PatchCollection
         from matplotlib.lines import Line2D
-        from matplotlib.patches import Circle, Rectangle
+        from matplotlib.patches import Circle, Polygon, Rectangle
     except ImportError as exc:
         raise ImportError("plot_snapshot needs matplotlib: pip install matplotlib") from exc
 
     rgb = col.astype(np.float64) / 255.0
     wall = np.array(WALL_COLOR) / 255.0
-    ax.add_patch(
-        Rectangle((-hw, -hw), 2 * hw, 2 * hw, fill=False, edgecolor=wall, linewidth=1.5, zorder=0)
-    )
+    if walls is None:
+        ax.add_patch(Rectangle((-hw, -hw), 2 * hw, 2 * hw, fill=False, edgecolor=wall,
+                               linewidth=1.5, zorder=0))
+    else:
+        for poly in _check_walls(walls):
+            ax.add_patch(Polygon(poly, closed=True, fill=False, edgecolor=wall, linewidth=1.5,
+                                 zorder=0))
     pairs = _bond_pairs(bnd, cnt)
     if pairs.size:
         segs = np.stack([pos[pairs[:, 0]], pos[pairs[:, 1]]], axis=1)
@@ -93,6 +104,19 @@ def plot_snapshot(
             ax.add_collection(
                 PatchCollection(dots, facecolors=dot_col, edgecolors="none", zorder=3)
             )
+    if flags is not None:
+        fl = np.asarray(flags)
+        if fl.shape != (pos.shape[0],):
+            raise ValueError(f"flags must have shape (n,) = ({pos.shape[0]},), found {fl.shape}")
+        fidx = np.nonzero(fl.astype(bool) & finite)[0]
+        red = np.array(FLAG_COLOR) / 255.0
+        for i in fidx:
+            x, y, rad = pos[i, 0], pos[i, 1], r[spc[i]]
+            h = max(3.0 * rad, 0.12)
+            ax.plot([x, x], [y, y + h], color="0.2", linewidth=0.8, zorder=4)
+            ax.add_patch(Polygon([(x, y + h), (x + 0.7 * h, y + 0.75 * h), (x, y + 0.5 * h)],
+                                 closed=True, facecolor=red, edgecolor=red * 0.6,
+                                 linewidth=0.5, zorder=4))
     if species_names is not None:
         names = [str(s) for s in species_names]
         handles = [

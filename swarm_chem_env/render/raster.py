@@ -29,6 +29,7 @@ __all__ = [
     "BOND_COLOR",
     "TEXT_COLOR",
     "VELOCITY_COLOR",
+    "FLAG_COLOR",
     "species_colors",
     "world_to_pixel",
     "render_frame",
@@ -57,6 +58,7 @@ WALL_COLOR: tuple[int, int, int] = (40, 40, 40)
 BOND_COLOR: tuple[int, int, int] = (140, 140, 140)
 TEXT_COLOR: tuple[int, int, int] = (20, 20, 20)
 VELOCITY_COLOR: tuple[int, int, int] = (150, 60, 170)
+FLAG_COLOR: tuple[int, int, int] = (230, 20, 20)  # the paper's red flags on the anchor robots
 
 _MIN_RADIUS_PX = 1.5  # smaller robots would vanish at 600 px for a 10 m arena
 _BAND_PAD = 5
@@ -369,6 +371,47 @@ def _draw_walls(img, layout: _Layout) -> None:
         img[r_lo : r_hi + 1, a : b + 1] = WALL_COLOR
 
 
+def _check_walls(walls) -> list[np.ndarray]:
+    """Closed polygons (each a sequence of >= 2 (x, y) vertices, metres), as float arrays."""
+    try:
+        polys = [np.asarray(p, dtype=np.float64) for p in walls]
+    except (TypeError, ValueError):
+        polys = None
+    if polys is None or not all(p.ndim == 2 and p.shape[0] >= 2 and p.shape[1] == 2
+                                and np.all(np.isfinite(p)) for p in polys):
+        raise ValueError(
+            "walls must be a sequence of closed polygons, each a sequence of >= 2 finite (x, y) "
+            f"vertices in metres (e.g. config.world.walls), found {walls!r}"
+        )
+    return polys
+
+
+def _draw_polygon_walls(img, layout: _Layout, polys: Sequence[np.ndarray]) -> None:
+    """Every edge of the closed polygons (last vertex joined to the first)."""
+    for p in polys:
+        q = np.roll(p, -1, axis=0)
+        r0, c0 = layout.rows_cols(p)
+        r1, c1 = layout.rows_cols(q)
+        _draw_segments(img, r0, c0, r1, c1, WALL_COLOR, _WALL_WIDTH)
+
+
+def _draw_flags(img, rows, cols, radius_px) -> None:
+    """A red pennant on a pole above each given robot (rows, cols: its centre in pixels)."""
+    pole = np.maximum(3.0 * radius_px, 9.0)
+    top = rows - pole
+    dark = (60, 60, 60)
+    _draw_segments(img, rows - radius_px, cols, top, cols, dark, 1)
+    h = np.maximum(np.rint(0.5 * pole), 4.0)  # pennant height (rows) and length (cols)
+    for k in range(int(h.max()) + 1):
+        on = k <= h
+        if not np.any(on):
+            continue
+        frac = 1.0 - np.abs(2.0 * k / h[on] - 1.0)  # 0 at the pennant's top and bottom, 1 mid
+        r = top[on] + k
+        _draw_segments(img, r, cols[on] + 1.0, r, cols[on] + 1.0 + frac * 1.4 * h[on],
+                       FLAG_COLOR, 1)
+
+
 def _draw_legend(img, names: Sequence[str], colors: np.ndarray) -> None:
     h, w = img.shape[:2]
     row = h - _BAND + _BAND_PAD
@@ -399,6 +442,8 @@ def render_frame(
     size: tuple[int, int] = (600, 600),
     velocities=None,
     species_names: Sequence[str] | None = None,
+    walls=None,
+    flags=None,
 ) -> np.ndarray:
     """Rasterise one swarm snapshot into an RGB image.
 
@@ -420,6 +465,10 @@ def render_frame(
         species_names: one name per species TYPE; if given, the bottom band holds a legend of
             coloured squares and names for the types present in ``species`` (a type no robot
             has, such as carbon in the water preset, is left out).
+        walls: closed polygons (each a sequence of (x, y) vertices, metres; e.g.
+            ``config.world.walls`` of a polygon arena) drawn instead of the square of
+            ``half_width`` (which still sets the scale: keep the polygons within it).
+        flags: (n,) bool robots marked with a red pennant (the paper's flagged anchors).
 
     Returns:
         (height, width, 3) uint8 RGB array.  White background; arena walls, bonds (grey, each
@@ -435,10 +484,21 @@ def render_frame(
             f"species_names must have one name per species type ({r.shape[0]}), "
             f"found {len(species_names)}"
         )
+    polys = None if walls is None else _check_walls(walls)
+    flagged = None
+    if flags is not None:
+        flagged = np.asarray(flags)
+        if flagged.shape != (pos.shape[0],):
+            raise ValueError(f"flags must have shape (n,) = ({pos.shape[0]},), found "
+                             f"{flagged.shape}")
+        flagged = flagged.astype(bool)
     layout = _Layout(hw, (width, height))
     img = np.empty((height, width, 3), dtype=np.uint8)
     img[...] = BACKGROUND_COLOR
-    _draw_walls(img, layout)
+    if polys is None:
+        _draw_walls(img, layout)
+    else:
+        _draw_polygon_walls(img, layout, polys)
 
     rows, cols = layout.rows_cols(pos)
     pairs = _bond_pairs(bnd, cnt)
@@ -451,6 +511,9 @@ def render_frame(
 
     radius_px = np.maximum(r * layout.scale, _MIN_RADIUS_PX)
     _draw_robots(img, rows, cols, spc, radius_px, col, sat)
+    if flagged is not None and np.any(flagged):
+        ok = flagged & np.isfinite(rows) & np.isfinite(cols)
+        _draw_flags(img, rows[ok], cols[ok], radius_px[spc[ok]])
 
     # the bands are cleared so robots pushed past the walls never hide the text
     img[:_BAND] = BACKGROUND_COLOR

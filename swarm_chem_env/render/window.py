@@ -19,6 +19,7 @@ from .raster import (
     _check_half_width,
     _check_radii,
     _check_size,
+    _check_walls,
     render_frame,
 )
 
@@ -50,6 +51,8 @@ class Viewer:
         colors=None,
         fps: float | None = None,
         title: str = "swarm_chem_env",
+        walls=None,
+        flag_anchors: bool = False,
     ):
         self.half_width = _check_half_width(half_width)
         self.radii = _check_radii(radii)
@@ -66,6 +69,9 @@ class Viewer:
             raise ValueError(f"fps must be None or a number > 0, found {fps!r}")
         self.fps = fps
         self.title = title
+        # polygon walls drawn instead of the square (render_frame's walls); anchors flagged
+        self.walls = None if walls is None else _check_walls(walls)
+        self.flag_anchors = bool(flag_anchors)
         self._pygame: Any = None
         self._screen: Any = None
         self._clock: Any = None
@@ -88,6 +94,7 @@ class Viewer:
         text: str | None = None,
         velocities=None,
         legend: bool = True,
+        flags=None,
     ) -> np.ndarray:
         """RGB frame (H, W, 3) uint8 of the given arrays (see :func:`render_frame`)."""
         return render_frame(
@@ -104,12 +111,15 @@ class Viewer:
             size=self.size,
             velocities=velocities,
             species_names=self.species_names if legend else None,
+            walls=self.walls,
+            flags=flags,
         )
 
     def frame_from_state(
         self, state, *, text: str | None = None, show_velocities: bool = False
     ) -> np.ndarray:
-        """Frame of any object with ``positions, species, bonds, bond_counts, bounded, step``."""
+        """Frame of any object with ``positions, species, bonds, bond_counts, bounded, step``
+        (and ``anchor``, flagged when the viewer flags anchors)."""
         return self.frame(
             state.positions,
             state.species,
@@ -119,6 +129,7 @@ class Viewer:
             step=getattr(state, "step", None),
             text=text,
             velocities=state.velocities if show_velocities else None,
+            flags=getattr(state, "anchor", None) if self.flag_anchors else None,
         )
 
     def _open(self) -> None:

@@ -5,9 +5,14 @@ S + r), in a local process pool or on Ray, storing each finished run atomically 
 interrupted and resumed; ``swarm-chem summarize DIR`` rebuilds the table (last-iteration mean ±
 99 % t half-width, next to the paper's numbers) and the figures from the stored runs.
 
+Two-anchor swarms (``bridge``, ``bridge-real``, ``bridge-numerical``; paper Sec. IV-C) get the
+bridge report of :mod:`.bridge` instead of the paper's table: the fraction of runs connected and
+the time to connect, and for each anchor move the fraction reconnected and the time to
+reconnect; their default run length is their anchor schedule's last move + 100 s.
+
 Modules: :mod:`.stats` (``mean_ci``), :mod:`.store` (run files, manifest), :mod:`.runner`
-(``execute_run``, ``run_sweep``), :mod:`.report` (tables, figures, ``PAPER_VALUES``) and
-:mod:`.cli` (``add_parsers``).
+(``execute_run``, ``run_sweep``), :mod:`.report` (tables, figures, ``PAPER_VALUES``),
+:mod:`.bridge` (the bridge report) and :mod:`.cli` (``add_parsers``).
 """
 
 from .report import PAPER_VALUES, Report, summarize

@@ -33,7 +33,10 @@ def add_parsers(subparsers) -> None:
             "last-iteration mean ± 99 % t-interval half-width next to the paper's values. Run r "
             "uses seed S + r, so `swarm-chem simulate EXP --seed S+r --steps T` re-runs it alone. "
             "Each finished run is stored atomically in DIR/<experiment>/run_<r>/; running the "
-            "same command again resumes (finished runs are skipped)."
+            "same command again resumes (finished runs are skipped). Two-anchor swarms (bridge, "
+            "bridge-real, bridge-numerical) get the bridge table instead: fraction of runs "
+            "connected, time to connect, and per anchor move the fraction reconnected and the "
+            "time to reconnect (bridge_summary.md/.csv, fig_bridge.png, bridge_run0.gif)."
         ),
     )
     p.add_argument("experiments", nargs="*", metavar="EXPERIMENT",
@@ -42,8 +45,10 @@ def add_parsers(subparsers) -> None:
                         f"{' '.join(PAPER_EXPERIMENTS)})")
     p.add_argument("--runs", "-R", type=int_arg(min=1), default=PAPER_RUNS,
                    help="runs per experiment (default: %(default)s, as the paper)")
-    p.add_argument("--steps", "-T", type=int_arg(min=1), default=PAPER_ITERATIONS,
-                   help="iterations per run (default: %(default)s, as the paper)")
+    p.add_argument("--steps", "-T", type=int_arg(min=1), default=None,
+                   help=f"iterations per run (default: {PAPER_ITERATIONS}, as the paper; for a "
+                        "swarm with an anchor schedule, until 100 s after its last move: "
+                        "bridge 50000, bridge-real 34000)")
     p.add_argument("--seed", "-S", type=int_arg(min=0), default=DEFAULT_SEED,
                    help="base seed: run r uses seed S + r (default: %(default)s)")
     p.add_argument("--out", "-o", type=Path, default=Path(DEFAULT_OUT),
@@ -71,13 +76,15 @@ def add_parsers(subparsers) -> None:
         "summarize",
         help="rebuild the reproduce table and figures from stored runs",
         description="Rebuild summary.csv, summary.md, fig_metrics.png and fig_snapshots.png "
-                    "from the runs stored in DIR, without running anything.",
+                    "(and, for two-anchor swarms, bridge_summary.csv/.md, bridge_runs.csv, "
+                    "fig_bridge.png, fig_bridge_connected.png and the gif of run 0, "
+                    "re-simulated) from the runs stored in DIR, without running anything.",
     )
     s.add_argument("out", type=Path, metavar="DIR", help="a `swarm-chem reproduce --out` directory")
     s.add_argument("--experiments", nargs="+", default=None, metavar="EXPERIMENT",
                    help="only these experiments (default: all stored)")
     s.add_argument("--no-figures", dest="figures", action="store_false",
-                   help="skip the figures")
+                   help="skip the figures (and the bridge gif)")
     s.set_defaults(func=cmd_summarize)
 
 
@@ -126,7 +133,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         if args.video:
             e = res.experiments[0]
             path = args.out / f"video_{e.name}_run000.gif"
-            write_run_video(e.config, args.seed, args.steps, path)
+            write_run_video(e.config, args.seed, res.steps_for(e.name), path)
             print(f"wrote {path}", file=sys.stderr)
     except KeyboardInterrupt:
         _err("interrupted; finished runs are stored, run the same command again to resume")

@@ -16,6 +16,10 @@ format of its declaration; the paper reports values for its three only.
 - ``fig_snapshots.png`` (like Fig. 3): the final state of the lowest-numbered run of each
   experiment, bonds drawn, via :func:`swarm_chem_env.render.plot_snapshot`.
 
+Bridge experiments (two-anchor swarms, whose runs store ``connected``) are left out of that table
+and those figures: they get the bridge report of :mod:`.bridge` instead (connection and
+reconnection times, ``bridge_summary.md``/``.csv``, ``fig_bridge.png``, the gif of run 0).
+
 matplotlib is imported lazily and only through its object API (``Figure`` + Agg canvas), so
 nothing here touches pyplot's global state or the user's backend.
 """
@@ -96,8 +100,11 @@ FIGURE_FILES = ("fig_metrics.png", "fig_snapshots.png")  # ... and with figures=
 def check_outputs(out: str | Path, *, figures: bool = True, what: str = "--out") -> Path:
     """Fail at once (:class:`~swarm_chem_env._io.OutputPathError`) unless ``out`` is, or can be
     created as, a writable directory where :func:`summarize` can write all its files."""
+    from .bridge import BRIDGE_FIGURES, BRIDGE_FILES
+
     out = check_writable_dir(out, what)
-    for name in SUMMARY_FILES + (FIGURE_FILES if figures else ()):
+    for name in SUMMARY_FILES + (FIGURE_FILES if figures else ()) + BRIDGE_FILES + (
+            BRIDGE_FIGURES if figures else ()):
         check_writable_file(out / name, what)
     return out
 
@@ -452,6 +459,7 @@ class Report:
     rows: list[SummaryRow]
     table: str
     paths: dict[str, Path] = field(default_factory=dict)
+    bridge: Any = None  # the bridge experiments' BridgeReport (.bridge), if any
 
 
 def discover_experiments(out: str | Path) -> list[str]:
@@ -493,18 +501,30 @@ def summarize(
             f"{out}: expected stored runs (<experiment>/run_000/ ...), found none; run "
             "`swarm-chem reproduce --out DIR` first"
         )
-    exps = [store.load_experiment(out, n, runs) for n in names]
-    rows = summary_rows(exps, confidence)
-    report = Report(rows=rows, table=format_table(rows))
-    report.paths["summary.csv"] = write_summary_csv(rows, out / "summary.csv")
-    md = out / "summary.md"
-    md.write_text(to_markdown(rows), encoding="utf-8")
-    report.paths["summary.md"] = md
-    if figures:
-        report.paths["fig_metrics.png"] = plot_metrics(exps, out / "fig_metrics.png",
-                                                       confidence=confidence)
-        try:
-            report.paths["fig_snapshots.png"] = plot_snapshots(exps, out / "fig_snapshots.png")
-        except ImportError as exc:
-            log(f"[summarize] skipped fig_snapshots.png: {exc}")
+    from .bridge import is_bridge_experiment, write_bridge_report
+
+    loaded = [store.load_experiment(out, n, runs) for n in names]
+    exps = [e for e in loaded if not is_bridge_experiment(e)]
+    bridges = [e for e in loaded if is_bridge_experiment(e)]
+    report = Report(rows=[], table="")
+    if exps:
+        rows = summary_rows(exps, confidence)
+        report = Report(rows=rows, table=format_table(rows))
+        report.paths["summary.csv"] = write_summary_csv(rows, out / "summary.csv")
+        md = out / "summary.md"
+        md.write_text(to_markdown(rows), encoding="utf-8")
+        report.paths["summary.md"] = md
+        if figures:
+            report.paths["fig_metrics.png"] = plot_metrics(exps, out / "fig_metrics.png",
+                                                           confidence=confidence)
+            try:
+                report.paths["fig_snapshots.png"] = plot_snapshots(exps,
+                                                                   out / "fig_snapshots.png")
+            except ImportError as exc:
+                log(f"[summarize] skipped fig_snapshots.png: {exc}")
+    if bridges:
+        br = write_bridge_report(out, bridges, figures=figures, confidence=confidence, log=log)
+        report.bridge = br
+        report.table = f"{report.table}\n\n{br.table}" if report.table else br.table
+        report.paths.update(br.paths)
     return report

@@ -245,6 +245,10 @@ def execute_run(
         anchor=np.asarray(getattr(st, "anchor", np.zeros(len(st.species), bool)), dtype=bool),
         step=int(getattr(st, "step", steps)),
         seed=int(getattr(st, "seed", seed)),
+        # differential-drive robots' headings (zeros for holonomic swarms), so that a stored
+        # bridge run resumes exactly (`swarm-chem simulate --load-state`)
+        heading=None if getattr(st, "heading", None) is None
+        else np.asarray(st.heading, dtype=np.float64),
     )
     drawing = {  # drawing metadata, so the snapshot figure needs no config
         "radii": np.array([s.radius for s in cfg.species], dtype=np.float64),
@@ -281,12 +285,16 @@ class SweepResult:
     out: Path
     experiments: list[Experiment]
     runs: int
-    steps: int
+    steps: int | dict[str, int]  # {experiment: steps} when the experiments' defaults differ
     seed: int
     executed: list[dict[str, Any]]
     skipped: list[RunTask]
     failed: list[tuple[RunTask, str]]
     wall_time: float
+
+    def steps_for(self, experiment: str) -> int:
+        """The iterations of each run of ``experiment``."""
+        return self.steps[experiment] if isinstance(self.steps, Mapping) else self.steps
 
 
 @contextlib.contextmanager
@@ -438,6 +446,12 @@ def _run_ray(tasks, workers, address, run_fn, on_done, extra=()) -> None:
             ray.shutdown()
 
 
+def _steps_text(steps) -> str:
+    if isinstance(steps, Mapping):
+        return ", ".join(f"{k}: {v}" for k, v in steps.items())
+    return str(steps)
+
+
 def _show_progress(progress: bool | None) -> bool:
     if progress is not None:
         return bool(progress)
@@ -448,7 +462,7 @@ def run_sweep(
     experiments: Sequence[Any] = PAPER_EXPERIMENTS,
     *,
     runs: int = PAPER_RUNS,
-    steps: int = PAPER_ITERATIONS,
+    steps: int | None = PAPER_ITERATIONS,
     seed: int = DEFAULT_SEED,
     out: str | Path = DEFAULT_OUT,
     workers: int | None = None,
@@ -467,13 +481,19 @@ def run_sweep(
     every other run is stored regardless. ``progress=None`` shows a tqdm bar only on a terminal
     when ``CI`` is unset; otherwise one line per finished experiment goes to ``log``.
     ``workers=0`` (local backend only) runs the runs inline in this process, without a pool.
+    ``steps=None`` gives every experiment its own default
+    (:func:`~swarm_chem_env.reproduce.bridge.default_steps`: an anchor schedule's last move
+    + 100 s, e.g. 50000 for ``bridge``; otherwise the paper's 20000); the result's ``steps`` is
+    then ``{experiment: steps}`` unless they all agree.
     """
     t_start = time.perf_counter()
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     if workers is None:
         workers = available_cpus()
     try:
-        runs, steps = check_int("runs", runs, min=1), check_int("steps", steps, min=1)
+        runs = check_int("runs", runs, min=1)
+        if steps is not None:
+            steps = check_int("steps", steps, min=1)
         seed, workers = check_int("seed", seed, min=0), check_int("workers", workers, min=0)
     except ValueError as exc:
         raise ReproduceError(str(exc)) from None
@@ -492,6 +512,16 @@ def run_sweep(
                 f"--backend ray needs Ray, which is not installed: {_RAY_HINT}"
             ) from None
     exps = resolve_experiments(experiments)
+    if steps is None:
+        from .bridge import default_steps
+
+        steps_of = {e.name: default_steps(e.config) for e in exps}
+    else:
+        steps_of = {e.name: steps for e in exps}
+    if len(set(steps_of.values())) == 1:
+        steps = next(iter(steps_of.values()))
+    else:
+        steps = dict(steps_of)
     out = check_writable_dir(out, "--out")  # OutputPathError (a ValueError) before any run
     store.clean_stale_tmp(out, [e.name for e in exps])
 
@@ -505,10 +535,11 @@ def run_sweep(
     conflicts: list[str] = []
     for e in exps:
         for r in range(runs):
-            t = RunTask(e.name, r, seed + r, steps, e.config, store.run_dir(out, e.name, r))
+            t = RunTask(e.name, r, seed + r, steps_of[e.name], e.config,
+                        store.run_dir(out, e.name, r))
             if t.out_dir.is_dir():
                 cols = tuple(c.name for c in METRICS.for_config(e.config))
-                why = store.check_existing(t.out_dir, seed=t.seed, steps=steps, config=e.config,
+                why = store.check_existing(t.out_dir, seed=t.seed, steps=t.steps, config=e.config,
                                            columns=cols)
                 if why is None:
                     skipped.append(t)
@@ -522,7 +553,7 @@ def run_sweep(
         )
         raise ReproduceError(
             f"{out} already holds runs that differ from this request "
-            f"(seed {seed} + r, {steps} steps):\n{shown}\n"
+            f"(seed {seed} + r, {_steps_text(steps)} steps):\n{shown}\n"
             "Use a new --out directory, or pass --overwrite to delete the stored runs of these "
             "experiments and run them again."
         )
@@ -555,7 +586,7 @@ def run_sweep(
             "runs": runs,
             "seed": seed,
             "seeds": [seed + r for r in range(runs)],
-            "steps": steps,
+            "steps": steps_of[e.name],
         }
     manifest.update(
         {

@@ -1,0 +1,264 @@
+"""Drawing helpers of ``swarm-chem play``: the side panel (redrawn line by line, only where a
+line changed), the help overlay, anchor flags, polygon walls, and a dependency-free PNG writer.
+
+Text uses the viewer's 5x7 bitmap font at scale 2 (:mod:`swarm_chem_env.render.font`: 12 px per
+character, 14 px high), so frames look the same with or without a display. Every glyph pixel is
+a 2x2 block, so a frame halved by taking every other pixel (the recorded GIFs) keeps the glyphs
+exact.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from ..render.font import _ADVANCE, _FONT_SCALE, _GLYPH_H, _blit_text
+from ..render.raster import (
+    _BAND,
+    _BAND_PAD,
+    _BOND_WIDTH,
+    _MIN_RADIUS_PX,
+    _SIDE_MARGIN,
+    _VELOCITY_SECONDS,
+    BACKGROUND_COLOR,
+    BOND_COLOR,
+    TEXT_COLOR,
+    VELOCITY_COLOR,
+    WALL_COLOR,
+    _bond_pairs,
+    _check_colors,
+    _disc_pixels,
+    _draw_legend,
+    _draw_robots,
+    _draw_segments,
+    _draw_walls,
+    _Layout,
+    _stamp,
+)
+
+__all__ = ["LINE_H", "ArenaRenderer", "Line", "Panel", "draw_help", "draw_rings",
+           "draw_polylines", "write_png", "CHAR_W"]
+
+CHAR_W = _ADVANCE  # pixels per character
+TEXT_H = _GLYPH_H * _FONT_SCALE  # 14
+LINE_H = TEXT_H + 4  # 18: one panel line
+PAD = 8
+
+PANEL_BG = (244, 244, 240)
+PANEL_EDGE = (190, 190, 185)
+FG = (20, 20, 20)
+DIM = (140, 140, 140)
+HEAD = (30, 70, 150)
+WARN = (180, 40, 20)
+GOOD = (20, 120, 40)
+ROW_MARK = (255, 236, 170)
+CELL_MARK = (255, 190, 70)
+BOUND_MARK = (175, 210, 255)
+
+
+class Line(tuple):
+    """One panel line: ``Line(text, fg, bg, marks)``; ``marks`` are ``(first char, end char,
+    colour)`` spans drawn behind the text. Lines compare equal iff they draw the same."""
+
+    __slots__ = ()
+
+    def __new__(cls, text: str = "", fg=FG, bg=None, marks=()):
+        return super().__new__(cls, (str(text), tuple(fg), None if bg is None else tuple(bg),
+                                     tuple(marks)))
+
+    @property
+    def text(self) -> str:
+        return self[0]
+
+
+class ArenaRenderer:
+    """:func:`~swarm_chem_env.render.render_frame`'s picture of a swarm, drawn into a given
+    buffer with the static parts (background, walls, legend) kept from frame to frame.
+
+    ``draw(out, ...)`` draws into ``out`` (an (H, W, 3) uint8 array or a view of the frame
+    buffer) exactly what ``render_frame(..., size=(W, H), species_names=names)`` returns (the
+    tests compare them pixel for pixel), but copies a cached background instead of filling
+    and redrawing it, and skips the input checks (the simulator's state is valid by
+    construction). The cache is rebuilt when the size or the set of species present changes.
+    """
+
+    def __init__(self, half_width: float, radii, species_names, walls=()):
+        self.half_width = float(half_width)
+        self.radii = np.asarray(radii, np.float64)
+        self.names = [str(n) for n in species_names]
+        self.colors = _check_colors(None, self.radii.shape[0])
+        self.walls = walls
+        self._key = None
+        self._bg: np.ndarray | None = None
+
+    def layout(self, size: tuple[int, int]) -> _Layout:
+        return _Layout(self.half_width, size)
+
+    def _background(self, size: tuple[int, int], present: tuple[int, ...]) -> np.ndarray:
+        key = (size, present)
+        if key != self._key:
+            w, h = size
+            bg = np.empty((h, w, 3), np.uint8)
+            bg[...] = BACKGROUND_COLOR
+            layout = _Layout(self.half_width, size)
+            _draw_walls(bg, layout)
+            if self.walls:
+                draw_polylines(bg, layout, self.walls, WALL_COLOR)
+            bg[:_BAND] = BACKGROUND_COLOR
+            bg[h - _BAND:] = BACKGROUND_COLOR
+            _draw_legend(bg, [self.names[k] for k in present], self.colors[list(present)])
+            self._bg, self._key = bg, key
+        return self._bg
+
+    def draw(self, out: np.ndarray, positions, species, bonds, bond_counts, bounded=None, *,
+             line: str = "", velocities=None) -> _Layout:
+        """Draw the swarm into ``out``; ``line`` is the top band's text. Returns the layout."""
+        h, w = out.shape[:2]
+        present = tuple(int(k) for k in np.unique(species))
+        bg = self._background((w, h), present)
+        np.copyto(out, bg)
+        layout = _Layout(self.half_width, (w, h))
+        rows, cols = layout.rows_cols(positions)
+        pairs = _bond_pairs(bonds, bond_counts)
+        if pairs.size:
+            i, j = pairs[:, 0], pairs[:, 1]
+            _draw_segments(out, rows[i], cols[i], rows[j], cols[j], BOND_COLOR, _BOND_WIDTH)
+        if velocities is not None:
+            tip_r, tip_c = layout.rows_cols(positions + _VELOCITY_SECONDS * velocities)
+            _draw_segments(out, rows, cols, tip_r, tip_c, VELOCITY_COLOR, 1)
+        radius_px = np.maximum(self.radii * layout.scale, _MIN_RADIUS_PX)
+        _draw_robots(out, rows, cols, species, radius_px, self.colors,
+                     None if bounded is None else np.asarray(bounded, bool))
+        out[:_BAND] = bg[:_BAND]
+        if line:
+            _blit_text(out, line, _BAND_PAD, _SIDE_MARGIN, TEXT_COLOR)
+        out[h - _BAND:] = bg[h - _BAND:]
+        return layout
+
+
+class Panel:
+    """The side panel: ``draw(view, lines)`` writes ``lines`` into ``view`` (an (H, P, 3) slice
+    of the frame buffer that nothing else draws on), touching only lines that changed since the
+    last call on the same view."""
+
+    def __init__(self):
+        self._drawn: list[Line] = []
+        self._shape: tuple[int, int] | None = None
+
+    def invalidate(self) -> None:
+        self._shape = None
+
+    @property
+    def capacity(self) -> int:
+        h = 0 if self._shape is None else self._shape[0]
+        return max(0, (h - 2 * PAD) // LINE_H)
+
+    def draw(self, view: np.ndarray, lines: list[Line]) -> int:
+        """Draw; returns the number of lines redrawn."""
+        h, w = view.shape[:2]
+        if self._shape != (h, w):
+            view[...] = PANEL_BG
+            view[:, :2] = PANEL_EDGE
+            self._drawn = []
+            self._shape = (h, w)
+        cap = max(0, (h - 2 * PAD) // LINE_H)
+        lines = list(lines[:cap])
+        redrawn = 0
+        for k in range(max(len(lines), len(self._drawn))):
+            new = lines[k] if k < len(lines) else Line()
+            old = self._drawn[k] if k < len(self._drawn) else None
+            if new == old:
+                continue
+            self._draw_line(view, k, new)
+            redrawn += 1
+        self._drawn = lines
+        return redrawn
+
+    @staticmethod
+    def _draw_line(view: np.ndarray, k: int, line: Line) -> None:
+        text, fg, bg, marks = line
+        top = PAD + k * LINE_H
+        band = view[top:top + LINE_H, 4:]
+        band[...] = PANEL_BG if bg is None else bg
+        col0 = PAD
+        for c0, c1, colour in marks:
+            a = max(0, col0 - 4 + c0 * CHAR_W - 2)
+            b = max(a, col0 - 4 + c1 * CHAR_W)
+            band[:, a:b] = colour
+        if text:
+            _blit_text(view, text, top + 2, col0, fg)
+
+
+def draw_help(img: np.ndarray, rows: list[tuple[str, str]], title: str = "KEYS") -> None:
+    """The help overlay: a pale box over ``img`` (the arena) with the bindings table."""
+    h, w = img.shape[:2]
+    key_w = max(len(k) for k, _ in rows) + 2
+    need_w = (key_w + max(len(d) for _, d in rows)) * CHAR_W + 4 * PAD
+    bw = min(w - 2 * PAD, need_w)
+    bh = min(h - 2 * PAD, (len(rows) + 2) * LINE_H + 2 * PAD)
+    r0 = (h - bh) // 2 // 2 * 2
+    c0 = (w - bw) // 2 // 2 * 2
+    box = img[r0:r0 + bh, c0:c0 + bw]
+    box[...] = (box.astype(np.uint16) * 3 // 20 + 217).astype(np.uint8)  # 15% of the image
+    box[:2] = HEAD
+    box[-2:] = HEAD
+    box[:, :2] = HEAD
+    box[:, -2:] = HEAD
+    row = PAD
+    _blit_text(box, title + "  (? to close)", row, 2 * PAD, HEAD)
+    row += LINE_H + 10
+    for keys, what in rows:
+        if row + TEXT_H > bh - PAD:
+            break
+        _blit_text(box, keys, row, 2 * PAD, WARN)
+        _blit_text(box, what, row, 2 * PAD + key_w * CHAR_W, FG)
+        row += LINE_H
+
+
+def draw_rings(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, inner: np.ndarray,
+               width: float, colour) -> None:
+    """Rings of ``width`` pixels just outside discs of radius ``inner`` (pixels) at (rows,
+    cols): the anchor flags and the dragged robot's highlight."""
+    for r, c, rad in zip(rows, cols, inner, strict=True):
+        rr, cc, d2 = _disc_pixels(np.array([r]), np.array([c]), float(rad) + width)
+        ring = d2 > (float(rad) + 0.5) ** 2
+        _stamp(img, rr[ring], cc[ring], colour)
+
+
+def draw_polylines(img: np.ndarray, layout, polygons, colour, width: int = 2) -> None:
+    """Closed polygons (world metres) as line segments, e.g. a polygon arena's walls."""
+    for poly in polygons:
+        p = np.asarray(poly, np.float64)
+        if p.shape[0] < 2:
+            continue
+        q = np.roll(p, -1, axis=0)
+        r0, c0 = layout.rows_cols(p)
+        r1, c1 = layout.rows_cols(q)
+        _draw_segments(img, r0, c0, r1, c1, colour, width)
+
+
+def write_png(img: np.ndarray, path: str | Path) -> Path:
+    """Write an (H, W, 3) uint8 RGB image as a PNG (zlib only; written to ``.tmp``, renamed)."""
+    path = Path(path)
+    a = np.ascontiguousarray(img, np.uint8)
+    if a.ndim != 3 or a.shape[2] != 3:
+        raise ValueError(f"write_png: expected an (H, W, 3) uint8 image, found {a.shape}")
+    h, w = a.shape[:2]
+    raw = np.concatenate([np.zeros((h, 1), np.uint8), a.reshape(h, 3 * w)], axis=1).tobytes()
+
+    def chunk(tag: bytes, data: bytes) -> bytes:
+        return (struct.pack(">I", len(data)) + tag + data
+                + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF))
+
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+           + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_bytes(png)
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
