@@ -8,6 +8,7 @@ paper's water constraints (H bound 1, H→O 1; O bound 2, O→H 2, O→O 0).
 from __future__ import annotations
 
 import csv
+import importlib.util
 import json
 import os
 import subprocess
@@ -27,6 +28,8 @@ from swarm_chem_env.design.search import (
 from swarm_chem_env.design.swarm import design_swarm, swarm_key
 
 ROOT = Path(__file__).resolve().parents[1]
+needs_optuna = pytest.mark.skipif(importlib.util.find_spec("optuna") is None,
+                                  reason="method tpe needs optuna (pip install optuna)")
 TINY = "hydrogen=8,oxygen=4"
 COUNTS = [8, 4]
 # the paper's water: H bound 1, H->H 0 or 1, H->O 1; O bound 2, O->H 2, O->O 0
@@ -115,7 +118,7 @@ def test_evaluate_means_over_seeds():
     assert results[0].orbitals == ((0, 1), (2, 0))
 
 
-@pytest.mark.parametrize("method", ["random", "tpe"])
+@pytest.mark.parametrize("method", ["random", pytest.param("tpe", marks=needs_optuna)])
 def test_budget_and_determinism(method):
     kw = dict(method=method, budget=13, seeds=2, iterations=40, progress=False)
     a = search("H2O", TINY, seed=5, **kw)
@@ -130,6 +133,7 @@ def test_budget_and_determinism(method):
     assert [e.class_id for e in c.evaluations] != [e.class_id for e in a.evaluations]
 
 
+@needs_optuna
 def test_tpe_finds_water_and_reuses_classes(tmp_path):
     res = search("H2O", TINY, method="tpe", budget=60, seeds=1, iterations=200, seed=0,
                  out=tmp_path, progress=False)

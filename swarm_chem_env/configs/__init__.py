@@ -12,6 +12,7 @@ from .authors import from_reference_dicts, from_reference_yaml, read_yaml
 from .presets import PRESETS
 from .schema import (
     AUTHORS_RADIUS_TO_METRES,
+    AnchorMove,
     ConfigError,
     ControllerConfig,
     Species,
@@ -19,7 +20,7 @@ from .schema import (
     WorldConfig,
 )
 
-__all__ = ["ConfigError", "ControllerConfig", "Species", "SwarmConfig", "WorldConfig",
+__all__ = ["AnchorMove", "ConfigError", "ControllerConfig", "Species", "SwarmConfig", "WorldConfig",
            "AUTHORS_RADIUS_TO_METRES", "PRESETS", "from_reference_yaml", "load_config"]
 
 

@@ -21,8 +21,8 @@ kind        name                   motion
 
 A unicycle robot's state is (q, θ): it moves q ← q + linear·(cos θ, sin θ)·dt, then turns
 θ ← wrap(θ + angular·dt), and its velocity (what it and its neighbours sense) is
-linear·(cos θ, sin θ) of that step. A command of zero length leaves the heading alone (no
-direction to turn to). The holonomic velocity that the sampler proposes is the *command*; its
+linear·(cos θ, sin θ) of that step. A command of zero length gives linear = angular = 0 (no
+direction to turn to; the heading is only re-wrapped). The holonomic velocity that the sampler proposes is the *command*; its
 bound sat(v, v_max) applies first, as for holonomic robots. Direct (linear, angular) commands go
 through :func:`move_unicycle`. Anchors keep their position, velocity and heading whatever they
 are commanded. :func:`saturate` is the velocity bound shared with the sampler.
