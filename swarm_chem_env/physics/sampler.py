@@ -229,10 +229,18 @@ def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, 
         cy = -np.float64(row[b + 2]) - vjy * dt
         q = -I
         attracting = I > 0.0  # then also flag candidates that would leave it beyond λ
-        if single:  # float32 pair terms: twice the SIMD lanes
-            _pair_terms(np.float32(cx), np.float32(cy), np.float32(q) * K32, udx32, udy32, E32,
-                        pen32, n1, attracting, np.float32(pscale), lam32, A32, B32, C32, one32,
-                        eps32, phs32, np.float32(code), zero32)
+        if single:  # float32 pair terms: twice the SIMD lanes (written out: see _pair_terms)
+            cx32 = np.float32(cx)
+            cy32 = np.float32(cy)
+            qk32 = np.float32(q) * K32
+            ps32 = np.float32(pscale)
+            code32 = np.float32(code)
+            for k in range(n1):
+                dx = cx32 + udx32[k]
+                dy = cy32 + udy32[k]
+                d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
+                E32[k] += phi(phs32 * d, qk32, A32, B32, C32, one32)
+                pen32[k] = max(pen32[k], code32 if (attracting and d > lam32) else zero32)
         else:
             _pair_terms(cx, cy, q * K, udx, udy, E, pen, n1, attracting, pscale, lam, A, B, C,
                         1.0, 1.0e-9, phs, code, 0.0)
