@@ -112,7 +112,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--goal-budget", type=int, default=1216)
     ap.add_argument("--tiny", action="store_true", help="CI smoke: small budgets, 2 targets")
     ap.add_argument("--skip-full-size", action="store_true")
+    ap.add_argument("--replot", action="store_true",
+                    help="only redraw curves.png from the histories stored under --out/runs")
     args = ap.parse_args(argv)
+    if args.replot:
+        return _replot(args.out, args.iterations)
     targets = TARGETS
     if args.tiny:
         args.budget, args.iterations, args.eval_seeds, args.eval_iterations = 64, 100, 1, 150
@@ -221,6 +225,25 @@ def main(argv=None) -> dict:
     return results
 
 
+def _replot(out: Path, iterations: int) -> dict:
+    """curves.png again from the stored search histories and PPO progress files."""
+    results = json.loads((out / "results.json").read_text())
+    curves = {}
+    for name in results["targets"]:
+        tdir = out / "runs" / name.replace(" ", "_").replace(":", "")
+        cs = {}
+        for method in ("exhaustive", "random", "tpe"):
+            f = tdir / method / "history.csv"
+            if f.is_file():
+                cs[method] = [(int(r["episode"]) * iterations, float(r["best_score"]))
+                              for r in csv.DictReader(open(f))]
+        if (tdir / "ppo" / "progress.csv").is_file():
+            cs["PPO"] = _ppo_curve(tdir / "ppo")
+        curves[name] = cs
+    _plot(out, curves)
+    return results
+
+
 def _write(out: Path, rows, curves, results) -> None:
     cols = ["target", "swarm", "method", "search episodes", "search iterations", "constraints",
             "graded", "exact", "census"]
@@ -244,6 +267,10 @@ def _write(out: Path, rows, curves, results) -> None:
                   f"{z['tpe_episodes_to_match']} |")
     (out / "goal_conditioned.md").write_text("\n".join(gl) + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1, default=str))
+    _plot(out, curves)
+
+
+def _plot(out: Path, curves) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -254,19 +281,21 @@ def _write(out: Path, rows, curves, results) -> None:
     fig, axes = plt.subplots(math.ceil(n / cols_n), cols_n, figsize=(4.2 * cols_n,
                                                                       3.2 * math.ceil(n / cols_n)),
                              squeeze=False)
+    colors = {"exhaustive": "C0", "random": "C1", "tpe": "C2", "PPO": "C3"}
     for ax, (name, cs) in zip(axes.ravel(), curves.items()):
         for method, pts in cs.items():
             if pts:
                 x, y = zip(*pts)
-                ax.step(np.array(x) / 1e6, y, where="post", label=method)
+                ax.step(np.array(x) / 1e6, y, where="post", label=method,
+                        color=colors.get(method))
+        ax.legend(fontsize=7, loc="lower right")
         ax.set_title(name)
         ax.set_xlabel("simulated iterations (millions)")
-        ax.set_ylabel("best graded score")
+        ax.set_ylabel("best graded score (search)")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
     for ax in axes.ravel()[n:]:
         ax.axis("off")
-    axes.ravel()[0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "curves.png", dpi=110)
     plt.close(fig)

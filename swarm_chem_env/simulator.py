@@ -28,9 +28,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .physics.bonds import bond_partition_kernel, empty_bonds
+from ._checks import check_int
 from .configs import SwarmConfig, load_config
+from .metrics import METRICS, swarm_metrics_kernel
+from .metrics import census as _census
 from .physics.arena import arena_for, visible_neighbours
+from .physics.bonds import bond_partition_kernel, empty_bonds
 from .physics.kinematics import (
     HOLONOMIC,
     KINEMATICS,
@@ -38,16 +41,13 @@ from .physics.kinematics import (
     move_native,
     saturate_rows,
 )
+from .physics.neighbours import neighbour_lists
+from .physics.observation import ObsLayout, build_observations
+from .physics.rng import STREAM_HEADING, STREAM_INIT, uniforms
 from .physics.sampler import controller_params, gibbs_velocities
 from .physics.step import advance, integrate
 from .physics.tables import SpeciesTables
 from .protocol import PAPER_ITERATIONS
-from ._checks import check_int
-from .metrics import METRICS, swarm_metrics_kernel
-from .metrics import census as _census
-from .physics.neighbours import neighbour_lists
-from .physics.observation import ObsLayout, build_observations
-from .physics.rng import STREAM_HEADING, STREAM_INIT, uniforms
 from .state import StateFileError, SwarmState, load_extra, load_state, save_state
 
 __all__ = ["Simulator", "StepMetrics", "RunResult", "Sensing", "run_swarm", "initial_state"]

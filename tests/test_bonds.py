@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarm_chem_env import load_config
-from swarm_chem_env.physics.bonds import empty_bonds, update_bonds
 from swarm_chem_env.metrics import census, swarm_metrics
+from swarm_chem_env.physics.bonds import empty_bonds, update_bonds
 
 H, O, N, C = 0, 1, 2, 3
 WATER = load_config("water")

@@ -10,8 +10,8 @@ from scipy.optimize import minimize_scalar
 
 from swarm_chem_env import Simulator, SwarmState, load_config
 from swarm_chem_env.physics.bonds import empty_bonds
-from swarm_chem_env.physics.sampler import proposal_energies
 from swarm_chem_env.physics.potential import buckingham_coefficients, coulomb_buckingham
+from swarm_chem_env.physics.sampler import proposal_energies
 
 
 def test_expanded_coefficients_match_spec():

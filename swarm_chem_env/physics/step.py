@@ -13,8 +13,8 @@ import numba
 import numpy as np
 
 from ..metrics import swarm_metrics_kernel
-from .bonds import bond_partition_kernel
 from .arena import visible_neighbours
+from .bonds import bond_partition_kernel
 from .kinematics import move
 from .neighbours import neighbour_lists
 from .observation import build_observations
