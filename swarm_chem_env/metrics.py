@@ -225,9 +225,17 @@ def _two_anchors(config) -> bool:
 
 
 def _anchor_path(sim) -> int:
+    """The anchor path length of the current state, computed once per metrics pass of the
+    simulator (``metric_pass`` counts them) for both bridge columns."""
+    tick = getattr(sim, "metric_pass", None)
+    memo = getattr(sim, "_anchor_path_memo", None)
+    if tick is not None and memo is not None and memo[0] == tick:
+        return memo[1]
     st = sim.state
     a = sim.anchor_ids
-    return int(anchor_path_kernel(st.bonds, st.bond_counts, a[0], a[1]))
+    value = int(anchor_path_kernel(st.bonds, st.bond_counts, a[0], a[1]))
+    sim._anchor_path_memo = (tick, value)
+    return value
 
 
 def _chain_length(sim) -> int:

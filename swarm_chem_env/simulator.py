@@ -449,6 +449,7 @@ class Simulator:
         extra = self._computed
         if not extra:
             return StepMetrics(it, float(ve), int(rb), int(mo))
+        self.metric_pass = getattr(self, "metric_pass", 0) + 1  # lets columns share work
         return StepMetrics(it, float(ve), int(rb), int(mo),
                            {c.name: c.cast(c.compute(self)) for c in extra})
 
