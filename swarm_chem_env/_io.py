@@ -86,3 +86,27 @@ def check_writable_dir(path: str | Path, what: str = "") -> Path:
     _make_dir(path, what, path)
     _probe(path, what, path)
     return path
+
+
+def _sigterm_to_interrupt(signum, frame):  # noqa: ARG001
+    raise KeyboardInterrupt
+
+
+def catch_sigterm():
+    """Turn SIGTERM into KeyboardInterrupt (so a killed sweep or search stops its workers and
+    keeps what it finished); returns the previous handler for :func:`restore_sigterm`, or None
+    where signals cannot be set (not the main thread)."""
+    import signal
+
+    try:
+        return signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
+    except ValueError:  # not the main thread
+        return None
+
+
+def restore_sigterm(old) -> None:
+    """Put back the handler :func:`catch_sigterm` replaced."""
+    if old is not None:
+        import signal
+
+        signal.signal(signal.SIGTERM, old)

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import signal
 import sys
 from pathlib import Path
 
 from .._checks import int_arg
+from .._io import catch_sigterm, restore_sigterm
 
 __all__ = ["add_parsers", "cmd_search"]
 
@@ -93,18 +93,10 @@ def _err(msg: str) -> None:
     print(f"error: {msg}", file=sys.stderr, flush=True)
 
 
-def _sigterm_to_interrupt(signum, frame):  # noqa: ARG001
-    raise KeyboardInterrupt
-
-
 def cmd_search(args: argparse.Namespace) -> int:
     from .search import search
 
-    old = None
-    try:
-        old = signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
-    except ValueError:  # not the main thread
-        pass
+    old = catch_sigterm()
     try:
         res = search(args.target, args.species, method=args.method, budget=args.budget,
                      seeds=args.seeds, iterations=args.iterations, workers=args.workers,
@@ -120,8 +112,7 @@ def cmd_search(args: argparse.Namespace) -> int:
         _err(" ".join(str(exc).split()))
         return 2
     finally:
-        if old is not None:
-            signal.signal(signal.SIGTERM, old)
+        restore_sigterm(old)
     if res.note:
         print(f"note: {res.note}", file=sys.stderr)
     print(f"wrote {args.out / 'result.json'} and {args.out / 'history.csv'}", file=sys.stderr)

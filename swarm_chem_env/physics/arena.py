@@ -133,22 +133,27 @@ def arena_for(config) -> SquareArena | PolygonArena:
 
 
 @numba.njit(cache=True, inline="always")
+def _edge_hit(x, y, dx, dy, params, b):
+    """Where the line (x, y) + t·(dx, dy) meets wall edge ``b`` (params[b:b + 4] = x1, y1, x2,
+    y2) at edge parameter u: ``(t, u)``, or ``(-1, -1)`` when they are parallel."""
+    x1 = params[b]
+    y1 = params[b + 1]
+    ex = params[b + 2] - x1
+    ey = params[b + 3] - y1
+    den = dx * ey - dy * ex
+    if den == 0.0:
+        return -1.0, -1.0
+    wx = x1 - x
+    wy = y1 - y
+    return (wx * ey - wy * ex) / den, (wx * dy - wy * dx) / den
+
+
+@numba.njit(cache=True, inline="always")
 def cast_ray(x, y, c, s, rng, params, e0, n_edges):
     """Distance from (x, y) along (c, s) to the first edge hit, or ``rng`` without a hit."""
     best = rng
     for e in range(n_edges):
-        b = e0 + 4 * e
-        x1 = params[b]
-        y1 = params[b + 1]
-        ex = params[b + 2] - x1
-        ey = params[b + 3] - y1
-        den = c * ey - s * ex
-        if den == 0.0:
-            continue
-        wx = x1 - x
-        wy = y1 - y
-        t = (wx * ey - wy * ex) / den  # along the ray
-        u = (wx * s - wy * c) / den  # along the edge
+        t, u = _edge_hit(x, y, c, s, params, e0 + 4 * e)
         if t >= 0.0 and 0.0 <= u <= 1.0 and t < best:
             best = t
     return best
@@ -157,21 +162,8 @@ def cast_ray(x, y, c, s, rng, params, e0, n_edges):
 @numba.njit(cache=True, inline="always")
 def segments_cross(ax, ay, bx, by, params, e0, n_edges):
     """True if the segment a–b crosses (or touches) a wall edge."""
-    dx = bx - ax
-    dy = by - ay
     for e in range(n_edges):
-        b = e0 + 4 * e
-        x1 = params[b]
-        y1 = params[b + 1]
-        ex = params[b + 2] - x1
-        ey = params[b + 3] - y1
-        den = dx * ey - dy * ex
-        if den == 0.0:
-            continue
-        wx = x1 - ax
-        wy = y1 - ay
-        t = (wx * ey - wy * ex) / den
-        u = (wx * dy - wy * dx) / den
+        t, u = _edge_hit(ax, ay, bx - ax, by - ay, params, e0 + 4 * e)
         if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
             return True
     return False

@@ -19,21 +19,15 @@ from ..render.font import _ADVANCE, _FONT_SCALE, _GLYPH_H, _blit_text
 from ..render.raster import (
     _BAND,
     _BAND_PAD,
-    _BOND_WIDTH,
-    _MIN_RADIUS_PX,
     _SIDE_MARGIN,
-    _VELOCITY_SECONDS,
     BACKGROUND_COLOR,
-    BOND_COLOR,
     TEXT_COLOR,
-    VELOCITY_COLOR,
     WALL_COLOR,
-    _bond_pairs,
     _check_colors,
     _disc_pixels,
     _draw_legend,
-    _draw_robots,
     _draw_segments,
+    _draw_swarm,
     _draw_walls,
     _Layout,
     _stamp,
@@ -121,17 +115,8 @@ class ArenaRenderer:
         bg = self._background((w, h), present)
         np.copyto(out, bg)
         layout = _Layout(self.half_width, (w, h))
-        rows, cols = layout.rows_cols(positions)
-        pairs = _bond_pairs(bonds, bond_counts)
-        if pairs.size:
-            i, j = pairs[:, 0], pairs[:, 1]
-            _draw_segments(out, rows[i], cols[i], rows[j], cols[j], BOND_COLOR, _BOND_WIDTH)
-        if velocities is not None:
-            tip_r, tip_c = layout.rows_cols(positions + _VELOCITY_SECONDS * velocities)
-            _draw_segments(out, rows, cols, tip_r, tip_c, VELOCITY_COLOR, 1)
-        radius_px = np.maximum(self.radii * layout.scale, _MIN_RADIUS_PX)
-        _draw_robots(out, rows, cols, species, radius_px, self.colors,
-                     None if bounded is None else np.asarray(bounded, bool))
+        _draw_swarm(out, layout, positions, species, bonds, bond_counts, velocities, self.radii,
+                    self.colors, None if bounded is None else np.asarray(bounded, bool))
         out[:_BAND] = bg[:_BAND]
         if line:
             _blit_text(out, line, _BAND_PAD, _SIDE_MARGIN, TEXT_COLOR)

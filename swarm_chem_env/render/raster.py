@@ -427,6 +427,22 @@ def _draw_legend(img, names: Sequence[str], colors: np.ndarray) -> None:
         col += 2 * _ADVANCE
 
 
+def _draw_swarm(img, layout, pos, spc, bnd, cnt, vel, radii, colors, sat):
+    """Bonds, velocity ticks (``vel`` or None) and robots into ``img``; the frame, the window
+    and the play view all draw the swarm with this. Returns (rows, cols, radius_px)."""
+    rows, cols = layout.rows_cols(pos)
+    pairs = _bond_pairs(bnd, cnt)
+    if pairs.size:
+        i, j = pairs[:, 0], pairs[:, 1]
+        _draw_segments(img, rows[i], cols[i], rows[j], cols[j], BOND_COLOR, _BOND_WIDTH)
+    if vel is not None:
+        tip_r, tip_c = layout.rows_cols(pos + _VELOCITY_SECONDS * vel)
+        _draw_segments(img, rows, cols, tip_r, tip_c, VELOCITY_COLOR, 1)
+    radius_px = np.maximum(radii * layout.scale, _MIN_RADIUS_PX)
+    _draw_robots(img, rows, cols, spc, radius_px, colors, sat)
+    return rows, cols, radius_px
+
+
 def render_frame(
     positions,
     species,
@@ -500,17 +516,7 @@ def render_frame(
     else:
         _draw_polygon_walls(img, layout, polys)
 
-    rows, cols = layout.rows_cols(pos)
-    pairs = _bond_pairs(bnd, cnt)
-    if pairs.size:
-        i, j = pairs[:, 0], pairs[:, 1]
-        _draw_segments(img, rows[i], cols[i], rows[j], cols[j], BOND_COLOR, _BOND_WIDTH)
-    if vel is not None:
-        tip_r, tip_c = layout.rows_cols(pos + _VELOCITY_SECONDS * vel)
-        _draw_segments(img, rows, cols, tip_r, tip_c, VELOCITY_COLOR, 1)
-
-    radius_px = np.maximum(r * layout.scale, _MIN_RADIUS_PX)
-    _draw_robots(img, rows, cols, spc, radius_px, col, sat)
+    rows, cols, radius_px = _draw_swarm(img, layout, pos, spc, bnd, cnt, vel, r, col, sat)
     if flagged is not None and np.any(flagged):
         ok = flagged & np.isfinite(rows) & np.isfinite(cols)
         _draw_flags(img, rows[ok], cols[ok], radius_px[spc[ok]])

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import signal
 import sys
 from pathlib import Path
 
 from .._checks import int_arg
+from .._io import catch_sigterm, restore_sigterm
 from ..protocol import DEFAULT_SEED, PAPER_EXPERIMENTS, PAPER_ITERATIONS, PAPER_RUNS
 from .runner import DEFAULT_OUT, available_cpus
 from .store import ReproduceError, RunsFailedError
@@ -88,10 +88,6 @@ def add_parsers(subparsers) -> None:
     s.set_defaults(func=cmd_summarize)
 
 
-def _sigterm_to_interrupt(signum, frame):  # noqa: ARG001
-    raise KeyboardInterrupt
-
-
 def _err(msg: str) -> None:
     print(f"error: {msg}", file=sys.stderr, flush=True)
 
@@ -116,11 +112,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.video and importlib.util.find_spec("imageio") is None:
         _err("--video needs imageio, which is not installed: pip install 'swarm_chem_env[media]'")
         return 2
-    old = None
-    try:
-        old = signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
-    except ValueError:  # not the main thread
-        pass
+    old = catch_sigterm()
     try:
         res = run_sweep(
             args.experiments, runs=args.runs, steps=args.steps, seed=args.seed, out=args.out,
@@ -146,8 +138,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         _err(exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc))
         return 2
     finally:
-        if old is not None:
-            signal.signal(signal.SIGTERM, old)
+        restore_sigterm(old)
     return 0
 
 
