@@ -1,10 +1,13 @@
-"""Pinned trajectories: the refactors must not change a single bit of any preset's run.
+"""Pinned trajectories: the same seed gives the same bits, on every machine and through every refactor.
 
-The golden hashes were taken from the code before the physics/configs/render layout move
-(commit d07f509; the numerical-model bridge was the preset ``bridge`` then, now
-``bridge-numerical``) and must stay equal through every later commit. A hash covers the positions,
-velocities, species, the valid entries of every bond list (so it does not depend on the width
-of the bond-slot padding), the saturation flags and the step counter.
+A hash covers the positions, velocities, species, the valid entries of every bond list (so it
+does not depend on the width of the bond-slot padding), the saturation flags and the step
+counter. The hashes were re-pinned once, when the transcendentals moved to
+:mod:`swarm_chem_env.physics.fixedmath` (issue 13: the earlier pins, taken on an AVX-512 machine,
+held there only, because numpy's AVX-512 exp/log built other ziggurat tables). They hold under
+every CPU-dispatch switch: ``python tests/dispatch_knobs.py`` runs this file under each.
+The Gazebo and real-robot bridges (differential drive: atan2, sin, cos; polygon walls sensed by
+rays) are pinned too.
 """
 
 from __future__ import annotations
@@ -18,15 +21,17 @@ from swarm_chem_env import Simulator
 
 STEPS = 1500
 GOLDEN_1500 = {  # preset -> state hash after 1500 iterations with seed 1
-    "bridge-numerical": "19f3f217da69565fbf91d29d515c9041fce174325341fd04b8056dd7d692bba8",
-    "methane": "c4a7a7fef91d013161af221c6bb0f49bcf599d679f15c8dde445c2d32c611859",
-    "oxocarbon": "50e1a44bed3cdbd68f68618912fb9a4f39e9576bc1a23634f1654c68b5875599",
-    "polyamines": "4cc2fd6b5d718751aa3b0faeffe8c5447a7014785af4b1872741e73d8889af85",
-    "water": "5d4d1152235da0dda5c75f9b89b2969ad8e95534a45e0bc2466993b19fd73c5d",
+    "bridge": "e9f48340ba076953f8711fb9133dd879a9f6f55dbee309fbdd9b175b1df36621",
+    "bridge-numerical": "79849075b62f64eda7f24e102fb3fc8451b1c4c58073c24dc2607247b913c0b1",
+    "bridge-real": "49e78c88369961a4aa46643ae0be3eee8d61b7997065c957aed84769d472eb45",
+    "methane": "93600169311607a248553c1168671288b0a1a4863a56f1e1d5f1aeab83c20af8",
+    "oxocarbon": "6b997c00018ead0a730a856fc4a0b7047daa6979bda33d1ca3f09c3d13766fb7",
+    "polyamines": "4694bdf44bbb52c682d70d42728ef6bd4cb132f90736cc16732b3492c1991079",
+    "water": "fe6025bba158f06446a024bc973043c364b372d24bfa4165cdd4daddd36633b4",
 }
 WATER_20000 = {
-    "hash": "1c338040216b2cc001afdbded8051d6fed3de5571848443e48c3a44182254121",
-    "final": {"iteration": 19999, "velocity_error": 0.13243094377587772, "remaining_bonds": 0,
+    "hash": "84998bf0fd2b157489a8542b4c1d2eafd8269c05dd4fd3d3b98c5ad856ffb280",
+    "final": {"iteration": 19999, "velocity_error": 0.1324309437758776, "remaining_bonds": 0,
               "molecules": 60},
     "census": {"H2O": 60},
 }

@@ -167,6 +167,7 @@ from ..batch import BatchedDict, batch_of
 from ..configs import SwarmConfig, load_config
 from ..metrics import formula
 from ..physics.arena import arena_for
+from ..physics.fixedmath import sincos_array
 from ..physics.kinematics import (
     HOLONOMIC,
     K_ANG_GAIN,
@@ -386,8 +387,9 @@ class SwarmChemParallelEnv(ParallelEnv):
         rows = self.sim.observations(self.k_neighbours)
         if self.observe_heading:
             h = self.sim.state.heading
-            rows = np.concatenate([rows, np.cos(h).astype(np.float32)[:, None],
-                                   np.sin(h).astype(np.float32)[:, None]], axis=1)
+            sin, cos = sincos_array(np.ascontiguousarray(h, np.float64))
+            rows = np.concatenate([rows, cos.astype(np.float32)[:, None],
+                                   sin.astype(np.float32)[:, None]], axis=1)
         return BatchedDict(self.agents, rows)
 
     # ---- episode --------------------------------------------------------------------------

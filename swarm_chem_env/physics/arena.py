@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from . import fixedmath
 from .potential import phi
 
 __all__ = ["SQUARE", "POLYGON", "SquareArena", "PolygonArena", "arena_for", "wall_features",
@@ -97,10 +98,10 @@ class PolygonArena:
 
     @property
     def params(self) -> np.ndarray:
-        ang = np.arange(self.n_rays) * self.ray_step
+        sin, cos = fixedmath.sincos_array(np.arange(self.n_rays) * self.ray_step)
         head = [len(self.edges), self.ray_range, self.wall_cutoff, self.n_rays,
                 1.0 if self.line_of_sight else 0.0]
-        return np.concatenate([np.array(head, np.float64), np.cos(ang), np.sin(ang),
+        return np.concatenate([np.array(head, np.float64), cos, sin,
                                np.array(self.edges, np.float64).reshape(-1)])
 
     def feature_slices(self, base: int) -> dict[str, slice]:

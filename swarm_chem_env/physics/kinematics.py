@@ -35,6 +35,8 @@ import math
 import numba
 import numpy as np
 
+from . import fixedmath
+
 __all__ = ["KINEMATICS", "HOLONOMIC", "UNICYCLE_GAZEBO", "UNICYCLE_REAL", "kinematics_kind",
            "kinematics_params", "move", "move_native", "saturate", "saturate_rows", "wrap",
            "heading_command"]
@@ -113,7 +115,7 @@ def heading_command(vx, vy, theta, p):
     speed = math.sqrt(vx * vx + vy * vy)
     if speed == 0.0:
         return 0.0, 0.0
-    err = wrap(math.atan2(vy, vx) - theta)
+    err = wrap(fixedmath.atan2(vy, vx) - theta)
     hi = p[K_LIN_MAX_TURN] if abs(err) > p[K_TURN] else p[K_LIN_MAX]
     lin = min(max(p[K_LIN_GAIN] * speed, p[K_LIN_MIN]), hi)
     ang = min(max(p[K_ANG_GAIN] * err, -p[K_ANG_MAX]), p[K_ANG_MAX])
@@ -123,8 +125,9 @@ def heading_command(vx, vy, theta, p):
 @numba.njit(cache=True, inline="always")
 def _unicycle(i, lin, ang, pos, vel, heading, dt):
     th = heading[i]
-    cx = lin * math.cos(th)
-    cy = lin * math.sin(th)
+    s, c = fixedmath.sincos(th)
+    cx = lin * c
+    cy = lin * s
     vel[i, 0] = cx
     vel[i, 1] = cy
     pos[i, 0] += cx * dt

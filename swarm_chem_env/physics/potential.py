@@ -18,6 +18,8 @@ import math
 import numba
 import numpy as np
 
+from . import fixedmath
+
 __all__ = [
     "phi",
     "coulomb_buckingham",
@@ -36,9 +38,11 @@ __all__ = [
 
 def buckingham_coefficients(epsilon=0.04, epsilon0=0.04, r0=0.8, alpha=1.0):
     """(a, b, c, k) with Φ(r; Q) = a + b·r + c·r⁻⁶ + k·Q/r — the expanded form the kernels use."""
-    a = epsilon * (6.0 / (alpha - 6.0)) * math.exp(alpha)
+    # the fixed exp and r0⁶ by multiplication: libm's exp/pow differ by CPU in the last bit
+    a = epsilon * (6.0 / (alpha - 6.0)) * fixedmath.exp.py_func(alpha)
     b = -a / r0
-    c = -epsilon * (alpha / (alpha - 6.0)) * r0**6
+    r0_3 = r0 * r0 * r0
+    c = -epsilon * (alpha / (alpha - 6.0)) * (r0_3 * r0_3)
     k = 1.0 / (4.0 * math.pi * epsilon0)
     return a, b, c, k
 

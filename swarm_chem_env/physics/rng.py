@@ -10,8 +10,12 @@ built-in controller exactly).
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
+
+from . import fixedmath
 
 __all__ = ["STREAM_INIT", "STREAM_MH", "STREAM_HEADING", "robot_key", "uniform", "uniforms", "normal", "normals",
            "fill_neg_log_uniforms"]
@@ -73,12 +77,15 @@ _ZIG_V = 9.91256303526217e-3
 
 
 def _zig_tables():
+    # computed with the fixed exp/log (pure float arithmetic: the same table on every machine;
+    # numpy's exp/log would pick an AVX-512 or a libm implementation by CPU)
+    exp, log = fixedmath.exp.py_func, fixedmath.log.py_func
     x = np.empty(_ZIG_C + 1)
-    f = np.exp(-0.5 * _ZIG_R * _ZIG_R)
+    f = exp(-0.5 * _ZIG_R * _ZIG_R)
     x[0] = _ZIG_V / f
     x[1] = _ZIG_R
     for i in range(2, _ZIG_C):
-        x[i] = np.sqrt(-2.0 * np.log(_ZIG_V / x[i - 1] + np.exp(-0.5 * x[i - 1] ** 2)))
+        x[i] = math.sqrt(-2.0 * log(_ZIG_V / x[i - 1] + exp(-0.5 * (x[i - 1] * x[i - 1]))))
     x[_ZIG_C] = 0.0
     r = x[1:] / x[:-1]
     return x, r
@@ -108,15 +115,15 @@ def _normal_from(key, idx, x):
             return u * _ZX[i]
         if i == 0:  # the tail beyond R
             while True:
-                t = -np.log(1.0 - np.float64(_nbits(key, idx, a) >> _S11) * _INV53) / _ZIG_R
-                y = -np.log(1.0 - np.float64(_nbits(key, idx, a + 1) >> _S11) * _INV53)
+                t = -fixedmath.log(1.0 - np.float64(_nbits(key, idx, a) >> _S11) * _INV53) / _ZIG_R
+                y = -fixedmath.log(1.0 - np.float64(_nbits(key, idx, a + 1) >> _S11) * _INV53)
                 a += 2
                 if y + y >= t * t:
                     break
             return -(_ZIG_R + t) if u < 0.0 else _ZIG_R + t
         xx = u * _ZX[i]
-        f0 = np.exp(-0.5 * (_ZX[i] * _ZX[i] - xx * xx))
-        f1 = np.exp(-0.5 * (_ZX[i + 1] * _ZX[i + 1] - xx * xx))
+        f0 = fixedmath.exp(-0.5 * (_ZX[i] * _ZX[i] - xx * xx))
+        f1 = fixedmath.exp(-0.5 * (_ZX[i + 1] * _ZX[i + 1] - xx * xx))
         v = np.float64(_nbits(key, idx, a) >> _S11) * _INV53
         a += 1
         if f1 + v * (f0 - f1) < 1.0:
@@ -162,8 +169,6 @@ def normals(seed, stream, step, robots, n_draws):
 
 
 # ---- -ln(U) for the Metropolis–Hastings test, in loops that vectorise ------------------------
-_LN2_HI = 6.93147180369123816490e-01  # ln 2 = _LN2_HI + _LN2_LO, _LN2_HI with 32 bits
-_LN2_LO = 1.90821492927058770002e-10
 _SQRT2 = 1.4142135623730951
 _MANT = np.int64(0x000FFFFFFFFFFFFF)
 _ONE_EXP = np.int64(0x3FF0000000000000)
@@ -176,9 +181,8 @@ def fill_neg_log_uniforms(key, out, fbits, expo):
 
     The test ``U < exp(−ΔE/T)`` of the sampler is ``ΔE < T·(−ln U)``: with −ln U precomputed
     here for all draws at once, the chain itself needs no exp. The log is computed without
-    libm, so the loops vectorise: U = 2^e·m with m in [√½, √2) (by bit manipulation),
-    ln m = 2·atanh(s), s = (m − 1)/(m + 1), |s| < 0.172, by its series to s²¹ (truncation
-    < 1e-17 relative), e·ln 2 in two parts; the result agrees with libm's to a few ulp.
+    libm, so the loops vectorise and the bits are the same on every machine: U = 2^e·m with m in
+    [√½, √2) by bit manipulation, then :func:`.fixedmath.log_reduced`.
     ``fbits`` (float64) and ``expo`` (int64) are scratch arrays of out's size.
     """
     for d in range(1, out.shape[0]):
@@ -201,18 +205,5 @@ def neg_log_inplace(fbits, out, expo, first):
         big = m > _SQRT2
         m = m * 0.5 if big else m
         e = np.float64(expo[d] + (1 if big else 0))
-        t = (m - 1.0) / (m + 1.0)
-        t2 = t * t
-        p = 1.0 / 21.0
-        p = p * t2 + 1.0 / 19.0
-        p = p * t2 + 1.0 / 17.0
-        p = p * t2 + 1.0 / 15.0
-        p = p * t2 + 1.0 / 13.0
-        p = p * t2 + 1.0 / 11.0
-        p = p * t2 + 1.0 / 9.0
-        p = p * t2 + 1.0 / 7.0
-        p = p * t2 + 1.0 / 5.0
-        p = p * t2 + 1.0 / 3.0
-        p = p * t2 + 1.0
-        v = -(e * _LN2_HI + (e * _LN2_LO + 2.0 * t * p))  # −ln U, ln 2 split (Cody–Waite)
+        v = -fixedmath.log_reduced(m, e)  # −ln U
         out[d] = v if expo[d] > -1023 else np.inf  # U == 0
