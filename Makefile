@@ -20,7 +20,7 @@ demo: $(VENV)/.installed
 	$(BIN)/swarm-chem reproduce water methane --runs 4 --steps 3000 --out runs/quickstart
 
 test: $(VENV)/.installed
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 bench: $(VENV)/.installed
 	$(BIN)/python benchmarks/bench_step.py

@@ -45,12 +45,16 @@ from .physics.neighbours import neighbour_lists
 from .physics.observation import ObsLayout, build_observations
 from .physics.rng import STREAM_HEADING, STREAM_INIT, uniforms
 from .physics.sampler import controller_params, gibbs_velocities
-from .physics.step import advance, integrate
+from .physics.step import advance, advance_many, integrate
 from .physics.tables import SpeciesTables
 from .protocol import PAPER_ITERATIONS
 from .state import StateFileError, SwarmState, load_extra, load_state, save_state
 
 __all__ = ["Simulator", "StepMetrics", "RunResult", "Sensing", "run_swarm", "initial_state"]
+
+#: iterations per compiled call of :meth:`Simulator.run` / :meth:`Simulator.advance` (between two
+#: calls: progress bars, Ctrl-C, anchor schedules — which cut a chunk where a move is due)
+CHUNK = 1000
 
 
 @dataclass(frozen=True)
@@ -461,30 +465,90 @@ class Simulator:
 
     def run(self, steps: int, *, progress: bool = False,
             callback: Callable[[Simulator, StepMetrics], None] | None = None) -> RunResult:
-        """Run ``steps`` iterations of the built-in controller; metrics per iteration."""
-        steps = check_int("steps", steps, min=1)
+        """Run ``steps`` iterations of the built-in controller; metrics per iteration.
+
+        Without a ``callback`` and without metric columns computed in Python (e.g. the
+        bridge's), the iterations run in compiled chunks of up to :data:`CHUNK` that write the
+        metric rows themselves; otherwise one step at a time. Both give the same bits."""
+        steps = int(check_int("steps", steps, min=1))
         columns = tuple(c.name for c in self.metric_columns)
-        out = np.empty((int(steps), len(columns)))
+        out = np.empty((steps, len(columns)))
         plain = not self._computed
         bar = None
         if progress:
             from tqdm.auto import tqdm
 
-            bar = tqdm(total=int(steps), unit="it", desc=self.config.name, leave=False)
+            bar = tqdm(total=steps, unit="it", desc=self.config.name, leave=False)
         t0 = time.perf_counter()
-        for t in range(int(steps)):
-            m = self.step()
-            out[t] = (m.iteration, m.velocity_error, m.remaining_bonds, m.molecules) if plain \
-                else m.row(columns)
-            if callback is not None:
-                callback(self, m)
-            if bar is not None and (t % 50 == 49 or t == steps - 1):
-                bar.update(t + 1 - bar.n)
+        t = 0
+        while t < steps:
+            if plain and callback is None:
+                k = self._chunk(out[t:], steps - t)
+                m = self._row_metrics(out[t + k - 1])
+            else:
+                m, k = self.step(), 1
+                out[t] = (m.iteration, m.velocity_error, m.remaining_bonds, m.molecules) \
+                    if plain else m.row(columns)
+                if callback is not None:
+                    callback(self, m)
+            t += k
+            if bar is not None and (t - bar.n >= 50 or t == steps):
+                bar.update(t - bar.n)
                 bar.set_postfix(molecules=m.molecules, remaining=m.remaining_bonds)
         if bar is not None:
             bar.close()
         return RunResult(out, self.census(), self.state.copy(), self.config,
                          time.perf_counter() - t0, columns)
+
+    def advance(self, steps: int) -> StepMetrics:
+        """Run ``steps`` iterations of the built-in controller (compiled chunks where the
+        swarm's metric columns allow, as :meth:`run`), keeping only the last metrics."""
+        steps = int(check_int("steps", steps, min=1))
+        if self._computed:
+            for _ in range(steps):
+                m = self.step()
+            return m
+        buf = np.empty((min(steps, CHUNK), 4))
+        t = 0
+        while t < steps:
+            k = self._chunk(buf, steps - t)
+            t += k
+        return self._row_metrics(buf[k - 1])
+
+    def _chunk(self, out: np.ndarray, limit: int) -> int:
+        """Run up to ``limit`` iterations in one compiled call (fewer where :data:`CHUNK` or an
+        anchor move due in between cut it), metric rows (iteration, velocity error, remaining
+        bonds, molecules) into ``out``; returns how many ran."""
+        if self._sensing is not None:  # this step's sensing was asked for: the step-wise path
+            m = self.step()
+            out[0, :4] = (m.iteration, m.velocity_error, m.remaining_bonds, m.molecules)
+            return 1
+        k = self._free_steps(min(limit, CHUNK, out.shape[0]))
+        st = self.state
+        f, i = self._params
+        t = self.tables
+        st.bonds, st.bond_counts, st.bounded = advance_many(
+            k, st.positions, st.velocities, st.heading, st.species, st.bonds, st.bond_counts,
+            st.bounded, st.anchor, self._bound, t.orbitals, t.bound, t.precedence, st.step,
+            np.uint64(st.seed), self.config.world.sensing, self._arena_params, self._kinds,
+            self._kparams, f, i, t.mass, t.pair, self._ids, out[:k, :4])
+        st.step += k
+        self._apply_schedule()
+        return k
+
+    def _free_steps(self, k: int) -> int:
+        """How many of the next ``k`` iterations can run before an anchor move is due."""
+        s = self.state.step
+        for s0, s1, *_ in self._schedule:
+            if s < s0:
+                k = min(k, s0 - s)
+            elif s1 is not None and s < s1:  # a velocity move: the anchor moves every step
+                k = 1
+        return max(k, 1)
+
+    @staticmethod
+    def _row_metrics(row) -> StepMetrics:
+        return StepMetrics(int(row[0]), float(row[1]), int(row[2]), int(row[3]))
 
     # ---- diagnostics ----------------------------------------------------------------------
     def metrics(self) -> StepMetrics:

@@ -19,6 +19,7 @@ def _last_json(out: str) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
+@pytest.mark.heavy
 def test_design_benchmark_tiny_writes_its_tables_and_curves(tmp_path):
     proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_benchmark.py"),
                            "--tiny", "--out", str(tmp_path)], capture_output=True, text=True,
@@ -34,6 +35,7 @@ def test_design_benchmark_tiny_writes_its_tables_and_curves(tmp_path):
     assert res["targets"]["H2O"]["methods"]["exhaustive optimum"]["graded"] == 1.0
 
 
+@pytest.mark.heavy
 def test_bench_design_quick_prints_its_figures():
     proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "bench_design.py"), "--quick",
                            "--json"], capture_output=True, text=True, timeout=600, cwd=REPO)

@@ -388,6 +388,7 @@ def test_analyse_run_on_a_synthetic_column():
     assert math.isnan(r[3].time_s) and r[2].connected_fraction == 0.5
 
 
+@pytest.mark.heavy
 def test_reproduce_bridge_writes_the_bridge_report(tmp_path):
     from swarm_chem_env.reproduce import run_sweep, store, summarize
 

@@ -60,6 +60,7 @@ def test_preset_state_after_1500_steps_is_pinned(preset):
     assert state_hash(sim.state) == GOLDEN_1500[preset]
 
 
+@pytest.mark.heavy
 def test_water_seed_1_after_20000_steps_is_pinned():
     sim = Simulator("water", seed=1)
     result = sim.run(20000)

@@ -261,6 +261,7 @@ def test_two_workers_give_identical_runs(reference, tmp_path):
     assert_same_runs(reference, tmp_path / "w2")
 
 
+@pytest.mark.heavy
 def test_ray_backend_gives_identical_runs(reference, tmp_path):
     pytest.importorskip("ray")
     out = tmp_path / "ray"
@@ -333,6 +334,7 @@ def test_summarize_rebuilds_table_from_stored_runs(reference, tmp_path):
     assert bad.returncode == 2 and "error:" in bad.stderr
 
 
+@pytest.mark.heavy
 def test_end_to_end_sweep_writes_table_and_figures(tmp_path):
     out = tmp_path / "e2e"
     p = cli("reproduce", "water", "oxocarbon", "--runs", "3", "--steps", "300",

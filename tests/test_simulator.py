@@ -139,6 +139,7 @@ def test_water_forms_molecules():
     assert res.metrics[:, 0].tolist() == list(range(3000))
 
 
+@pytest.mark.heavy
 def test_cli_is_deterministic_and_resumes(tmp_path):
     def cli(*args):
         out = subprocess.run([sys.executable, "-m", "swarm_chem_env.cli", "simulate", *args],

@@ -70,7 +70,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .canonical import action_nvec, canonical, class_id, decode_action
-from .swarm import DEFAULT_ITERATIONS, _advance, design_swarm
+from .swarm import DEFAULT_ITERATIONS, advance_episode, design_swarm
 from .targets import MixtureTarget, molecules, parse_target, score, target_counts
 
 __all__ = ["BondDesignEnv", "SIZE_BINS"]
@@ -176,7 +176,7 @@ class BondDesignEnv(gym.Env):
         bound, orb = self.canonical(a)
         self.sim.set_constraints(orb, bound)
         self._applied = (bound, orb)
-        done = _advance(self.sim, self.iterations, self.early_stop, 50)
+        done = advance_episode(self.sim, self.iterations, self.early_stop, 50)
         self._t += 1
         self._score = self._score_now()
         reward = self._score.graded if self.reward_kind == "graded" else self._score.exact

@@ -38,7 +38,7 @@ from .canonical import canonical, class_id
 from .targets import FormulaTarget, ShapeTarget, Target, parse_target, score
 
 __all__ = ["DESIGN_SPECIES", "EpisodeResult", "design_swarm", "parse_species", "run_episode",
-           "DEFAULT_ITERATIONS", "swarm_key"]
+           "advance_episode", "DEFAULT_ITERATIONS", "swarm_key"]
 
 DESIGN_SPECIES = ("hydrogen", "oxygen", "nitrogen", "carbon")
 _CHARGE_TABLES = {frozenset({"hydrogen", "oxygen"}): "water",
@@ -181,7 +181,7 @@ def run_episode(config: SwarmConfig, target, bound, orbitals, *, seed: int,
     sim = Simulator(config, seed=seed)
     sim.set_constraints(co, cb)
     t0 = time.perf_counter()
-    done = _advance(sim, int(iterations), early_stop, check_every)
+    done = advance_episode(sim, int(iterations), early_stop, check_every)
     st = sim.state
     sc = score(tgt, st.species, st.bonds, st.bond_counts, st.bounded, config.symbols)
     return EpisodeResult(tuple(int(x) for x in cb), tuple(tuple(int(x) for x in r) for r in co),
@@ -190,23 +190,26 @@ def run_episode(config: SwarmConfig, target, bound, orbitals, *, seed: int,
                          time.perf_counter() - t0)
 
 
-def _advance(sim, iterations: int, early_stop: int | None, check_every: int) -> int:
-    """Step ``sim`` up to ``iterations`` times; returns the iterations run."""
+def advance_episode(sim, iterations: int, early_stop: int | None, check_every: int) -> int:
+    """Step ``sim`` up to ``iterations`` times (compiled chunks between the early-stop checks);
+    returns the iterations run."""
     if early_stop is None:
-        for _ in range(iterations):
-            sim.step()
+        sim.advance(iterations)
         return iterations
     stable_since, last = None, None
-    for t in range(iterations):
-        sim.step()
-        if (t + 1) % check_every:
+    t = 0
+    while t < iterations:
+        k = min(check_every - t % check_every, iterations - t)
+        sim.advance(k)
+        t += k
+        if t % check_every:
             continue
         st = sim.state
         now = sim.census() if st.bounded.all() else None
         if now is not None and now == last:
-            if stable_since is not None and t + 1 - stable_since >= early_stop:
-                return t + 1
+            if stable_since is not None and t - stable_since >= early_stop:
+                return t
         else:
-            stable_since = t + 1 if now is not None else None
+            stable_since = t if now is not None else None
         last = now
     return iterations
