@@ -19,13 +19,14 @@ from .configs import (
 )
 from .simulator import RunResult, Simulator, StepMetrics, run_swarm
 from .state import StateFileError, SwarmState, load_state, save_state
+from .swarm_batch import SwarmBatch
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError", "ControllerConfig", "Species", "SwarmConfig", "WorldConfig",
     "from_reference_yaml", "load_config", "PRESETS", "RunResult", "Simulator", "StepMetrics",
-    "run_swarm", "SwarmState", "StateFileError", "load_state", "save_state", "parallel_env",
+    "run_swarm", "SwarmBatch", "SwarmState", "StateFileError", "load_state", "save_state", "parallel_env",
     "env", "__version__",
 ]
 
@@ -47,7 +48,8 @@ def _register_gymnasium_envs() -> None:
         return
     if "swarm_chem_env/BondDesign-v0" not in registry:
         register(id="swarm_chem_env/BondDesign-v0",
-                 entry_point="swarm_chem_env.design.env:BondDesignEnv")
+                 entry_point="swarm_chem_env.design.env:BondDesignEnv",
+                 vector_entry_point="swarm_chem_env.design.vector:BondDesignVectorEnv")
 
 
 _register_gymnasium_envs()

@@ -113,7 +113,12 @@ class Args:
     total_timesteps: int = field(default=20_000, metadata={
         "help": "env steps (decisions) to train for", "min": 1})
     n_envs: int = field(default=2, metadata={
-        "help": "parallel envs (SubprocVecEnv; DummyVecEnv when 1)", "min": 1})
+        "help": "envs per rollout step", "min": 1})
+    vec: str = field(default="batched", metadata={
+        "help": "batched: one compiled batch of all the envs' swarms per step "
+                "(swarm_chem_env.design.sb3.BondDesignVecEnv); subproc: one process per env "
+                "(SubprocVecEnv; DummyVecEnv when --n-envs 1); the same episodes either way",
+        "choices": ("batched", "subproc")})
     n_steps: int = field(default=32, metadata={"help": "rollout steps per env", "min": 1})
     batch_size: int = field(default=64, metadata={
         "help": "mini-batch size (capped at n_steps * n_envs)", "min": 2})
@@ -451,8 +456,13 @@ def main(argv=None) -> dict:
     if batch < 2:
         parser.error("--n-steps * --n-envs: expected at least 2 (one PPO mini-batch needs two "
                      "samples)")
-    thunks = [make_env(kwargs, r, args.seed) for r in range(args.n_envs)]
-    venv = DummyVecEnv(thunks) if args.n_envs == 1 else SubprocVecEnv(thunks)
+    if args.vec == "batched":
+        from swarm_chem_env.design.sb3 import BondDesignVecEnv
+
+        venv = BondDesignVecEnv(args.n_envs, **kwargs)
+    else:
+        thunks = [make_env(kwargs, r, args.seed) for r in range(args.n_envs)]
+        venv = DummyVecEnv(thunks) if args.n_envs == 1 else SubprocVecEnv(thunks)
     try:
         venv = VecMonitor(venv)
         model = PPO("MlpPolicy", venv, learning_rate=args.learning_rate, n_steps=args.n_steps,

@@ -70,7 +70,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .canonical import action_nvec, canonical, class_id, decode_action
-from .swarm import DEFAULT_ITERATIONS, advance_episode, design_swarm
+from .swarm import CHECK_EVERY, DEFAULT_ITERATIONS, advance_episode, design_swarm
 from .targets import MixtureTarget, molecules, parse_target, score, target_counts
 
 __all__ = ["BondDesignEnv", "SIZE_BINS"]
@@ -154,7 +154,7 @@ class BondDesignEnv(gym.Env):
         else:
             self.target = self.targets[0]
         sim_seed = int(self.np_random.integers(0, 2**62))
-        if self.sim is None:
+        if self.sim is None:  # (a vector env hands its sub-envs their swarm slots)
             self.sim = Simulator(self.config, seed=sim_seed)
         else:
             self.sim.reset(sim_seed)
@@ -164,6 +164,12 @@ class BondDesignEnv(gym.Env):
         return self._obs(), self._info(0)
 
     def step(self, action):
+        self._begin_decision(action)
+        done = advance_episode(self.sim, self.iterations, self.early_stop, CHECK_EVERY)
+        return self._end_decision(done)
+
+    def _begin_decision(self, action) -> None:
+        """Check the action and apply its constraints (the swarm has not moved yet)."""
         if self.sim is None:
             raise RuntimeError("step(): call reset() first")
         if self._t >= self.decisions:
@@ -176,7 +182,9 @@ class BondDesignEnv(gym.Env):
         bound, orb = self.canonical(a)
         self.sim.set_constraints(orb, bound)
         self._applied = (bound, orb)
-        done = advance_episode(self.sim, self.iterations, self.early_stop, 50)
+
+    def _end_decision(self, done: int):
+        """Score the swarm after a decision's ``done`` iterations: the step's return."""
         self._t += 1
         self._score = self._score_now()
         reward = self._score.graded if self.reward_kind == "graded" else self._score.exact

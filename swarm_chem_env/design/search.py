@@ -82,7 +82,14 @@ from .canonical import (
     decode_action,
     enumerate_classes,
 )
-from .swarm import DEFAULT_ITERATIONS, EpisodeResult, design_swarm, run_episode, swarm_key
+from .swarm import (
+    CHECK_EVERY,
+    DEFAULT_ITERATIONS,
+    EpisodeResult,
+    design_swarm,
+    run_episodes,
+    swarm_key,
+)
 from .targets import parse_target
 
 __all__ = [
@@ -100,8 +107,6 @@ __all__ = [
 METHODS = ("exhaustive", "random", "tpe")
 #: exhaustive search refuses spaces with more classes than this
 MAX_EXHAUSTIVE_CLASSES = 20_000
-#: iterations between two early-stop checks (``run_episode(check_every=)``)
-CHECK_EVERY = 50
 #: TPE stops after this many consecutive suggestions of already evaluated classes
 _MAX_DUPLICATES = 2000
 _CACHE_FORMAT = 1
@@ -298,17 +303,17 @@ def evaluate(config, target, bound, orbitals, seeds, iterations: int = DEFAULT_I
     cid = class_id(b, o, config.max_bond, counts)
     spec = parse_target(target, config.symbols).spec
     skey = swarm_key(config)
-    results = []
-    for s in seed_t:
-        key = EpisodeCache.key(spec, skey, cid, s, iterations, early_stop)
-        r = cache.get(key) if cache is not None else None
-        if r is None:
-            r = run_episode(config, spec, b, o, seed=s, iterations=iterations,
-                            early_stop=early_stop, check_every=CHECK_EVERY)
+    keys = [EpisodeCache.key(spec, skey, cid, s, iterations, early_stop) for s in seed_t]
+    found = {s: (cache.get(k) if cache is not None else None) for s, k in zip(seed_t, keys)}
+    todo = [s for s in seed_t if found[s] is None]
+    if todo:  # the seeds not in the cache, as one batch
+        for s, r in zip(todo, run_episodes(config, spec, [(b, o, s) for s in todo],
+                                           iterations=iterations, early_stop=early_stop,
+                                           check_every=CHECK_EVERY), strict=True):
+            found[s] = r
             if cache is not None:
-                cache.put(key, r)
-        results.append(r)
-    return _make_evaluation(results)
+                cache.put(keys[seed_t.index(s)], r)
+    return _make_evaluation([found[s] for s in seed_t])
 
 
 def _canonical_setting(bound, orbitals, counts) -> ClassSetting:
@@ -328,11 +333,15 @@ class _Task:
     seed: int
 
 
-def _episode_task(config, target_spec: str, bound, orbitals, seed: int, iterations: int,
-                  early_stop: int | None) -> EpisodeResult:
-    """One episode in a worker (module level, so that it pickles)."""
-    return run_episode(config, target_spec, bound, orbitals, seed=seed, iterations=iterations,
-                       early_stop=early_stop, check_every=CHECK_EVERY)
+#: episodes per compiled batch (:func:`.swarm.run_episodes`): one unit of work of a worker
+BATCH = 16
+
+
+def _episode_batch(config, target_spec: str, tasks: Sequence[_Task], iterations: int,
+                   early_stop: int | None) -> list[EpisodeResult]:
+    """A batch of episodes in a worker (module level, so that it pickles)."""
+    return run_episodes(config, target_spec, [(t.bound, t.orbitals, t.seed) for t in tasks],
+                        iterations=iterations, early_stop=early_stop, check_every=CHECK_EVERY)
 
 
 class _Executor:
@@ -367,21 +376,30 @@ class _Executor:
 
     def run(self, tasks: Sequence[_Task],
             on_done: Callable[[int, EpisodeResult], None]) -> list[EpisodeResult]:
+        """Every task's result, in task order; the tasks go out in batches of up to
+        :data:`BATCH` (fewer where that leaves a worker idle), one batch per worker call."""
         if not tasks:
             return []
-        if self.backend == "ray":
-            return self._run_ray(tasks, on_done)
-        if self.workers == 1:
-            out = []
-            for i, t in enumerate(tasks):
-                r = _episode_task(*self.args, t.bound, t.orbitals, t.seed, self.iterations,
-                                  self.early_stop)
-                on_done(i, r)
-                out.append(r)
-            return out
-        return self._run_pool(tasks, on_done)
+        size = max(1, min(BATCH, -(-len(tasks) // max(1, self.workers))))
+        batches = [list(range(i, min(i + size, len(tasks)))) for i in range(0, len(tasks), size)]
+        out: list[EpisodeResult | None] = [None] * len(tasks)
 
-    def _run_pool(self, tasks, on_done) -> list[EpisodeResult]:
+        def batch_done(k: int, results: list[EpisodeResult]) -> None:
+            for i, r in zip(batches[k], results, strict=True):
+                out[i] = r
+                on_done(i, r)
+
+        jobs = [[tasks[i] for i in idx] for idx in batches]
+        if self.backend == "ray":
+            self._run_ray(jobs, batch_done)
+        elif self.workers == 1:
+            for k, job in enumerate(jobs):
+                batch_done(k, _episode_batch(*self.args, job, self.iterations, self.early_stop))
+        else:
+            self._run_pool(jobs, batch_done)
+        return out  # type: ignore[return-value]
+
+    def _run_pool(self, jobs, batch_done) -> None:
         from ..reproduce.runner import SINGLE_THREAD_ENV, _env, _init_worker
 
         if self._pool is None:
@@ -389,19 +407,15 @@ class _Executor:
             with _env(SINGLE_THREAD_ENV):
                 self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
                                                  initializer=_init_worker)
-        out: list[EpisodeResult | None] = [None] * len(tasks)
-        pending = {self._pool.submit(_episode_task, *self.args, t.bound, t.orbitals, t.seed,
-                                     self.iterations, self.early_stop): i
-                   for i, t in enumerate(tasks)}
+        pending = {self._pool.submit(_episode_batch, *self.args, job, self.iterations,
+                                     self.early_stop): k for k, job in enumerate(jobs)}
         while pending:
             done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             for fut in sorted(done, key=pending.__getitem__):
-                i = pending.pop(fut)
-                out[i] = fut.result()  # a worker's exception propagates (the pool is stopped)
-                on_done(i, out[i])
-        return out  # type: ignore[return-value]
+                k = pending.pop(fut)
+                batch_done(k, fut.result())  # a worker's exception propagates (pool stopped)
 
-    def _run_ray(self, tasks, on_done) -> list[EpisodeResult]:
+    def _run_ray(self, jobs, batch_done) -> None:
         import ray
 
         from ..reproduce.runner import SINGLE_THREAD_ENV
@@ -418,25 +432,22 @@ class _Executor:
                     kwargs["num_cpus"] = self.workers
                 ray.init(**kwargs)
                 self._ray_started = True
-            self._remote = ray.remote(num_cpus=1, max_retries=0)(_episode_task)
+            self._remote = ray.remote(num_cpus=1, max_retries=0)(_episode_batch)
             self._cfg_ref = ray.put(self.args[0])
         refs = {self._remote.options(runtime_env=runtime_env).remote(
-            self._cfg_ref, self.args[1], t.bound, t.orbitals, t.seed, self.iterations,
-            self.early_stop): i for i, t in enumerate(tasks)}
-        out: list[EpisodeResult | None] = [None] * len(tasks)
+            self._cfg_ref, self.args[1], job, self.iterations, self.early_stop): k
+            for k, job in enumerate(jobs)}  # each node gets whole batches
         try:
             while refs:
                 done, _ = ray.wait(list(refs), num_returns=1)
                 for ref in done:
-                    i = refs.pop(ref)
-                    out[i] = ray.get(ref)
-                    on_done(i, out[i])
+                    k = refs.pop(ref)
+                    batch_done(k, ray.get(ref))
         except BaseException:
             for ref in refs:
                 with contextlib.suppress(Exception):
                     ray.cancel(ref, force=True)
             raise
-        return out  # type: ignore[return-value]
 
 
 # --------------------------------------------------------------------------------------------

@@ -38,7 +38,7 @@ from .canonical import canonical, class_id
 from .targets import FormulaTarget, ShapeTarget, Target, parse_target, score
 
 __all__ = ["DESIGN_SPECIES", "EpisodeResult", "design_swarm", "parse_species", "run_episode",
-           "advance_episode", "DEFAULT_ITERATIONS", "swarm_key"]
+           "run_episodes", "advance_episode", "DEFAULT_ITERATIONS", "CHECK_EVERY", "swarm_key"]
 
 DESIGN_SPECIES = ("hydrogen", "oxygen", "nitrogen", "carbon")
 _CHARGE_TABLES = {frozenset({"hydrogen", "oxygen"}): "water",
@@ -49,6 +49,8 @@ _FALLBACK_ORDER = ("water", "methane", "polyamines", "oxocarbon")
 #: iterations per decision: the ranking of settings after 1000 iterations equals the one after
 #: 2000 (measured on H2O with 24 H + 12 O), at half the cost
 DEFAULT_ITERATIONS = 1000
+#: iterations between two early-stop checks (``run_episode(check_every=)``)
+CHECK_EVERY = 50
 
 
 def parse_species(spec) -> dict[str, int]:
@@ -166,28 +168,76 @@ class EpisodeResult:
 
 def run_episode(config: SwarmConfig, target, bound, orbitals, *, seed: int,
                 iterations: int = DEFAULT_ITERATIONS, early_stop: int | None = None,
-                check_every: int = 50) -> EpisodeResult:
+                check_every: int = CHECK_EVERY) -> EpisodeResult:
     """Run ``config`` under the canonical form of (bound, orbitals) for ``iterations`` steps of
     the paper's controller from seed ``seed`` and score the final state on ``target``.
 
     ``early_stop=w`` ends the run once every robot has been saturated and the census unchanged
     for w iterations (checked every ``check_every``); ``None`` runs every iteration.
     """
-    from ..simulator import Simulator
+    return run_episodes(config, target, [(bound, orbitals, seed)], iterations=iterations,
+                        early_stop=early_stop, check_every=check_every)[0]
+
+
+def run_episodes(config: SwarmConfig, target, tasks, *, iterations: int = DEFAULT_ITERATIONS,
+                 early_stop: int | None = None, check_every: int = CHECK_EVERY
+                 ) -> list[EpisodeResult]:
+    """:func:`run_episode` for every ``(bound, orbitals, seed)`` of ``tasks``, all swarms
+    advanced together in compiled calls (:class:`~swarm_chem_env.SwarmBatch`); each result is
+    bit-identical to its :func:`run_episode` alone. ``wall_time`` is the batch's share."""
+    from ..swarm_batch import SwarmBatch
 
     counts = [s.count for s in config.species]
-    cb, co = canonical(bound, orbitals, counts)
     tgt = parse_target(target, config.symbols)
-    sim = Simulator(config, seed=seed)
-    sim.set_constraints(co, cb)
+    settings = [canonical(b, o, counts) for b, o, _ in tasks]
     t0 = time.perf_counter()
-    done = advance_episode(sim, int(iterations), early_stop, check_every)
-    st = sim.state
-    sc = score(tgt, st.species, st.bonds, st.bond_counts, st.bounded, config.symbols)
-    return EpisodeResult(tuple(int(x) for x in cb), tuple(tuple(int(x) for x in r) for r in co),
-                         class_id(cb, co, config.max_bond, counts), int(seed), done,
-                         float(sc.exact), float(sc.graded), dict(sc.census),
-                         time.perf_counter() - t0)
+    batch = SwarmBatch(config, [int(s) for _, _, s in tasks],
+                       [(co, cb) for cb, co in settings])
+    done = _advance_batch(batch, int(iterations), early_stop, check_every)
+    sp = batch.state(0).species
+    wall = (time.perf_counter() - t0) / len(tasks)
+    out = []
+    for b, ((cb, co), (_, _, seed)) in enumerate(zip(settings, tasks, strict=True)):
+        sc = score(tgt, sp, batch.bonds[b], batch.bond_counts[b], batch.bounded[b],
+                   config.symbols)
+        out.append(EpisodeResult(
+            tuple(int(x) for x in cb), tuple(tuple(int(x) for x in r) for r in co),
+            class_id(cb, co, config.max_bond, counts), int(seed), int(done[b]),
+            float(sc.exact), float(sc.graded), dict(sc.census), wall))
+    return out
+
+
+def _advance_batch(batch, iterations: int, early_stop: int | None, check_every: int,
+                   active: np.ndarray | None = None) -> np.ndarray:
+    """:func:`advance_episode` for every swarm of a batch (or those ``active``; a stopped
+    swarm is frozen while the others go on); returns the iterations each ran (0: inactive)."""
+    B = batch.size
+    active = np.ones(B, bool) if active is None else np.array(active, bool)
+    done = np.where(active, iterations, 0)
+    if not active.any():
+        return done
+    if early_stop is None:
+        batch.advance(iterations, active)
+        return done
+    stable_since = [None] * B
+    last = [None] * B
+    t = 0
+    while t < iterations and active.any():
+        k = min(check_every - t % check_every, iterations - t)
+        batch.advance(k, active)
+        t += k
+        if t % check_every:
+            continue
+        for b in np.flatnonzero(active):
+            now = batch.census(b) if batch.bounded[b].all() else None
+            if now is not None and now == last[b]:
+                if stable_since[b] is not None and t - stable_since[b] >= early_stop:
+                    done[b] = t
+                    active[b] = False
+            else:
+                stable_since[b] = t if now is not None else None
+            last[b] = now
+    return done
 
 
 def advance_episode(sim, iterations: int, early_stop: int | None, check_every: int) -> int:

@@ -1,0 +1,132 @@
+"""Where one iteration's time goes: each stage of the compiled step timed alone, one thread.
+
+    python benchmarks/profile_step.py                 # water (180 robots) at steady state and
+                                                      # the 36-robot design swarm, µs per stage
+    python benchmarks/profile_step.py --json
+
+Stages, in the order the fused step runs them (:func:`swarm_chem_env.physics.step.advance`):
+neighbour lists (cell grid, sorted by distance), visibility (line of sight; nothing in a
+square arena), bond partition, observation rows, the GRF–MH sampler (200 normal draws, the
+energies of 101 candidates, the chain), the move, the metrics. Each is called on the same
+snapshot state repeatedly (the median of ``--reps``), and the fused step is timed on the same
+state for the total (its difference from the stages' sum is the per-call overhead). The
+sampler's own split (draws, pair terms) is measured by running it with the pair terms turned off
+(no neighbours in the rows).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from swarm_chem_env import Simulator  # noqa: E402
+from swarm_chem_env.design.swarm import design_swarm  # noqa: E402
+from swarm_chem_env.metrics import swarm_metrics_kernel  # noqa: E402
+from swarm_chem_env.physics.arena import visible_neighbours  # noqa: E402
+from swarm_chem_env.physics.bonds import bond_partition_kernel  # noqa: E402
+from swarm_chem_env.physics.neighbours import neighbour_lists  # noqa: E402
+from swarm_chem_env.physics.observation import build_observations  # noqa: E402
+from swarm_chem_env.physics.sampler import gibbs_velocities  # noqa: E402
+from swarm_chem_env.physics.step import advance, integrate  # noqa: E402
+
+
+def _median_us(fn, reps: int) -> float:
+    fn()
+    ts = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts) * 1e6)
+
+
+def profile(sim: Simulator, reps: int) -> dict:
+    st, t, c = sim.state, sim.tables, sim.config
+    f, i = sim._params
+    ap, kind = sim._arena_params, sim.arena.kind
+    lam = c.world.sensing
+    start, index, _ = neighbour_lists(st.positions, lam)
+    start, index = visible_neighbours(kind, ap, st.positions, start, index)
+    nb, nc, nbd = bond_partition_kernel(st.species, t.orbitals, t.bound, t.precedence, st.bonds,
+                                        st.bond_counts, start, index)
+    kmax = int(np.max(np.diff(start)))
+    obs = np.empty((sim.n, sim.obs_layout(kmax).size), np.float32)
+
+    def build():
+        build_observations(st.positions, st.velocities, st.species, t.orbitals, nb, nc, nbd,
+                           st.bounded, start, index, kmax, kind, ap, sim.arena.n_features, obs)
+
+    build()
+    step = np.int64(st.step)
+    seed = np.uint64(st.seed)
+
+    def sample(o=obs):
+        return gibbs_velocities(o, sim._ids, step, seed, f, i, t.mass, t.pair, ap)
+
+    v = sample()
+    lone = obs.copy()
+    nbase = 3 + 3 * c.n_species + sim.arena.n_features
+    lone[:, nbase:] = 0.0  # no neighbour slots: the sampler without its pair terms
+    pos, vel, hd = st.positions.copy(), st.velocities.copy(), st.heading.copy()
+
+    def fused():
+        p, q, h = pos.copy(), vel.copy(), hd.copy()
+        advance(p, q, h, st.species, st.bonds, st.bond_counts, st.bounded, st.anchor,
+                sim._bound, t.orbitals, t.bound, t.precedence, step, seed, lam, ap, sim._kinds,
+                sim._kparams, f, i, t.mass, t.pair, sim._ids)
+
+    stages = {
+        "neighbour lists": lambda: neighbour_lists(st.positions, lam),
+        "visibility": lambda: visible_neighbours(kind, ap, st.positions, start, index),
+        "bond partition": lambda: bond_partition_kernel(st.species, t.orbitals, t.bound,
+                                                        t.precedence, st.bonds, st.bond_counts,
+                                                        start, index),
+        "observation rows": build,
+        "sampler": sample,
+        "move": lambda: integrate(sim._kinds, sim._kparams, pos.copy(), vel.copy(), hd.copy(), v,
+                                  st.anchor, c.world.dt, c.world.v_max, False),
+        "metrics": lambda: swarm_metrics_kernel(vel, nb, nc, nbd, sim._bound),
+    }
+    us = {k: _median_us(fn, reps) for k, fn in stages.items()}
+    us["sampler without pair terms"] = _median_us(lambda: sample(lone), reps)
+    us["fused step"] = _median_us(fused, reps)
+    pairs = int(np.sum(np.diff(start)))
+    n1 = c.controller.mh_iterations + 1
+    return {"robots": sim.n, "neighbours per robot": pairs / sim.n,
+            "pair terms": pairs * ((n1 + 7) // 8 * 8), "us": {k: round(x, 1) for k, x in us.items()}}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--warmup", type=int, default=5000, help="water steps before timing")
+    ap.add_argument("--reps", type=int, default=200)
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    out = {}
+    water = Simulator("water", seed=1)
+    water.advance(args.warmup)
+    out["water (steady)"] = profile(water, args.reps)
+    small = Simulator(design_swarm("H2O"), seed=1)
+    orb = np.array([[0, 1], [2, 0]])
+    small.set_constraints(orb, np.array([1, 2]))
+    small.advance(500)
+    out["design H2O (36 robots)"] = profile(small, args.reps * 5)
+    for name, r in out.items():
+        total = r["us"]["fused step"]
+        print(f"{name}: {r['robots']} robots, {r['neighbours per robot']:.1f} neighbours per "
+              f"robot, {r['pair terms']} pair terms")
+        for k, x in r["us"].items():
+            print(f"  {k:28s} {x:9.1f} µs  {100 * x / total:5.1f} %")
+    if args.json:
+        print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

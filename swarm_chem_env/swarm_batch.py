@@ -1,0 +1,210 @@
+"""Many independent swarms of one config, advanced together in one compiled call.
+
+The design search, the design env's vector form and the learners run thousands of *small*
+swarms (36 robots × 1000 iterations). One :class:`~swarm_chem_env.Simulator` per swarm pays a
+trip from Python into the compiled step per iteration or chunk; a :class:`SwarmBatch` stacks B
+swarms — their own seeds, their own bond constraints — along a leading axis and runs
+``n`` iterations of all of them in one call (:func:`~swarm_chem_env.physics.step.advance_batch`).
+Swarm b's trajectory is bit-identical to a ``Simulator(config, seed=seeds[b])`` under the same
+constraints (``tests/test_swarm_batch.py``).
+
+>>> from swarm_chem_env import SwarmBatch
+>>> batch = SwarmBatch("water", seeds=[1, 2, 3])
+>>> rows = batch.advance(500)                 # (3, 500, 4): iteration, vel. error, bonds, molecules
+>>> batch.census(0)                           # doctest: +SKIP
+
+Not batched: anchor schedules (each swarm would need its moves at its own step; use a
+``Simulator``) and the metric columns computed in Python (``connected``, ``chain_length``):
+:meth:`advance` returns the paper's three metrics only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ._checks import check_int
+from .configs import load_config
+from .metrics import census as _census
+from .physics.step import advance_batch
+from .simulator import Simulator
+from .state import SwarmState
+
+__all__ = ["SwarmBatch", "SwarmSlot"]
+
+
+class SwarmBatch:
+    """B swarms of one config (see the module docstring).
+
+    Parameters
+    ----------
+    config : SwarmConfig, preset name or YAML path (the same for every swarm).
+    seeds : one seed per swarm (B = len(seeds)).
+    constraints : optional, one ``(orbitals (S, S), bound (S,))`` per swarm, or ``None`` entries
+        for the config's own; validated as :meth:`Simulator.set_constraints` does.
+    """
+
+    def __init__(self, config, seeds: Sequence[int], constraints: Sequence | None = None):
+        self.config = load_config(config)
+        if self.config.anchor_schedule:
+            raise ValueError("SwarmBatch: this config has an anchor_schedule, which a batch does "
+                             "not run (each swarm would need its moves at its own step); use one "
+                             "Simulator per swarm")
+        seeds = list(seeds)
+        if not seeds:
+            raise ValueError("SwarmBatch: expected at least one seed, found none")
+        if constraints is not None and len(constraints) != len(seeds):
+            raise ValueError(f"SwarmBatch: expected one constraints entry per seed "
+                             f"({len(seeds)}), found {len(constraints)}")
+        self._sim = Simulator(self.config, seed=seeds[0])  # the template: tables and parameters
+        self._config_tables = self._sim.tables
+        B, n = len(seeds), self._sim.n
+        c = self.config
+        S, M = c.n_species, c.max_bond
+        self.positions = np.empty((B, n, 2))
+        self.velocities = np.empty((B, n, 2))
+        self.heading = np.empty((B, n))
+        self.bonds = np.empty((B, n, S, M), np.int32)
+        self.bond_counts = np.empty((B, n, S), np.int32)
+        self.bounded = np.empty((B, n), bool)
+        self.steps = np.zeros(B, np.int64)
+        self.seeds = np.zeros(B, np.uint64)
+        self.orbitals = np.empty((B, S, S), np.int64)
+        self.bound = np.empty((B, S), np.int64)
+        self._bound_r = np.empty((B, n), np.int32)
+        for b, seed in enumerate(seeds):
+            self.reset(b, seed, None if constraints is None else constraints[b])
+
+    @property
+    def size(self) -> int:
+        """B, the number of swarms."""
+        return int(self.positions.shape[0])
+
+    @property
+    def n(self) -> int:
+        """Robots per swarm."""
+        return int(self.positions.shape[1])
+
+    def _index(self, b) -> int:
+        return check_int("swarm", b, min=0, max=self.size - 1)
+
+    # ---- per swarm ------------------------------------------------------------------------
+    def reset(self, b: int, seed: int, constraints=None) -> None:
+        """Swarm ``b`` back to the initial state of ``seed`` under ``constraints``
+        (``(orbitals, bound)``; default the config's)."""
+        b = self._index(b)
+        sim = self._sim
+        sim.reset(seed)
+        st = sim.state
+        self.positions[b], self.velocities[b], self.heading[b] = (st.positions, st.velocities,
+                                                                  st.heading)
+        self.bonds[b], self.bond_counts[b], self.bounded[b] = st.bonds, st.bond_counts, st.bounded
+        self.steps[b] = st.step
+        self.seeds[b] = np.uint64(st.seed)
+        if constraints is None:
+            constraints = (self._config_tables.orbitals, self._config_tables.bound)
+        self.set_constraints(b, *constraints)
+
+    def set_constraints(self, b: int, orbitals=None, bound=None) -> None:
+        """Swap swarm ``b``'s bond constraints between two steps (as
+        :meth:`Simulator.set_constraints`: validated, nothing recompiled)."""
+        b = self._index(b)
+        t = self._sim.tables.with_constraints(
+            self.orbitals[b] if orbitals is None else orbitals,
+            self.bound[b] if bound is None else bound)
+        self.orbitals[b], self.bound[b] = t.orbitals, t.bound
+        self._bound_r[b] = t.bound[self._sim.state.species]
+
+    def constraints(self, b: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(orbitals, bound)`` in force in swarm ``b`` (copies)."""
+        b = self._index(b)
+        return self.orbitals[b].copy(), self.bound[b].copy()
+
+    def state(self, b: int, copy: bool = True) -> SwarmState:
+        """Swarm ``b``'s state (a copy; ``copy=False``: views into the batch, valid until the
+        next :meth:`advance` or :meth:`reset`)."""
+        b = self._index(b)
+        st = self._sim.state
+        view = SwarmState(positions=self.positions[b], velocities=self.velocities[b],
+                          species=st.species, bonds=self.bonds[b],
+                          bond_counts=self.bond_counts[b], bounded=self.bounded[b],
+                          anchor=st.anchor, step=int(self.steps[b]), seed=int(self.seeds[b]),
+                          heading=self.heading[b])
+        return view.copy() if copy else view
+
+    def slot(self, b: int) -> SwarmSlot:
+        """Swarm ``b`` as a one-swarm handle (:class:`SwarmSlot`)."""
+        return SwarmSlot(self, self._index(b))
+
+    def census(self, b: int) -> dict:
+        """Swarm ``b``'s census (formula → count, Hill order), as :meth:`Simulator.census`."""
+        b = self._index(b)
+        return _census(self._sim.state.species, self.bonds[b], self.bond_counts[b],
+                       self.bounded[b], self.config.symbols)
+
+    # ---- all swarms -----------------------------------------------------------------------
+    def advance(self, steps: int, active=None) -> np.ndarray:
+        """Run ``steps`` iterations of every swarm (or of those where ``active`` (B,) bool is
+        true) in one compiled call; returns the metric rows ``(B, steps, 4)`` float64
+        (iteration, velocity error, remaining bonds, molecules; rows of inactive swarms are
+        NaN)."""
+        steps = check_int("steps", steps, min=1)
+        if active is None:
+            act = np.ones(self.size, bool)
+        else:
+            act = np.asarray(active)
+            if act.shape != (self.size,) or act.dtype != bool:
+                raise ValueError(f"active: expected a bool array of shape ({self.size},), found "
+                                 f"{act.dtype} {act.shape}")
+        sim = self._sim
+        st = sim.state
+        f, i = sim._params
+        t = sim.tables
+        out = np.full((self.size, steps, 4), np.nan)
+        advance_batch(steps, act, self.positions, self.velocities, self.heading, st.species,
+                      self.bonds, self.bond_counts, self.bounded, st.anchor, self._bound_r,
+                      self.orbitals, self.bound, t.precedence, self.steps, self.seeds,
+                      self.config.world.sensing, sim._arena_params, sim._kinds, sim._kparams, f,
+                      i, t.mass, t.pair, sim._ids, out)
+        return out
+
+
+class SwarmSlot:
+    """One swarm of a :class:`SwarmBatch`, with the :class:`Simulator` verbs a per-swarm
+    adapter needs (``state``, ``reset``, ``set_constraints``, ``constraints``, ``census``,
+    ``advance``): the design env's vector form gives each sub-env one. ``advance`` moves this
+    swarm alone; the vector env advances the whole batch at once instead."""
+
+    def __init__(self, batch: SwarmBatch, b: int):
+        self.batch, self.b = batch, b
+        self.config = batch.config
+
+    @property
+    def state(self) -> SwarmState:
+        return self.batch.state(self.b, copy=False)
+
+    @property
+    def n(self) -> int:
+        return self.batch.n
+
+    @property
+    def constraints(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.batch.constraints(self.b)
+
+    def reset(self, seed: int) -> SwarmState:
+        """The initial state of ``seed``; the constraints in force are kept (as
+        :meth:`Simulator.reset`)."""
+        self.batch.reset(self.b, seed, self.batch.constraints(self.b))
+        return self.state
+
+    def set_constraints(self, orbitals=None, bound=None) -> None:
+        self.batch.set_constraints(self.b, orbitals, bound)
+
+    def census(self) -> dict:
+        return self.batch.census(self.b)
+
+    def advance(self, steps: int) -> None:
+        active = np.zeros(self.batch.size, bool)
+        active[self.b] = True
+        self.batch.advance(steps, active)
