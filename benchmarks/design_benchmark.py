@@ -119,8 +119,8 @@ def main(argv=None) -> dict:
         return _replot(args.out, args.iterations)
     targets = TARGETS
     if args.tiny:
-        args.budget, args.iterations, args.eval_seeds, args.eval_iterations = 64, 100, 1, 150
-        args.goal_budget = 64
+        args.budget, args.iterations, args.eval_seeds, args.eval_iterations = 32, 100, 1, 150
+        args.goal_budget, args.workers = 64, 1
         args.skip_full_size = True
         targets = [("H2O", "H2O", "hydrogen=8,oxygen=4", TARGETS[0][3]),
                    ("C2H8N2", "C2H8N2", "hydrogen=8,nitrogen=2,carbon=2", TARGETS[4][3])]

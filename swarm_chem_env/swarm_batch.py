@@ -27,7 +27,7 @@ import numpy as np
 from ._checks import check_int
 from .configs import load_config
 from .metrics import census as _census
-from .physics.step import advance_batch
+from .physics.step import advance_batch, advance_batch_threads
 from .simulator import Simulator
 from .state import SwarmState
 
@@ -43,9 +43,13 @@ class SwarmBatch:
     seeds : one seed per swarm (B = len(seeds)).
     constraints : optional, one ``(orbitals (S, S), bound (S,))`` per swarm, or ``None`` entries
         for the config's own; validated as :meth:`Simulator.set_constraints` does.
+    threads : spread the swarms over numba's threads (``NUMBA_NUM_THREADS``, default all
+        cores); the same bits either way.
     """
 
-    def __init__(self, config, seeds: Sequence[int], constraints: Sequence | None = None):
+    def __init__(self, config, seeds: Sequence[int], constraints: Sequence | None = None, *,
+                 threads: bool = False):
+        self.threads = bool(threads)
         self.config = load_config(config)
         if self.config.anchor_schedule:
             raise ValueError("SwarmBatch: this config has an anchor_schedule, which a batch does "
@@ -162,7 +166,8 @@ class SwarmBatch:
         f, i = sim._params
         t = sim.tables
         out = np.full((self.size, steps, 4), np.nan)
-        advance_batch(steps, act, self.positions, self.velocities, self.heading, st.species,
+        kernel = advance_batch_threads if self.threads else advance_batch
+        kernel(steps, act, self.positions, self.velocities, self.heading, st.species,
                       self.bonds, self.bond_counts, self.bounded, st.anchor, self._bound_r,
                       self.orbitals, self.bound, t.precedence, self.steps, self.seeds,
                       self.config.world.sensing, sim._arena_params, sim._kinds, sim._kparams, f,

@@ -89,6 +89,15 @@ def test_batch_swarms_equal_their_simulators_with_other_seeds_and_constraints():
         assert sim.census() == batch.census(b)
 
 
+def test_threaded_batch_gives_the_same_bits():
+    cfg = design_swarm("H2O")
+    a = SwarmBatch(cfg, [1, 2, 3, 4])
+    b = SwarmBatch(cfg, [1, 2, 3, 4], threads=True)
+    assert np.array_equal(a.advance(300), b.advance(300))
+    for k in range(4):
+        assert same_state(a.state(k), b.state(k))
+
+
 def test_run_episodes_equals_run_episode_with_and_without_early_stop():
     cfg = design_swarm("H2O")
     tasks = [((1, 2), ((0, 1), (2, 0)), 3), ((2, 2), ((1, 1), (1, 1)), 4),
