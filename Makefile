@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test bench install clean clean-cache
+.PHONY: demo test test-dispatch bench install clean clean-cache
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,6 +21,11 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest -q -n auto
+
+# the pinned trajectories under every CPU-dispatch switch (glibc hwcaps, numpy's dispatch,
+# numba's generic target): the same bits on any x86-64 (see README "Deterministic")
+test-dispatch: $(VENV)/.installed
+	$(BIN)/python tests/dispatch_knobs.py
 
 bench: $(VENV)/.installed
 	$(BIN)/python benchmarks/bench_step.py
