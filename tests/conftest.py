@@ -11,6 +11,26 @@ SHARED = REPO.parent / "shared"
 REFERENCE = SHARED / "reference-configs"
 
 
+def pytest_configure(config):
+    """Compile the main kernels once, in the controlling process, before pytest-xdist starts its
+    workers: on a fresh clone every worker (and every CLI subprocess) would otherwise compile
+    them at the same time; afterwards they all load numba's on-disk cache."""
+    if hasattr(config, "workerinput") or config.getoption("collectonly", False):
+        return
+    import numpy as np
+
+    from swarm_chem_env import Simulator, SwarmBatch
+    from swarm_chem_env.design.swarm import design_swarm, run_episodes
+
+    for preset in ("water", "bridge", "bridge-real"):
+        Simulator(preset, seed=1).run(2)
+    sim = Simulator("water", seed=1)
+    sim.controller_velocities()
+    sim.step(np.zeros((sim.n, 2)))
+    SwarmBatch("water", [1, 2]).advance(2)
+    run_episodes(design_swarm("H2O"), "H2O", [((1, 2), ((0, 1), (2, 0)), 1)], iterations=2)
+
+
 def pytest_collection_modifyitems(config, items):
     """Tests marked ``heavy`` first: with pytest-xdist (``make test`` runs ``-n auto``) the long
     ones then start at once instead of leaving one worker busy at the end."""

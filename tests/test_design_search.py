@@ -87,6 +87,18 @@ def test_cache_makes_a_repeated_search_free(exhaustive):
     assert best_so_far == sorted(best_so_far)
 
 
+def test_cache_line_that_is_not_utf8_is_named_skipped_and_the_rest_loads(tmp_path):
+    cfg = design_swarm("H2O", TINY, max_bond=2)
+    path = tmp_path / "cache.jsonl"
+    with EpisodeCache(path) as cache:
+        evaluate(cfg, "H2O", *PAPER[0], seeds=2, iterations=50, cache=cache)
+    first, second = path.read_bytes().splitlines(keepends=True)
+    path.write_bytes(first + b'{"target": "\xff\xfe"}\n' + second)
+    with pytest.warns(RuntimeWarning, match=r"cache\.jsonl, line 2: not UTF-8.*line skipped"):
+        cache = EpisodeCache(path)
+    assert len(cache) == 2 and cache.skipped_lines == 1
+
+
 def test_cache_survives_a_truncated_last_line(tmp_path):
     cfg = design_swarm("H2O", TINY, max_bond=2)
     path = tmp_path / "cache.jsonl"

@@ -69,6 +69,12 @@ def test_atan2_within_two_ulp_of_math_in_every_octant_and_at_signed_zeros():
             assert a == b and math.copysign(1.0, a) == math.copysign(1.0, b), (y, x)
 
 
+def test_pure_python_log_equals_the_compiled_one():
+    xs = np.concatenate([10.0 ** _G.uniform(-300, 300, 5000), [0.0, 1.0, math.inf, -1.0]])
+    got = np.array([fm.log_py(x) for x in xs])
+    assert np.array_equal(got, _apply1(fm.log, xs), equal_nan=True)
+
+
 def test_special_values():
     assert fm.exp(0.0) == 1.0 and fm.exp(800.0) == math.inf and fm.exp(-800.0) == 0.0
     assert math.isnan(fm.exp(math.nan))

@@ -161,8 +161,16 @@ class EpisodeCache:
                 int(check_every) if early_stop is not None else 0)
 
     def _load(self) -> None:
-        with open(self.path, encoding="utf-8") as fh:
-            for line in fh:
+        with open(self.path, "rb") as fh:
+            for lineno, raw in enumerate(fh, 1):
+                try:
+                    line = raw.decode("utf-8")
+                except UnicodeDecodeError as exc:  # a damaged line: say where, skip it, go on
+                    warnings.warn(f"design cache {self.path}, line {lineno}: not UTF-8 "
+                                  f"({exc.reason} at byte {exc.start}); line skipped (delete the "
+                                  "file to rebuild the cache)", RuntimeWarning, stacklevel=3)
+                    self.skipped_lines += 1
+                    continue
                 if not line.strip():
                     continue
                 try:

@@ -11,8 +11,10 @@ module              what
 ``observation``     a robot's local observation row (the env's, the policy's, the core's)
 ``potential``       the Coulomb–Buckingham pair function Φ(r; Q)
 ``sampler``         the GRF energy of candidate velocities and the Metropolis–Hastings sampler
-``kinematics``      how a commanded velocity becomes motion (holonomic Euler)
+``kinematics``      how a commanded velocity becomes motion (holonomic Euler; differential
+                    drive with the Gazebo and real-robot heading controllers)
+``fixedmath``       exp, log, sin, cos, atan2 from IEEE arithmetic: the same bits everywhere
 ``rng``             counter-based random draws keyed by (seed, stream, step, robot)
-``step``            one whole iteration as a single compiled call
+``step``            one whole iteration as a single compiled call; n iterations, B swarms
 ==================  ========================================================================
 """

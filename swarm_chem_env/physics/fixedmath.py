@@ -42,7 +42,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["exp", "log", "log_reduced", "sin", "cos", "sincos", "sincos_array", "atan2", "PI"]
+__all__ = ["exp", "log", "log_py", "log_reduced", "sin", "cos", "sincos", "sincos_array", "atan2", "PI"]
 
 # ---- constants: hex literals (exact) and exactly rounded quotients -----------------------------
 PI = float.fromhex("0x1.921fb54442d18p+1")
@@ -140,6 +140,19 @@ def log(x):
         m = m * 2.0
         e -= 1
     return log_reduced(m, np.float64(e))
+
+
+def log_py(x: float) -> float:
+    """:func:`log` in pure Python (the same bits, no compiled call): for tables built at import,
+    which would otherwise load the compiled kernels just to start."""
+    if x != x or x < 0.0:
+        return math.nan
+    if x == 0.0 or x == math.inf:
+        return -math.inf if x == 0.0 else x
+    m, e = math.frexp(x)
+    if m < _SQRT_HALF:
+        m, e = m * 2.0, e - 1
+    return log_reduced.py_func(m, float(e))
 
 
 @numba.njit(cache=True, inline="always")

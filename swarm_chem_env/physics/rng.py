@@ -79,7 +79,7 @@ _ZIG_V = 9.91256303526217e-3
 def _zig_tables():
     # computed with the fixed exp/log (pure float arithmetic: the same table on every machine;
     # numpy's exp/log would pick an AVX-512 or a libm implementation by CPU)
-    exp, log = fixedmath.exp.py_func, fixedmath.log.py_func
+    exp, log = fixedmath.exp.py_func, fixedmath.log_py
     x = np.empty(_ZIG_C + 1)
     f = exp(-0.5 * _ZIG_R * _ZIG_R)
     x[0] = _ZIG_V / f
