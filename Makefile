@@ -20,7 +20,7 @@ demo: $(VENV)/.installed
 	$(BIN)/swarm-chem reproduce water methane --runs 4 --steps 3000 --out runs/quickstart
 
 test: $(VENV)/.installed
-	$(BIN)/python -m pytest -q -n auto
+	$(BIN)/python -m pytest -q -n auto --dist worksteal
 
 # the pinned trajectories under every CPU-dispatch switch (glibc hwcaps, numpy's dispatch,
 # numba's generic target): the same bits on any x86-64 (see README "Deterministic")

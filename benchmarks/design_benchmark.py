@@ -119,7 +119,7 @@ def main(argv=None) -> dict:
         return _replot(args.out, args.iterations)
     targets = TARGETS
     if args.tiny:
-        args.budget, args.iterations, args.eval_seeds, args.eval_iterations = 32, 100, 1, 150
+        args.budget, args.iterations, args.eval_seeds, args.eval_iterations = 32, 60, 1, 150
         args.goal_budget, args.workers = 64, 1
         args.skip_full_size = True
         targets = [("H2O", "H2O", "hydrogen=8,oxygen=4", TARGETS[0][3]),
