@@ -34,6 +34,14 @@ from .state import SwarmState
 __all__ = ["SwarmBatch", "SwarmSlot"]
 
 
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """A read-only view: the kernels then see the same array types as a Simulator's frozen
+    species tables, so the batch reuses the single swarm's compiled step (no second compile)."""
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
 class SwarmBatch:
     """B swarms of one config (see the module docstring).
 
@@ -169,7 +177,7 @@ class SwarmBatch:
         kernel = advance_batch_threads if self.threads else advance_batch
         kernel(steps, act, self.positions, self.velocities, self.heading, st.species,
                       self.bonds, self.bond_counts, self.bounded, st.anchor, self._bound_r,
-                      self.orbitals, self.bound, t.precedence, self.steps, self.seeds,
+                      _readonly(self.orbitals), _readonly(self.bound), t.precedence, self.steps, self.seeds,
                       self.config.world.sensing, sim._arena_params, sim._kinds, sim._kparams, f,
                       i, t.mass, t.pair, sim._ids, out)
         return out

@@ -89,6 +89,7 @@ def test_batch_swarms_equal_their_simulators_with_other_seeds_and_constraints():
         assert sim.census() == batch.census(b)
 
 
+@pytest.mark.heavy  # the prange kernel's first compile is long
 def test_threaded_batch_gives_the_same_bits():
     cfg = design_swarm("H2O")
     a = SwarmBatch(cfg, [1, 2, 3, 4])
