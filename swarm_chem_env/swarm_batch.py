@@ -27,7 +27,7 @@ import numpy as np
 from ._checks import check_int
 from .configs import load_config
 from .metrics import census as _census
-from .physics.step import advance_batch, advance_batch_threads
+from .physics.step import advance_batch
 from .simulator import Simulator
 from .state import SwarmState
 
@@ -51,13 +51,9 @@ class SwarmBatch:
     seeds : one seed per swarm (B = len(seeds)).
     constraints : optional, one ``(orbitals (S, S), bound (S,))`` per swarm, or ``None`` entries
         for the config's own; validated as :meth:`Simulator.set_constraints` does.
-    threads : spread the swarms over numba's threads (``NUMBA_NUM_THREADS``, default all
-        cores); the same bits either way.
     """
 
-    def __init__(self, config, seeds: Sequence[int], constraints: Sequence | None = None, *,
-                 threads: bool = False):
-        self.threads = bool(threads)
+    def __init__(self, config, seeds: Sequence[int], constraints: Sequence | None = None):
         self.config = load_config(config)
         if self.config.anchor_schedule:
             raise ValueError("SwarmBatch: this config has an anchor_schedule, which a batch does "
@@ -174,8 +170,7 @@ class SwarmBatch:
         f, i = sim._params
         t = sim.tables
         out = np.full((self.size, steps, 4), np.nan)
-        kernel = advance_batch_threads if self.threads else advance_batch
-        kernel(steps, act, self.positions, self.velocities, self.heading, st.species,
+        advance_batch(steps, act, self.positions, self.velocities, self.heading, st.species,
                       self.bonds, self.bond_counts, self.bounded, st.anchor, self._bound_r,
                       _readonly(self.orbitals), _readonly(self.bound), t.precedence, self.steps, self.seeds,
                       self.config.world.sensing, sim._arena_params, sim._kinds, sim._kparams, f,

@@ -11,24 +11,33 @@ SHARED = REPO.parent / "shared"
 REFERENCE = SHARED / "reference-configs"
 
 
+_WARM_UP = (  # two halves of the compiled step's call tree, compiled side by side
+    # the sampler alone, on rows of the types the fused step passes it
+    "import numpy as np; from swarm_chem_env import Simulator; "
+    "from swarm_chem_env.physics.sampler import gibbs_velocities; s = Simulator('water', seed=1); "
+    "f, i = s._params; t = s.tables; "
+    "gibbs_velocities(np.zeros((s.n, s.obs_layout(0).size), np.float32), s._ids, s.state.step, "
+    "np.uint64(s.state.seed), f, i, t.mass, t.pair, s._arena_params)",
+    # sensing, bond partition, move, metrics; then the fused step (the sampler from the cache)
+    "import numpy as np; from swarm_chem_env import Simulator; s = Simulator('water', seed=1); "
+    "s.step(np.zeros((s.n, 2))); Simulator('water', seed=1).run(2)",
+)
+
+
 def pytest_configure(config):
-    """Compile the main kernels once, in the controlling process, before pytest-xdist starts its
-    workers: on a fresh clone every worker (and every CLI subprocess) would otherwise compile
-    them at the same time; afterwards they all load numba's on-disk cache."""
+    """Compile the main kernels into numba's on-disk cache before pytest-xdist starts its
+    workers: on a fresh clone every worker and every CLI subprocess would otherwise compile
+    them at the same time. Two processes compile the two halves of the step's call tree side by
+    side (the sampler; the sensing, bond partition and move, then the fused step, which loads
+    the sampler from the cache); with a warm cache this takes a second."""
     if hasattr(config, "workerinput") or config.getoption("collectonly", False):
         return
-    import numpy as np
+    import subprocess
+    import sys
 
-    from swarm_chem_env import Simulator, SwarmBatch
-    from swarm_chem_env.design.swarm import design_swarm, run_episodes
-
-    for preset in ("water", "bridge", "bridge-real"):
-        Simulator(preset, seed=1).run(2)
-    sim = Simulator("water", seed=1)
-    sim.controller_velocities()
-    sim.step(np.zeros((sim.n, 2)))
-    SwarmBatch("water", [1, 2]).advance(2)
-    run_episodes(design_swarm("H2O"), "H2O", [((1, 2), ((0, 1), (2, 0)), 1)], iterations=2)
+    procs = [subprocess.Popen([sys.executable, "-c", code], cwd=REPO) for code in _WARM_UP]
+    for p in procs:
+        p.wait()
 
 
 def pytest_collection_modifyitems(config, items):

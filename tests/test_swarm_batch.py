@@ -26,7 +26,8 @@ def stepwise(sim: Simulator, steps: int) -> np.ndarray:
 
 
 def test_chunked_run_equals_step_by_step():
-    a, b = Simulator("methane", seed=4), Simulator("methane", seed=4)
+    cfg = design_swarm("CH4")  # 24 H + 6 C: the chunking does not depend on the size
+    a, b = Simulator(cfg, seed=4), Simulator(cfg, seed=4)
     res = a.run(2500)  # three compiled chunks (1000, 1000, 500)
     assert np.array_equal(res.metrics, stepwise(b, 2500))
     assert same_state(a.state, b.state)
@@ -87,16 +88,6 @@ def test_batch_swarms_equal_their_simulators_with_other_seeds_and_constraints():
             assert np.array_equal(sim.run(300).metrics, rows2[b])
         assert same_state(sim.state, batch.state(b))
         assert sim.census() == batch.census(b)
-
-
-@pytest.mark.heavy  # the prange kernel's first compile is long
-def test_threaded_batch_gives_the_same_bits():
-    cfg = design_swarm("H2O")
-    a = SwarmBatch(cfg, [1, 2, 3, 4])
-    b = SwarmBatch(cfg, [1, 2, 3, 4], threads=True)
-    assert np.array_equal(a.advance(300), b.advance(300))
-    for k in range(4):
-        assert same_state(a.state(k), b.state(k))
 
 
 def test_run_episodes_equals_run_episode_with_and_without_early_stop():

@@ -12,7 +12,6 @@ stopped swarm is frozen while the others go on), then scores each. Sub-env k see
 follows ``BondDesign-v0`` seeded with s bit for bit (``tests/test_swarm_batch.py``);
 ``reset(seed=s)`` seeds sub-env k with s + k, as Gymnasium's ``SyncVectorEnv`` does.
 
-``threads=True`` spreads the swarms over numba's threads (the same bits; one more compile).
 ``autoreset_mode``: ``"next_step"`` (Gymnasium's default: the step after a termination
 resets that sub-env and ignores its action) or ``"same_step"`` (it resets at once; ``infos``
 then carry ``final_obs`` and ``final_info`` — what stable-baselines3's ``VecEnv`` expects,
@@ -40,7 +39,7 @@ class BondDesignVectorEnv(VectorEnv):
     """``num_envs`` BondDesign-v0 envs over one swarm batch (see the module docstring)."""
 
     def __init__(self, num_envs: int = 8, *, autoreset_mode: str = "next_step",
-                 threads: bool = False, **env_kwargs: Any):
+                 **env_kwargs: Any):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
                 or num_envs < 1:
             raise ValueError(f"num_envs: expected an integer >= 1, found {num_envs!r}")
@@ -51,7 +50,7 @@ class BondDesignVectorEnv(VectorEnv):
         self.envs = [BondDesignEnv(**env_kwargs) for _ in range(self.num_envs)]
         first = self.envs[0]
         self.config = first.config
-        self._batch = SwarmBatch(self.config, [0] * self.num_envs, threads=threads)
+        self._batch = SwarmBatch(self.config, [0] * self.num_envs)
         for k, env in enumerate(self.envs):
             env.sim = self._batch.slot(k)
         self.metadata = {**first.metadata, "autoreset_mode": _MODES[autoreset_mode]}

@@ -20,7 +20,7 @@ from .neighbours import neighbour_lists
 from .observation import build_observations
 from .sampler import F_DT, F_VMAX, I_ARENA, I_NWALL, I_VBOUND, gibbs_velocities
 
-__all__ = ["advance", "advance_many", "advance_batch", "advance_batch_threads", "integrate"]
+__all__ = ["advance", "advance_many", "advance_batch", "integrate"]
 
 
 @numba.njit(cache=True)
@@ -100,20 +100,3 @@ def advance_batch(n_steps, active, pos, vel, heading, species, bonds, counts, bo
         bounded[b] = nbd
         steps[b] += n_steps
 
-
-@numba.njit(cache=True, parallel=True)
-def advance_batch_threads(n_steps, active, pos, vel, heading, species, bonds, counts, bounded,
-                          anchor, bound_r, orbitals, bound_t, prec, steps, seeds, lam,
-                          arena_params, kinds, kparams, fparams, iparams, mass, pair, ids, out):
-    """:func:`advance_batch` with the swarms spread over numba's threads (``prange``): the same
-    bits, swarm by swarm (each swarm is one thread's work, its draws keyed by its own seed)."""
-    for b in numba.prange(pos.shape[0]):
-        if active[b]:
-            nb, nc, nbd = advance_many(
-                n_steps, pos[b], vel[b], heading[b], species, bonds[b], counts[b], bounded[b],
-                anchor, bound_r[b], orbitals[b], bound_t[b], prec, steps[b], seeds[b], lam,
-                arena_params, kinds, kparams, fparams, iparams, mass, pair, ids, out[b])
-            bonds[b] = nb
-            counts[b] = nc
-            bounded[b] = nbd
-            steps[b] += n_steps
