@@ -38,7 +38,7 @@ def test_design_benchmark_tiny_writes_its_tables_and_curves(tmp_path):
 @pytest.mark.heavy
 def test_bench_design_quick_prints_its_figures():
     proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "bench_design.py"), "--quick",
-                           "--json"], capture_output=True, text=True, timeout=600, cwd=REPO)
+                           "--workers", "1", "--json"], capture_output=True, text=True, timeout=600, cwd=REPO)
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["exhaustive"]["episodes"] > 0

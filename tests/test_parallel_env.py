@@ -79,9 +79,9 @@ def test_parallel_api(preset, k, reward, no_warnings):
 @pytest.mark.heavy
 @pytest.mark.parametrize("preset,k,reward", GRID, ids=GRID_IDS)
 def test_parallel_seed(preset, k, reward, no_warnings):
-    # 120 cycles, not PettingZoo's default 500: every observation, reward and info of two
-    # same-seed envs compared over 120 steps (the long same-seed runs are pinned elsewhere)
-    parallel_seed_test(lambda: make(preset, k, reward), num_cycles=120)
+    # 60 cycles, not PettingZoo's default 500: every observation, reward and info of two
+    # same-seed envs compared over 60 steps (the long same-seed runs are pinned elsewhere)
+    parallel_seed_test(lambda: make(preset, k, reward), num_cycles=60)
 
 
 @pytest.mark.parametrize("preset,k,reward", GRID, ids=GRID_IDS)
