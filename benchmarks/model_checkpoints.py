@@ -52,8 +52,8 @@ def main(argv=None) -> dict:
         half = stats.t.ppf(0.975, len(m) - 1) * m.std(axis=0, ddof=1) / np.sqrt(len(m))
         out["experiments"][e] = {"mean": mean.round(3).tolist(), "ci95": half.round(3).tolist(),
                                  "runs": m.astype(int).tolist()}
-        print(f"{e:11s} " + "  ".join(f"{c:>5d}: {a:6.2f} ± {h:4.2f}"
-                                      for c, a, h in zip(cps, mean, half)), file=sys.stderr)
+        cells = (f"{c:>5d}: {a:6.2f} ± {h:4.2f}" for c, a, h in zip(cps, mean, half, strict=True))
+        print(f"{e:11s} " + "  ".join(cells), file=sys.stderr)
     if args.json:
         print(json.dumps(out))
     return out

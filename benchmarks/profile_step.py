@@ -100,7 +100,8 @@ def profile(sim: Simulator, reps: int) -> dict:
     pairs = int(np.sum(np.diff(start)))
     n1 = c.controller.mh_iterations + 1
     return {"robots": sim.n, "neighbours per robot": pairs / sim.n,
-            "pair terms": pairs * ((n1 + 7) // 8 * 8), "us": {k: round(x, 1) for k, x in us.items()}}
+            "pair terms": pairs * ((n1 + 7) // 8 * 8),
+            "us": {k: round(x, 1) for k, x in us.items()}}
 
 
 def main() -> None:

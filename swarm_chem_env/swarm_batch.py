@@ -172,9 +172,9 @@ class SwarmBatch:
         out = np.full((self.size, steps, 4), np.nan)
         advance_batch(steps, act, self.positions, self.velocities, self.heading, st.species,
                       self.bonds, self.bond_counts, self.bounded, st.anchor, self._bound_r,
-                      _readonly(self.orbitals), _readonly(self.bound), t.precedence, self.steps, self.seeds,
-                      self.config.world.sensing, sim._arena_params, sim._kinds, sim._kparams, f,
-                      i, t.mass, t.pair, sim._ids, out)
+                      _readonly(self.orbitals), _readonly(self.bound), t.precedence,
+                      self.steps, self.seeds, self.config.world.sensing, sim._arena_params,
+                      sim._kinds, sim._kparams, f, i, t.mass, t.pair, sim._ids, out)
         return out
 
 

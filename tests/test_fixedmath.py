@@ -61,7 +61,7 @@ def test_atan2_within_two_ulp_of_math_in_every_octant_and_at_signed_zeros():
     ys = np.concatenate([_G.normal(size=40000), _G.normal(size=5000) * 1e-6])
     xs = np.concatenate([_G.normal(size=40000), _G.normal(size=5000)])
     got = _apply_atan2(ys, xs)
-    want = np.array([math.atan2(y, x) for y, x in zip(ys, xs)])
+    want = np.array([math.atan2(y, x) for y, x in zip(ys, xs, strict=True)])
     assert ulp_error(got, want).max() <= 2.0
     for y in (0.0, -0.0, 1.0, -1.0):
         for x in (0.0, -0.0, 1.0, -1.0):

@@ -76,7 +76,7 @@ def test_batch_swarms_equal_their_simulators_with_other_seeds_and_constraints():
     active = np.array([True, True, False])
     rows2 = batch.advance(300, active)
     assert np.isnan(rows2[2]).all()
-    for b, (seed, c) in enumerate(zip(seeds, cons)):
+    for b, (seed, c) in enumerate(zip(seeds, cons, strict=True)):
         sim = Simulator(cfg, seed=seed)
         if c is not None:
             sim.set_constraints(*c)
@@ -96,7 +96,7 @@ def test_run_episodes_equals_run_episode_with_and_without_early_stop():
              ((1, 2), ((0, 1), (2, 0)), 9)]
     for early in (None, 100):
         batch = run_episodes(cfg, "H2O", tasks, iterations=600, early_stop=early)
-        for (b, o, s), r in zip(tasks, batch):
+        for (b, o, s), r in zip(tasks, batch, strict=True):
             one = run_episode(cfg, "H2O", b, o, seed=s, iterations=600, early_stop=early)
             assert (r.class_id, r.iterations, r.exact, r.graded, r.census) == (
                 one.class_id, one.iterations, one.exact, one.graded, one.census)
@@ -127,7 +127,7 @@ def test_vector_env_sub_envs_follow_the_single_env_and_autoreset_next_step():
         env = BondDesignEnv(**KW)
         o, _ = env.reset(seed=10 + k)
         assert np.array_equal(o, obs[k])
-        for (vo, vr, vt, _, vi), a in zip(steps, acts):
+        for (vo, vr, vt, _, vi), a in zip(steps, acts, strict=True):
             so, sr, st, _, si = env.step(a[k])
             assert np.array_equal(so, vo[k]) and sr == vr[k] and st == vt[k]
             assert si["class_id"] == vi["class_id"][k]
@@ -174,7 +174,7 @@ def test_sb3_vec_env_equals_dummy_vec_env():
         o1, r1, d1, i1 = ours.step(a)
         o2, r2, d2, i2 = ref.step(a)
         assert np.array_equal(o1, o2) and np.array_equal(r1, r2) and np.array_equal(d1, d2)
-        for x, y in zip(i1, i2):
+        for x, y in zip(i1, i2, strict=True):
             assert x["census"] == y["census"]
             if "terminal_observation" in y:
                 assert np.array_equal(x["terminal_observation"], y["terminal_observation"])

@@ -312,7 +312,8 @@ def evaluate(config, target, bound, orbitals, seeds, iterations: int = DEFAULT_I
     spec = parse_target(target, config.symbols).spec
     skey = swarm_key(config)
     keys = [EpisodeCache.key(spec, skey, cid, s, iterations, early_stop) for s in seed_t]
-    found = {s: (cache.get(k) if cache is not None else None) for s, k in zip(seed_t, keys)}
+    found = {s: (cache.get(k) if cache is not None else None)
+             for s, k in zip(seed_t, keys, strict=True)}
     todo = [s for s in seed_t if found[s] is None]
     if todo:  # the seeds not in the cache, as one batch
         for s, r in zip(todo, run_episodes(config, spec, [(b, o, s) for s in todo],

@@ -1,7 +1,8 @@
 """``BondDesign-v0`` as a Gymnasium ``VectorEnv`` whose ``step`` runs all B swarms in one call.
 
 >>> import gymnasium as gym, swarm_chem_env
->>> envs = gym.make_vec("swarm_chem_env/BondDesign-v0", num_envs=8, vectorization_mode="vector_entry_point", target="H2O")
+>>> envs = gym.make_vec("swarm_chem_env/BondDesign-v0", num_envs=8,
+...                     vectorization_mode="vector_entry_point", target="H2O")
 >>> obs, infos = envs.reset(seed=0)                    # (8, obs_size)
 >>> obs, rewards, terminations, truncations, infos = envs.step(envs.action_space.sample())
 

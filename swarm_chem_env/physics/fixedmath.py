@@ -42,7 +42,8 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["exp", "log", "log_py", "log_reduced", "sin", "cos", "sincos", "sincos_array", "atan2", "PI"]
+__all__ = ["exp", "log", "log_py", "log_reduced", "sin", "cos", "sincos", "sincos_array", "atan2",
+           "PI"]
 
 # ---- constants: hex literals (exact) and exactly rounded quotients -----------------------------
 PI = float.fromhex("0x1.921fb54442d18p+1")
