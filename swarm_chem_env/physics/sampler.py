@@ -235,12 +235,19 @@ def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, 
             qk32 = np.float32(q) * K32
             ps32 = np.float32(pscale)
             code32 = np.float32(code)
-            for k in range(n1):
-                dx = cx32 + udx32[k]
-                dy = cy32 + udy32[k]
-                d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
-                E32[k] += phi(phs32 * d, qk32, A32, B32, C32, one32)
-                pen32[k] = max(pen32[k], code32 if (attracting and d > lam32) else zero32)
+            if attracting:  # two loops, so that neither tests `attracting` per candidate
+                for k in range(n1):
+                    dx = cx32 + udx32[k]
+                    dy = cy32 + udy32[k]
+                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
+                    E32[k] += phi(phs32 * d, qk32, A32, B32, C32, one32)
+                    pen32[k] = max(pen32[k], code32 if d > lam32 else zero32)
+            else:  # no penalty to flag (max(pen, 0) == pen: pen stays as it is)
+                for k in range(n1):
+                    dx = cx32 + udx32[k]
+                    dy = cy32 + udy32[k]
+                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
+                    E32[k] += phi(phs32 * d, qk32, A32, B32, C32, one32)
         else:
             _pair_terms(cx, cy, q * K, udx, udy, E, pen, n1, attracting, pscale, lam, A, B, C,
                         1.0, 1.0e-9, phs, code, 0.0)
