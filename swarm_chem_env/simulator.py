@@ -5,8 +5,8 @@ One iteration (spec §2.2), for every robot at once (Jacobi update):
 1. neighbourhoods within λ from the snapshot positions, sorted by distance;
 2. new bond partitions from the neighbours' *previous* partitions (:mod:`.bonds`);
 3. observation rows from the snapshot (:mod:`.observation`);
-4. new velocities by the Gibbs/MH controller on those rows (:mod:`.physics.sampler`) — or velocities
-   given by the caller (the PettingZoo env passes its agents' actions);
+4. new velocities by the Gibbs/MH controller on those rows (:mod:`.physics.sampler`) — or
+   velocities given by the caller (the PettingZoo env passes its agents' actions);
 5. explicit Euler q ← q + v·dt (anchors keep their velocity and position);
 6. metrics (velocity error, remaining bonds, molecules) on the updated state.
 
