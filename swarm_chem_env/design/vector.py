@@ -27,6 +27,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .._checks import check_int
 from ..swarm_batch import SwarmBatch
 from .env import BondDesignEnv
 from .swarm import CHECK_EVERY, _advance_batch
@@ -41,13 +42,10 @@ class BondDesignVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 8, *, autoreset_mode: str = "next_step",
                  **env_kwargs: Any):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) \
-                or num_envs < 1:
-            raise ValueError(f"num_envs: expected an integer >= 1, found {num_envs!r}")
         if autoreset_mode not in _MODES:
             raise ValueError(f"autoreset_mode: expected one of {sorted(_MODES)}, found "
                              f"{autoreset_mode!r}")
-        self.num_envs = int(num_envs)
+        self.num_envs = check_int("num_envs", num_envs, min=1)
         self.envs = [BondDesignEnv(**env_kwargs) for _ in range(self.num_envs)]
         first = self.envs[0]
         self.config = first.config
