@@ -42,3 +42,21 @@ def test_bench_design_quick_prints_its_figures():
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["exhaustive"]["episodes"] > 0
+
+
+@pytest.mark.heavy
+def test_design_learners_tiny_writes_its_tables_and_curves(tmp_path):
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_learners.py"),
+                           "--tiny", "--out", str(tmp_path)], capture_output=True, text=True,
+                          timeout=900, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    last = _last_json(proc.stdout)
+    assert last["targets"] == 2 and last["runs"] == 6
+    for name in ("table.md", "table.csv", "curves.png", "results.json"):
+        assert (tmp_path / name).stat().st_size > 0
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["paper"]["H2O"]["graded"] == 1.0  # the paper's water rules, fresh seeds
+    methods = {(r["method"], r["stage"]) for r in res["rows"]}
+    assert ("rspg", "full") in methods and ("tpe", "full") in methods
+    for r in res["rows"]:  # every proposal is scored on fresh seeds, within [0, 1]
+        assert 0.0 <= r["graded"] <= 1.0 and r["graded_ci95"] >= 0.0

@@ -1,0 +1,294 @@
+"""Learners against searches at equal simulated cost, over several seeds, scored on fresh seeds.
+
+For every target of :data:`design_benchmark.TARGETS` and every method — random search, TPE
+(``swarm_chem_env.design.search``) and the risk-seeking policy-gradient learner
+(``train/rspg_bond_design.py``) — ``--seeds`` independent runs of ``--budget`` episodes of
+``--iterations`` iterations each (every episode simulated and charged; the searches' free
+re-tellings of classes they already evaluated are theirs to keep). Each run's proposal (its
+best class) is then scored on ``--eval-seeds`` fresh seeds (10 000 + k, never used in a run) at
+``--eval-iterations`` iterations, with a 95 % t-interval; so is the proposal each run had after
+``--early`` episodes (a prefix of the same run: a quarter of the budget by default).
+
+    python benchmarks/design_learners.py --out docs/results/design_learners      # full
+    python benchmarks/design_learners.py --tiny --out runs/design_learners_tiny  # CI smoke
+
+Writes ``table.md`` (per target and method: the fresh-seed graded and exact scores of the
+proposals, mean over runs with the range, at the full and the early budget), ``table.csv``
+(one row per run), ``curves.png`` (best training score so far against simulated iterations:
+mean over runs with a min–max band, one panel per target) and ``results.json``; the last
+stdout line is one JSON object.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import csv  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+for p in (REPO, REPO / "benchmarks"):
+    if str(p) not in sys.path:
+        sys.path.insert(0, str(p))
+
+from design_benchmark import TARGETS  # noqa: E402
+
+METHODS = ("random", "tpe", "rspg")
+LABELS = {"random": "random", "tpe": "TPE", "rspg": "RSPG (RL)", "paper": "paper"}
+EVAL_SEED0 = 10_000
+
+
+def _slug(name: str) -> str:
+    return name.replace(" ", "_").replace(":", "").replace("+", "_")
+
+
+def _run(job: dict) -> dict:
+    """One (target, method, seed) run: its curve and its proposals (full and early)."""
+    from swarm_chem_env.design.search import search
+
+    d = Path(job["dir"])
+    if job["method"] == "rspg":
+        from train.rspg_bond_design import main as rspg
+
+        s = rspg(["--target", job["target"], "--species", job["species"],
+                  "--budget", str(job["budget"]), "--iterations", str(job["iterations"]),
+                  "--seed", str(job["seed"]), "--checkpoints", str(job["early"]),
+                  "--out", str(d)])
+        rows = list(csv.DictReader(open(d / "progress.csv")))
+        curve = [(int(r["iterations"]), float(r["best_graded"])) for r in rows]
+        early = s["checkpoints"].get(str(job["early"]), {}).get(s["target"])
+        return {**job, "curve": curve, "iterations_used": s["iterations"],
+                "episodes": s["episodes"], "full": s["proposal"], "early_prop": early}
+    r = search(job["target"], species=job["species"], method=job["method"],
+               budget=job["budget"], seeds=[job["seed"]], iterations=job["iterations"],
+               workers=1, out=d, seed=job["seed"], progress=False)
+    curve = [(u * job["iterations"], b) for u, b in r.history]
+    first = r.evaluations[:job["early"]]  # one seed per class: one episode each
+    e = min(first, key=lambda ev: ev.sort_key) if first else None
+
+    def prop(ev):
+        return {"bound": list(ev.bound), "orbitals": [list(x) for x in ev.orbitals],
+                "class_id": ev.class_id, "graded": ev.graded, "exact": ev.exact}
+
+    return {**job, "curve": curve, "iterations_used": r.simulated_iterations,
+            "episodes": r.episodes, "full": prop(r.best), "early_prop": prop(e) if e else None}
+
+
+def _evaluate(job: dict) -> dict:
+    from swarm_chem_env.design.swarm import design_swarm, run_episodes
+
+    cfg = design_swarm(job["target"], job["species"])
+    tasks = [(job["bound"], job["orbitals"], EVAL_SEED0 + k) for k in range(job["n"])]
+    res = run_episodes(cfg, job["target"], tasks, iterations=job["iterations"])
+    g = np.array([x.graded for x in res])
+    x = np.array([x.exact for x in res])
+    return {**job, "graded": float(g.mean()), "graded_ci": _ci95(g), "exact": float(x.mean()),
+            "exact_ci": _ci95(x), "census": res[0].census}
+
+
+def _ci95(a: np.ndarray) -> float:
+    """Half-width of the 95 % t-interval of the mean (0 for one value)."""
+    from scipy import stats
+
+    n = len(a)
+    if n < 2:
+        return 0.0
+    return float(stats.t.ppf(0.975, n - 1) * a.std(ddof=1) / math.sqrt(n))
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--budget", type=int, default=448, help="episodes per run")
+    ap.add_argument("--early", type=int, default=None, help="default: budget // 4")
+    ap.add_argument("--iterations", type=int, default=1000)
+    ap.add_argument("--seeds", type=int, default=3, help="runs per method and target")
+    ap.add_argument("--eval-seeds", type=int, default=20)
+    ap.add_argument("--eval-iterations", type=int, default=2000)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--targets", default=None, help="comma-separated target names (default all)")
+    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--tiny", action="store_true", help="CI smoke: small swarms and budgets")
+    args = ap.parse_args(argv)
+    targets = TARGETS
+    if args.tiny:
+        args.budget, args.iterations, args.seeds = 16, 60, 1
+        args.eval_seeds, args.eval_iterations, args.workers = 2, 100, 1
+        targets = [("H2O", "H2O", "hydrogen=8,oxygen=4", TARGETS[0][3]),
+                   ("C2H8N2", "C2H8N2", "hydrogen=8,nitrogen=2,carbon=2", TARGETS[4][3])]
+    if args.targets:
+        keep = {t.strip() for t in args.targets.split(",")}
+        unknown = keep - {t[0] for t in targets}
+        if unknown:
+            ap.error(f"--targets: unknown {sorted(unknown)}; expected some of "
+                     f"{[t[0] for t in targets]}")
+        targets = [t for t in targets if t[0] in keep]
+    methods = [m.strip() for m in args.methods.split(",")]
+    if set(methods) - set(METHODS):
+        ap.error(f"--methods: expected some of {list(METHODS)}, found {methods}")
+    early = args.early if args.early is not None else max(1, args.budget // 4)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    jobs = [{"name": name, "target": t, "species": sp, "method": m, "seed": s,
+             "budget": args.budget, "iterations": args.iterations, "early": early,
+             "dir": str(out / "runs" / _slug(name) / f"{m}_seed{s}")}
+            for name, t, sp, _ in targets for m in methods for s in range(1, args.seeds + 1)]
+    runs = _map(_run, jobs, args.workers)
+    for r in runs:
+        print(f"{r['name']:16s} {r['method']:7s} seed {r['seed']}  train best "
+              f"{r['full']['graded']:.3f}  ({r['episodes']} episodes)", flush=True)
+    # fresh-seed evaluations, one per distinct (target, class)
+    evals: dict[tuple[str, int], dict] = {}
+    want = []
+    for name, t, sp, paper in targets:
+        props = [r[k] for r in runs if r["name"] == name for k in ("full", "early_prop")
+                 if r[k]]
+        if paper is not None:
+            props.append({"bound": paper[0], "orbitals": paper[1], "class_id": "paper"})
+        for p in props:
+            key = (name, json.dumps([p["bound"], p["orbitals"]]))
+            if key not in evals:
+                evals[key] = {}
+                want.append({"name": name, "target": t, "species": sp, "bound": p["bound"],
+                             "orbitals": p["orbitals"], "n": args.eval_seeds,
+                             "iterations": args.eval_iterations, "key": key[1]})
+    for e in _map(_evaluate, want, args.workers):
+        evals[(e["name"], e["key"])] = e
+    rows = []
+    for r in runs:
+        for stage, k in (("full", "full"), ("early", "early_prop")):
+            p = r[k]
+            if not p:
+                continue
+            e = evals[(r["name"], json.dumps([p["bound"], p["orbitals"]]))]
+            rows.append({"target": r["name"], "method": r["method"], "seed": r["seed"],
+                         "stage": stage, "episodes": r["budget"] if stage == "full" else early,
+                         "constraints": _fmt(r["target"], r["species"], p),
+                         "train_graded": p["graded"], "graded": e["graded"],
+                         "graded_ci95": e["graded_ci"], "exact": e["exact"],
+                         "exact_ci95": e["exact_ci"],
+                         "census": ", ".join(f"{f}×{c}" for f, c in e["census"].items())})
+    paper_rows = {}
+    for name, _, _, paper in targets:
+        if paper is not None:
+            e = evals[(name, json.dumps([paper[0], paper[1]]))]
+            paper_rows[name] = {"graded": e["graded"], "graded_ci95": e["graded_ci"],
+                                "exact": e["exact"], "exact_ci95": e["exact_ci"]}
+    results = {"settings": {k: (str(v) if isinstance(v, Path) else v)
+                            for k, v in vars(args).items()} | {"early": early},
+               "rows": rows, "paper": paper_rows,
+               "curves": {f"{r['name']}|{r['method']}|{r['seed']}": r["curve"] for r in runs},
+               "wall_time_s": time.perf_counter() - t0}
+    _write(out, rows, paper_rows, results, [t[0] for t in targets], methods, args, early)
+    last = {"targets": len(targets), "runs": len(runs), "out": str(out),
+            "wall_time_s": round(results["wall_time_s"], 1)}
+    print(json.dumps(last))
+    return results
+
+
+def _map(fn, jobs, workers):
+    if workers <= 1:
+        return [fn(j) for j in jobs]
+    import multiprocessing
+
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+        return list(ex.map(fn, jobs))
+
+
+def _fmt(target, species, p) -> str:
+    from swarm_chem_env.design.swarm import design_swarm
+    from train.ppo_bond_design import constraints_text
+
+    return constraints_text(p["bound"], p["orbitals"], design_swarm(target, species).symbols)
+
+
+def _write(out, rows, paper_rows, results, names, methods, args, early) -> None:
+    cols = list(rows[0]) if rows else []
+    with open(out / "table.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        w.writerows(rows)
+    head = (f"Fresh-seed scores ({args.eval_seeds} seeds x {args.eval_iterations} iterations) "
+            f"of each run's proposal; mean over {args.seeds} runs per method [min, max]; "
+            f"budget {args.budget} episodes x {args.iterations} iterations, early = after "
+            f"{early} episodes.")
+    lines = [head, "", "| target | method | graded @ full | exact @ full | graded @ early | "
+             "exact @ early |", "|---|---|---|---|---|---|"]
+
+    def cell(vals):
+        if not vals:
+            return "-"
+        return f"{np.mean(vals):.3f} [{min(vals):.3f}, {max(vals):.3f}]"
+
+    for name in names:
+        for m in methods:
+            sel = {st: [r for r in rows if r["target"] == name and r["method"] == m
+                        and r["stage"] == st] for st in ("full", "early")}
+            lines.append(f"| {name} | {LABELS[m]} | "
+                         + " | ".join(cell([r[k] for r in sel[st]])
+                                      for st in ("full", "early") for k in ("graded", "exact"))
+                         + " |")
+        if name in paper_rows:
+            p = paper_rows[name]
+            lines.append(f"| {name} | paper (hand-set) | {p['graded']:.3f} ± "
+                         f"{p['graded_ci95']:.3f} | {p['exact']:.3f} ± {p['exact_ci95']:.3f} "
+                         "| | |")
+    (out / "table.md").write_text("\n".join(lines) + "\n")
+    (out / "results.json").write_text(json.dumps(results, indent=1, default=str))
+    _plot(out, results["curves"], names, methods, args)
+
+
+def _plot(out, curves, names, methods, args) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(names)
+    nc = min(3, n)
+    nr = math.ceil(n / nc)
+    fig, axes = plt.subplots(nr, nc, figsize=(4.3 * nc, 3.3 * nr), squeeze=False)
+    grid = np.linspace(0, args.budget * args.iterations, 200)
+    colors = {"random": "C1", "tpe": "C2", "rspg": "C3"}
+    for ax, name in zip(axes.ravel(), names, strict=False):
+        for m in methods:
+            ys = []
+            for key, pts in curves.items():
+                t, mm, _ = key.split("|")
+                if t != name or mm != m or not pts:
+                    continue
+                x = np.array([p[0] for p in pts], float)
+                y = np.array([p[1] for p in pts], float)
+                idx = np.searchsorted(x, grid, side="right") - 1
+                ys.append(np.where(idx >= 0, y[np.clip(idx, 0, None)], 0.0))
+            if not ys:
+                continue
+            ys = np.array(ys)
+            ax.plot(grid / 1e6, ys.mean(0), color=colors[m], label=LABELS[m])
+            ax.fill_between(grid / 1e6, ys.min(0), ys.max(0), color=colors[m], alpha=0.2)
+        ax.set_title(name)
+        ax.set_xlabel("simulated iterations (millions)")
+        ax.set_ylabel("best graded so far (training)")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    for ax in axes.ravel()[n:]:
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(out / "curves.png", dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,96 @@
+"""``train/rspg_bond_design.py``: the risk-seeking policy-gradient designer (in-process)."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+torch = pytest.importorskip("torch", reason="torch (the rl extra) is not installed")
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:  # ``train`` is a top-level folder of the repository
+    sys.path.insert(0, str(REPO))
+
+from train import rspg_bond_design as rspg  # noqa: E402
+
+SMALL = ["--target", "H2O", "--species", "hydrogen=8,oxygen=4", "--iterations", "80"]
+
+
+def _run(tmp_path, *extra) -> dict:
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        s = rspg.main([*SMALL, "--out", str(tmp_path), *extra])
+    last = json.loads(buf.getvalue().strip().splitlines()[-1])
+    assert last == json.loads(json.dumps(s))
+    return s
+
+
+def test_same_command_same_run_and_every_episode_charged(tmp_path):
+    a = _run(tmp_path / "a", "--budget", "32", "--batch", "8", "--checkpoints", "16")
+    b = _run(tmp_path / "b", "--budget", "32", "--batch", "8", "--checkpoints", "16")
+    for s in (a, b):
+        s.pop("wall_time_s")
+    assert a == b
+    assert a["episodes"] == 32 and a["iterations"] == 32 * 80
+    rows = list(csv.DictReader(open(tmp_path / "a" / "progress.csv")))
+    assert [int(r["episodes"]) for r in rows] == [8, 16, 24, 32]
+    assert int(rows[-1]["iterations"]) == a["iterations"]
+    # the proposal after 16 episodes is the best of the first two generations: never better
+    # than the final one, which saw those episodes too (best-so-far is monotone in training)
+    early = a["checkpoints"]["16"]["H2O"]
+    assert float(rows[1]["best_graded"]) == pytest.approx(early["graded"])
+    assert a["proposal"]["graded"] >= early["graded"] - 1e-12
+    assert (tmp_path / "a" / "policy.pt").stat().st_size > 0
+
+
+def test_proposal_is_the_best_mean_over_the_classes_it_sampled():
+    args = rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=60, batch=8)
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    for g in range(3):
+        learner.generation(g)
+    assert learner.episodes == 24
+    assert sum(c[0] for c in learner.classes.values()) == 24
+    prop = learner.proposals()["H2O"]
+    means = [c[1] / c[0] for c in learner.classes.values()]
+    assert prop["graded"] == pytest.approx(max(means))
+    n, sg, _, b, o = learner.classes[("H2O", prop["class_id"])]
+    assert (prop["bound"], prop["orbitals"], prop["episodes"]) == (b, o, n)
+
+
+def test_update_reinforces_the_top_quantile_and_nothing_on_a_flat_batch():
+    args = rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=60, batch=8,
+                     ent_coef=0.0, risk=0.25)
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    obs, acts = learner.sample(0)
+    targets = ["H2O"] * 8
+    with torch.no_grad():
+        before, _ = learner.policy.logp_entropy(obs, acts)
+    learner.update(obs, acts, torch.zeros(8), targets)  # no episode above the others
+    with torch.no_grad():
+        flat, _ = learner.policy.logp_entropy(obs, acts)
+    assert torch.equal(flat, before)
+    rewards = torch.tensor([0.1, 0.2, 0.9, 0.0, 0.3, 0.1, 0.2, 0.0])
+    learner.update(obs, acts, rewards, targets)
+    with torch.no_grad():
+        after, _ = learner.policy.logp_entropy(obs, acts)
+    assert after[2] > before[2]  # the best episode became more likely
+    assert after[2] - before[2] == (after - before).max()
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--risk", "0"], "--risk: expected a quantile in (0, 1]"),
+    (["--checkpoints", "x"], "--checkpoints: expected comma-separated integers"),
+    (["--decisions", "2"], "--decisions: this learner proposes one setting per episode"),
+    (["--batch", "1"], "--batch"),
+])
+def test_bad_arguments_one_clear_line(tmp_path, capsys, argv, needle):
+    with pytest.raises(SystemExit):
+        rspg.main([*SMALL, "--out", str(tmp_path), *argv])
+    err = capsys.readouterr().err
+    assert needle in err

@@ -1,0 +1,358 @@
+"""Risk-seeking policy gradient on ``swarm_chem_env/BondDesign-v0``: a learner that designs bond
+constraints at the cost of a search.
+
+The design problem with one decision per episode is a contextual bandit whose objective is the
+*best* setting found, not the average episode. PPO (``train/ppo_bond_design.py``) maximises the
+average and reports its deterministic mode, which on CH₄ and the polyamines collapsed onto a
+setting one capacity short. This learner follows deep symbolic regression's **risk-seeking
+policy gradient** (Petersen et al., ICLR 2021), built for exactly this best-of objective:
+
+* the policy is one categorical per MultiDiscrete entry (per species ``[bound − 1, orbitals…]``),
+  their logits a linear map (``--hidden 0``, the default) or a small tanh MLP of the env's
+  observation — the target descriptor, so a list of targets makes it goal-conditioned;
+* each generation samples ``--batch`` settings and runs them as one compiled swarm batch
+  (:class:`~swarm_chem_env.design.vector.BondDesignVectorEnv`, fresh seeds every episode);
+* only the episodes at or above the batch's ``1 − ε`` reward quantile (``--risk``, per target)
+  are reinforced, with advantage ``r − q``: the gradient pushes the upper tail, the quantity
+  a designer keeps; ``--update-steps`` Adam steps per generation with an entropy bonus;
+* the **proposal** is the best class it has sampled, by mean graded score over every episode it
+  ran in that class (then mean exact, then episodes) — the same rule the searches use. The
+  sampler re-draws its good classes, so a proposal is usually averaged over several fresh seeds.
+
+Every episode is simulated and charged (no cache); ``--budget`` counts episodes of
+``--iterations`` iterations, so ``budget × iterations`` is the run's simulated cost, the same
+unit as ``swarm-chem design search --budget``.
+
+Usage (from the repository root)::
+
+    .venv/bin/python train/rspg_bond_design.py --target C2H8N2 --budget 448 --seed 1 \\
+        --out runs/rspg_c2h8n2
+
+Outputs in ``--out``: ``progress.csv`` (one row per generation: episodes, simulated
+iterations, batch mean and max graded, best class's mean graded and exact so far, wall time),
+``policy.pt`` (the torch state dict with the options), ``summary.json``; the last stdout line is
+the summary: ``{"target", "targets", "species", "budget", "episodes", "iterations",
+"proposal": {"bound", "orbitals", "class_id", "graded", "exact", "episodes"}, "per_target":
+{target: proposal}, "checkpoints": {episodes: {target: proposal}}, "wall_time_s"}`` —
+``checkpoints`` holds the proposal the learner would have made had it stopped after each of
+``--checkpoints`` episodes (a prefix of the same run).
+
+Determinism: the sampler draws from a ``torch.Generator`` seeded with ``--seed``, the swarms
+from ``reset(seed=...)``; the same command gives the same run.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+if __package__ in (None, ""):  # run as a file: make the repository root importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from train.ppo_bond_design import env_kwargs, parse_args  # noqa: E402
+
+__all__ = ["Args", "Learner", "main", "run", "risk_seeking_update",
+           "best_classes", "record"]
+
+#: training episodes are seeded from here on (fresh-seed evaluations use 10 000 + k)
+TRAIN_SEED_BASE = 1_000_000
+
+
+@dataclass
+class Args:
+    """Command-line arguments (``--budget`` for ``budget``, ...)."""
+
+    target: str | None = field(default=None, metadata={"help": "the target (e.g. C2H8N2)"})
+    targets: str | None = field(default=None, metadata={
+        "help": "comma-separated list of targets (';' when a target has a comma): "
+                "goal-conditioned; overrides --target; needs --species"})
+    species: str | None = field(default=None, metadata={
+        "help": "the swarm, e.g. hydrogen=24,oxygen=12 (default: from the target)"})
+    iterations: int = field(default=1000, metadata={
+        "help": "simulated iterations per episode", "min": 1})
+    decisions: int = field(default=1, metadata={"help": "decisions per episode (1)", "min": 1})
+    max_bond: int = field(default=4, metadata={"help": "largest bound and capacity", "min": 1})
+    reward: str = field(default="graded", metadata={
+        "help": "graded or exact", "choices": ("graded", "exact")})
+    early_stop: int | None = field(default=None, metadata={
+        "help": "end an episode after this many saturated, unchanged iterations", "min": 1})
+    budget: int = field(default=448, metadata={"help": "episodes to train for", "min": 1})
+    batch: int = field(default=8, metadata={
+        "help": "episodes per generation (one compiled swarm batch)", "min": 2})
+    learning_rate: float = field(default=0.1, metadata={"help": "Adam learning rate"})
+    risk: float = field(default=0.25, metadata={
+        "help": "epsilon: reinforce the episodes in the top epsilon quantile of a batch"})
+    ent_coef: float = field(default=0.02, metadata={"help": "entropy bonus"})
+    update_steps: int = field(default=4, metadata={
+        "help": "Adam steps per generation", "min": 1})
+    hidden: int = field(default=0, metadata={
+        "help": "0: logits linear in the observation; > 0: one tanh hidden layer", "min": 0})
+    policy: str = field(default="paired", metadata={
+        "help": "paired: a 'may bond' coin per species pair, then capacities; flat: one "
+                "categorical per action entry", "choices": ("paired", "flat")})
+    common_seed: bool = field(default=True, metadata={
+        "help": "the episodes of a generation start from one swarm (common random numbers: "
+                "the batch ranks settings, not initial states); a new swarm every generation"})
+    checkpoints: str = field(default="112", metadata={
+        "help": "comma-separated episode counts at which to record the proposal"})
+    seed: int = field(default=1, metadata={"help": "seed of everything", "min": 0})
+    out: str = field(default="runs/rspg_bond_design", metadata={"help": "output directory"})
+    torch_threads: int = field(default=1, metadata={"help": "torch threads", "min": 1})
+
+
+class _Policy:
+    """Categoricals over a design action, logits linear in (or a tanh MLP of) the observation.
+
+    ``paired`` (the default) samples the zero pattern first: per unordered species pair {i, k}
+    one "may bond" coin, then, where it came up, the two capacities i→k and k→i in
+    1..max_bond; with ``flat`` every MultiDiscrete entry is its own categorical. The
+    canonical form zeroes a capacity whose reverse is zero (:mod:`swarm_chem_env.design.
+    canonical`), so a flat policy must move two entries at once to open a bond type that a
+    paired one opens with one coin — the step TPE's C₂H₆N₂ needs to become C₂H₈N₂.
+    """
+
+    def __init__(self, obs_size: int, S: int, max_bond: int, hidden: int, kind: str, torch,
+                 rows: int | None = None):
+        self.torch, self.S, self.mb, self.kind = torch, S, max_bond, kind
+        nn = torch.nn
+        if kind == "flat":  # ``rows`` species rows of the action (default: all S)
+            self.sizes = ([max_bond] + [max_bond + 1] * S) * (S if rows is None else rows)
+        else:
+            self.pairs = [(i, k) for i in range(S) for k in range(i, S)]
+            # bounds (S), pair coins (P), capacities i->k in 1..max_bond (S*S)
+            self.sizes = [max_bond] * S + [2] * len(self.pairs) + [max_bond] * (S * S)
+        out = sum(self.sizes)
+        if hidden:
+            self.net = nn.Sequential(nn.Linear(obs_size, hidden), nn.Tanh(),
+                                     nn.Linear(hidden, out))
+        else:
+            self.net = nn.Sequential(nn.Linear(obs_size, out))
+        last = self.net[-1]
+        nn.init.zeros_(last.weight)  # every choice equally likely at the start
+        nn.init.zeros_(last.bias)
+
+    def sample(self, obs, generator):
+        """(B, heads) latent choices."""
+        torch = self.torch
+        with torch.no_grad():
+            logits = torch.split(self.net(obs), self.sizes, dim=1)
+            cols = [torch.multinomial(torch.softmax(lg, 1), 1, generator=generator)
+                    for lg in logits]
+        return torch.cat(cols, 1)
+
+    def actions(self, latent) -> np.ndarray:
+        """The env's MultiDiscrete actions of latent choices."""
+        z = latent.numpy()
+        if self.kind == "flat":
+            return z.copy()
+        S, P = self.S, len(self.pairs)
+        act = np.zeros((len(z), S, S + 1), np.int64)
+        act[:, :, 0] = z[:, :S]
+        caps = z[:, S + P:].reshape(-1, S, S) + 1
+        for p, (i, k) in enumerate(self.pairs):
+            on = z[:, S + p]
+            act[:, i, 1 + k] = on * caps[:, i, k]
+            act[:, k, 1 + i] = on * caps[:, k, i]
+        return act.reshape(len(z), -1)
+
+    def logp_entropy(self, obs, latent):
+        """Log-probability of the latent choices that reach the action, and the entropy."""
+        torch = self.torch
+        lp = torch.zeros(len(latent))
+        ent = torch.zeros(len(latent))
+        used = torch.ones(latent.shape, dtype=torch.bool)
+        if self.kind == "paired":  # a capacity counts only where its pair's coin came up
+            S, P = self.S, len(self.pairs)
+            for p, (i, k) in enumerate(self.pairs):
+                off = latent[:, S + p] == 0
+                used[:, S + P + i * S + k] &= ~off
+                used[:, S + P + k * S + i] &= ~off
+        for j, lg in enumerate(torch.split(self.net(obs), self.sizes, dim=1)):
+            ls = torch.log_softmax(lg, 1)
+            lp = lp + torch.where(used[:, j], ls.gather(1, latent[:, j:j + 1]).squeeze(1), 0.0)
+            ent = ent - (ls.exp() * ls).sum(1)
+        return lp, ent
+
+
+def risk_seeking_update(policy: _Policy, opt, obs, latent, rewards, targets, args) -> None:
+    """The risk-seeking step: reinforce the episodes at or above their target's 1 − ε reward
+    quantile in the batch with advantage r − q (the rest get 0); ``update_steps`` Adam steps
+    on −Σ A·log π / (episodes reinforced) − ent_coef · entropy."""
+    torch = policy.torch
+    adv = torch.zeros_like(rewards)
+    for t in set(targets):
+        idx = torch.tensor([k for k, x in enumerate(targets) if x == t])
+        r = rewards[idx]
+        q = torch.quantile(r, 1.0 - args.risk)
+        adv[idx] = torch.where(r >= q, r - q, torch.zeros_like(r))
+    top = (adv > 0).sum().clamp(min=1)
+    for _ in range(args.update_steps):
+        lp, ent = policy.logp_entropy(obs, latent)
+        loss = -(adv * lp).sum() / top - args.ent_coef * ent.mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+
+
+def best_classes(classes: dict) -> dict[str, dict]:
+    """Per target, the best of ``{(target, class id): [n, Σ graded, Σ exact, bound, orbitals]}``
+    by mean graded, then mean exact, then episodes (then the smaller class id)."""
+    best: dict[str, tuple] = {}
+    for (t, cid), (n, sg, sx, b, o) in classes.items():
+        key = (sg / n, sx / n, n, -cid)
+        if t not in best or key > best[t][0]:
+            best[t] = (key, {"bound": b, "orbitals": o, "class_id": cid, "graded": sg / n,
+                             "exact": sx / n, "episodes": n})
+    return {t: v[1] for t, v in best.items()}
+
+
+def record(classes: dict, info: dict) -> None:
+    """Add one episode's scores to its class's tally (see :func:`best_classes`)."""
+    key = (info["target"], int(info["class_id"]))
+    c = classes.setdefault(key, [0, 0.0, 0.0, list(info["bound"]),
+                                 [list(r) for r in info["orbitals"]]])
+    c[0] += 1
+    c[1] += info["graded"]
+    c[2] += info["exact"]
+
+
+class Learner:
+    """The risk-seeking policy-gradient learner over a :class:`BondDesignVectorEnv`."""
+
+    def __init__(self, args: Args, kwargs: dict):
+        import torch
+
+        from swarm_chem_env.design.vector import BondDesignVectorEnv
+
+        self.args = args
+        self.torch = torch
+        torch.manual_seed(args.seed)
+        self.env = BondDesignVectorEnv(args.batch, **kwargs)
+        obs_size = self.env.single_observation_space.shape[0]
+        first = self.env.envs[0]
+        self.policy = _Policy(obs_size, first.S, first.max_bond, args.hidden, args.policy,
+                              torch)
+        self.opt = torch.optim.Adam(self.policy.net.parameters(), lr=args.learning_rate)
+        self.gen = torch.Generator().manual_seed(args.seed)
+        self.classes: dict[tuple[str, int], list] = {}  # (target, class) -> [n, Σg, Σx, b, o]
+        self.episodes = 0
+        self.iterations = 0
+        self.config, self.targets = first.config, first.targets
+
+    def state_dict(self) -> dict:
+        return self.policy.net.state_dict()
+
+    def generation(self, g: int) -> dict:
+        """Sample, run and score one batch; one policy update. Returns the batch's figures."""
+        obs, acts = self.sample(g)
+        rewards, infos = self.run(acts)
+        self.update(obs, acts, rewards, [i["target"] for i in infos])
+        return {"mean": float(rewards.mean()), "max": float(rewards.max())}
+
+    def sample(self, g: int):
+        """Generation ``g``'s fresh swarms and the policy's ``batch`` settings for them."""
+        a = self.args
+        base = TRAIN_SEED_BASE * (a.seed + 1) + g * a.batch
+        seeds = [base] * a.batch if a.common_seed else [base + k for k in range(a.batch)]
+        obs, _ = self.env.reset(seed=seeds)
+        o = self.torch.as_tensor(obs)
+        return o, self.policy.sample(o, self.gen)
+
+    def run(self, acts):
+        """Run the settings as one compiled batch; record every episode. (rewards, infos)."""
+        res = self.env.decide(self.policy.actions(acts))
+        infos = [r[4] for r in res]
+        for info in infos:
+            record(self.classes, info)
+            self.iterations += int(info["iterations"])
+        self.episodes += len(infos)
+        return self.torch.tensor([r[1] for r in res], dtype=self.torch.float32), infos
+
+    def update(self, obs, acts, rewards, targets) -> None:
+        risk_seeking_update(self.policy, self.opt, obs, acts, rewards, targets, self.args)
+
+    def proposals(self) -> dict[str, dict]:
+        """Per target: the best class sampled so far (:func:`best_classes`)."""
+        return best_classes(self.classes)
+
+
+def main(argv=None) -> dict:
+    """Train; returns the summary (also printed as the last stdout line, JSON)."""
+    return run(Learner, "rspg_bond_design.py", argv)
+
+
+def run(make_learner, prog: str, argv=None) -> dict:
+    """Parse :class:`Args`, build ``make_learner(args, env kwargs)``, train it to the budget
+    writing ``progress.csv``, save its policies and the summary (printed, returned)."""
+    args, parser = parse_args(Args, argv, description=__doc__.split("\n\n")[0], prog=prog)
+    if not 0.0 < args.risk <= 1.0:
+        parser.error(f"--risk: expected a quantile in (0, 1], found {args.risk}")
+    try:
+        marks = sorted({int(x) for x in args.checkpoints.split(",") if x.strip()})
+    except ValueError:
+        parser.error(f"--checkpoints: expected comma-separated integers, found "
+                     f"{args.checkpoints!r}")
+    if args.decisions != 1:
+        parser.error("--decisions: this learner proposes one setting per episode; use 1 "
+                     "(train/ppo_bond_design.py learns changes during the run)")
+    t0 = time.perf_counter()
+    try:
+        kwargs = env_kwargs(args)
+        import torch
+
+        torch.set_num_threads(args.torch_threads)
+        learner = make_learner(args, kwargs)
+    except ValueError as exc:
+        parser.error(str(exc))
+    except ImportError as exc:  # pragma: no cover - the rl extra is missing
+        parser.error(f"{exc}; install the rl extra: pip install 'swarm_chem_env[rl]'")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    config, targets = learner.config, [t.spec for t in learner.targets]
+    species = {s.name: int(s.count) for s in config.species}
+    checkpoints: dict[int, dict] = {}
+    with open(out / "progress.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["generation", "episodes", "iterations", "batch_mean_graded",
+                    "batch_max_graded", "best_graded", "best_exact", "wall_time_s"])
+        g = 0
+        while learner.episodes + args.batch <= args.budget:
+            figs = learner.generation(g)
+            g += 1
+            props = learner.proposals()
+            bg = sum(p["graded"] for p in props.values()) / len(props)
+            bx = sum(p["exact"] for p in props.values()) / len(props)
+            wall = time.perf_counter() - t0
+            w.writerow([g, learner.episodes, learner.iterations, f"{figs['mean']:.6g}",
+                        f"{figs['max']:.6g}", f"{bg:.6g}", f"{bx:.6g}", f"{wall:.3f}"])
+            fh.flush()
+            for m in marks:
+                if learner.episodes <= m < learner.episodes + args.batch:
+                    checkpoints[m] = props  # the last proposal within m episodes
+            print(f"generation {g}  episodes {learner.episodes}  batch mean {figs['mean']:.3f}"
+                  f"  max {figs['max']:.3f}  best {bg:.3f}  ({wall:.0f} s)", flush=True)
+    props = learner.proposals()
+    torch.save({"state_dict": learner.state_dict(), "args": vars(args), "species": species,
+                "targets": targets}, out / "policy.pt")
+    summary = {"target": targets[0], "targets": targets, "species": species,
+               "budget": args.budget, "episodes": learner.episodes,
+               "iterations": learner.iterations, "seed": args.seed,
+               "proposal": props.get(targets[0]), "per_target": props,
+               "checkpoints": {str(k): v for k, v in checkpoints.items()},
+               "wall_time_s": round(time.perf_counter() - t0, 3)}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    print(json.dumps(summary), flush=True)
+    return summary
+
+
+if __name__ == "__main__":
+    main()
