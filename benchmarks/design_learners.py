@@ -43,8 +43,9 @@ for p in (REPO, REPO / "benchmarks"):
 
 from design_benchmark import TARGETS  # noqa: E402
 
-METHODS = ("random", "tpe", "rspg")
-LABELS = {"random": "random", "tpe": "TPE", "rspg": "RSPG (RL)", "paper": "paper"}
+METHODS = ("random", "tpe", "rspg", "marl")
+LABELS = {"random": "random", "tpe": "TPE", "rspg": "RSPG (RL)",
+          "marl": "per-species RSPG (MARL)", "paper": "paper"}
 EVAL_SEED0 = 10_000
 
 
@@ -53,14 +54,29 @@ def _slug(name: str) -> str:
 
 
 def _run(job: dict) -> dict:
-    """One (target, method, seed) run: its curve and its proposals (full and early)."""
+    """One (target, method, seed) run: its curve and its proposals (full and early). A run
+    whose ``run.json`` (same job) is already in its folder is read back, not repeated."""
+    d = Path(job["dir"])
+    done = d / "run.json"
+    if done.is_file():
+        old = json.loads(done.read_text())
+        if {k: old.get(k) for k in job} == job:
+            return old
+    res = _run_fresh(job, d)
+    done.write_text(json.dumps(res))
+    return res
+
+
+def _run_fresh(job: dict, d: Path) -> dict:
     from swarm_chem_env.design.search import search
 
-    d = Path(job["dir"])
-    if job["method"] == "rspg":
-        from train.rspg_bond_design import main as rspg
+    if job["method"] in ("rspg", "marl"):
+        if job["method"] == "rspg":
+            from train.rspg_bond_design import main as learn
+        else:
+            from train.marl_bond_design import main as learn
 
-        s = rspg(["--target", job["target"], "--species", job["species"],
+        s = learn(["--target", job["target"], "--species", job["species"],
                   "--budget", str(job["budget"]), "--iterations", str(job["iterations"]),
                   "--seed", str(job["seed"]), "--checkpoints", str(job["early"]),
                   "--out", str(d)])
@@ -117,7 +133,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--eval-iterations", type=int, default=2000)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--targets", default=None, help="comma-separated target names (default all)")
-    ap.add_argument("--methods", default=",".join(METHODS))
+    ap.add_argument("--methods", default="random,tpe,rspg")
+    ap.add_argument("--marl-targets", default="C2H8N2,H2O+CH4 mixture",
+                    help="targets that also get the per-species learners (marl)")
     ap.add_argument("--tiny", action="store_true", help="CI smoke: small swarms and budgets")
     args = ap.parse_args(argv)
     targets = TARGETS
@@ -136,6 +154,9 @@ def main(argv=None) -> dict:
     methods = [m.strip() for m in args.methods.split(",")]
     if set(methods) - set(METHODS):
         ap.error(f"--methods: expected some of {list(METHODS)}, found {methods}")
+    marl = {t.strip() for t in args.marl_targets.split(",") if t.strip()}
+    if "marl" in methods:
+        marl = set()
     early = args.early if args.early is not None else max(1, args.budget // 4)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -143,7 +164,8 @@ def main(argv=None) -> dict:
     jobs = [{"name": name, "target": t, "species": sp, "method": m, "seed": s,
              "budget": args.budget, "iterations": args.iterations, "early": early,
              "dir": str(out / "runs" / _slug(name) / f"{m}_seed{s}")}
-            for name, t, sp, _ in targets for m in methods for s in range(1, args.seeds + 1)]
+            for name, t, sp, _ in targets for m in methods + (["marl"] if name in marl else [])
+            for s in range(1, args.seeds + 1)]
     runs = _map(_run, jobs, args.workers)
     for r in runs:
         print(f"{r['name']:16s} {r['method']:7s} seed {r['seed']}  train best "
@@ -190,7 +212,8 @@ def main(argv=None) -> dict:
                "rows": rows, "paper": paper_rows,
                "curves": {f"{r['name']}|{r['method']}|{r['seed']}": r["curve"] for r in runs},
                "wall_time_s": time.perf_counter() - t0}
-    _write(out, rows, paper_rows, results, [t[0] for t in targets], methods, args, early)
+    _write(out, rows, paper_rows, results, [t[0] for t in targets],
+           [m for m in METHODS if any(r["method"] == m for r in runs)], args, early)
     last = {"targets": len(targets), "runs": len(runs), "out": str(out),
             "wall_time_s": round(results["wall_time_s"], 1)}
     print(json.dumps(last))
@@ -235,6 +258,8 @@ def _write(out, rows, paper_rows, results, names, methods, args, early) -> None:
         for m in methods:
             sel = {st: [r for r in rows if r["target"] == name and r["method"] == m
                         and r["stage"] == st] for st in ("full", "early")}
+            if not sel["full"]:
+                continue
             lines.append(f"| {name} | {LABELS[m]} | "
                          + " | ".join(cell([r[k] for r in sel[st]])
                                       for st in ("full", "early") for k in ("graded", "exact"))
@@ -260,7 +285,7 @@ def _plot(out, curves, names, methods, args) -> None:
     nr = math.ceil(n / nc)
     fig, axes = plt.subplots(nr, nc, figsize=(4.3 * nc, 3.3 * nr), squeeze=False)
     grid = np.linspace(0, args.budget * args.iterations, 200)
-    colors = {"random": "C1", "tpe": "C2", "rspg": "C3"}
+    colors = {"random": "C1", "tpe": "C2", "rspg": "C3", "marl": "C4"}
     for ax, name in zip(axes.ravel(), names, strict=False):
         for m in methods:
             ys = []

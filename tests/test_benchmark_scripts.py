@@ -51,7 +51,7 @@ def test_design_learners_tiny_writes_its_tables_and_curves(tmp_path):
                           timeout=900, cwd=REPO)
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
-    assert last["targets"] == 2 and last["runs"] == 6
+    assert last["targets"] == 2 and last["runs"] == 7  # + the per-species learners on C2H8N2
     for name in ("table.md", "table.csv", "curves.png", "results.json"):
         assert (tmp_path / name).stat().st_size > 0
     res = json.loads((tmp_path / "results.json").read_text())

@@ -65,7 +65,7 @@ def test_proposal_is_the_best_mean_over_the_classes_it_sampled():
 
 def test_update_reinforces_the_top_quantile_and_nothing_on_a_flat_batch():
     args = rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=60, batch=8,
-                     ent_coef=0.0, risk=0.25)
+                     ent_coef=0.0, ent_final=0.0, risk=0.25)
     learner = rspg.Learner(args, rspg.env_kwargs(args))
     obs, acts = learner.sample(0)
     targets = ["H2O"] * 8
@@ -94,3 +94,47 @@ def test_bad_arguments_one_clear_line(tmp_path, capsys, argv, needle):
         rspg.main([*SMALL, "--out", str(tmp_path), *argv])
     err = capsys.readouterr().err
     assert needle in err
+
+
+def _flat_policy(S=2, mb=4):
+    return rspg._Policy(3, S, mb, 0, "flat", torch)
+
+
+def test_class_sets_follow_the_canonical_rules():
+    pol = _flat_policy()
+    # H: bound 1, caps H 2, O 3; O: bound 2, caps H 4, O 0; and a row whose bound 4 exceeds
+    # its usable capacity: H: bound 4, caps H 0, O 1 (O -> H 1)
+    z = torch.tensor([[0, 2, 3, 1, 4, 0], [3, 0, 1, 1, 1, 0]])
+    sets = [m.numpy() for m in pol.class_sets(z)]
+    hb, hh, ho, ob, oh, oo = sets
+    assert hb[0].tolist() == [True, False, False, False]  # bound 1 <= usable 2: itself
+    assert hh[0].tolist() == [False, True, True, True, True]  # at/above bound 1
+    assert ho[0].tolist() == [False, True, True, True, True]
+    assert ob[0].tolist() == [False, True, False, False]  # bound 2 = usable 2: itself
+    assert oh[0].tolist() == [False, False, True, True, True]  # 4 >= bound 2
+    assert oo[0].all()  # O -> O: no capacity back, inert
+    assert hh[1].all()  # H -> H 0 in both directions: inert
+    assert hb[1].tolist() == [False, True, True, True]  # bound 4 > usable 1 + 1: 2..4
+    assert ho[1].tolist() == [False, True, False, False, False]  # 1 < bound 4: itself
+
+
+def test_class_credit_gives_equivalent_settings_one_probability():
+    pol = _flat_policy()
+    torch.nn.init.normal_(pol.net[-1].weight, generator=torch.Generator().manual_seed(0))
+    obs = torch.rand((2, 3), generator=torch.Generator().manual_seed(1))
+    obs[1] = obs[0]
+    # H:1[H2 O3] O:2[H4 O0] and H:1[H4 O1] O:2[H2 O0]: one canonical class
+    z = torch.tensor([[0, 2, 3, 1, 4, 0], [0, 4, 1, 1, 2, 0]])
+    from swarm_chem_env.design.canonical import class_id, decode_action
+
+    assert len({class_id(*decode_action(a, 2), 4) for a in z.numpy()}) == 1
+    lp, _ = pol.logp_entropy(obs, z, "class")
+    assert lp[0].item() == pytest.approx(lp[1].item())
+    raw, _ = pol.logp_entropy(obs, z, "raw")
+    assert raw[0].item() != pytest.approx(raw[1].item())
+    assert (lp >= raw - 1e-6).all()  # a set holds the value drawn
+
+
+def test_explore_draws_part_of_each_batch_uniformly(tmp_path):
+    s = _run(tmp_path, "--budget", "16", "--batch", "8", "--explore", "0.5")
+    assert s["episodes"] == 16

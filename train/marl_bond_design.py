@@ -33,6 +33,7 @@ from train.rspg_bond_design import (  # noqa: E402
     Args,
     _Policy,
     best_classes,
+    entropy_coef,
     record,
     risk_seeking_update,
     run,
@@ -93,7 +94,8 @@ class IndependentLearners:
         r = torch.tensor(rewards, dtype=torch.float32)
         for ag in self.agents:
             risk_seeking_update(self.policies[ag], self.opts[ag], torch.cat(obs[ag]),
-                                torch.cat(lat[ag]), r, targets, a)
+                                torch.cat(lat[ag]), r, targets, a,
+                                entropy_coef(a, self.episodes))
         return {"mean": float(r.mean()), "max": float(r.max())}
 
     def proposals(self) -> dict[str, dict]:

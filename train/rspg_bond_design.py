@@ -7,17 +7,28 @@ average and reports its deterministic mode, which on CH₄ and the polyamines co
 setting one capacity short. This learner follows deep symbolic regression's **risk-seeking
 policy gradient** (Petersen et al., ICLR 2021), built for exactly this best-of objective:
 
-* the policy is one categorical per MultiDiscrete entry (per species ``[bound − 1, orbitals…]``),
-  their logits a linear map (``--hidden 0``, the default) or a small tanh MLP of the env's
-  observation — the target descriptor, so a list of targets makes it goal-conditioned;
+* the policy is one categorical per MultiDiscrete entry (per species ``[bound − 1,
+  orbitals…]``), their logits a linear map (``--hidden 0``, the default) or a small tanh MLP of
+  the env's observation — the target descriptor, so a list of targets makes it
+  goal-conditioned;
 * each generation samples ``--batch`` settings and runs them as one compiled swarm batch
-  (:class:`~swarm_chem_env.design.vector.BondDesignVectorEnv`, fresh seeds every episode);
+  (:class:`~swarm_chem_env.design.vector.BondDesignVectorEnv`); the batch's episodes start
+  from one swarm (``--common-seed``: common random numbers, so the batch ranks settings and
+  not initial states), a new one every generation;
 * only the episodes at or above the batch's ``1 − ε`` reward quantile (``--risk``, per target)
   are reinforced, with advantage ``r − q``: the gradient pushes the upper tail, the quantity
-  a designer keeps; ``--update-steps`` Adam steps per generation with an entropy bonus;
+  a designer keeps; ``--update-steps`` Adam steps per generation with an entropy bonus that
+  falls linearly from ``--ent-coef`` to ``--ent-final`` over the budget (explore, then settle);
+* when ``--restart-patience`` generations in a row draw at most two distinct classes, the
+  policy restarts from uniform (the tallies are kept): a converged learner spends the rest of
+  its budget on a new basin instead of re-running its proposal;
 * the **proposal** is the best class it has sampled, by mean graded score over every episode it
   ran in that class (then mean exact, then episodes) — the same rule the searches use. The
-  sampler re-draws its good classes, so a proposal is usually averaged over several fresh seeds.
+  sampler re-draws its good classes, so a proposal is usually averaged over several seeds.
+
+Ablations kept as options (``docs/results/design_learners/``): ``--policy paired`` (a "may
+bond" coin per species pair, then capacities), ``--credit class`` (equivalent values of an
+entry share the reinforcement), ``--explore`` (a fraction of uniform draws per batch).
 
 Every episode is simulated and charged (no cache); ``--budget`` counts episodes of
 ``--iterations`` iterations, so ``budget × iterations`` is the run's simulated cost, the same
@@ -88,20 +99,30 @@ class Args:
     budget: int = field(default=448, metadata={"help": "episodes to train for", "min": 1})
     batch: int = field(default=8, metadata={
         "help": "episodes per generation (one compiled swarm batch)", "min": 2})
-    learning_rate: float = field(default=0.1, metadata={"help": "Adam learning rate"})
+    learning_rate: float = field(default=0.05, metadata={"help": "Adam learning rate"})
     risk: float = field(default=0.25, metadata={
         "help": "epsilon: reinforce the episodes in the top epsilon quantile of a batch"})
-    ent_coef: float = field(default=0.02, metadata={"help": "entropy bonus"})
+    ent_coef: float = field(default=0.1, metadata={
+        "help": "entropy bonus at the start; it falls linearly to --ent-final at the budget"})
+    ent_final: float = field(default=0.01, metadata={"help": "entropy bonus at the budget"})
     update_steps: int = field(default=4, metadata={
         "help": "Adam steps per generation", "min": 1})
     hidden: int = field(default=0, metadata={
         "help": "0: logits linear in the observation; > 0: one tanh hidden layer", "min": 0})
-    policy: str = field(default="paired", metadata={
+    policy: str = field(default="flat", metadata={
         "help": "paired: a 'may bond' coin per species pair, then capacities; flat: one "
                 "categorical per action entry", "choices": ("paired", "flat")})
     common_seed: bool = field(default=True, metadata={
         "help": "the episodes of a generation start from one swarm (common random numbers: "
                 "the batch ranks settings, not initial states); a new swarm every generation"})
+    explore: float = field(default=0.0, metadata={
+        "help": "fraction of each batch drawn uniformly instead of from the policy"})
+    credit: str = field(default="raw", metadata={
+        "help": "class: reinforce a setting's canonical class (equivalent values share the "
+                "credit; flat policy); raw: the values drawn", "choices": ("class", "raw")})
+    restart_patience: int = field(default=3, metadata={
+        "help": "restart from the uniform policy after this many generations in a row with "
+                "at most 2 distinct classes in the batch (0: never)", "min": 0})
     checkpoints: str = field(default="112", metadata={
         "help": "comma-separated episode counts at which to record the proposal"})
     seed: int = field(default=1, metadata={"help": "seed of everything", "min": 0})
@@ -164,11 +185,15 @@ class _Policy:
             act[:, k, 1 + i] = on * caps[:, k, i]
         return act.reshape(len(z), -1)
 
-    def logp_entropy(self, obs, latent):
-        """Log-probability of the latent choices that reach the action, and the entropy."""
+    def logp_entropy(self, obs, latent, credit: str = "raw"):
+        """Log-probability of the latent choices and the entropy. ``credit="class"`` (flat
+        policy, every species row) scores the choice's canonical class instead: an entry
+        whose value the canonical form ignores counts as the set of values it cannot tell
+        apart (:meth:`class_sets`), so equivalent choices share the reinforcement."""
         torch = self.torch
         lp = torch.zeros(len(latent))
         ent = torch.zeros(len(latent))
+        sets = self.class_sets(latent) if credit == "class" else None
         used = torch.ones(latent.shape, dtype=torch.bool)
         if self.kind == "paired":  # a capacity counts only where its pair's coin came up
             S, P = self.S, len(self.pairs)
@@ -178,12 +203,64 @@ class _Policy:
                 used[:, S + P + k * S + i] &= ~off
         for j, lg in enumerate(torch.split(self.net(obs), self.sizes, dim=1)):
             ls = torch.log_softmax(lg, 1)
-            lp = lp + torch.where(used[:, j], ls.gather(1, latent[:, j:j + 1]).squeeze(1), 0.0)
+            if sets is None:
+                term = ls.gather(1, latent[:, j:j + 1]).squeeze(1)
+            else:
+                term = torch.logsumexp(ls.masked_fill(~sets[j], -torch.inf), 1)
+            lp = lp + torch.where(used[:, j], term, 0.0)
             ent = ent - (ls.exp() * ls).sum(1)
         return lp, ent
 
+    def class_sets(self, latent) -> list:
+        """Per action entry, a (B, n_j) mask of the values equivalent to the one chosen given
+        the other entries (the canonical rules of :mod:`swarm_chem_env.design.canonical`):
+        a capacity towards a type with none back: every value; a capacity at or above its
+        bound: every value from the bound up; a bound above the usable capacity + 1: every
+        bound from there up; otherwise the value itself."""
+        torch = self.torch
+        if self.kind != "flat" or len(self.sizes) != self.S * (self.S + 1):
+            raise ValueError("class credit needs the flat policy over every species row")
+        S, mb = self.S, self.mb
+        z = latent.numpy().reshape(-1, S, S + 1)
+        B = len(z)
+        bound = z[:, :, 0] + 1
+        caps = z[:, :, 1:]
+        inert = caps.transpose(0, 2, 1) == 0  # [b, i, k]: k has no capacity towards i
+        eff = np.where(inert, 0, np.minimum(caps, bound[:, :, None]))
+        usable = eff.sum(2)
+        sets = []
+        for i in range(S):
+            m = np.zeros((B, mb), bool)
+            top = bound[:, i] >= usable[:, i] + 1
+            for b in range(B):
+                if top[b]:
+                    m[b, usable[b, i]:] = True
+                else:
+                    m[b, bound[b, i] - 1] = True
+            sets.append(m)
+            for k in range(S):
+                m = np.zeros((B, mb + 1), bool)
+                for b in range(B):
+                    c = caps[b, i, k]
+                    if inert[b, i, k]:
+                        m[b, :] = True
+                    elif c >= bound[b, i]:
+                        m[b, bound[b, i]:] = True
+                    else:
+                        m[b, c] = True
+                sets.append(m)
+        return [torch.as_tensor(m) for m in sets]
 
-def risk_seeking_update(policy: _Policy, opt, obs, latent, rewards, targets, args) -> None:
+
+def entropy_coef(args, episodes: int) -> float:
+    """The entropy bonus after ``episodes`` of the budget: linear from ``ent_coef`` to
+    ``ent_final`` (explore early, settle late)."""
+    f = min(1.0, episodes / max(1, args.budget))
+    return args.ent_coef + f * (args.ent_final - args.ent_coef)
+
+
+def risk_seeking_update(policy: _Policy, opt, obs, latent, rewards, targets, args,
+                        ent_coef: float) -> None:
     """The risk-seeking step: reinforce the episodes at or above their target's 1 − ε reward
     quantile in the batch with advantage r − q (the rest get 0); ``update_steps`` Adam steps
     on −Σ A·log π / (episodes reinforced) − ent_coef · entropy."""
@@ -195,9 +272,11 @@ def risk_seeking_update(policy: _Policy, opt, obs, latent, rewards, targets, arg
         q = torch.quantile(r, 1.0 - args.risk)
         adv[idx] = torch.where(r >= q, r - q, torch.zeros_like(r))
     top = (adv > 0).sum().clamp(min=1)
+    credit = getattr(args, "credit", "raw") if policy.kind == "flat" and \
+        len(policy.sizes) == policy.S * (policy.S + 1) else "raw"
     for _ in range(args.update_steps):
-        lp, ent = policy.logp_entropy(obs, latent)
-        loss = -(adv * lp).sum() / top - args.ent_coef * ent.mean()
+        lp, ent = policy.logp_entropy(obs, latent, credit)
+        loss = -(adv * lp).sum() / top - ent_coef * ent.mean()
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -247,16 +326,37 @@ class Learner:
         self.episodes = 0
         self.iterations = 0
         self.config, self.targets = first.config, first.targets
+        self._converged = 0
+        self.restarts = 0
 
     def state_dict(self) -> dict:
         return self.policy.net.state_dict()
 
     def generation(self, g: int) -> dict:
-        """Sample, run and score one batch; one policy update. Returns the batch's figures."""
+        """Sample, run and score one batch; one policy update (or a restart). Returns the
+        batch's figures."""
         obs, acts = self.sample(g)
         rewards, infos = self.run(acts)
         self.update(obs, acts, rewards, [i["target"] for i in infos])
-        return {"mean": float(rewards.mean()), "max": float(rewards.max())}
+        distinct = len({int(i["class_id"]) for i in infos})
+        self._converged = self._converged + 1 if distinct <= 2 else 0
+        restart = bool(self.args.restart_patience) and \
+            self._converged >= self.args.restart_patience
+        if restart:
+            self.restart()
+        return {"mean": float(rewards.mean()), "max": float(rewards.max()),
+                "restart": restart}
+
+    def restart(self) -> None:
+        """Back to the uniform policy and a fresh optimiser; the tallies (and with them the
+        proposal) are kept."""
+        last = self.policy.net[-1]
+        self.torch.nn.init.zeros_(last.weight)
+        self.torch.nn.init.zeros_(last.bias)
+        self.opt = self.torch.optim.Adam(self.policy.net.parameters(),
+                                         lr=self.args.learning_rate)
+        self._converged = 0
+        self.restarts += 1
 
     def sample(self, g: int):
         """Generation ``g``'s fresh swarms and the policy's ``batch`` settings for them."""
@@ -265,7 +365,13 @@ class Learner:
         seeds = [base] * a.batch if a.common_seed else [base + k for k in range(a.batch)]
         obs, _ = self.env.reset(seed=seeds)
         o = self.torch.as_tensor(obs)
-        return o, self.policy.sample(o, self.gen)
+        z = self.policy.sample(o, self.gen)
+        n = int(round(a.explore * a.batch))
+        if n:  # off-policy exploration: uniform draws (reinforced like any other episode)
+            hi = self.torch.tensor(self.policy.sizes)
+            u = self.torch.rand((n, len(hi)), generator=self.gen)
+            z[:n] = (u * hi).long().clamp(max=hi - 1)
+        return o, z
 
     def run(self, acts):
         """Run the settings as one compiled batch; record every episode. (rewards, infos)."""
@@ -278,7 +384,8 @@ class Learner:
         return self.torch.tensor([r[1] for r in res], dtype=self.torch.float32), infos
 
     def update(self, obs, acts, rewards, targets) -> None:
-        risk_seeking_update(self.policy, self.opt, obs, acts, rewards, targets, self.args)
+        risk_seeking_update(self.policy, self.opt, obs, acts, rewards, targets, self.args,
+                            entropy_coef(self.args, self.episodes))
 
     def proposals(self) -> dict[str, dict]:
         """Per target: the best class sampled so far (:func:`best_classes`)."""
@@ -346,6 +453,7 @@ def run(make_learner, prog: str, argv=None) -> dict:
     summary = {"target": targets[0], "targets": targets, "species": species,
                "budget": args.budget, "episodes": learner.episodes,
                "iterations": learner.iterations, "seed": args.seed,
+               "restarts": getattr(learner, "restarts", 0),
                "proposal": props.get(targets[0]), "per_target": props,
                "checkpoints": {str(k): v for k, v in checkpoints.items()},
                "wall_time_s": round(time.perf_counter() - t0, 3)}
