@@ -33,7 +33,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # agents/ from a plain checkout
 
-from agents.gibbs import GibbsPolicy  # noqa: E402
+from swarm_chem_env.agents import GibbsPolicy  # noqa: E402
 from swarm_chem_env import Simulator, load_config  # noqa: E402
 from swarm_chem_env.envs.parallel import parallel_env  # noqa: E402
 

@@ -16,7 +16,7 @@ with warnings.catch_warnings():  # PettingZoo's example envs warn on import (not
     warnings.filterwarnings("ignore", "The old environment creation API", DeprecationWarning)
     from pettingzoo.test import parallel_api_test
 
-from agents.gibbs import GibbsPolicy
+from swarm_chem_env.agents import GibbsPolicy
 from swarm_chem_env import Simulator, load_config
 from swarm_chem_env.configs.schema import AnchorMove
 from swarm_chem_env.envs import parallel as P

@@ -23,7 +23,7 @@ with warnings.catch_warnings():  # pettingzoo.test imports PettingZoo's own exam
         render_test,
     )
 
-from agents.gibbs import GibbsPolicy, RandomPolicy  # noqa: E402
+from swarm_chem_env.agents import GibbsPolicy, RandomPolicy  # noqa: E402
 from swarm_chem_env import Simulator, load_config  # noqa: E402
 from swarm_chem_env.envs import parallel as P  # noqa: E402
 from swarm_chem_env.envs.rewards import (  # noqa: E402

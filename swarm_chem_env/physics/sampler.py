@@ -20,7 +20,7 @@ inner loop running over the proposals of one robot against one neighbour (SIMD-f
 the chain is run afterwards.
 
 The kernel reads robots' **observation rows** (:mod:`swarm_chem_env.physics.observation`) only: the
-simulator's built-in controller and :class:`agents.gibbs.GibbsPolicy` are two callers of
+simulator's built-in controller and :class:`swarm_chem_env.agents.GibbsPolicy` are two callers of
 :func:`gibbs_velocities`.
 """
 
