@@ -9,11 +9,43 @@ path, says what is wrong and how to fix it. Used by ``swarm-chem simulate`` (``-
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import IO
 
-__all__ = ["OutputPathError", "check_writable_file", "check_writable_dir"]
+__all__ = ["OutputPathError", "check_writable_file", "check_writable_dir", "atomic_open",
+           "atomic_write"]
+
+
+@contextlib.contextmanager
+def atomic_open(path, mode: str = "w", *, tmp_name: str | None = None) -> Iterator[IO]:
+    """Open a temporary file beside ``path`` (``<name>.tmp``, or ``tmp_name``) for writing;
+    on a clean exit it is flushed, synced and renamed onto ``path``, so ``path`` is either
+    the old file or the whole new one. On any error the temporary file is removed and the
+    error propagates. ``mode``: ``"w"`` (UTF-8 text, ``\\n`` newlines) or ``"wb"``."""
+    if mode not in ("w", "wb"):
+        raise ValueError(f"atomic_open mode: expected 'w' or 'wb', found {mode!r}")
+    path = Path(path)
+    tmp = path.with_name(tmp_name or path.name + ".tmp")
+    try:
+        kw = {} if mode == "wb" else {"encoding": "utf-8", "newline": "\n"}
+        with open(tmp, mode, **kw) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def atomic_write(path, data: str | bytes, *, tmp_name: str | None = None) -> Path:
+    """Write ``data`` (text as UTF-8, or bytes) to ``path`` through :func:`atomic_open`."""
+    with atomic_open(path, "wb" if isinstance(data, bytes) else "w", tmp_name=tmp_name) as fh:
+        fh.write(data)
+    return Path(path)
 
 
 class OutputPathError(ValueError):

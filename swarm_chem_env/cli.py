@@ -100,20 +100,18 @@ def _simulate(args) -> int:
     if args.csv is not None:
         import numpy as np
 
+        from ._io import atomic_open
         from .metrics import METRICS
 
         cols = tuple(res.columns)  # METRICS.names: the paper's columns, then any registered
         fmt = ["%d" if c in METRICS and METRICS[c].dtype == "int" else "%.17g" for c in cols]
-        tmp = args.csv.with_name(args.csv.name + ".tmp")
         try:
-            np.savetxt(tmp, res.metrics, delimiter=",", header=",".join(cols), comments="",
-                       fmt=fmt)
-            tmp.replace(args.csv)
+            with atomic_open(args.csv, "w") as fh:
+                np.savetxt(fh, res.metrics, delimiter=",", header=",".join(cols),
+                           comments="", fmt=fmt)
         except OSError as exc:
             raise CLIError(f"--csv {args.csv}: writing failed after the run "
                            f"({exc.strerror or exc})") from None
-        finally:
-            tmp.unlink(missing_ok=True)
     # Every column of the run: the paper's three first, most telling first (molecules,
     # remaining_bonds, velocity_error, as always printed), then the others in table order
     # (the bridge's, any registered; not ``iteration``: that is ``steps`` − 1), then the census.

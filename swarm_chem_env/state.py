@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import zipfile
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from ._io import atomic_open
 
 __all__ = ["load_extra", "SwarmState", "StateFileError", "save_state", "load_state"]
 
@@ -102,16 +103,8 @@ def save_state(state: SwarmState, path: str | Path, config=None, *,
     arrays = {"format": np.array(STATE_FORMAT), "step": np.array(state.step),
               "seed": np.array(state.seed), **{f: getattr(state, f) for f in _ARRAYS},
               "heading": np.asarray(state.heading, np.float64), **extra}
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            _write_npz(fh, arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_open(path, "wb") as fh:
+        _write_npz(fh, arrays)
     return path
 
 

@@ -72,7 +72,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .._checks import check_int
-from .._io import check_writable_dir
+from .._io import atomic_write, check_writable_dir
 from .canonical import (
     _canonical_lists,
     action_nvec,
@@ -843,15 +843,6 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
     return res
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def _write_outputs(res: SearchResult, rows: Iterable[tuple], config, batch: int) -> None:
     from ..reproduce.runner import package_version
 
@@ -870,7 +861,7 @@ def _write_outputs(res: SearchResult, rows: Iterable[tuple], config, batch: int)
         "ranking": [{k: v for k, v in e.summary().items() if k != "per_seed"}
                     for e in res.ranking()],
     }
-    _atomic_write(res.out / "result.json", json.dumps(doc, indent=1) + "\n")
+    atomic_write(res.out / "result.json", json.dumps(doc, indent=1) + "\n")
     tmp = res.out / "history.csv.tmp"
     try:
         with open(tmp, "w", newline="", encoding="utf-8") as fh:

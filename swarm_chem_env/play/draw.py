@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import atomic_write
 from ..render.font import _ADVANCE, _FONT_SCALE, _GLYPH_H, _blit_text
 from ..render.raster import (
     _BAND,
@@ -240,10 +241,4 @@ def write_png(img: np.ndarray, path: str | Path) -> Path:
 
     png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
            + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_bytes(png)
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    return atomic_write(path, png)

@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from .._io import atomic_write
 from ..metrics import METRICS
 from ..state import SwarmState, save_state
 
@@ -132,9 +133,7 @@ def _write_text(path: Path, text: str) -> None:
 def write_json_atomic(path: Path, obj: Any) -> None:
     """Write JSON to ``path`` through a temporary file and ``os.replace``."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    _write_text(tmp, _dumps(obj))
-    os.replace(tmp, path)
+    atomic_write(path, _dumps(obj), tmp_name=f".{path.name}.tmp-{os.getpid()}")
 
 
 def _fmt(v: float) -> str:
