@@ -28,14 +28,16 @@ def _in_range(v: int, min: int | None, max: int | None) -> bool:
     return (min is None or v >= min) and (max is None or v <= max)
 
 
-def check_int(where: str, value, *, min: int | None = None, max: int | None = None) -> int:
+def check_int(where: str, value, *, min: int | None = None, max: int | None = None,
+              fix: str | None = None) -> int:
     """``int(value)`` if ``value`` is an integer (Python or numpy, not a bool) in
     ``[min, max]`` (each bound optional, inclusive); else one ``ValueError``:
-    ``"<where>: expected an integer >= <min>, found <value!r>"``.
+    ``"<where>: expected an integer >= <min>, found <value!r>"`` (then ``"; fix: <fix>"``).
     """
     if (isinstance(value, bool) or not isinstance(value, numbers.Integral)
             or not _in_range(value, min, max)):
-        raise ValueError(f"{where}: expected {_expected(min, max)}, found {value!r}")
+        hint = f"; fix: {fix}" if fix else ""
+        raise ValueError(f"{where}: expected {_expected(min, max)}, found {value!r}{hint}")
     return int(value)
 
 

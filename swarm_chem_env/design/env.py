@@ -69,6 +69,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .._checks import check_int
 from .canonical import action_nvec, canonical, class_id, decode_action
 from .swarm import CHECK_EVERY, DEFAULT_ITERATIONS, advance_episode, design_swarm
 from .targets import MixtureTarget, molecules, parse_target, score, target_counts
@@ -76,12 +77,6 @@ from .targets import MixtureTarget, molecules, parse_target, score, target_count
 __all__ = ["BondDesignEnv", "SIZE_BINS"]
 
 SIZE_BINS = 12  # molecules of 2, 3, ..., 12 robots, and > 12
-
-
-def _check_int(name: str, value, lo: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-        raise ValueError(f"{name}: expected an integer >= {lo}, found {value!r}")
-    return int(value)
 
 
 class BondDesignEnv(gym.Env):
@@ -99,13 +94,14 @@ class BondDesignEnv(gym.Env):
         if len(targets) > 1 and species is None:
             raise ValueError("species: a list of targets needs one swarm for all of them; pass "
                              "species=, e.g. 'hydrogen=24,oxygen=12,carbon=6'")
-        self.iterations = _check_int("iterations", iterations, 1)
-        self.decisions = _check_int("decisions", decisions, 1)
-        self.max_bond = _check_int("max_bond", max_bond, 1)
+        self.iterations = check_int("iterations", iterations, min=1)
+        self.decisions = check_int("decisions", decisions, min=1)
+        self.max_bond = check_int("max_bond", max_bond, min=1)
         if reward not in ("graded", "exact"):
             raise ValueError(f"reward: expected 'graded' or 'exact', found {reward!r}")
         self.reward_kind = reward
-        self.early_stop = None if early_stop is None else _check_int("early_stop", early_stop, 1)
+        self.early_stop = (None if early_stop is None
+                           else check_int("early_stop", early_stop, min=1))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
         self.render_mode = render_mode

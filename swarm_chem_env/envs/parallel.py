@@ -163,6 +163,7 @@ from gymnasium import logger, spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
+from .._checks import check_int
 from ..batch import BatchedDict, batch_of
 from ..configs import SwarmConfig, load_config
 from ..metrics import formula
@@ -263,8 +264,8 @@ class SwarmChemParallelEnv(ParallelEnv):
                  info_census: tuple[str, ...] | None = None,
                  action_mode: str | None = None, observe_heading: bool | None = None):
         self.config = load_config(config)
-        self.k_neighbours = _int_option("k_neighbours", k_neighbours, 0)
-        self.max_cycles = _int_option("max_cycles", max_cycles, 1)
+        self.k_neighbours = check_int("k_neighbours", k_neighbours, min=0)
+        self.max_cycles = check_int("max_cycles", max_cycles, min=1)
         if reward_fn is None:
             reward_fn = MoleculeCountReward("delta")
         if not callable(reward_fn):
@@ -636,12 +637,6 @@ def _drawn_walls(config):
     return w.walls if w.arena == "polygon" and w.walls else None
 
 
-def _int_option(name: str, value, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}: expected an integer >= {minimum}, found {value!r}")
-    return int(value)
-
-
 def _census_formulas(config: SwarmConfig, formulas) -> tuple[str, ...]:
     """``info_census`` checked: distinct formulas in Hill order over the config's symbols (a
     misspelt formula would silently count 0 forever)."""
@@ -720,8 +715,8 @@ def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
     base = env.unwrapped
     if not isinstance(base, SwarmChemParallelEnv):
         raise TypeError(f"record_episode: expected a swarm_chem_v0 ParallelEnv, found {env!r}")
-    steps = _int_option("steps", steps, 1)
-    every = _int_option("every", every, 1)
+    steps = check_int("steps", steps, min=1)
+    every = check_int("every", every, min=1)
     obs, _ = env.reset(seed=seed)
     if hasattr(policy, "reset"):
         policy.reset(base.episode_seed)
