@@ -129,6 +129,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--early", type=int, default=None, help="default: budget // 4")
     ap.add_argument("--iterations", type=int, default=1000)
     ap.add_argument("--seeds", type=int, default=3, help="runs per method and target")
+    ap.add_argument("--seeds-per-target", default="",
+                    help="exceptions to --seeds, e.g. 'CH4=5,C2H8N2=5'")
     ap.add_argument("--eval-seeds", type=int, default=20)
     ap.add_argument("--eval-iterations", type=int, default=2000)
     ap.add_argument("--workers", type=int, default=2)
@@ -161,11 +163,17 @@ def main(argv=None) -> dict:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    try:
+        per = {k.strip(): int(v) for k, v in (x.split("=") for x in
+                                               args.seeds_per_target.split(",") if x.strip())}
+    except ValueError:
+        ap.error(f"--seeds-per-target: expected NAME=INT,..., found {args.seeds_per_target!r}")
+    n_seeds = {name: per.get(name, args.seeds) for name, *_ in targets}
     jobs = [{"name": name, "target": t, "species": sp, "method": m, "seed": s,
              "budget": args.budget, "iterations": args.iterations, "early": early,
              "dir": str(out / "runs" / _slug(name) / f"{m}_seed{s}")}
             for name, t, sp, _ in targets for m in methods + (["marl"] if name in marl else [])
-            for s in range(1, args.seeds + 1)]
+            for s in range(1, (n_seeds[name] if m != "marl" else args.seeds) + 1)]
     runs = _map(_run, jobs, args.workers)
     for r in runs:
         print(f"{r['name']:16s} {r['method']:7s} seed {r['seed']}  train best "
@@ -209,7 +217,7 @@ def main(argv=None) -> dict:
                                 "exact": e["exact"], "exact_ci95": e["exact_ci"]}
     results = {"settings": {k: (str(v) if isinstance(v, Path) else v)
                             for k, v in vars(args).items()} | {"early": early},
-               "rows": rows, "paper": paper_rows,
+               "rows": rows, "paper": paper_rows, "n_seeds": n_seeds,
                "curves": {f"{r['name']}|{r['method']}|{r['seed']}": r["curve"] for r in runs},
                "wall_time_s": time.perf_counter() - t0}
     _write(out, rows, paper_rows, results, [t[0] for t in targets],
@@ -243,7 +251,8 @@ def _write(out, rows, paper_rows, results, names, methods, args, early) -> None:
         w.writeheader()
         w.writerows(rows)
     head = (f"Fresh-seed scores ({args.eval_seeds} seeds x {args.eval_iterations} iterations) "
-            f"of each run's proposal; mean over {args.seeds} runs per method [min, max]; "
+            f"of each run's proposal; mean over the runs per method (runs: "
+            f"{', '.join(f'{k} {v}' for k, v in results['n_seeds'].items())}) [min, max]; "
             f"budget {args.budget} episodes x {args.iterations} iterations, early = after "
             f"{early} episodes.")
     lines = [head, "", "| target | method | graded @ full | exact @ full | graded @ early | "
