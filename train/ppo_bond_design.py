@@ -85,7 +85,7 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a file: make the repository root importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-__all__ = ["Args", "main", "build_parser", "parse_args", "make_env", "env_kwargs",
+__all__ = ["Args", "DesignEnvArgs", "main", "build_parser", "parse_args", "make_env", "env_kwargs",
            "split_targets", "constraints_text", "census_text", "census_features"]
 
 ENV_ID = "swarm_chem_env/BondDesign-v0"
@@ -93,8 +93,8 @@ EVAL_SEED_OFFSET = 10_000
 
 
 @dataclass
-class Args:
-    """Command-line arguments (``--total-timesteps`` for ``total_timesteps``, ...)."""
+class DesignEnvArgs:
+    """The ``BondDesign-v0`` options every design script takes (:func:`env_kwargs`)."""
 
     target: str | None = field(default=None, metadata={"help": "the target (e.g. H2O, ring:6)"})
     targets: str | None = field(default=None, metadata={
@@ -110,6 +110,12 @@ class Args:
         "help": "graded or exact", "choices": ("graded", "exact")})
     early_stop: int | None = field(default=None, metadata={
         "help": "end a decision after this many saturated, unchanged iterations", "min": 1})
+
+
+@dataclass
+class Args(DesignEnvArgs):
+    """Command-line arguments (``--total-timesteps`` for ``total_timesteps``, ...)."""
+
     total_timesteps: int = field(default=20_000, metadata={
         "help": "env steps (decisions) to train for", "min": 1})
     n_envs: int = field(default=2, metadata={

@@ -69,7 +69,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 if __package__ in (None, ""):  # run as a file: make the repository root importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from train.ppo_bond_design import env_kwargs, parse_args  # noqa: E402
+from train.ppo_bond_design import DesignEnvArgs, env_kwargs, parse_args  # noqa: E402
 
 __all__ = ["Args", "Learner", "main", "run", "risk_seeking_update",
            "best_classes", "record"]
@@ -79,23 +79,10 @@ TRAIN_SEED_BASE = 1_000_000
 
 
 @dataclass
-class Args:
-    """Command-line arguments (``--budget`` for ``budget``, ...)."""
+class Args(DesignEnvArgs):
+    """Command-line arguments (``--budget`` for ``budget``, ...); the env's options are
+    :class:`train.ppo_bond_design.DesignEnvArgs`."""
 
-    target: str | None = field(default=None, metadata={"help": "the target (e.g. C2H8N2)"})
-    targets: str | None = field(default=None, metadata={
-        "help": "comma-separated list of targets (';' when a target has a comma): "
-                "goal-conditioned; overrides --target; needs --species"})
-    species: str | None = field(default=None, metadata={
-        "help": "the swarm, e.g. hydrogen=24,oxygen=12 (default: from the target)"})
-    iterations: int = field(default=1000, metadata={
-        "help": "simulated iterations per episode", "min": 1})
-    decisions: int = field(default=1, metadata={"help": "decisions per episode (1)", "min": 1})
-    max_bond: int = field(default=4, metadata={"help": "largest bound and capacity", "min": 1})
-    reward: str = field(default="graded", metadata={
-        "help": "graded or exact", "choices": ("graded", "exact")})
-    early_stop: int | None = field(default=None, metadata={
-        "help": "end an episode after this many saturated, unchanged iterations", "min": 1})
     budget: int = field(default=448, metadata={"help": "episodes to train for", "min": 1})
     batch: int = field(default=8, metadata={
         "help": "episodes per generation (one compiled swarm batch)", "min": 2})
