@@ -37,6 +37,7 @@ def _episodes(job):
 def main(argv=None) -> dict:
     from scipy import stats
 
+    from swarm_chem_env.design.canonical import canonical
     from swarm_chem_env.design.swarm import design_swarm
     from swarm_chem_env.design.targets import parse_target
 
@@ -53,6 +54,7 @@ def main(argv=None) -> dict:
         bound, orbitals = json.loads(args.bound), json.loads(args.orbitals)
         cfg = design_swarm(args.target, args.species)
         size = parse_target(args.target, cfg.symbols).size
+        canonical(bound, orbitals, [sp.count for sp in cfg.species])  # checks the setting
     except (ValueError, json.JSONDecodeError) as exc:
         ap.error(str(exc))
     seeds = [10_000 + k for k in range(args.seeds)]

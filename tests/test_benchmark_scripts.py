@@ -60,3 +60,21 @@ def test_design_learners_tiny_writes_its_tables_and_curves(tmp_path):
     assert ("rspg", "full") in methods and ("tpe", "full") in methods
     for r in res["rows"]:  # every proposal is scored on fresh seeds, within [0, 1]
         assert 0.0 <= r["graded"] <= 1.0 and r["graded_ci95"] >= 0.0
+
+
+def test_design_full_size_scores_the_paper_water_rules():
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_full_size.py"),
+                           "--target", "H2O", "--species", "hydrogen=8,oxygen=4",
+                           "--iterations", "400", "--seeds", "2", "--workers", "1",
+                           "--bound", "[1, 2]", "--orbitals", "[[1, 1], [2, 0]]"],
+                          capture_output=True, text=True, timeout=600, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    last = _last_json(proc.stdout)
+    assert last["seeds"] == [10_000, 10_001] and last["molecules_possible"] == 4
+    assert last["molecules"] == pytest.approx(last["exact"] * 12 / 3)
+    assert 0.0 <= last["exact"] <= last["graded"] <= 1.0
+    bad = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_full_size.py"),
+                          "--target", "H2O", "--species", "hydrogen=8,oxygen=4",
+                          "--bound", "[1, 2", "--orbitals", "[[1, 1], [2, 0]]"],
+                         capture_output=True, text=True, timeout=600, cwd=REPO)
+    assert bad.returncode == 2 and "error:" in bad.stderr and "Traceback" not in bad.stderr
