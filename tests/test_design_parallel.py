@@ -60,6 +60,8 @@ def test_bad_joint_actions_one_clear_error():
         env.action_space("oxygen")
 
 
+# TorchRL's own notice about the PettingZoo version it was tested with, not about this env
+@pytest.mark.filterwarnings("ignore:PettingZoo in TorchRL is tested:UserWarning")
 def test_torchrl_and_rllib_take_it():
     pytest.importorskip("torchrl", reason="needs TorchRL: pip install -e '.[torchrl]'")
     from torchrl.envs import PettingZooWrapper
