@@ -18,25 +18,39 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import math  # noqa: E402
 import multiprocessing  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor  # noqa: E402
 
-import numpy as np  # noqa: E402
+#: fresh-seed evaluations start here (training and search runs use other seeds)
+EVAL_SEED0 = 10_000
 
 
-def _episodes(job):
+def fresh_seed_episodes(target, species, bound, orbitals, seeds, iterations):
+    """``[(seed, graded, exact, census)]`` of the setting on each seed, as one compiled batch."""
     from swarm_chem_env.design.swarm import design_swarm, run_episodes
 
-    cfg = design_swarm(job["target"], job["species"])
-    res = run_episodes(cfg, job["target"], [(job["bound"], job["orbitals"], s)
-                                            for s in job["seeds"]], iterations=job["iterations"])
+    cfg = design_swarm(target, species)
+    res = run_episodes(cfg, target, [(bound, orbitals, s) for s in seeds],
+                       iterations=iterations)
     return [(r.seed, r.graded, r.exact, r.census) for r in res]
 
 
-def main(argv=None) -> dict:
-    from scipy import stats
+def scores(rows) -> dict:
+    """Mean graded and exact scores of :func:`fresh_seed_episodes` rows with their 95 %
+    t-interval half-widths (:func:`swarm_chem_env.reproduce.stats.mean_ci`)."""
+    from swarm_chem_env.reproduce.stats import mean_ci
 
+    g, gh = mean_ci([r[1] for r in rows], 0.95)
+    x, xh = mean_ci([r[2] for r in rows], 0.95)
+    return {"graded": g, "graded_ci95": gh, "exact": x, "exact_ci95": xh}
+
+
+def _episodes(job):
+    return fresh_seed_episodes(job["target"], job["species"], job["bound"], job["orbitals"],
+                               job["seeds"], job["iterations"])
+
+
+def main(argv=None) -> dict:
     from swarm_chem_env.design.canonical import canonical
     from swarm_chem_env.design.swarm import design_swarm
     from swarm_chem_env.design.targets import parse_target
@@ -57,7 +71,7 @@ def main(argv=None) -> dict:
         canonical(bound, orbitals, [sp.count for sp in cfg.species])  # checks the setting
     except (ValueError, json.JSONDecodeError) as exc:
         ap.error(str(exc))
-    seeds = [10_000 + k for k in range(args.seeds)]
+    seeds = [EVAL_SEED0 + k for k in range(args.seeds)]
     parts = [seeds[w::args.workers] for w in range(args.workers) if seeds[w::args.workers]]
     jobs = [{"target": args.target, "species": args.species, "bound": bound,
              "orbitals": orbitals, "iterations": args.iterations, "seeds": p} for p in parts]
@@ -65,17 +79,10 @@ def main(argv=None) -> dict:
         rows = sorted(r for part in ex.map(_episodes, jobs) for r in part)
     for seed, g, x, census in rows:
         print(f"seed {seed}: graded {g:.3f}  exact {x:.3f}  {census}", flush=True)
-    g = np.array([r[1] for r in rows])
-    x = np.array([r[2] for r in rows])
-
-    def ci(a):
-        return 0.0 if len(a) < 2 else float(stats.t.ppf(0.975, len(a) - 1) * a.std(ddof=1)
-                                            / math.sqrt(len(a)))
-
+    sc = scores(rows)
     out = {"target": args.target, "species": args.species, "bound": bound,
-           "orbitals": orbitals, "iterations": args.iterations, "seeds": seeds,
-           "graded": float(g.mean()), "graded_ci95": ci(g), "exact": float(x.mean()),
-           "exact_ci95": ci(x), "molecules": float(x.mean() * cfg.n_robots / size),
+           "orbitals": orbitals, "iterations": args.iterations, "seeds": seeds, **sc,
+           "molecules": sc["exact"] * cfg.n_robots / size,
            "molecules_possible": cfg.n_robots // size}
     print(json.dumps(out))
     return out

@@ -42,11 +42,11 @@ for p in (REPO, REPO / "benchmarks"):
         sys.path.insert(0, str(p))
 
 from design_benchmark import TARGETS  # noqa: E402
+from design_full_size import EVAL_SEED0, fresh_seed_episodes, scores  # noqa: E402
 
 METHODS = ("random", "tpe", "rspg", "marl")
 LABELS = {"random": "random", "tpe": "TPE", "rspg": "RSPG (RL)",
           "marl": "per-species RSPG (MARL)", "paper": "paper"}
-EVAL_SEED0 = 10_000
 
 
 def _slug(name: str) -> str:
@@ -101,25 +101,11 @@ def _run_fresh(job: dict, d: Path) -> dict:
 
 
 def _evaluate(job: dict) -> dict:
-    from swarm_chem_env.design.swarm import design_swarm, run_episodes
-
-    cfg = design_swarm(job["target"], job["species"])
-    tasks = [(job["bound"], job["orbitals"], EVAL_SEED0 + k) for k in range(job["n"])]
-    res = run_episodes(cfg, job["target"], tasks, iterations=job["iterations"])
-    g = np.array([x.graded for x in res])
-    x = np.array([x.exact for x in res])
-    return {**job, "graded": float(g.mean()), "graded_ci": _ci95(g), "exact": float(x.mean()),
-            "exact_ci": _ci95(x), "census": res[0].census}
-
-
-def _ci95(a: np.ndarray) -> float:
-    """Half-width of the 95 % t-interval of the mean (0 for one value)."""
-    from scipy import stats
-
-    n = len(a)
-    if n < 2:
-        return 0.0
-    return float(stats.t.ppf(0.975, n - 1) * a.std(ddof=1) / math.sqrt(n))
+    rows = fresh_seed_episodes(job["target"], job["species"], job["bound"], job["orbitals"],
+                               [EVAL_SEED0 + k for k in range(job["n"])], job["iterations"])
+    sc = scores(rows)
+    return {**job, "graded": sc["graded"], "graded_ci": sc["graded_ci95"],
+            "exact": sc["exact"], "exact_ci": sc["exact_ci95"], "census": rows[0][3]}
 
 
 def main(argv=None) -> dict:

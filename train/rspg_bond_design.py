@@ -259,8 +259,8 @@ def risk_seeking_update(policy: _Policy, opt, obs, latent, rewards, targets, arg
         q = torch.quantile(r, 1.0 - args.risk)
         adv[idx] = torch.where(r >= q, r - q, torch.zeros_like(r))
     top = (adv > 0).sum().clamp(min=1)
-    credit = getattr(args, "credit", "raw") if policy.kind == "flat" and \
-        len(policy.sizes) == policy.S * (policy.S + 1) else "raw"
+    whole = policy.kind == "flat" and len(policy.sizes) == policy.S * (policy.S + 1)
+    credit = args.credit if whole else "raw"  # class credit needs every species row
     for _ in range(args.update_steps):
         lp, ent = policy.logp_entropy(obs, latent, credit)
         loss = -(adv * lp).sum() / top - ent_coef * ent.mean()
