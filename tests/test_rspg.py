@@ -138,3 +138,11 @@ def test_class_credit_gives_equivalent_settings_one_probability():
 def test_explore_draws_part_of_each_batch_uniformly(tmp_path):
     s = _run(tmp_path, "--budget", "16", "--batch", "8", "--explore", "0.5")
     assert s["episodes"] == 16
+
+
+def test_independent_learners_refuse_the_single_agent_options(tmp_path, capsys):
+    from train import marl_bond_design
+
+    with pytest.raises(SystemExit):
+        marl_bond_design.main([*SMALL, "--out", str(tmp_path), "--policy", "paired"])
+    assert "--policy paired, --credit class and --explore belong to" in capsys.readouterr().err

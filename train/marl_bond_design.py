@@ -6,9 +6,10 @@ its **own** policy over its own row of the constraints (``[bound − 1, capacity
 categorical per entry, logits linear in its observation), its own Adam optimiser and the team
 reward (the target's graded score); each generation runs ``--batch`` episodes and every agent
 takes the risk-seeking step (:func:`train.rspg_bond_design.risk_seeking_update`) on its own
-choices. The single-agent learner's ``--policy flat`` is the same factorisation with one
-optimiser; its default ``paired`` couples the two capacities of a species pair, which
-independent agents cannot do. Same accounting (every episode simulated and charged), proposal
+choices. They never restart (``--restart-patience`` is not read here), and the single-agent
+learner's ``--policy paired``, ``--credit class`` and ``--explore`` are refused. The single-agent
+learner's default (flat) policy is the same factorisation with one optimiser, one restart rule
+and one view of the whole joint action. Same accounting (every episode simulated and charged), proposal
 rule (the best class sampled) and outputs as the single-agent script.
 
 Usage (from the repository root)::
@@ -50,6 +51,10 @@ class IndependentLearners:
 
         from swarm_chem_env.design.parallel import BondDesignParallelEnv
 
+        if args.policy != "flat" or args.credit != "raw" or args.explore:
+            raise ValueError("--policy paired, --credit class and --explore belong to the "
+                             "single-agent learner (train/rspg_bond_design.py); each "
+                             "independent learner draws its own row: leave them unset")
         self.args, self.torch = args, torch
         torch.manual_seed(args.seed)
         self.env = BondDesignParallelEnv(**kwargs)
