@@ -8,9 +8,10 @@ reward (the target's graded score); each generation runs ``--batch`` episodes an
 takes the risk-seeking step (:func:`train.rspg_bond_design.risk_seeking_update`) on its own
 choices. They never restart (``--restart-patience`` is not read here), and the
 single-agent learner's ``--policy paired``, ``--credit class`` and ``--explore`` are refused.
-The single-agent learner's default (flat) policy is the same factorisation with one optimiser, one restart rule
-and one view of the whole joint action. Same accounting (every episode simulated and charged), proposal
-rule (the best class sampled) and outputs as the single-agent script.
+The single-agent learner's default (flat) policy is the same factorisation with one
+optimiser, one restart rule and one view of the whole joint action. Same accounting (every
+episode simulated and charged), proposal rule (the best class sampled) and outputs as the
+single-agent script.
 
 Usage (from the repository root)::
 
