@@ -72,7 +72,7 @@ if __package__ in (None, ""):  # run as a file: make the repository root importa
 from train.ppo_bond_design import DesignEnvArgs, env_kwargs, parse_args  # noqa: E402
 
 __all__ = ["Args", "Learner", "main", "run", "risk_seeking_update",
-           "best_classes", "record"]
+           "best_classes", "record", "load_policy"]
 
 #: training episodes are seeded from here on (fresh-seed evaluations use 10 000 + k)
 TRAIN_SEED_BASE = 1_000_000
@@ -156,6 +156,14 @@ class _Policy:
             cols = [torch.multinomial(torch.softmax(lg, 1), 1, generator=generator)
                     for lg in logits]
         return torch.cat(cols, 1)
+
+    def mode(self, obs):
+        """(B, heads) latent choices: every categorical's most likely value (the policy's
+        one-shot proposal for each observation; ties go to the smaller value)."""
+        torch = self.torch
+        with torch.no_grad():
+            logits = torch.split(self.net(obs), self.sizes, dim=1)
+            return torch.cat([lg.argmax(1, keepdim=True) for lg in logits], 1)
 
     def actions(self, latent) -> np.ndarray:
         """The env's MultiDiscrete actions of latent choices."""
@@ -377,6 +385,18 @@ class Learner:
     def proposals(self) -> dict[str, dict]:
         """Per target: the best class sampled so far (:func:`best_classes`)."""
         return best_classes(self.classes)
+
+
+def load_policy(path, obs_size: int, S: int, max_bond: int):
+    """The trained policy saved in ``policy.pt`` by :func:`run` (one learner's, not the
+    per-species learners'), ready for :meth:`_Policy.mode` / :meth:`_Policy.sample`."""
+    import torch
+
+    saved = torch.load(path, weights_only=False)
+    a = saved["args"]
+    policy = _Policy(obs_size, S, max_bond, a["hidden"], a["policy"], torch)
+    policy.net.load_state_dict(saved["state_dict"])
+    return policy
 
 
 def main(argv=None) -> dict:
