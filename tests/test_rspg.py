@@ -9,6 +9,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 torch = pytest.importorskip("torch", reason="torch (the rl extra) is not installed")
@@ -86,7 +87,6 @@ def test_update_reinforces_the_top_quantile_and_nothing_on_a_flat_batch():
 @pytest.mark.parametrize("argv, needle", [
     (["--risk", "0"], "--risk: expected a quantile in (0, 1]"),
     (["--checkpoints", "x"], "--checkpoints: expected comma-separated integers"),
-    (["--decisions", "2"], "--decisions: this learner proposes one setting per episode"),
     (["--batch", "1"], "--batch"),
 ])
 def test_bad_arguments_one_clear_line(tmp_path, capsys, argv, needle):
@@ -140,9 +140,77 @@ def test_explore_draws_part_of_each_batch_uniformly(tmp_path):
     assert s["episodes"] == 16
 
 
-def test_independent_learners_refuse_the_single_agent_options(tmp_path, capsys):
+@pytest.mark.parametrize("extra", [["--policy", "paired"], ["--decisions", "2"],
+                                   ["--inputs", "open"]])
+def test_independent_learners_refuse_the_single_agent_options(tmp_path, capsys, extra):
     from train import marl_bond_design
 
     with pytest.raises(SystemExit):
-        marl_bond_design.main([*SMALL, "--out", str(tmp_path), "--policy", "paired"])
-    assert "--policy paired, --credit class and --explore belong to" in capsys.readouterr().err
+        marl_bond_design.main([*SMALL, "--out", str(tmp_path), *extra])
+    assert "--explore, --decisions and --inputs belong to" in capsys.readouterr().err
+
+
+def test_saved_policy_loads_back_and_its_mode_is_the_argmax(tmp_path):
+    _run(tmp_path, "--budget", "16", "--batch", "8", "--hidden", "8")
+    args = rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=80)
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    obs, _ = learner.env.reset(seed=[3] * args.batch)
+    o = torch.as_tensor(obs)
+    pol = rspg.load_policy(tmp_path / "policy.pt", o.shape[1], 2, 4)
+    saved = torch.load(tmp_path / "policy.pt", weights_only=False)["state_dict"]
+    for k, v in pol.net.state_dict().items():
+        assert torch.equal(v, saved[k])
+    mode = pol.mode(o)
+    logits = torch.split(pol.net(o), pol.sizes, dim=1)
+    assert mode.shape == (args.batch, len(pol.sizes))
+    for j, lg in enumerate(logits):
+        assert torch.equal(mode[:, j], lg.argmax(1))
+        assert torch.all(lg.gather(1, mode[:, j:j + 1]) >= lg.max(1, keepdim=True).values)
+    acts = pol.actions(mode)
+    assert all(learner.env.single_action_space.contains(a) for a in acts)
+
+
+def test_schedules_charge_every_decision_and_propose_the_best_schedule(tmp_path):
+    # two decisions of 40 iterations: every episode costs 80, the tally is per schedule
+    s = _run(tmp_path, "--budget", "16", "--batch", "8", "--decisions", "2", "--iterations",
+             "40", "--reward", "exact")
+    assert s["episodes"] == 16 and s["iterations"] == 16 * 80
+    prop = s["proposal"]
+    assert len(prop["schedule"]) == 2 and len(prop["class_id"]) == 2
+    for step, cid in zip(prop["schedule"], prop["class_id"], strict=True):
+        assert step["class_id"] == cid and len(step["bound"]) == 2
+    args = rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=40, batch=8,
+                     decisions=2, reward="exact")
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    learner.generation(0)
+    assert learner.episodes == 8 and learner.iterations == 8 * 80
+    assert sum(c[0] for c in learner.classes.values()) == 8
+    assert all(isinstance(cid, tuple) and len(cid) == 2 for _, cid in learner.classes)
+    best = learner.proposals()["H2O"]  # ranked by the reward's score: exact first
+    assert best["exact"] == max(c[2] / c[0] for c in learner.classes.values())
+
+
+def test_open_loop_inputs_see_only_the_decision_index():
+    x = rspg.policy_inputs(np.ones((3, 7), np.float32), 1, 2, "open", torch)
+    assert x.tolist() == [[0.0, 1.0]] * 3
+    o = np.arange(6, dtype=np.float32).reshape(2, 3)
+    assert torch.equal(rspg.policy_inputs(o, 0, 2, "closed", torch), torch.as_tensor(o))
+    args = rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=20, batch=4,
+                     decisions=2, inputs="open")
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    assert learner.policy.net[0].in_features == 2
+
+
+def test_greedy_closed_loop_episodes_follow_the_mode_at_each_decision(tmp_path):
+    from swarm_chem_env.design.vector import BondDesignVectorEnv
+
+    _run(tmp_path, "--budget", "8", "--batch", "8", "--decisions", "2", "--iterations", "30")
+    env = BondDesignVectorEnv(3, target="H2O", species="hydrogen=8,oxygen=4", iterations=30,
+                              decisions=2)
+    pol = rspg.load_policy(tmp_path / "policy.pt", env.single_observation_space.shape[0], 2, 4)
+    a = rspg.greedy_episodes(pol, env, [5, 6, 7], "closed")
+    b = rspg.greedy_episodes(pol, env, [5, 6, 7], "closed")
+    assert a == b and len(a) == 3
+    for info in a:
+        assert len(info["schedule"]) == 2 and info["decision"] == 2
+        assert 0.0 <= info["exact"] <= info["graded"] <= 1.0

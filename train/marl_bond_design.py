@@ -52,10 +52,12 @@ class IndependentLearners:
 
         from swarm_chem_env.design.parallel import BondDesignParallelEnv
 
-        if args.policy != "flat" or args.credit != "raw" or args.explore:
-            raise ValueError("--policy paired, --credit class and --explore belong to the "
-                             "single-agent learner (train/rspg_bond_design.py); each "
-                             "independent learner draws its own row: leave them unset")
+        if args.policy != "flat" or args.credit != "raw" or args.explore or \
+                args.decisions != 1 or args.inputs != "closed":
+            raise ValueError("--policy paired, --credit class, --explore, --decisions and "
+                             "--inputs belong to the single-agent learner "
+                             "(train/rspg_bond_design.py); each independent learner draws its "
+                             "own row once per episode: leave them unset")
         self.args, self.torch = args, torch
         torch.manual_seed(args.seed)
         self.env = BondDesignParallelEnv(**kwargs)

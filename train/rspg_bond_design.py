@@ -26,6 +26,14 @@ policy gradient** (Petersen et al., ICLR 2021), built for exactly this best-of o
   ran in that class (then mean exact, then episodes) — the same rule the searches use. The
   sampler re-draws its good classes, so a proposal is usually averaged over several seeds.
 
+**Changes during the run** (``--decisions D``, the paper's future work): an episode is D
+decisions of ``--iterations`` iterations each on one swarm, and its reward is the score after
+the last one. The policy draws every decision; ``--inputs closed`` (the default) feeds it the
+env's observation at that moment (the census, the setting in force, the scores, the time: a
+closed-loop schedule), ``--inputs open`` only which decision it is (an open-loop schedule, the
+baseline). An episode's log-probability is the sum over its decisions. The proposal is then the
+best *schedule* sampled (one class per decision), by the same rule.
+
 Ablations kept as options (``docs/results/design_learners/``): ``--policy paired`` (a "may
 bond" coin per species pair, then capacities), ``--credit class`` (equivalent values of an
 entry share the reinforcement), ``--explore`` (a fraction of uniform draws per batch).
@@ -72,7 +80,7 @@ if __package__ in (None, ""):  # run as a file: make the repository root importa
 from train.ppo_bond_design import DesignEnvArgs, env_kwargs, parse_args  # noqa: E402
 
 __all__ = ["Args", "Learner", "main", "run", "risk_seeking_update",
-           "best_classes", "record", "load_policy"]
+           "best_classes", "record", "load_policy", "policy_inputs", "greedy_episodes"]
 
 #: training episodes are seeded from here on (fresh-seed evaluations use 10 000 + k)
 TRAIN_SEED_BASE = 1_000_000
@@ -107,6 +115,10 @@ class Args(DesignEnvArgs):
     credit: str = field(default="raw", metadata={
         "help": "class: reinforce a setting's canonical class (equivalent values share the "
                 "credit; flat policy); raw: the values drawn", "choices": ("class", "raw")})
+    inputs: str = field(default="closed", metadata={
+        "help": "what the policy sees at each decision: closed: the env's observation (target, "
+                "census, setting in force, scores, time); open: only which decision it is (a "
+                "time-only schedule)", "choices": ("closed", "open")})
     restart_patience: int = field(default=3, metadata={
         "help": "restart from the uniform policy after this many generations in a row with "
                 "at most 2 distinct classes in the batch (0: never)", "min": 0})
@@ -258,8 +270,12 @@ def risk_seeking_update(policy: _Policy, opt, obs, latent, rewards, targets, arg
                         ent_coef: float) -> None:
     """The risk-seeking step: reinforce the episodes at or above their target's 1 − ε reward
     quantile in the batch with advantage r − q (the rest get 0); ``update_steps`` Adam steps
-    on −Σ A·log π / (episodes reinforced) − ent_coef · entropy."""
+    on −Σ A·log π / (episodes reinforced) − ent_coef · entropy. ``obs`` and ``latent`` are one
+    decision's tensors, or lists with one per decision (log π sums over them, the entropy is
+    their mean)."""
     torch = policy.torch
+    steps = list(zip(obs, latent, strict=True)) if isinstance(obs, (list, tuple)) else \
+        [(obs, latent)]
     adv = torch.zeros_like(rewards)
     for t in set(targets):
         idx = torch.tensor([k for k, x in enumerate(targets) if x == t])
@@ -270,33 +286,81 @@ def risk_seeking_update(policy: _Policy, opt, obs, latent, rewards, targets, arg
     whole = policy.kind == "flat" and len(policy.sizes) == policy.S * (policy.S + 1)
     credit = args.credit if whole else "raw"  # class credit needs every species row
     for _ in range(args.update_steps):
-        lp, ent = policy.logp_entropy(obs, latent, credit)
+        lp, ent = 0.0, 0.0
+        for x, z in steps:
+            lp_d, ent_d = policy.logp_entropy(x, z, credit)
+            lp, ent = lp + lp_d, ent + ent_d
+        ent = ent / len(steps)
         loss = -(adv * lp).sum() / top - ent_coef * ent.mean()
         opt.zero_grad()
         loss.backward()
         opt.step()
 
 
-def best_classes(classes: dict) -> dict[str, dict]:
+def best_classes(classes: dict, by: str = "graded") -> dict[str, dict]:
     """Per target, the best of ``{(target, class id): [n, Σ graded, Σ exact, bound, orbitals]}``
-    by mean graded, then mean exact, then episodes (then the smaller class id)."""
+    by mean graded (``by="exact"``: mean exact first), then the other mean, then episodes (then
+    the smaller class id). A schedule's entry (:func:`record` with ``schedule=``) has a tuple of
+    class ids and comes back as ``{"schedule": [{"bound", "orbitals", "class_id"}...],
+    "class_id": [...], ...}``."""
     best: dict[str, tuple] = {}
     for (t, cid), (n, sg, sx, b, o) in classes.items():
-        key = (sg / n, sx / n, n, -cid)
-        if t not in best or key > best[t][0]:
-            best[t] = (key, {"bound": b, "orbitals": o, "class_id": cid, "graded": sg / n,
-                             "exact": sx / n, "episodes": n})
-    return {t: v[1] for t, v in best.items()}
+        key = (sx / n, sg / n, n) if by == "exact" else (sg / n, sx / n, n)
+        if t in best and (key < best[t][0] or (key == best[t][0] and cid > best[t][1])):
+            continue
+        if isinstance(cid, tuple):
+            p = {"schedule": [{"bound": bb, "orbitals": oo, "class_id": c}
+                              for bb, oo, c in zip(b, o, cid, strict=True)],
+                 "class_id": list(cid)}
+        else:
+            p = {"bound": b, "orbitals": o, "class_id": cid}
+        best[t] = (key, cid, {**p, "graded": sg / n, "exact": sx / n, "episodes": n})
+    return {t: v[2] for t, v in best.items()}
 
 
-def record(classes: dict, info: dict) -> None:
-    """Add one episode's scores to its class's tally (see :func:`best_classes`)."""
-    key = (info["target"], int(info["class_id"]))
-    c = classes.setdefault(key, [0, 0.0, 0.0, list(info["bound"]),
-                                 [list(r) for r in info["orbitals"]]])
+def record(classes: dict, info: dict, schedule: list[dict] | None = None) -> None:
+    """Add one episode's scores (its last decision's ``info``) to its class's tally (see
+    :func:`best_classes`); with ``schedule`` (every decision's info, D > 1) to its schedule's:
+    the tuple of the decisions' classes."""
+    if schedule is None:
+        key = (info["target"], int(info["class_id"]))
+        b, o = list(info["bound"]), [list(r) for r in info["orbitals"]]
+    else:
+        key = (info["target"], tuple(int(i["class_id"]) for i in schedule))
+        b = [list(i["bound"]) for i in schedule]
+        o = [[list(r) for r in i["orbitals"]] for i in schedule]
+    c = classes.setdefault(key, [0, 0.0, 0.0, b, o])
     c[0] += 1
     c[1] += info["graded"]
     c[2] += info["exact"]
+
+
+def policy_inputs(obs, d: int, decisions: int, inputs: str, torch):
+    """What the policy sees at decision ``d``: the observations (``closed``) or, for an
+    open-loop schedule, the one-hot of d (``open``), as a (B, ·) float tensor."""
+    if inputs == "closed":
+        return torch.as_tensor(obs)
+    x = torch.zeros((len(obs), decisions))
+    x[:, d] = 1.0
+    return x
+
+
+def greedy_episodes(policy, env, seeds, inputs: str) -> list[dict]:
+    """Run the policy's most likely choice at every decision (:meth:`_Policy.mode`: in closed
+    loop it reacts to each swarm) on a :class:`~swarm_chem_env.design.vector.
+    BondDesignVectorEnv` whose sub-envs start from ``seeds``; every sub-env's last info, with
+    ``"schedule"``: the setting of each decision."""
+    torch = policy.torch
+    obs, _ = env.reset(seed=list(seeds))
+    D = env.envs[0].decisions
+    steps = []
+    for d in range(D):
+        res = env.decide(policy.actions(policy.mode(policy_inputs(obs, d, D, inputs, torch))))
+        obs = np.stack([r[0] for r in res])
+        steps.append([r[4] for r in res])
+    return [{**steps[-1][k], "schedule": [{"bound": s[k]["bound"], "orbitals": s[k]["orbitals"],
+                                           "class_id": s[k]["class_id"]} for s in steps]}
+            for k in range(len(seeds))]
 
 
 class Learner:
@@ -311,8 +375,10 @@ class Learner:
         self.torch = torch
         torch.manual_seed(args.seed)
         self.env = BondDesignVectorEnv(args.batch, **kwargs)
-        obs_size = self.env.single_observation_space.shape[0]
         first = self.env.envs[0]
+        self.decisions = first.decisions
+        obs_size = (self.env.single_observation_space.shape[0] if args.inputs == "closed"
+                    else self.decisions)
         self.policy = _Policy(obs_size, first.S, first.max_bond, args.hidden, args.policy,
                               torch)
         self.opt = torch.optim.Adam(self.policy.net.parameters(), lr=args.learning_rate)
@@ -328,12 +394,22 @@ class Learner:
         return self.policy.net.state_dict()
 
     def generation(self, g: int) -> dict:
-        """Sample, run and score one batch; one policy update (or a restart). Returns the
-        batch's figures."""
-        obs, acts = self.sample(g)
-        rewards, infos = self.run(acts)
-        self.update(obs, acts, rewards, [i["target"] for i in infos])
-        distinct = len({int(i["class_id"]) for i in infos})
+        """Sample, run and score one batch (every decision of its episodes); one policy update
+        (or a restart). Returns the batch's figures."""
+        obs = self.reset(g)
+        xs, zs, steps = [], [], []
+        for d in range(self.decisions):
+            x = policy_inputs(obs, d, self.decisions, self.args.inputs, self.torch)
+            z = self.draw(x)
+            res = self.env.decide(self.policy.actions(z))
+            obs = np.stack([r[0] for r in res])
+            xs.append(x)
+            zs.append(z)
+            steps.append([r[4] for r in res])
+        rewards = self.torch.tensor([r[1] for r in res], dtype=self.torch.float32)
+        keys = self._record(steps)
+        self.update(xs, zs, rewards, [i["target"] for i in steps[-1]])
+        distinct = len(set(keys))
         self._converged = self._converged + 1 if distinct <= 2 else 0
         restart = bool(self.args.restart_patience) and \
             self._converged >= self.args.restart_patience
@@ -353,38 +429,50 @@ class Learner:
         self._converged = 0
         self.restarts += 1
 
-    def sample(self, g: int):
-        """Generation ``g``'s fresh swarms and the policy's ``batch`` settings for them."""
+    def reset(self, g: int):
+        """Generation ``g``'s fresh swarms: their observations (B, obs_size)."""
         a = self.args
         base = TRAIN_SEED_BASE * (a.seed + 1) + g * a.batch
         seeds = [base] * a.batch if a.common_seed else [base + k for k in range(a.batch)]
-        obs, _ = self.env.reset(seed=seeds)
-        o = self.torch.as_tensor(obs)
-        z = self.policy.sample(o, self.gen)
+        return self.env.reset(seed=seeds)[0]
+
+    def sample(self, g: int):
+        """Generation ``g``'s fresh swarms and the policy's first decision for them: (inputs,
+        latent choices)."""
+        x = policy_inputs(self.reset(g), 0, self.decisions, self.args.inputs, self.torch)
+        return x, self.draw(x)
+
+    def draw(self, x):
+        """The policy's latent choices for inputs ``x`` (with ``--explore``, some uniform)."""
+        a = self.args
+        z = self.policy.sample(x, self.gen)
         n = int(round(a.explore * a.batch))
         if n:  # off-policy exploration: uniform draws (reinforced like any other episode)
             hi = self.torch.tensor(self.policy.sizes)
             u = self.torch.rand((n, len(hi)), generator=self.gen)
             z[:n] = (u * hi).long().clamp(max=hi - 1)
-        return o, z
+        return z
 
-    def run(self, acts):
-        """Run the settings as one compiled batch; record every episode. (rewards, infos)."""
-        res = self.env.decide(self.policy.actions(acts))
-        infos = [r[4] for r in res]
-        for info in infos:
-            record(self.classes, info)
-            self.iterations += int(info["iterations"])
-        self.episodes += len(infos)
-        return self.torch.tensor([r[1] for r in res], dtype=self.torch.float32), infos
+    def _record(self, steps: list[list[dict]]) -> list:
+        """Tally every episode of a batch (``steps[d][k]``: episode k's info after decision d)
+        and charge its iterations; returns each episode's class (D = 1) or schedule."""
+        keys = []
+        for k in range(len(steps[0])):
+            sched = [s[k] for s in steps]
+            record(self.classes, sched[-1], sched if self.decisions > 1 else None)
+            self.iterations += sum(int(i["iterations"]) for i in sched)
+            keys.append(tuple(int(i["class_id"]) for i in sched))
+        self.episodes += len(steps[0])
+        return keys
 
     def update(self, obs, acts, rewards, targets) -> None:
         risk_seeking_update(self.policy, self.opt, obs, acts, rewards, targets, self.args,
                             entropy_coef(self.args, self.episodes))
 
     def proposals(self) -> dict[str, dict]:
-        """Per target: the best class sampled so far (:func:`best_classes`)."""
-        return best_classes(self.classes)
+        """Per target: the best class (or schedule) sampled so far, ranked by the reward's
+        score first (:func:`best_classes`)."""
+        return best_classes(self.classes, self.args.reward)
 
 
 def load_policy(path, obs_size: int, S: int, max_bond: int):
@@ -394,6 +482,8 @@ def load_policy(path, obs_size: int, S: int, max_bond: int):
 
     saved = torch.load(path, weights_only=False)
     a = saved["args"]
+    if a.get("inputs") == "open":
+        obs_size = a["decisions"]
     policy = _Policy(obs_size, S, max_bond, a["hidden"], a["policy"], torch)
     policy.net.load_state_dict(saved["state_dict"])
     return policy
@@ -415,9 +505,6 @@ def run(make_learner, prog: str, argv=None) -> dict:
     except ValueError:
         parser.error(f"--checkpoints: expected comma-separated integers, found "
                      f"{args.checkpoints!r}")
-    if args.decisions != 1:
-        parser.error("--decisions: this learner proposes one setting per episode; use 1 "
-                     "(train/ppo_bond_design.py learns changes during the run)")
     t0 = time.perf_counter()
     try:
         kwargs = env_kwargs(args)
