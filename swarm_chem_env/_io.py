@@ -11,13 +11,22 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
 __all__ = ["OutputPathError", "check_writable_file", "check_writable_dir", "atomic_open",
-           "atomic_write"]
+           "atomic_write", "show_progress"]
+
+
+def show_progress(progress: bool | None = None) -> bool:
+    """Whether to draw a progress bar: ``progress`` when given; by default only on a terminal
+    (stderr is a TTY) and never under CI (``$CI`` set). The one rule every command uses."""
+    if progress is not None:
+        return bool(progress)
+    return sys.stderr.isatty() and not os.environ.get("CI")
 
 
 @contextlib.contextmanager

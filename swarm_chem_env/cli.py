@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
 from ._checks import int_arg
+from ._io import show_progress
 from .protocol import PAPER_ITERATIONS
 
 __all__ = ["main", "CLIError"]
@@ -87,7 +87,7 @@ def _simulate(args) -> int:
         if todo < 1:
             raise CLIError("--steps must be at least 1")
         sim = Simulator(config, args.seed)
-    progress = (not args.no_progress) and sys.stderr.isatty() and not os.environ.get("CI")
+    progress = (not args.no_progress) and show_progress()
     res = sim.run(todo, progress=progress)
     # The state first: it is what a resumed run needs. Both are written atomically (.tmp, then
     # renamed); a failure now (disk full, the directory removed meanwhile) is one line too.

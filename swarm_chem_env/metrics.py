@@ -59,11 +59,13 @@ arrays of the exact dtypes (float64 velocities, int32 bonds/bond_counts/bound, b
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numba
 import numpy as np
+
+from .chemistry import formula
 
 __all__ = [
     "METRICS",
@@ -618,40 +620,6 @@ def molecule_labels(bonds, bond_counts, bounded) -> tuple[np.ndarray, np.ndarray
     b, c = _check_bonds(bonds, bond_counts)
     sat = _check_per_robot("bounded", bounded, b.shape[0], "bool")
     return molecule_labels_kernel(b, c, sat)
-
-
-def formula(counts_by_symbol: Mapping[str, int]) -> str:
-    """Molecular formula in Hill order.
-
-    With carbon present: C first, then H, then the other symbols alphabetically; without carbon,
-    all symbols alphabetically. A count of 1 is written without the digit; zero counts are
-    dropped. ``{"H": 2, "O": 1}`` -> ``"H2O"``, ``{"C": 1, "H": 4}`` -> ``"CH4"``.
-    """
-    items: dict[str, int] = {}
-    for sym, cnt in counts_by_symbol.items():
-        if not isinstance(sym, str) or not sym:
-            raise ValueError(
-                f"formula: expected non-empty chemical symbols as keys, found {sym!r}; "
-                f"fix: use e.g. {{'H': 2, 'O': 1}}."
-            )
-        if int(cnt) != cnt or cnt < 0:
-            raise ValueError(
-                f"formula: expected non-negative integer counts, found {sym!r}: {cnt!r}; "
-                f"fix: pass atom counts such as {{'H': 2, 'O': 1}}."
-            )
-        if cnt:
-            items[sym] = items.get(sym, 0) + int(cnt)
-    if not items:
-        raise ValueError(
-            f"formula: expected at least one positive count, found {dict(counts_by_symbol)!r}; "
-            f"fix: pass the atom counts of a non-empty molecule."
-        )
-    if "C" in items:
-        order = ["C"] + (["H"] if "H" in items else [])
-        order += sorted(s for s in items if s not in ("C", "H"))
-    else:
-        order = sorted(items)
-    return "".join(s if items[s] == 1 else f"{s}{items[s]}" for s in order)
 
 
 def census_codes_fit(n_robots: int, n_types: int) -> bool:

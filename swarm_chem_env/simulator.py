@@ -397,13 +397,13 @@ class Simulator:
             v = self.controller_velocities()
         else:
             v = self._commands(velocities, "velocities")
-        return self._apply(v)
+        return self.apply_commands(v)
 
     def step_native(self, commands: np.ndarray) -> StepMetrics:
         """Advance one iteration with each robot's own commands (n, 2): a velocity for a
         holonomic robot, (linear m/s, angular rad/s) for a differential-drive one."""
         v = self._commands(commands, "commands")
-        return self._apply(v, native=True)
+        return self.apply_commands(v, native=True)
 
     def _commands(self, a, name: str) -> np.ndarray:
         v = np.array(a, dtype=np.float64)
@@ -413,9 +413,13 @@ class Simulator:
             raise ValueError(f"{name}: contain NaN or inf")
         return v
 
-    def _apply(self, v: np.ndarray, native: bool = False) -> StepMetrics:
-        """Steps 5–6 with commands ``v`` (n, 2) float64, finite (checked by the caller): the
-        velocity bound, Euler (anchors fixed), the new partitions, metrics."""
+    def apply_commands(self, v: np.ndarray, native: bool = False) -> StepMetrics:
+        """Advance one iteration with commands ``v`` that the caller has already checked:
+        (n, 2) float64, C-contiguous, finite (:meth:`step` / :meth:`step_native` check and copy
+        them; an adapter that validates its own actions, such as the PettingZoo env, calls this
+        to avoid doing it twice). ``native``: (linear, angular) for differential-drive robots,
+        as :meth:`step_native`. Steps 5–6: the velocity bound, the move (anchors fixed), the
+        new partitions, the metrics."""
         s = self.sense()
         st = self.state
         st.bonds, st.bond_counts, st.bounded = s.bonds, s.bond_counts, s.bounded

@@ -477,9 +477,9 @@ def test_mapping_keys_may_be_targets():
     "spec, match",
     [
         ("H2Xe", r"unknown symbol 'Xe'.*H, O, N, C"),
-        ("ring:2", r"n >= 3, found 2"),
-        ("chain:1", r"n >= 2, found 1"),
-        ("star:2", r"n >= 3, found 2"),
+        ("ring:2", r"robots n: expected an integer >= 3, found 2"),
+        ("chain:1", r"robots n: expected an integer >= 2, found 1"),
+        ("star:2", r"robots n: expected an integer >= 3, found 2"),
         ("ring:x", r"whole number of robots after 'ring:', found 'x'"),
         ("ring:", r"whole number of robots"),
         ("hex:6", r"unknown kind 'hex'"),
@@ -623,7 +623,8 @@ def test_target_counts():
     counts, code, size = target_counts(parse_target("H2O:0.5,H2O2:0.5", SYMBOLS), 4)
     assert counts.tolist() == [0, 0, 0, 0] and (code, size) == (4, 0)
     assert SHAPE_CODES == {"formula": 0, "ring": 1, "chain": 2, "star": 3, "mixture": 4}
-    with pytest.raises(ValueError, match="S >= 4"):
+    with pytest.raises(ValueError,
+                       match=r"S \(the number of species slots\): expected an integer >= 4"):
         target_counts(parse_target("H2O", SYMBOLS), 2)
     with pytest.raises(ValueError, match="call parse_target"):
         target_counts("H2O", 4)

@@ -568,3 +568,14 @@ def test_policies_give_the_same_actions_from_plain_and_batched_observations():
     o1 = env.step(a)[0]
     o2 = env2.step(dict(a))[0]
     assert all(np.array_equal(o1[k], o2[k]) for k in env.agents)
+
+
+def test_last_metrics_is_the_row_the_infos_report():
+    env = P.parallel_env(SMALL["water"])
+    assert env.last_metrics is None
+    _, infos = env.reset(seed=2)
+    m = env.last_metrics
+    first = infos[env.agents[0]]
+    assert m.molecules == first["molecules"] and m.remaining_bonds == first["remaining_bonds"]
+    _, _, _, _, infos = env.step({a: np.zeros(2, np.float32) for a in env.agents})
+    assert env.last_metrics.iteration == m.iteration + 1

@@ -167,3 +167,19 @@ def test_float32_pair_energies_reach_the_same_metrics():
     assert abs(f64.final["molecules"] - f32.final["molecules"]) <= 1
     assert abs(f64.metrics[-500:, 1].mean() - f32.metrics[-500:, 1].mean()) < 0.02
     assert abs(f64.metrics[-500:, 3].mean() - f32.metrics[-500:, 3].mean()) < 1.0
+
+
+def test_apply_commands_is_step_without_the_checks():
+    a, b = Simulator("water", seed=4), Simulator("water", seed=4)
+    v = np.full((a.n, 2), 0.01)
+    ma, mb = a.step(v), b.apply_commands(np.ascontiguousarray(v))
+    assert ma == mb
+    assert np.array_equal(a.state.positions, b.state.positions)
+
+
+def test_one_progress_rule(monkeypatch):
+    from swarm_chem_env._io import show_progress
+
+    assert show_progress(True) and not show_progress(False)
+    monkeypatch.setenv("CI", "1")
+    assert not show_progress()

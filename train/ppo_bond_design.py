@@ -73,7 +73,6 @@ import csv
 import dataclasses
 import json
 import os
-import re
 import sys
 import time
 import types
@@ -271,11 +270,10 @@ def make_env(kwargs: dict, rank: int, seed: int):
 
 # ---- formatting helpers (shared with evaluate.py) ------------------------------------------------
 
-_ATOM_RE = re.compile(r"([A-Z][a-z]*)(\d*)")
-
-
 def _formula_size(formula: str) -> int:
-    return sum(int(n or 1) for _, n in _ATOM_RE.findall(formula))
+    from swarm_chem_env.chemistry import ELEMENT_RE
+
+    return sum(int(n or 1) for _, n in ELEMENT_RE.findall(formula))
 
 
 def census_features(census: dict, n_robots: int) -> dict:

@@ -72,7 +72,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .._checks import check_int
-from .._io import atomic_write, check_writable_dir
+from .._io import atomic_write, check_writable_dir, show_progress
 from .canonical import (
     _canonical_lists,
     action_nvec,
@@ -692,11 +692,6 @@ def _run_tpe(st: _Search, S: int, max_bond: int, counts, n_classes: int, total: 
     return note
 
 
-def _show_progress(progress: bool | None) -> bool:
-    if progress is None:
-        return sys.stderr.isatty() and not os.environ.get("CI")
-    return bool(progress)
-
 
 def search(target, species=None, *, method: str = "tpe", budget: int | None = None,
            seeds=2, iterations: int = DEFAULT_ITERATIONS, workers: int = 1,
@@ -804,7 +799,7 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
     n_classes = budget // k
     bar_total = (min(n_classes, total) if total is not None else n_classes) * k
     bar = None
-    if _show_progress(progress):
+    if show_progress(progress):
         from tqdm.auto import tqdm
 
         bar = tqdm(total=bar_total, desc=f"design {method}", unit="ep", file=sys.stderr,

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import check_int
 from ..configs import ConfigError, SwarmConfig, load_config
 from ..configs.presets import PRESETS
 from ..configs.schema import ControllerConfig, WorldConfig
@@ -79,10 +80,8 @@ def parse_species(spec) -> dict[str, int]:
     for name in DESIGN_SPECIES:
         if name in spec:
             c = spec[name]
-            if isinstance(c, bool) or not isinstance(c, (int, np.integer)) or c < 1:
-                raise ValueError(f"species: the count of {name!r} must be an integer >= 1, "
-                                 f"found {c!r} (leave a species out instead of giving it 0)")
-            counts[name] = int(c)
+            counts[name] = check_int(f"species: the count of {name!r}", c, min=1,
+                                     fix="leave a species out instead of giving it 0")
     return counts
 
 

@@ -85,6 +85,9 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
+from .. import chemistry
+from .._checks import check_int
+
 __all__ = [
     "SHAPE_CODES",
     "SHAPE_KINDS",
@@ -114,7 +117,6 @@ SHAPE_CODES: dict[str, int] = {"formula": 0, "ring": 1, "chain": 2, "star": 3, "
 #: Mixture weights must sum to 1 within this tolerance.
 WEIGHT_TOLERANCE = 1e-9
 
-_TOKEN_RE = re.compile(r"([A-Z][a-z]*)(\d*)")
 _SHAPE_ITEM_RE = re.compile(
     r"^(?P<kind>[a-z]+):(?P<n>[^:\[\]]*)(?P<label>\[[^\]]*\])?(?::(?P<w>[^:]*))?$"
 )
@@ -187,21 +189,15 @@ def formula(composition: Sequence[int], symbols: Sequence[str]) -> str:
     """
     syms = _check_symbols(symbols)
     comp = _check_composition("composition", composition, len(syms))
-    atoms: dict[str, int] = {}
-    for s, c in zip(syms, comp, strict=True):
-        if c:
-            atoms[s] = atoms.get(s, 0) + c
-    if not atoms:
+    if not any(comp):
         raise ValueError(
             f"formula: expected at least one positive count, found {comp}; fix: pass the "
             f"composition of a non-empty molecule."
         )
-    if "C" in atoms:
-        order = ["C"] + (["H"] if "H" in atoms else [])
-        order += sorted(s for s in atoms if s not in ("C", "H"))
-    else:
-        order = sorted(atoms)
-    return "".join(s if atoms[s] == 1 else f"{s}{atoms[s]}" for s in order)
+    atoms: dict[str, int] = {}
+    for s, c in zip(syms, comp, strict=True):
+        atoms[s] = atoms.get(s, 0) + c
+    return chemistry.formula(atoms)
 
 
 def parse_formula(text: str, symbols: Sequence[str]) -> tuple[int, ...]:
@@ -238,38 +234,15 @@ def parse_formula(text: str, symbols: Sequence[str]) -> tuple[int, ...]:
             f"formula: expected element symbols with counts such as 'H2O', found {text!r} "
             f"(empty); fix: write at least one symbol."
         )
-    pos = 0
     counts = [0] * len(syms)
-    for m in _TOKEN_RE.finditer(t):
-        if m.start() != pos:
-            break
-        pos = m.end()
-        sym, num = m.group(1), m.group(2)
+    for sym, c in chemistry.parse_atoms(t, syms):
         where = [k for k, s in enumerate(syms) if s == sym]
-        if not where:
-            raise ValueError(
-                f"formula {text!r}: expected symbols from the species table {list(syms)}, found "
-                f"unknown symbol {sym!r}; fix: use one of {', '.join(syms)} (case matters)."
-            )
         if len(where) > 1:
             raise ValueError(
                 f"formula {text!r}: expected each symbol to name one species type, found {sym!r} "
                 f"shared by types {where}; fix: give those species distinct symbols."
             )
-        c = int(num) if num else 1
-        if c == 0:
-            raise ValueError(
-                f"formula {text!r}: expected positive counts, found {sym}{num}; fix: leave a "
-                f"species out of the formula instead of writing a zero count."
-            )
         counts[where[0]] += c
-    if pos != len(t):
-        raise ValueError(
-            f"formula {text!r}: expected element symbols (capital letter, then lower-case "
-            f"letters) each followed by an optional count, found {t[pos:]!r} at position {pos}; "
-            f"fix: write e.g. 'H2O' or 'C2H8N2' (shapes are written 'ring:6', mixtures "
-            f"'H2O:0.5,H2O2:0.5')."
-        )
     return tuple(counts)
 
 
@@ -610,12 +583,9 @@ class ShapeTarget(Target):
                 f"write e.g. 'ring:6', 'chain:4' or 'star:5'."
             )
         lo = SHAPE_KINDS[self.kind]
-        if isinstance(self.n, bool) or not isinstance(self.n, (int, np.integer)) or self.n < lo:
-            raise ValueError(
-                f"shape {self.kind}: expected an integer number of robots n >= {lo}, found "
-                f"{self.n!r}; fix: write e.g. '{self.kind}:{max(lo, 4)}'."
-            )
-        object.__setattr__(self, "n", int(self.n))
+        n = check_int(f"shape {self.kind}: the integer number of robots n", self.n, min=lo,
+                      fix=f"write e.g. '{self.kind}:{max(lo, 4)}'.")
+        object.__setattr__(self, "n", n)
         comp = None
         if self.label is not None:
             if not isinstance(self.label, str) or not self.label.strip():
@@ -1151,12 +1121,10 @@ def target_counts(target: Target, S: int) -> tuple[np.ndarray, int, int]:
             f"{type(target).__name__}; fix: call parse_target(spec, symbols) first."
         )
     s_types = len(target.symbols)
-    if isinstance(S, bool) or not isinstance(S, (int, np.integer)) or S < s_types:
-        raise ValueError(
-            f"target_counts: expected an integer S >= {s_types} (the target's number of types), "
-            f"found {S!r}; fix: pass the observation's number of species slots."
-        )
-    counts = np.zeros(int(S), dtype=np.int64)
+    S = check_int("target_counts: S (the number of species slots)", S, min=s_types,
+                  fix=f"pass the observation's number of species slots (the target has "
+                      f"{s_types} types).")
+    counts = np.zeros(S, dtype=np.int64)
     if isinstance(target, MixtureTarget):
         return counts, SHAPE_CODES["mixture"], 0
     if isinstance(target, FormulaTarget):

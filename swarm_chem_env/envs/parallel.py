@@ -153,7 +153,6 @@ from __future__ import annotations
 
 import math
 import operator
-import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -165,8 +164,8 @@ from pettingzoo.utils.conversions import parallel_to_aec
 
 from .._checks import check_int
 from ..batch import BatchedDict, batch_of
+from ..chemistry import formula, parse_atoms
 from ..configs import SwarmConfig, load_config
-from ..metrics import formula
 from ..physics.arena import arena_for
 from ..physics.fixedmath import sincos_array
 from ..physics.kinematics import (
@@ -395,6 +394,12 @@ class SwarmChemParallelEnv(ParallelEnv):
 
     # ---- episode --------------------------------------------------------------------------
     @property
+    def last_metrics(self) -> StepMetrics | None:
+        """The metrics after the last ``reset`` or ``step`` (``None`` before the first reset):
+        the row the infos report."""
+        return self._metrics
+
+    @property
     def episode_seed(self) -> int:
         """Seed of the running episode (keys the initial state; give it to GibbsPolicy)."""
         return self.sim.state.seed
@@ -516,7 +521,8 @@ class SwarmChemParallelEnv(ParallelEnv):
             raise self._missing(actions)
         prev = self._metrics
         # checked finite above
-        m = self._metrics = self.sim._apply(np.ascontiguousarray(v), native=self._native)
+        m = self._metrics = self.sim.apply_commands(np.ascontiguousarray(v),
+                                                    native=self._native)
         self._t += 1
         r = self.reward_fn(self.sim, m, prev)
         if np.ndim(r) == 0:
@@ -650,15 +656,14 @@ def _census_formulas(config: SwarmConfig, formulas) -> tuple[str, ...]:
     formulas = fs
     if len(set(formulas)) != len(formulas):
         raise ValueError(f"info_census: expected distinct formulas, found {formulas!r}")
-    syms = sorted(set(config.symbols), key=len, reverse=True)
-    token = re.compile("(" + "|".join(map(re.escape, syms)) + r")(\d*)")
     for f in formulas:
         atoms: dict[str, int] = {}
-        pos = 0
-        while pos < len(f) and (t := token.match(f, pos)):
-            atoms[t[1]] = atoms.get(t[1], 0) + (int(t[2]) if t[2] else 1)
-            pos = t.end()
-        if not f or pos < len(f) or not all(atoms.values()):
+        try:
+            for sym, c in parse_atoms(f, config.symbols):
+                atoms[sym] = atoms.get(sym, 0) + c
+        except ValueError:
+            atoms = {}
+        if not atoms or f != f.strip():
             raise ValueError(f"info_census: {f!r} is not a formula over this config's symbols "
                              f"{config.symbols}")
         if formula(atoms) != f:
@@ -722,7 +727,7 @@ def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
         policy.reset(base.episode_seed)
 
     def snapshot() -> Snapshot:
-        m = base._metrics
+        m = base.last_metrics
         return Snapshot.from_state(
             base.sim.state, text=f"molecules {m.molecules}  remaining {m.remaining_bonds}",
             flag_anchors=True)

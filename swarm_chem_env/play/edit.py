@@ -23,6 +23,7 @@ import dataclasses
 
 import numpy as np
 
+from .._checks import check_int
 from ..configs import ConfigError, SwarmConfig
 from ..state import SwarmState
 
@@ -97,9 +98,7 @@ def remove_robot(state: SwarmState, config: SwarmConfig, i: int) -> tuple[SwarmS
     untouched.
     """
     n, S, M = state.bonds.shape
-    if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= int(i) < n:
-        raise ValueError(f"robot: expected an id in [0, {n}), found {i!r}")
-    i = int(i)
+    i = check_int("robot: the id", i, min=0, max=n - 1)
     if n == 1:
         raise ConfigError("remove_robot: the swarm needs at least one robot")
     valid = np.arange(M)[None, None, :] < state.bond_counts[:, :, None]

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .._checks import check_int
 from .font import _ADVANCE, _FONT_SCALE, _GLYPH_H, _blit_text
 
 __all__ = [
@@ -76,10 +77,7 @@ def species_colors(n_species: int) -> list[tuple[int, int, int]]:
     >>> species_colors(2)
     [(200, 200, 200), (220, 40, 40)]
     """
-    if isinstance(n_species, bool) or not isinstance(n_species, (int, np.integer)):
-        raise ValueError(f"n_species must be an int >= 0, found {n_species!r}")
-    if n_species < 0:
-        raise ValueError(f"n_species must be >= 0, found {n_species}")
+    n_species = check_int("n_species", n_species, min=0)
     out = list(SPECIES_COLORS[:n_species])
     golden = 0.618033988749895
     for k in range(len(out), n_species):

@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from .._checks import check_int
-from .._io import check_writable_dir
+from .._io import check_writable_dir, show_progress
 from ..metrics import METRICS, MetricColumn
 from ..protocol import DEFAULT_SEED, PAPER_EXPERIMENTS, PAPER_ITERATIONS, PAPER_RUNS
 from ..state import SwarmState
@@ -452,11 +452,6 @@ def _steps_text(steps) -> str:
     return str(steps)
 
 
-def _show_progress(progress: bool | None) -> bool:
-    if progress is not None:
-        return bool(progress)
-    return sys.stderr.isatty() and not os.environ.get("CI")
-
 
 def run_sweep(
     experiments: Sequence[Any] = PAPER_EXPERIMENTS,
@@ -612,7 +607,7 @@ def run_sweep(
     executed: list[dict[str, Any]] = []
     failed: list[tuple[RunTask, str]] = []
     todo = {e.name: sum(1 for t in tasks if t.experiment == e.name) for e in exps}
-    show_bar = _show_progress(progress)
+    show_bar = show_progress(progress)
     bar = None
     if show_bar and tasks:
         from tqdm.auto import tqdm
