@@ -1,4 +1,5 @@
-"""Matplotlib figures of a swarm: :func:`plot_snapshot`.
+"""Matplotlib figures of a swarm: :func:`plot_snapshot`, and :func:`new_figure`, the blank
+figure every report figure starts from.
 
 The same picture as :func:`~swarm_chem_env.render.raster.render_frame`, drawn into a matplotlib
 ``Axes`` with the robots' true radii in data units, for publication figures (the paper's Fig. 3
@@ -23,7 +24,20 @@ from .raster import (
     _validate_swarm,
 )
 
-__all__ = ["plot_snapshot"]
+__all__ = ["plot_snapshot", "new_figure"]
+
+
+def new_figure(figsize):
+    """A matplotlib ``Figure`` (constrained layout) on its own Agg canvas: no pyplot, no global
+    state, safe in worker processes and without a display."""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    except ImportError as exc:
+        raise ImportError("the figures need matplotlib: pip install matplotlib") from exc
+    fig = Figure(figsize=figsize, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def plot_snapshot(

@@ -466,10 +466,10 @@ def plot_bridge(panels: Sequence[tuple[BridgeExperiment, dict[int, Capture]]], p
     from matplotlib.lines import Line2D
 
     from ..render import plot_snapshot
-    from .report import _figure
+    from ..render.figures import new_figure
 
     ncols = max(len(c) for _, c in panels)
-    fig = _figure((3.3 * ncols, 3.7 * len(panels) + 0.4))
+    fig = new_figure((3.3 * ncols, 3.7 * len(panels) + 0.4))
     axes = fig.subplots(len(panels), ncols, squeeze=False)
     for i, (b, caps) in enumerate(panels):
         cfg = b.config
@@ -508,9 +508,9 @@ def plot_bridge(panels: Sequence[tuple[BridgeExperiment, dict[int, Capture]]], p
 def plot_bridge_timecourse(bs: Sequence[BridgeExperiment], path, *, dpi: int = 110) -> Path:
     """Per experiment: the fraction of runs connected and the mean chain length over simulated
     time, the anchor moves marked."""
-    from .report import _figure
+    from ..render.figures import new_figure
 
-    fig = _figure((9.0, 2.6 * len(bs) + 0.5))
+    fig = new_figure((9.0, 2.6 * len(bs) + 0.5))
     axes = fig.subplots(len(bs), 1, squeeze=False)[:, 0]
     for ax, b in zip(axes, bs, strict=True):
         dt = b.config.world.dt

@@ -39,6 +39,7 @@ import numpy as np
 from .._io import check_writable_dir, check_writable_file
 from ..metrics import METRICS, MetricColumn
 from ..protocol import PAPER_ITERATIONS, PAPER_RUNS
+from ..render.figures import new_figure
 from . import store
 from .stats import mean_ci
 from .store import ExperimentRuns, ReproduceError
@@ -286,17 +287,6 @@ def write_summary_csv(rows: Sequence[SummaryRow], path: str | Path) -> Path:
 
 
 # ---- figures -------------------------------------------------------------------------------
-def _figure(figsize):
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as exc:
-        raise ImportError("the figures need matplotlib: pip install matplotlib") from exc
-    fig = Figure(figsize=figsize, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def plot_metrics(
     exps: Sequence[ExperimentRuns],
     path: str | Path,
@@ -310,7 +300,7 @@ def plot_metrics(
     if not exps:
         raise ReproduceError("plot_metrics: no experiments to plot")
     cols = report_columns(exps)
-    fig = _figure((4.0 * len(cols), 2.5 * len(exps) + 0.6))
+    fig = new_figure((4.0 * len(cols), 2.5 * len(exps) + 0.6))
     axes = fig.subplots(len(exps), len(cols), squeeze=False)
     for i, e in enumerate(exps):
         s0 = start if e.steps > start else 0
@@ -382,7 +372,7 @@ def plot_snapshots(exps: Sequence[ExperimentRuns], path: str | Path, *, dpi: int
     k = len(exps)
     ncols = math.ceil(math.sqrt(k))
     nrows = math.ceil(k / ncols)
-    fig = _figure((4.6 * ncols, 4.9 * nrows))
+    fig = new_figure((4.6 * ncols, 4.9 * nrows))
     axes = fig.subplots(nrows, ncols, squeeze=False)
     for ax in axes.flat[k:]:
         ax.set_axis_off()
