@@ -11,8 +11,9 @@ trained once on the training targets for ``--budget`` episodes (no restarts: a r
 reset every target's policy). Then, per held-out target:
 
 * **one-shot**: the policy's most likely setting for that target's observation, no simulation;
-* **fine-tuned**: ``--finetune`` episodes (the one-shot setting and ``--finetune − 1`` draws
-  from the policy, on one training swarm), the best by graded score;
+* **fine-tuned**: ``--finetune`` episodes on one training swarm: the policy's ``--finetune``
+  most probable distinct classes (the first is the one-shot setting), the best by graded
+  score;
 * **TPE**: ``swarm-chem design search --method tpe`` with ``--tpe-budget`` episodes.
 
 Every proposal is scored on ``--eval-seeds`` fresh seeds (10 000 + k) at ``--eval-iterations``
@@ -155,9 +156,7 @@ def _amortised(job: dict) -> dict:
                        "class_id": env.class_id(one)}}
     n = job["finetune"]
     if n:
-        gen = torch.Generator().manual_seed(job["seed"])
-        draws = policy.actions(policy.sample(o.repeat(n - 1, 1), gen)) if n > 1 else []
-        acts = np.array([one] + list(draws))
+        acts = _likeliest_classes(env, policy, o, n)
         vec = BondDesignVectorEnv(n, target=job["target"], species=job["species"],
                                   iterations=job["iterations"])
         vec.reset(seed=[FINETUNE_SEED0 + job["seed"]] * n)
@@ -169,6 +168,20 @@ def _amortised(job: dict) -> dict:
                             "class_id": best["class_id"]}
         out["finetune_iterations"] = n * job["iterations"]
     return out
+
+
+def _likeliest_classes(env, policy, obs, n: int) -> np.ndarray:
+    """The actions of the policy's ``n`` most probable distinct canonical classes for ``obs``
+    (the first is the one-shot proposal's class)."""
+    acts, seen = [], set()
+    for a in policy.actions(policy.most_likely(obs, 16 * n)):
+        cid = env.class_id(a)
+        if cid not in seen:
+            seen.add(cid)
+            acts.append(a)
+        if len(acts) == n:
+            break
+    return np.array(acts)
 
 
 def _evaluate(job: dict) -> dict:

@@ -33,8 +33,54 @@ from swarm_chem_env.physics.arena import visible_neighbours  # noqa: E402
 from swarm_chem_env.physics.bonds import bond_partition_kernel  # noqa: E402
 from swarm_chem_env.physics.neighbours import neighbour_lists  # noqa: E402
 from swarm_chem_env.physics.observation import build_observations  # noqa: E402
+from swarm_chem_env.physics.potential import phi  # noqa: E402
 from swarm_chem_env.physics.sampler import gibbs_velocities  # noqa: E402
 from swarm_chem_env.physics.step import advance, integrate  # noqa: E402
+
+
+def _pair_loop_kernel():
+    import math
+
+    import numba
+
+    @numba.njit(error_model="numpy")
+    def loop(reps, n1, u, v, cx, cy):
+        # the sampler's float32 pair loop for an attracting neighbour, alone: one Φ (a sqrt and
+        # a division) and the out-of-range flag per candidate
+        udx = np.empty(n1, np.float32)
+        udy = np.empty(n1, np.float32)
+        E = np.zeros(n1, np.float32)
+        pen = np.zeros(n1, np.float32)
+        for k in range(n1):
+            udx[k] = u[k]
+            udy[k] = v[k]
+        one, eps, phs = np.float32(1.0), np.float32(1e-9), np.float32(0.5)
+        lam, zero, code = np.float32(1.0), np.float32(0.0), np.float32(1.0)
+        A, B, C = np.float32(-0.13), np.float32(0.163), np.float32(0.0021)
+        qk, ps = np.float32(-13.9), np.float32(0.7)
+        for r in range(reps):
+            c0 = cx[r % cx.shape[0]]
+            c1 = cy[r % cy.shape[0]]
+            for k in range(n1):
+                dx = c0 + udx[k]
+                dy = c1 + udy[k]
+                d = ps * (math.sqrt(dx * dx + dy * dy) + eps)
+                E[k] += phi(phs * d, qk, A, B, C, one)
+                pen[k] = max(pen[k], code if d > lam else zero)
+        return E[0] + pen[0]
+
+    return loop
+
+
+def pair_loop_ns(n1: int = 104, reps: int = 20000) -> float:
+    """ns per pair term of the sampler's float32 loop run alone (no set-up, hot caches)."""
+    g = np.random.default_rng(0)
+    u = (g.random(n1) * 0.01).astype(np.float32)
+    v = (g.random(n1) * 0.01).astype(np.float32)
+    cx = (g.random(32) + 0.2).astype(np.float32)
+    cy = g.random(32).astype(np.float32)
+    loop = _pair_loop_kernel()
+    return _median_us(lambda: loop(reps, n1, u, v, cx, cy), 20) * 1e3 / (reps * n1)
 
 
 def _median_us(fn, reps: int) -> float:
@@ -99,8 +145,10 @@ def profile(sim: Simulator, reps: int) -> dict:
     us["fused step"] = _median_us(fused, reps)
     pairs = int(np.sum(np.diff(start)))
     n1 = c.controller.mh_iterations + 1
-    return {"robots": sim.n, "neighbours per robot": pairs / sim.n,
-            "pair terms": pairs * ((n1 + 7) // 8 * 8),
+    terms = pairs * ((n1 + 7) // 8 * 8)
+    per_term = (us["sampler"] - us["sampler without pair terms"]) * 1e3 / max(terms, 1)
+    return {"robots": sim.n, "neighbours per robot": pairs / sim.n, "pair terms": terms,
+            "ns per pair term in the sampler": round(per_term, 2),
             "us": {k: round(x, 1) for k, x in us.items()}}
 
 
@@ -119,12 +167,18 @@ def main() -> None:
     small.set_constraints(orb, np.array([1, 2]))
     small.advance(500)
     out["design H2O (36 robots)"] = profile(small, args.reps * 5)
+    out["pair loop alone, ns per term"] = round(pair_loop_ns(), 2)
     for name, r in out.items():
+        if not isinstance(r, dict):
+            continue
         total = r["us"]["fused step"]
         print(f"{name}: {r['robots']} robots, {r['neighbours per robot']:.1f} neighbours per "
-              f"robot, {r['pair terms']} pair terms")
+              f"robot, {r['pair terms']} pair terms, "
+              f"{r['ns per pair term in the sampler']:.2f} ns per pair term (with set-up)")
         for k, x in r["us"].items():
             print(f"  {k:28s} {x:9.1f} µs  {100 * x / total:5.1f} %")
+    print(f"the float32 pair loop alone (one neighbour, 104 candidates, hot caches): "
+          f"{out['pair loop alone, ns per term']:.2f} ns per term")
     if args.json:
         print(json.dumps(out))
 

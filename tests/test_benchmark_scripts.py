@@ -78,3 +78,86 @@ def test_design_full_size_scores_the_paper_water_rules():
                           "--bound", "[1, 2", "--orbitals", "[[1, 1], [2, 0]]"],
                          capture_output=True, text=True, timeout=600, cwd=REPO)
     assert bad.returncode == 2 and "error:" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_amortised_split_holds_out_every_kind_disjointly():
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    from design_amortised import generate_targets, split
+
+    targets = generate_targets()
+    every = [t for v in targets.values() for t in v]
+    assert len(every) == len(set(every)) == 29
+    train, held = split(targets, 10, 0)
+    assert len(held) == 10 and not set(train) & set(held)
+    assert sorted(train + held) == sorted(every)
+    for kind, ts in targets.items():  # every kind is held out and trained on
+        assert set(ts) & set(held) and set(ts) & set(train), kind
+    assert split(targets, 10, 0) == (train, held)  # seeded
+    assert split(targets, 10, 1)[1] != held
+
+
+@pytest.mark.heavy
+def test_design_amortised_tiny_scores_one_shot_fine_tuned_and_tpe(tmp_path):
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_amortised.py"),
+                           "--tiny", "--out", str(tmp_path)], capture_output=True, text=True,
+                          timeout=900, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    last = _last_json(proc.stdout)
+    assert last["held_out"] == 2 and last["train_targets"] == 2
+    for name in ("table.md", "table.csv", "results.json", "train/policy.pt"):
+        assert (tmp_path / name).stat().st_size > 0
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert not set(res["held_out"]) & set(res["train_targets"])
+    methods = {}
+    for r in res["rows"]:
+        methods.setdefault(r["target"], {})[r["method"]] = r
+        assert 0.0 <= r["exact"] <= r["graded"] <= 1.0
+    for t in res["held_out"]:  # the three proposals, each charged what it simulated
+        m = methods[t]
+        assert set(m) == {"one-shot", "fine-tuned", "TPE"}
+        assert m["one-shot"]["iterations_per_target"] == 0
+        assert m["fine-tuned"]["iterations_per_target"] == 2 * 60
+        assert m["TPE"]["iterations_per_target"] == 4 * 60
+    assert res["training"]["iterations_used"] == 16 * 60
+
+
+def test_profile_step_prints_every_stage_and_the_pair_loop_alone():
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "profile_step.py"),
+                           "--warmup", "30", "--reps", "3", "--json"], capture_output=True,
+                          text=True, timeout=600, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    last = _last_json(proc.stdout)
+    assert last["pair loop alone, ns per term"] > 0.0
+    for name in ("water (steady)", "design H2O (36 robots)"):
+        r = last[name]
+        assert r["pair terms"] > 0 and r["ns per pair term in the sampler"] > 0.0
+        for stage in ("neighbour lists", "bond partition", "sampler", "fused step"):
+            assert r["us"][stage] > 0.0
+
+
+@pytest.mark.heavy
+def test_design_schedules_tiny_scores_static_open_and_closed_loop(tmp_path):
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_schedules.py"),
+                           "--tiny", "--workers", "1", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=900, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    last = _last_json(proc.stdout)
+    assert last["target"] == "chain:3" and "static optimum" in last
+    res = json.loads((tmp_path / "results.json").read_text())
+    methods = {r["method"] for r in res["rows"]}
+    assert methods == {"static", "open-loop (best sampled)", "closed-loop (best sampled)",
+                       "closed-loop (greedy policy)"}
+    for r in res["rows"]:
+        assert 0.0 <= r["exact"] <= r["graded"] <= 1.0 and r["cost_iterations"] > 0
+        if r["method"] != "static" and r["method"] != "closed-loop (greedy policy)":
+            assert " → " in r["setting"]  # one setting per decision
+    # the static optimum is one of the scored static classes, the best by fresh-seed exact
+    static = [r for r in res["rows"] if r["method"] == "static"]
+    assert last["static optimum"]["exact"] == max(r["exact"] for r in static)
+    fig = tmp_path / "schedule.png"
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "schedule_figure.py"),
+                           "--results", str(tmp_path), "--out", str(fig), "--seeds", "2",
+                           "--every", "20"], capture_output=True, text=True, timeout=600,
+                          cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert fig.stat().st_size > 0 and "static optimum" in _last_json(proc.stdout)

@@ -214,3 +214,48 @@ def test_greedy_closed_loop_episodes_follow_the_mode_at_each_decision(tmp_path):
     for info in a:
         assert len(info["schedule"]) == 2 and info["decision"] == 2
         assert 0.0 <= info["exact"] <= info["graded"] <= 1.0
+
+
+def test_most_likely_is_the_exact_top_k_of_the_joint():
+    import itertools
+
+    pol = rspg._Policy(3, 2, 2, 0, "flat", torch)  # heads [2, 3, 3] x 2 species
+    torch.manual_seed(0)
+    with torch.no_grad():
+        pol.net[-1].weight.normal_()
+        pol.net[-1].bias.normal_()
+    o = torch.rand(1, 3)
+    top = pol.most_likely(o, 5)
+    with torch.no_grad():
+        logps = [torch.log_softmax(lg[0], 0)
+                 for lg in torch.split(pol.net(o), pol.sizes, dim=1)]
+    joint = sorted((sum(float(lp[v]) for lp, v in zip(logps, z, strict=True)), z)
+                   for z in itertools.product(*[range(n) for n in pol.sizes]))[::-1]
+    assert [list(z) for _, z in joint[:5]] == top.tolist()
+    assert top[0].tolist() == pol.mode(o)[0].tolist()
+
+
+def test_rescore_reruns_the_best_classes_within_the_budget(tmp_path):
+    s = _run(tmp_path, "--budget", "32", "--batch", "8", "--rescore", "2")
+    assert s["episodes"] == 32 and s["iterations"] == 32 * 80  # 2 of the 4 generations re-score
+    rows = list(csv.DictReader(open(tmp_path / "progress.csv")))
+    assert [r["batch_mean_graded"] == "" for r in rows] == [False, False, True, True]
+    args = rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=60, batch=8)
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    learner.generation(0)
+    before = {k: v[0] for k, v in learner.classes.items()}
+    top = sorted(learner.classes, key=lambda k: rspg.rank_key(learner.classes[k]),
+                 reverse=True)[:8]
+    learner.rescore(1)
+    assert learner.episodes == 16
+    for k in set(top):  # each re-run class got one more episode per copy in the batch
+        assert learner.classes[k][0] == before[k] + top.count(k) + (
+            8 - len(top) if k == top[-1] else 0)
+    assert sum(v[0] for v in learner.classes.values()) == 16
+
+
+def test_rescore_schedules(tmp_path):
+    s = _run(tmp_path, "--budget", "16", "--batch", "8", "--decisions", "2", "--iterations",
+             "30", "--rescore", "1")
+    assert s["episodes"] == 16 and s["iterations"] == 16 * 60
+    assert s["proposal"]["episodes"] >= 2  # the proposal was re-run at least once

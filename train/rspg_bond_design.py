@@ -119,6 +119,10 @@ class Args(DesignEnvArgs):
         "help": "what the policy sees at each decision: closed: the env's observation (target, "
                 "census, setting in force, scores, time); open: only which decision it is (a "
                 "time-only schedule)", "choices": ("closed", "open")})
+    rescore: int = field(default=0, metadata={
+        "help": "after training, this many more generations (charged, within the budget) each "
+                "re-run the current best --batch classes of each target on one new swarm, so "
+                "that a proposal is not a single lucky episode (0: off)", "min": 0})
     restart_patience: int = field(default=3, metadata={
         "help": "restart from the uniform policy after this many generations in a row with "
                 "at most 2 distinct classes in the batch (0: never)", "min": 0})
@@ -176,6 +180,20 @@ class _Policy:
         with torch.no_grad():
             logits = torch.split(self.net(obs), self.sizes, dim=1)
             return torch.cat([lg.argmax(1, keepdim=True) for lg in logits], 1)
+
+    def most_likely(self, obs_row, k: int):
+        """(k, heads) latent choices: the k most probable joint choices for one observation
+        ``obs_row`` (1, obs_size), most probable first. The heads are independent, so a beam of
+        width k over them is exact: every prefix of a top-k choice is a top-k prefix."""
+        torch = self.torch
+        with torch.no_grad():
+            logps = [torch.log_softmax(lg[0], 0)
+                     for lg in torch.split(self.net(obs_row), self.sizes, dim=1)]
+        beam = [(0.0, [])]
+        for lp in logps:
+            beam = sorted(((s + float(lp[v]), z + [v]) for s, z in beam
+                           for v in range(len(lp))), key=lambda t: -t[0])[:k]
+        return torch.tensor([z for _, z in beam], dtype=torch.long)
 
     def actions(self, latent) -> np.ndarray:
         """The env's MultiDiscrete actions of latent choices."""
@@ -297,6 +315,13 @@ def risk_seeking_update(policy: _Policy, opt, obs, latent, rewards, targets, arg
         opt.step()
 
 
+def rank_key(entry: list, by: str = "graded") -> tuple:
+    """The sort key of a tally entry ``[n, Σ graded, Σ exact, ...]`` (larger is better): mean
+    graded, then mean exact, then episodes (``by="exact"``: the two means swapped)."""
+    n, sg, sx = entry[0], entry[1], entry[2]
+    return (sx / n, sg / n, n) if by == "exact" else (sg / n, sx / n, n)
+
+
 def best_classes(classes: dict, by: str = "graded") -> dict[str, dict]:
     """Per target, the best of ``{(target, class id): [n, Σ graded, Σ exact, bound, orbitals]}``
     by mean graded (``by="exact"``: mean exact first), then the other mean, then episodes (then
@@ -305,7 +330,7 @@ def best_classes(classes: dict, by: str = "graded") -> dict[str, dict]:
     "class_id": [...], ...}``."""
     best: dict[str, tuple] = {}
     for (t, cid), (n, sg, sx, b, o) in classes.items():
-        key = (sx / n, sg / n, n) if by == "exact" else (sg / n, sx / n, n)
+        key = rank_key([n, sg, sx], by)
         if t in best and (key < best[t][0] or (key == best[t][0] and cid > best[t][1])):
             continue
         if isinstance(cid, tuple):
@@ -333,6 +358,11 @@ def record(classes: dict, info: dict, schedule: list[dict] | None = None) -> Non
     c[0] += 1
     c[1] += info["graded"]
     c[2] += info["exact"]
+
+
+def _neg(cid):
+    """A class id (or a schedule's tuple of ids) negated, so that ties go to the smaller."""
+    return tuple(-c for c in cid) if isinstance(cid, tuple) else -cid
 
 
 def policy_inputs(obs, d: int, decisions: int, inputs: str, torch):
@@ -469,6 +499,34 @@ class Learner:
         risk_seeking_update(self.policy, self.opt, obs, acts, rewards, targets, self.args,
                             entropy_coef(self.args, self.episodes))
 
+    def rescore(self, g: int) -> None:
+        """One re-scoring generation per target: the ``batch`` best classes (schedules) so far
+        by :func:`rank_key`, each run once more on one new common swarm; charged and tallied
+        like any episode. A class seen fewer than ``batch`` times over these generations is
+        padded with the last one."""
+        from swarm_chem_env.design.canonical import encode_action
+
+        a = self.args
+        for t in dict.fromkeys(x.spec for x in self.targets):
+            keys = sorted((k for k in self.classes if k[0] == t),
+                          key=lambda k: (rank_key(self.classes[k], a.reward), _neg(k[1])),
+                          reverse=True)[:a.batch]
+            if not keys:
+                continue
+            keys += [keys[-1]] * (a.batch - len(keys))
+            base = TRAIN_SEED_BASE * (a.seed + 1) + g * a.batch
+            self.env.reset(seed=[base] * a.batch, options={"target": t})
+            steps = []
+            for d in range(self.decisions):
+                acts = []
+                for k in keys:
+                    _, _, _, b, o = self.classes[k]
+                    bd, od = (b, o) if self.decisions == 1 else (b[d], o[d])
+                    acts.append(encode_action(bd, od, self.env.envs[0].max_bond))
+                res = self.env.decide(np.array(acts))
+                steps.append([r[4] for r in res])
+            self._record(steps)
+
     def proposals(self) -> dict[str, dict]:
         """Per target: the best class (or schedule) sampled so far, ranked by the reward's
         score first (:func:`best_classes`)."""
@@ -526,7 +584,10 @@ def run(make_learner, prog: str, argv=None) -> dict:
         w.writerow(["generation", "episodes", "iterations", "batch_mean_graded",
                     "batch_max_graded", "best_graded", "best_exact", "wall_time_s"])
         g = 0
-        while learner.episodes + args.batch <= args.budget:
+        spare = args.rescore * args.batch * len(dict.fromkeys(t.spec for t in learner.targets))
+        if spare and not hasattr(learner, "rescore"):
+            parser.error("--rescore: this learner has no re-scoring stage; leave it 0")
+        while learner.episodes + args.batch + spare <= args.budget:
             figs = learner.generation(g)
             g += 1
             props = learner.proposals()
@@ -541,6 +602,18 @@ def run(make_learner, prog: str, argv=None) -> dict:
                     checkpoints[m] = props  # the last proposal within m episodes
             print(f"generation {g}  episodes {learner.episodes}  batch mean {figs['mean']:.3f}"
                   f"  max {figs['max']:.3f}  best {bg:.3f}  ({wall:.0f} s)", flush=True)
+        for _ in range(args.rescore):  # the charged re-scoring generations (budget kept)
+            learner.rescore(g)
+            g += 1
+            props = learner.proposals()
+            bg = sum(p["graded"] for p in props.values()) / len(props)
+            bx = sum(p["exact"] for p in props.values()) / len(props)
+            wall = time.perf_counter() - t0
+            w.writerow([g, learner.episodes, learner.iterations, "", "", f"{bg:.6g}",
+                        f"{bx:.6g}", f"{wall:.3f}"])
+            fh.flush()
+            print(f"re-scoring {g}  episodes {learner.episodes}  best {bg:.3f}  ({wall:.0f} s)",
+                  flush=True)
     props = learner.proposals()
     torch.save({"state_dict": learner.state_dict(), "args": vars(args), "species": species,
                 "targets": targets}, out / "policy.pt")
