@@ -304,11 +304,16 @@ def _summarise(rows: list[dict], held: list[str]) -> dict:
     return out
 
 
-def _write(out: Path, rows: list[dict], results: dict, args) -> None:
-    with open(out / "table.csv", "w", newline="") as fh:
+def write_csv(path: Path, rows: list[dict]) -> None:
+    """``rows`` (dicts with the same keys) as a CSV table with a header."""
+    with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+
+
+def _write(out: Path, rows: list[dict], results: dict, args) -> None:
+    write_csv(out / "table.csv", rows)
     tr = results["training"]
     lines = [f"Held-out targets on {args.species}: proposals of one learner trained once on "
              f"{len(results['train_targets'])} other targets ({tr['episodes']} episodes, "

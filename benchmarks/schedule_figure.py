@@ -114,16 +114,17 @@ def _plot(path: Path, runs: dict, cfg, per: int, s: dict) -> None:
         ax.axvline(d * per, color="k", ls="--", lw=0.8)
     ax.set_xlabel("iteration")
     ax.set_ylabel(f"exact score ({s['target']})")
-    ax.set_title(f"{s['target']} on {s['species']}: mean over swarms, band = min–max; dashed: "
-                 "the constraints change", fontsize=9)
+    ax.set_title(f"{s['target']} on {s['species']}: mean over {len(next(iter(runs.values()))[1])}"
+                 " fresh swarms, band = min–max;\ndashed: the constraints change", fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
     radii = [sp.radius for sp in cfg.species]
     for row, (name, (_, _, snaps, _)) in enumerate(runs.items(), start=1):
+        short = "static" if name.startswith("static") else "learned"
         for j, (it, pos, spc, bnd, cnt, sat) in enumerate(snaps):
             a = fig.add_subplot(grid[row, j])
             plot_snapshot(a, pos, spc, bnd, cnt, half_width=cfg.world.half_width, radii=radii,
                           bounded=sat, species_names=cfg.species_names if j == 0 else None,
-                          title=f"{name}, iteration {it}")
+                          title=f"{short}, iteration {it}")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
 
