@@ -361,21 +361,31 @@ def test_rule2b_is_not_exact_with_three_types():
 
 
 def test_design_modules_import_only_numpy_networkx_and_the_stdlib():
+    # the targets and the canonical classes are leaf modules: besides numpy, networkx and the
+    # stdlib they may use only the package's own leaf modules (formulas, argument checks),
+    # which import the stdlib alone
     import ast
     import sys
     from pathlib import Path
 
+    import swarm_chem_env._checks as checks_module
+    import swarm_chem_env.chemistry as chemistry_module
     import swarm_chem_env.design.canonical as canonical_module
     import swarm_chem_env.design.targets as targets_module
 
-    for mod in (canonical_module, targets_module):
+    leaves = {"chemistry", "_checks"}
+    for mod, allowed in ((canonical_module, {"numpy", "networkx"}),
+                         (targets_module, {"numpy", "networkx"}),
+                         (chemistry_module, set()), (checks_module, set())):
         tree = ast.parse(Path(mod.__file__).read_text())
         roots = set()
         for node in ast.walk(tree):
             if isinstance(node, ast.Import):
                 roots |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level:
+                names = {node.module} if node.module else {a.name for a in node.names}
+                assert node.level == 2 and names <= leaves, (mod.__name__, node.module)
             elif isinstance(node, ast.ImportFrom):
-                assert node.level == 0, f"{mod.__name__}: relative import"
                 roots.add(node.module.split(".")[0])
         third_party = roots - set(sys.stdlib_module_names) - {"__future__"}
-        assert third_party <= {"numpy", "networkx"}, (mod.__name__, third_party)
+        assert third_party <= allowed, (mod.__name__, third_party)
