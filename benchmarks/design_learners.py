@@ -79,7 +79,7 @@ def _run_fresh(job: dict, d: Path) -> dict:
         s = learn(["--target", job["target"], "--species", job["species"],
                   "--budget", str(job["budget"]), "--iterations", str(job["iterations"]),
                   "--seed", str(job["seed"]), "--checkpoints", str(job["early"]),
-                  "--out", str(d)])
+                  "--out", str(d), *job.get("extra", [])])
         rows = list(csv.DictReader(open(d / "progress.csv")))
         curve = [(int(r["iterations"]), float(r["best_graded"])) for r in rows]
         early = s["checkpoints"].get(str(job["early"]), {}).get(s["target"])
@@ -124,6 +124,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--methods", default="random,tpe,rspg")
     ap.add_argument("--marl-targets", default="C2H8N2,H2O+CH4 mixture",
                     help="targets that also get the per-species learners (marl)")
+    ap.add_argument("--rspg-args", default="",
+                    help="extra options for train/rspg_bond_design.py, e.g. '--rescore 4'")
     ap.add_argument("--tiny", action="store_true", help="CI smoke: small swarms and budgets")
     args = ap.parse_args(argv)
     targets = TARGETS
@@ -158,6 +160,7 @@ def main(argv=None) -> dict:
     jobs = [{"name": name, "target": t, "species": sp, "method": m, "seed": s,
              "budget": args.budget, "iterations": args.iterations, "early": early,
              "dir": str(out / "runs" / _slug(name) / f"{m}_seed{s}")}
+            | ({"extra": args.rspg_args.split()} if m == "rspg" and args.rspg_args else {})
             for name, t, sp, _ in targets for m in methods + (["marl"] if name in marl else [])
             for s in range(1, (n_seeds[name] if m != "marl" else args.seeds) + 1)]
     runs = _map(_run, jobs, args.workers)
