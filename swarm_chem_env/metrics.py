@@ -65,6 +65,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from ._checks import check_bond_lists, check_per_robot
 from .chemistry import formula
 
 __all__ = [
@@ -482,72 +483,16 @@ def _mutual_counts(bonds, bond_counts):
 # --------------------------------------------------------------------------------------------
 
 
-def _as_int_array(name: str, a, ndim: int, layout: str) -> np.ndarray:
-    arr = np.asarray(a)
-    if arr.ndim != ndim:
-        raise ValueError(
-            f"{name}: expected a {ndim}-D integer array of shape {layout}, found shape "
-            f"{arr.shape}; fix: pass the array in the layout of SwarmState "
-            f"(swarm_chem_env/state.py): {layout}."
-        )
-    if arr.dtype.kind not in "iub":
-        raise ValueError(
-            f"{name}: expected an integer array of shape {layout}, found dtype {arr.dtype}; "
-            f"fix: pass integer ids/counts (e.g. arr.astype(np.int32))."
-        )
-    return np.ascontiguousarray(arr, dtype=np.int32)
-
-
 def _check_bonds(bonds, bond_counts) -> tuple[np.ndarray, np.ndarray]:
-    """Validate and convert ``bonds (n, S, M)`` and ``bond_counts (n, S)`` to contiguous int32."""
-    b = _as_int_array("bonds", bonds, 3, "(n, S, M)")
-    c = _as_int_array("bond_counts", bond_counts, 2, "(n, S)")
-    n, s, m = b.shape
-    if c.shape != (n, s):
-        raise ValueError(
-            f"bond_counts: expected shape (n, S) = ({n}, {s}) to match bonds {b.shape}, found "
-            f"{c.shape}; fix: bond_counts[i, k] is the number of valid entries in bonds[i, k]."
-        )
-    if c.size and (c.min() < 0 or c.max() > m):
-        bad = np.argwhere((c < 0) | (c > m))[0]
-        raise ValueError(
-            f"bond_counts: expected values in [0, M={m}], found bond_counts[{bad[0]}, {bad[1]}] = "
-            f"{c[bad[0], bad[1]]}; fix: counts cannot exceed the bond-list width bonds.shape[2]."
-        )
-    valid = np.arange(m)[None, None, :] < c[:, :, None]
-    ids = b[valid]
-    if ids.size and (ids.min() < 0 or ids.max() >= n):
-        bad = np.argwhere(valid & ((b < 0) | (b >= n)))[0]
-        raise ValueError(
-            f"bonds: expected robot ids in [0, n={n}) in the first bond_counts[i, k] entries of "
-            f"bonds[i, k], found bonds[{bad[0]}, {bad[1]}, {bad[2]}] = {b[tuple(bad)]}; fix: "
-            f"keep -1 padding after the valid entries and make bond_counts match the lists."
-        )
-    return b, c
+    """Validate (:func:`.._checks.check_bond_lists`) and convert ``bonds (n, S, M)`` and
+    ``bond_counts (n, S)`` to contiguous int32."""
+    b, c = check_bond_lists(bonds, bond_counts)
+    return np.ascontiguousarray(b, np.int32), np.ascontiguousarray(c, np.int32)
 
 
 def _check_per_robot(name: str, a, n: int, kind: str) -> np.ndarray:
-    arr = np.asarray(a)
-    if arr.shape != (n,):
-        raise ValueError(
-            f"{name}: expected shape (n,) = ({n},) with one entry per robot (n from bonds), "
-            f"found {arr.shape}; fix: pass a 1-D array indexed by robot id."
-        )
-    if kind == "bool":
-        if arr.dtype.kind == "b":
-            return np.ascontiguousarray(arr, dtype=np.bool_)
-        if arr.dtype.kind in "iu" and np.all((arr == 0) | (arr == 1)):
-            return np.ascontiguousarray(arr, dtype=np.bool_)
-        raise ValueError(
-            f"{name}: expected a boolean array (saturated flags), found dtype {arr.dtype}; "
-            f"fix: pass bond_counts.sum(axis=1) == bound."
-        )
-    if arr.dtype.kind not in "iub":
-        raise ValueError(
-            f"{name}: expected an integer array of shape ({n},), found dtype {arr.dtype}; "
-            f"fix: convert with .astype(np.int32)."
-        )
-    return np.ascontiguousarray(arr, dtype=np.int32)
+    arr = check_per_robot(name, a, n, kind)
+    return np.ascontiguousarray(arr, np.bool_ if kind == "bool" else np.int32)
 
 
 def _check_velocities(velocities, n: int) -> np.ndarray:

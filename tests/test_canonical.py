@@ -363,7 +363,7 @@ def test_rule2b_is_not_exact_with_three_types():
 def test_design_modules_import_only_numpy_networkx_and_the_stdlib():
     # the targets and the canonical classes are leaf modules: besides numpy, networkx and the
     # stdlib they may use only the package's own leaf modules (formulas, argument checks),
-    # which import the stdlib alone
+    # which import the stdlib (and numpy) alone
     import ast
     import sys
     from pathlib import Path
@@ -376,7 +376,7 @@ def test_design_modules_import_only_numpy_networkx_and_the_stdlib():
     leaves = {"chemistry", "_checks"}
     for mod, allowed in ((canonical_module, {"numpy", "networkx"}),
                          (targets_module, {"numpy", "networkx"}),
-                         (chemistry_module, set()), (checks_module, set())):
+                         (chemistry_module, set()), (checks_module, {"numpy"})):
         tree = ast.parse(Path(mod.__file__).read_text())
         roots = set()
         for node in ast.walk(tree):

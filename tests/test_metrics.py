@@ -344,11 +344,11 @@ def test_swarm_metrics_validation(field, value, pattern):
 def test_bad_bond_ids_and_counts_are_rejected():
     s = _water()
     s["bonds"][0, H, 1] = 7  # id out of range inside the valid part of the list
-    with pytest.raises(ValueError, match=r"bonds: expected robot ids in \[0, n=3\)"):
+    with pytest.raises(ValueError, match=r"bonds: expected robot ids in \[0, n = 3\)"):
         metrics_of(s)
     s = _water()
     s["bond_counts"][0, H] = 5  # exceeds M = 2
-    with pytest.raises(ValueError, match=r"bond_counts: expected values in \[0, M=2\]"):
+    with pytest.raises(ValueError, match=r"bond_counts: expected values in \[0, M = 2\]"):
         metrics_of(s)
     s = _water()
     s["bonds"][1, O, 0] = -1  # padding where bond_counts says a valid entry is

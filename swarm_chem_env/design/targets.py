@@ -86,7 +86,7 @@ import networkx as nx
 import numpy as np
 
 from .. import chemistry
-from .._checks import check_int
+from .._checks import check_bond_lists, check_int, check_per_robot
 
 __all__ = [
     "SHAPE_CODES",
@@ -285,73 +285,27 @@ class Molecule:
         return tuple(sorted((d for _, d in self.graph.degree()), reverse=True))
 
 
-def _as_int(name: str, a, ndim: int, layout: str) -> np.ndarray:
-    arr = np.asarray(a)
-    if arr.ndim != ndim:
-        raise ValueError(
-            f"{name}: expected a {ndim}-D integer array of shape {layout}, found shape "
-            f"{arr.shape}; fix: pass the simulator's state arrays ({layout})."
-        )
-    if arr.size and arr.dtype.kind not in "iub":
-        raise ValueError(
-            f"{name}: expected an integer array of shape {layout}, found dtype {arr.dtype}; "
-            f"fix: convert with .astype(np.int32)."
-        )
-    return arr.astype(np.int64)
-
-
 def _check_state(species, bonds, bond_counts, bounded):
-    b = _as_int("bonds", bonds, 3, "(n, S, M)")
-    c = _as_int("bond_counts", bond_counts, 2, "(n, S)")
+    b, c = check_bond_lists(bonds, bond_counts)
+    b, c = b.astype(np.int64), c.astype(np.int64)
     n, n_types, m = b.shape
     if n_types < 1:
         raise ValueError(
             f"bonds: expected at least one species type (shape (n, S, M) with S >= 1), found "
             f"{b.shape}; fix: pass the simulator's bonds array."
         )
-    if c.shape != (n, n_types):
-        raise ValueError(
-            f"bond_counts: expected shape (n, S) = ({n}, {n_types}) to match bonds {b.shape}, "
-            f"found {c.shape}; fix: bond_counts[i, k] is the number of valid entries of "
-            f"bonds[i, k]."
-        )
-    if c.size and (c.min() < 0 or c.max() > m):
-        i, k = np.argwhere((c < 0) | (c > m))[0]
-        raise ValueError(
-            f"bond_counts: expected values in [0, M = {m}], found bond_counts[{i}, {k}] = "
-            f"{c[i, k]}; fix: a count cannot exceed the list width bonds.shape[2]."
-        )
-    sp = _as_int("species", species, 1, "(n,)")
-    if sp.shape != (n,):
-        raise ValueError(
-            f"species: expected shape (n,) = ({n},), one type index per robot, found "
-            f"{sp.shape}; fix: pass state.species."
-        )
+    sp = check_per_robot("species", species, n, "int").astype(np.int64)
     if n and (sp.min() < 0 or sp.max() >= n_types):
         i = int(np.flatnonzero((sp < 0) | (sp >= n_types))[0])
         raise ValueError(
             f"species: expected type indices in [0, S = {n_types}), found species[{i}] = "
             f"{sp[i]}; fix: species indexes the species table (bonds.shape[1] types)."
         )
-    sat = np.asarray(bounded)
-    if sat.shape != (n,) or not (
-        sat.dtype.kind == "b" or (sat.dtype.kind in "iu" and np.all((sat == 0) | (sat == 1)))
-    ):
-        raise ValueError(
-            f"bounded: expected a boolean array of shape ({n},), found shape {sat.shape} dtype "
-            f"{sat.dtype}; fix: pass state.bounded (robot i saturated)."
-        )
+    sat = check_per_robot("bounded", bounded, n, "bool")
     valid = np.arange(m)[None, None, :] < c[:, :, None]
     src = np.broadcast_to(np.arange(n)[:, None, None], b.shape)[valid]
     ptype = np.broadcast_to(np.arange(n_types)[None, :, None], b.shape)[valid]
     dst = b[valid]
-    if dst.size and (dst.min() < 0 or dst.max() >= n):
-        i, k, y = np.argwhere(valid & ((b < 0) | (b >= n)))[0]
-        raise ValueError(
-            f"bonds: expected robot ids in [0, n = {n}) in the first bond_counts[i, k] entries "
-            f"of bonds[i, k], found bonds[{i}, {k}, {y}] = {b[i, k, y]}; fix: keep the -1 "
-            f"padding after the valid entries and make bond_counts match the lists."
-        )
     if np.any(src == dst):
         i = int(src[src == dst][0])
         raise ValueError(
@@ -365,7 +319,7 @@ def _check_state(species, bonds, bond_counts, bounded):
             f"bonds: expected bonds[i, k] to list partners of type k, found robot {j} (type "
             f"{sp[j]}) in bonds[{i}, {k}]; fix: file each partner under its own type."
         )
-    return sp, sat.astype(bool), n_types, src, dst
+    return sp, sat, n_types, src, dst
 
 
 def molecules(species, bonds, bond_counts, bounded) -> list[Molecule]:
