@@ -9,8 +9,7 @@ exact.
 
 from __future__ import annotations
 
-import struct
-import zlib
+import io
 from pathlib import Path
 
 import numpy as np
@@ -227,18 +226,14 @@ def draw_polylines(img: np.ndarray, layout, polygons, colour, width: int = 2) ->
 
 
 def write_png(img: np.ndarray, path: str | Path) -> Path:
-    """Write an (H, W, 3) uint8 RGB image as a PNG (zlib only; written to ``.tmp``, renamed)."""
+    """Write an (H, W, 3) uint8 RGB image as a PNG (Pillow, matplotlib's image library; written
+    to ``.tmp``, renamed)."""
+    from PIL import Image
+
     path = Path(path)
     a = np.ascontiguousarray(img, np.uint8)
     if a.ndim != 3 or a.shape[2] != 3:
         raise ValueError(f"write_png: expected an (H, W, 3) uint8 image, found {a.shape}")
-    h, w = a.shape[:2]
-    raw = np.concatenate([np.zeros((h, 1), np.uint8), a.reshape(h, 3 * w)], axis=1).tobytes()
-
-    def chunk(tag: bytes, data: bytes) -> bytes:
-        return (struct.pack(">I", len(data)) + tag + data
-                + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF))
-
-    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-           + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
-    return atomic_write(path, png)
+    buf = io.BytesIO()
+    Image.fromarray(a, "RGB").save(buf, format="PNG")
+    return atomic_write(path, buf.getvalue())
