@@ -483,6 +483,51 @@ def run_sweep(
     """
     t_start = time.perf_counter()
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    runs, steps, seed, workers = _check_sweep_args(runs, steps, seed, workers, backend,
+                                                   ray_address)
+    exps = resolve_experiments(experiments)
+    steps_of, steps = _steps_of(exps, steps)
+    out = check_writable_dir(out, "--out")  # OutputPathError (a ValueError) before any run
+    store.clean_stale_tmp(out, [e.name for e in exps])
+    tasks, skipped = _plan(exps, runs, seed, steps_of, steps, out, overwrite)
+    # metrics added with register_metric go to the workers too: fail now if they cannot
+    extra = _extra_metrics(backend) if workers and tasks else ()
+    manifest, invocation = _begin_manifest(out, exps, runs, steps, steps_of, seed, workers,
+                                           backend, ray_address, len(tasks), len(skipped))
+    if skipped:
+        _log_skipped(skipped, out, log)
+    tracker = _Tracker(tasks, runs, show_progress(progress), log, t_start)
+    status = "interrupted"
+    try:
+        if tasks:
+            if workers == 0:
+                _run_inline(tasks, run_fn, tracker.done)
+            elif backend == "local":
+                _run_local(tasks, min(workers, len(tasks)), run_fn, tracker.done, extra)
+            else:
+                _run_ray(tasks, workers, ray_address, run_fn, tracker.done, extra)
+        status = "failed" if tracker.failed else "complete"
+    finally:
+        tracker.close()
+        store.clean_stale_tmp(out, [e.name for e in exps])
+        wall = time.perf_counter() - t_start
+        _end_manifest(out, manifest, invocation, status, wall, tracker)
+    if tracker.failed:
+        lines = "\n".join(f"  {t.experiment} run {t.run} (seed {t.seed})"
+                          for t, _ in tracker.failed)
+        raise RunsFailedError(
+            f"{len(tracker.failed)} of {len(tasks)} runs failed (their errors are printed above; "
+            f"the other runs are stored in {out}):\n{lines}\nFix the cause and run the same "
+            "command again: finished runs are skipped."
+        )
+    return SweepResult(out=out, experiments=exps, runs=runs, steps=steps, seed=seed,
+                       executed=tracker.executed, skipped=skipped, failed=tracker.failed,
+                       wall_time=wall)
+
+
+def _check_sweep_args(runs, steps, seed, workers, backend, ray_address):
+    """The sweep's integers checked and the backend options consistent (one
+    :class:`ReproduceError` each); ``(runs, steps, seed, workers)``."""
     if workers is None:
         workers = available_cpus()
     try:
@@ -506,7 +551,12 @@ def run_sweep(
             raise ReproduceError(
                 f"--backend ray needs Ray, which is not installed: {_RAY_HINT}"
             ) from None
-    exps = resolve_experiments(experiments)
+    return runs, steps, seed, workers
+
+
+def _steps_of(exps, steps):
+    """``({experiment: steps}, steps)``: each experiment's own default where ``steps`` is None;
+    the second is one number when they all agree, else the mapping."""
     if steps is None:
         from .bridge import default_steps
 
@@ -514,13 +564,13 @@ def run_sweep(
     else:
         steps_of = {e.name: steps for e in exps}
     if len(set(steps_of.values())) == 1:
-        steps = next(iter(steps_of.values()))
-    else:
-        steps = dict(steps_of)
-    out = check_writable_dir(out, "--out")  # OutputPathError (a ValueError) before any run
-    store.clean_stale_tmp(out, [e.name for e in exps])
+        return steps_of, next(iter(steps_of.values()))
+    return steps_of, dict(steps_of)
 
-    # Decide what to run; refuse mismatching stored runs before anything starts.
+
+def _plan(exps, runs, seed, steps_of, steps, out, overwrite):
+    """``(tasks to run, finished runs to skip)``; refuses stored runs that differ from the
+    request before anything starts (``overwrite`` deletes them first)."""
     if overwrite:
         for e in exps:
             for _r, p in store.list_runs(out, e.name):
@@ -532,16 +582,16 @@ def run_sweep(
         for r in range(runs):
             t = RunTask(e.name, r, seed + r, steps_of[e.name], e.config,
                         store.run_dir(out, e.name, r))
-            if t.out_dir.is_dir():
-                cols = tuple(c.name for c in METRICS.for_config(e.config))
-                why = store.check_existing(t.out_dir, seed=t.seed, steps=t.steps, config=e.config,
-                                           columns=cols)
-                if why is None:
-                    skipped.append(t)
-                else:
-                    conflicts.append(f"  {t.out_dir}: {why}")
-            else:
+            if not t.out_dir.is_dir():
                 tasks.append(t)
+                continue
+            cols = tuple(c.name for c in METRICS.for_config(e.config))
+            why = store.check_existing(t.out_dir, seed=t.seed, steps=t.steps, config=e.config,
+                                       columns=cols)
+            if why is None:
+                skipped.append(t)
+            else:
+                conflicts.append(f"  {t.out_dir}: {why}")
     if conflicts:
         shown = "\n".join(conflicts[:10]) + (
             f"\n  ... and {len(conflicts) - 10} more" if len(conflicts) > 10 else ""
@@ -552,126 +602,102 @@ def run_sweep(
             "Use a new --out directory, or pass --overwrite to delete the stored runs of these "
             "experiments and run them again."
         )
-    # metrics added with register_metric go to the workers too: fail now if they cannot
-    extra = _extra_metrics(backend) if workers and tasks else ()
+    return tasks, skipped
 
+
+def _begin_manifest(out, exps, runs, steps, steps_of, seed, workers, backend, ray_address,
+                    n_tasks, n_skipped):
+    """Record this invocation (and the experiments it asks for) in ``out``'s manifest before
+    any run starts; ``(manifest, invocation)``."""
     manifest = store.read_manifest(out) or {}
     invocation = {
-        "started_at": _now(),
-        "finished_at": None,
-        "status": "running",
-        "argv": list(sys.argv),
-        "experiments": [e.name for e in exps],
-        "runs": runs,
-        "steps": steps,
-        "seed": seed,
-        "workers": workers,
-        "backend": backend,
-        "ray_address": ray_address,
-        "runs_to_execute": len(tasks),
-        "runs_skipped": len(skipped),
-        "version": package_version(),
-        **store.host_info(),
+        "started_at": _now(), "finished_at": None, "status": "running",
+        "argv": list(sys.argv), "experiments": [e.name for e in exps], "runs": runs,
+        "steps": steps, "seed": seed, "workers": workers, "backend": backend,
+        "ray_address": ray_address, "runs_to_execute": n_tasks, "runs_skipped": n_skipped,
+        "version": package_version(), **store.host_info(),
     }
     exp_entries = dict(manifest.get("experiments", {}))
     for e in exps:
-        exp_entries[e.name] = {
-            "source": e.source,
-            "config": e.config,
-            "runs": runs,
-            "seed": seed,
-            "seeds": [seed + r for r in range(runs)],
-            "steps": steps_of[e.name],
-        }
-    manifest.update(
-        {
-            "format": 1,
-            "package": "swarm_chem_env",
-            "version": package_version(),
-            "seed_rule": "run r of an experiment uses seed S + r (S = --seed); "
-            "reproduce one run with: swarm-chem simulate <experiment> --seed S+r --steps T",
-            "experiments": exp_entries,
-            # JSON objects are written with sorted keys; this keeps the user's order
-            "experiment_order": list(dict.fromkeys(
-                [*manifest.get("experiment_order", []), *(e.name for e in exps)]
-            )),
-            "workers": workers,
-            "backend": backend,
-            "started_at": manifest.get("started_at") or invocation["started_at"],
-            "invocations": [*manifest.get("invocations", []), invocation],
-        }
-    )
+        exp_entries[e.name] = {"source": e.source, "config": e.config, "runs": runs,
+                               "seed": seed, "seeds": [seed + r for r in range(runs)],
+                               "steps": steps_of[e.name]}
+    manifest.update({
+        "format": 1,
+        "package": "swarm_chem_env",
+        "version": package_version(),
+        "seed_rule": "run r of an experiment uses seed S + r (S = --seed); "
+        "reproduce one run with: swarm-chem simulate <experiment> --seed S+r --steps T",
+        "experiments": exp_entries,
+        # JSON objects are written with sorted keys; this keeps the user's order
+        "experiment_order": list(dict.fromkeys(
+            [*manifest.get("experiment_order", []), *(e.name for e in exps)])),
+        "workers": workers,
+        "backend": backend,
+        "started_at": manifest.get("started_at") or invocation["started_at"],
+        "invocations": [*manifest.get("invocations", []), invocation],
+    })
     manifest.setdefault("created_at", invocation["started_at"])
     store.write_manifest(out, manifest)
+    return manifest, invocation
 
-    executed: list[dict[str, Any]] = []
-    failed: list[tuple[RunTask, str]] = []
-    todo = {e.name: sum(1 for t in tasks if t.experiment == e.name) for e in exps}
-    show_bar = show_progress(progress)
-    bar = None
-    if show_bar and tasks:
-        from tqdm.auto import tqdm
 
-        bar = tqdm(total=len(tasks), desc="reproduce", unit="run", file=sys.stderr,
-                   dynamic_ncols=True, smoothing=0.05)
-    if skipped:
-        log(f"[reproduce] {len(skipped)} finished runs found in {out}; skipping them")
-        version = package_version()
-        old = sorted({str(store.read_final(t.out_dir).get("version")) for t in skipped} - {version})
-        if old:
-            log(f"[reproduce] warning: some stored runs were made by swarm_chem_env {old}, this "
-                f"is {version}; pass --overwrite to run everything with this version")
+def _end_manifest(out, manifest, invocation, status, wall, tracker) -> None:
+    """Close this invocation's entry (status, wall time, runs executed and failed)."""
+    invocation.update(finished_at=_now(), status=status, wall_time_s=wall,
+                      runs_executed=len(tracker.executed), runs_failed=len(tracker.failed))
+    manifest.update(
+        finished_at=invocation["finished_at"], status=status, wall_time_s=wall,
+        total_wall_time_s=sum(float(i.get("wall_time_s") or 0.0)
+                              for i in manifest["invocations"]),
+    )
+    store.write_manifest(out, manifest)
 
-    def on_done(t: RunTask, summary, err) -> None:
+
+def _log_skipped(skipped, out, log) -> None:
+    log(f"[reproduce] {len(skipped)} finished runs found in {out}; skipping them")
+    version = package_version()
+    old = sorted({str(store.read_final(t.out_dir).get("version")) for t in skipped} - {version})
+    if old:
+        log(f"[reproduce] warning: some stored runs were made by swarm_chem_env {old}, this "
+            f"is {version}; pass --overwrite to run everything with this version")
+
+
+class _Tracker:
+    """The runs' outcomes as they finish: a tqdm bar (``show_bar`` and tasks to run) or one
+    line per finished experiment, and the first error in full."""
+
+    def __init__(self, tasks, runs: int, show_bar: bool, log, t_start: float):
+        self.executed: list[dict[str, Any]] = []
+        self.failed: list[tuple[RunTask, str]] = []
+        self.todo: dict[str, int] = {}
+        for t in tasks:
+            self.todo[t.experiment] = self.todo.get(t.experiment, 0) + 1
+        self.runs, self.log, self.t_start = runs, log, t_start
+        self.bar = None
+        if show_bar and tasks:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(total=len(tasks), desc="reproduce", unit="run", file=sys.stderr,
+                            dynamic_ncols=True, smoothing=0.05)
+
+    def done(self, t: RunTask, summary, err) -> None:
         if err is None:
-            executed.append(summary)
+            self.executed.append(summary)
         else:
-            failed.append((t, err))
+            self.failed.append((t, err))
             # the first error in full; later ones (often the same cause) in one line
-            detail = f":\n{err}" if len(failed) == 1 else f": {err.splitlines()[-1]}"
-            log(f"[reproduce] {t.experiment} run {t.run} (seed {t.seed}) failed{detail}")
-        todo[t.experiment] -= 1
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix_str(f"{t.experiment} r{t.run}", refresh=False)
-        elif todo[t.experiment] == 0:
-            n_ok = runs - sum(1 for f, _ in failed if f.experiment == t.experiment)
-            log(f"[reproduce] {t.experiment}: {n_ok}/{runs} runs done "
-                f"({time.perf_counter() - t_start:.1f} s)")
+            detail = f":\n{err}" if len(self.failed) == 1 else f": {err.splitlines()[-1]}"
+            self.log(f"[reproduce] {t.experiment} run {t.run} (seed {t.seed}) failed{detail}")
+        self.todo[t.experiment] -= 1
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix_str(f"{t.experiment} r{t.run}", refresh=False)
+        elif self.todo[t.experiment] == 0:
+            n_ok = self.runs - sum(1 for f, _ in self.failed if f.experiment == t.experiment)
+            self.log(f"[reproduce] {t.experiment}: {n_ok}/{self.runs} runs done "
+                     f"({time.perf_counter() - self.t_start:.1f} s)")
 
-    status = "interrupted"
-    try:
-        if tasks:
-            n_workers = min(workers, len(tasks))
-            if workers == 0:
-                _run_inline(tasks, run_fn, on_done)
-            elif backend == "local":
-                _run_local(tasks, n_workers, run_fn, on_done, extra)
-            else:
-                _run_ray(tasks, workers, ray_address, run_fn, on_done, extra)
-        status = "failed" if failed else "complete"
-    finally:
-        if bar is not None:
-            bar.close()
-        store.clean_stale_tmp(out, [e.name for e in exps])
-        wall = time.perf_counter() - t_start
-        invocation.update(
-            finished_at=_now(), status=status, wall_time_s=wall,
-            runs_executed=len(executed), runs_failed=len(failed),
-        )
-        manifest.update(
-            finished_at=invocation["finished_at"], status=status, wall_time_s=wall,
-            total_wall_time_s=sum(float(i.get("wall_time_s") or 0.0)
-                                  for i in manifest["invocations"]),
-        )
-        store.write_manifest(out, manifest)
-
-    if failed:
-        lines = "\n".join(f"  {t.experiment} run {t.run} (seed {t.seed})" for t, _ in failed)
-        raise RunsFailedError(
-            f"{len(failed)} of {len(tasks)} runs failed (their errors are printed above; the "
-            f"other runs are stored in {out}):\n{lines}\nFix the cause and run the same command "
-            "again: finished runs are skipped."
-        )
-    return SweepResult(out=out, experiments=exps, runs=runs, steps=steps, seed=seed,
-                       executed=executed, skipped=skipped, failed=failed, wall_time=wall)
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
