@@ -733,6 +733,61 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
         Exhaustive search refuses spaces with more classes.
     """
     t0 = time.perf_counter()
+    (seed_t, iterations, workers, seed, early_stop, max_classes, batch, budget, config,
+     spec) = _check_search_args(target, species, method, backend, ray_address, seeds,
+                                iterations, workers, seed, early_stop, max_classes, batch,
+                                budget, preset, max_bond)
+    k = len(seed_t)
+    S, mb = config.n_species, config.max_bond
+    counts = [s.count for s in config.species]
+    total = _total_classes(S, mb, counts)
+    budget = _check_budget(method, budget, total, k, max_classes, S, mb)
+    _check_optional_deps(method, backend)
+    out_dir = None if out is None else check_writable_dir(out, "--out")
+    own_cache = cache is None
+    if own_cache:
+        cache = EpisodeCache(None if out_dir is None else out_dir / "cache.jsonl")
+    n_classes = budget // k
+    bar = None
+    if show_progress(progress):
+        from tqdm.auto import tqdm
+
+        bar_total = (min(n_classes, total) if total is not None else n_classes) * k
+        bar = tqdm(total=bar_total, desc=f"design {method}", unit="ep", file=sys.stderr,
+                   dynamic_ncols=True, smoothing=0.05)
+    try:
+        with _Executor(config, spec, iterations, early_stop, workers, backend,
+                       ray_address) as ex:
+            st = _Search(config, spec, seed_t, iterations, early_stop, cache, ex, bar)
+            note = _run_method(st, method, config, n_classes, total, seed, batch, workers)
+    finally:
+        if bar is not None:
+            bar.close()
+        if own_cache:
+            cache.close()
+    if not st.order:
+        raise SearchError(f"{method}: no class was evaluated")
+    best = min(st.order, key=lambda e: e.sort_key)
+    res = SearchResult(
+        target=spec, species={s.name: s.count for s in config.species}, method=method,
+        best_bound=best.bound, best_orbitals=best.orbitals, best_class_id=best.class_id,
+        best_score=best.graded, best_exact=best.exact, episodes=st.episodes,
+        simulated_iterations=st.sim_iterations, cache_hits=st.hits,
+        classes_evaluated=len(st.order), budget=budget, budget_used=st.used,
+        history=list(st.history), wall_time=time.perf_counter() - t0, evaluations=st.order,
+        seed=seed, seeds=seed_t, iterations=iterations, early_stop=early_stop, out=out_dir,
+        note=note)
+    if out_dir is not None:
+        _write_outputs(res, st.rows, config, batch)
+    return res
+
+
+def _check_search_args(target, species, method, backend, ray_address, seeds, iterations,
+                       workers, seed, early_stop, max_classes, batch, budget, preset,
+                       max_bond):
+    """Every argument of :func:`search` checked (one :class:`SearchError` each) and the swarm
+    built: ``(seeds, iterations, workers, seed, early_stop, max_classes, batch, budget,
+    config, target spec)``."""
     try:
         if method not in METHODS:
             raise SearchError(f"method: expected one of {', '.join(METHODS)}, found {method!r}")
@@ -755,10 +810,13 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
         raise
     except ValueError as exc:
         raise SearchError(str(exc)) from None
-    k = len(seed_t)
-    S, mb = config.n_species, config.max_bond
-    counts = [s.count for s in config.species]
-    total = _total_classes(S, mb, counts)
+    return (seed_t, iterations, workers, seed, early_stop, max_classes, batch, budget, config,
+            spec)
+
+
+def _check_budget(method, budget, total, k, max_classes, S, mb) -> int:
+    """The episode budget: all classes × seeds for exhaustive (refused past ``max_classes``
+    or above the given budget); required for random and tpe; at least one class's seeds."""
     if method == "exhaustive":
         if total is None or total > max_classes:
             how_many = "too many classes to count" if total is None else f"{total:,} classes"
@@ -780,6 +838,11 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
     if budget < k:
         raise SearchError(f"budget: expected at least one class's worth of episodes (seeds = "
                           f"{k}), found {budget}; raise the budget or use fewer seeds")
+    return budget
+
+
+def _check_optional_deps(method: str, backend: str) -> None:
+    """Optuna for tpe, Ray for the ray backend: one line naming the install, before any work."""
     if method == "tpe":
         try:
             import optuna  # noqa: F401
@@ -792,50 +855,19 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
         except ImportError:
             raise SearchError("backend ray needs Ray, which is not installed: "
                               "pip install 'swarm_chem_env[ray]'") from None
-    out_dir = None if out is None else check_writable_dir(out, "--out")
-    own_cache = cache is None
-    if own_cache:
-        cache = EpisodeCache(None if out_dir is None else out_dir / "cache.jsonl")
-    n_classes = budget // k
-    bar_total = (min(n_classes, total) if total is not None else n_classes) * k
-    bar = None
-    if show_progress(progress):
-        from tqdm.auto import tqdm
 
-        bar = tqdm(total=bar_total, desc=f"design {method}", unit="ep", file=sys.stderr,
-                   dynamic_ncols=True, smoothing=0.05)
+
+def _run_method(st, method, config, n_classes, total, seed, batch, workers):
+    """Run the search method on ``st``; returns why it stopped early, if it did."""
+    S, mb = config.n_species, config.max_bond
+    counts = [s.count for s in config.species]
     chunk = max(64, 8 * workers)
-    try:
-        with _Executor(config, spec, iterations, early_stop, workers, backend,
-                       ray_address) as ex:
-            st = _Search(config, spec, seed_t, iterations, early_stop, cache, ex, bar)
-            if method == "exhaustive":
-                note = _run_exhaustive(st, S, mb, counts, chunk)
-            elif method == "random":
-                note = _run_random(st, S, mb, counts, n_classes, total, seed, chunk)
-            else:
-                names = [s.name for s in config.species]
-                note = _run_tpe(st, S, mb, counts, n_classes, total, seed, batch, names)
-    finally:
-        if bar is not None:
-            bar.close()
-        if own_cache:
-            cache.close()
-    if not st.order:
-        raise SearchError(f"{method}: no class was evaluated")
-    best = min(st.order, key=lambda e: e.sort_key)
-    res = SearchResult(
-        target=spec, species={s.name: s.count for s in config.species}, method=method,
-        best_bound=best.bound, best_orbitals=best.orbitals, best_class_id=best.class_id,
-        best_score=best.graded, best_exact=best.exact, episodes=st.episodes,
-        simulated_iterations=st.sim_iterations, cache_hits=st.hits,
-        classes_evaluated=len(st.order), budget=budget, budget_used=st.used,
-        history=list(st.history), wall_time=time.perf_counter() - t0, evaluations=st.order,
-        seed=seed, seeds=seed_t, iterations=iterations, early_stop=early_stop, out=out_dir,
-        note=note)
-    if out_dir is not None:
-        _write_outputs(res, st.rows, config, batch)
-    return res
+    if method == "exhaustive":
+        return _run_exhaustive(st, S, mb, counts, chunk)
+    if method == "random":
+        return _run_random(st, S, mb, counts, n_classes, total, seed, chunk)
+    names = [s.name for s in config.species]
+    return _run_tpe(st, S, mb, counts, n_classes, total, seed, batch, names)
 
 
 def _write_outputs(res: SearchResult, rows: Iterable[tuple], config, batch: int) -> None:
