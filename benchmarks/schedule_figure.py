@@ -117,7 +117,7 @@ def _plot(path: Path, runs: dict, cfg, per: int, s: dict) -> None:
     ax.set_title(f"{s['target']} on {s['species']}: mean over {len(next(iter(runs.values()))[1])}"
                  " fresh swarms, band = min–max;\ndashed: the constraints change", fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
-    radii = [sp.radius for sp in cfg.species]
+    radii = cfg.radii
     for row, (name, (_, _, snaps, _)) in enumerate(runs.items(), start=1):
         short = "static" if name.startswith("static") else "learned"
         for j, (it, pos, spc, bnd, cnt, sat) in enumerate(snaps):

@@ -118,3 +118,11 @@ def test_reference_format_errors(tmp_path):
                    "    charge: 5.0\n    amount: many\n    bound: 1\n    orbitals: [1]\n")
     with pytest.raises(ConfigError, match=r"count: expected an integer, found 'many'"):
         load_config(bad)
+
+
+def test_radii_are_the_species_radii_in_type_order():
+    from swarm_chem_env import load_config
+
+    cfg = load_config("methane")
+    assert cfg.radii == tuple(float(s.radius) for s in cfg.species)
+    assert len(cfg.radii) == cfg.n_species

@@ -484,6 +484,11 @@ class SwarmConfig:
         return tuple(s.symbol for s in self.species)
 
     @property
+    def radii(self) -> tuple[float, ...]:
+        """Each species type's robot radius (m): what every renderer draws."""
+        return tuple(float(s.radius) for s in self.species)
+
+    @property
     def max_orbital(self) -> int:
         return max(1, max(max(s.orbitals) for s in self.species))
 

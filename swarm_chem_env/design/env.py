@@ -195,7 +195,7 @@ class BondDesignEnv(gym.Env):
         st = self.sim.state
         return render_frame(st.positions, st.species, st.bonds, st.bond_counts,
                             half_width=self.config.world.half_width,
-                            radii=[s.radius for s in self.config.species],
+                            radii=self.config.radii,
                             species_names=self.config.species_names, bounded=st.bounded)
 
     # ---- helpers --------------------------------------------------------------------------

@@ -606,7 +606,7 @@ class SwarmChemParallelEnv(ParallelEnv):
             from ..render import Viewer
 
             c = self.config
-            self._viewer = Viewer(c.world.half_width, [s.radius for s in c.species],
+            self._viewer = Viewer(c.world.half_width, c.radii,
                                   c.species_names, size=self.render_size,
                                   fps=self.metadata["render_fps"], title=str(self),
                                   walls=_drawn_walls(c), flag_anchors=True)
@@ -744,6 +744,6 @@ def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
 
     c = base.config
     frames = snapshot_frames(snapshots(), half_width=c.world.half_width,
-                             radii=[s.radius for s in c.species], species_names=c.species_names,
+                             radii=c.radii, species_names=c.species_names,
                              size=base.render_size, walls=_drawn_walls(c))
     return animate(frames, path, fps=fps or base.metadata["render_fps"])

@@ -182,7 +182,7 @@ class App:
     def _relayout(self) -> None:
         c = self.sim.config
         self._layout = _Layout(c.world.half_width, (self.arena_w, self.size[1]))
-        self._radii = np.array([s.radius for s in c.species], np.float64)
+        self._radii = np.array(c.radii, np.float64)
         self._radius_px = np.maximum(self._radii * self._layout.scale, 1.5)
         arena = getattr(self, "_arena", None)
         if arena is None or arena.names != list(c.species_names) or arena.walls != c.world.walls:

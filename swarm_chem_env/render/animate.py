@@ -12,7 +12,7 @@ with :func:`~swarm_chem_env.render.raster.render_frame` when the writer asks for
             yield Snapshot.from_state(sim.state, text=f"molecules {m.molecules}")
 
     animate(snapshot_frames(snapshots(), half_width=cfg.world.half_width,
-                            radii=[s.radius for s in cfg.species],
+                            radii=cfg.radii,
                             species_names=cfg.species_names), "run.gif", fps=20)
 
 This is what ``envs.parallel.record_episode`` (an env + policy episode) and

@@ -158,7 +158,7 @@ def _check_radii(radii) -> np.ndarray:
     if r.ndim != 1 or r.size == 0:
         raise ValueError(
             f"radii must be a 1-D array with one radius (metres) per species TYPE, found shape "
-            f"{r.shape}. Pass e.g. [s.radius for s in config.species]."
+            f"{r.shape}. Pass e.g. config.radii."
         )
     if not np.all(np.isfinite(r)) or np.any(r < 0):
         raise ValueError(f"radii must be finite and >= 0 metres, found {r.tolist()}")

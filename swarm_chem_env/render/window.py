@@ -34,7 +34,7 @@ _PYGAME_HINT = (
 class Viewer:
     """Draws one swarm's frames with fixed arena, radii, colours and size; shows them in a window.
 
-    ``Viewer(config.world.half_width, [s.radius for s in config.species], config.species_names)``.
+    ``Viewer(config.world.half_width, config.radii, config.species_names)``.
     :meth:`frame` returns an RGB array (``render_mode="rgb_array"``); :meth:`show` displays one in
     a pygame window opened on first use (``render_mode="human"``).  The SDL video driver comes
     from the environment (``SDL_VIDEODRIVER=dummy`` runs headless).  :meth:`show` returns False

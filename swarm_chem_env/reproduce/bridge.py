@@ -486,7 +486,7 @@ def plot_bridge(panels: Sequence[tuple[BridgeExperiment, dict[int, Capture]]], p
             t = (c.iteration + 1) * dt
             chain = f", chain {c.chain_length}" if c.connected else ""
             plot_snapshot(ax, st.positions, st.species, st.bonds, st.bond_counts,
-                          half_width=cfg.world.half_width, radii=[s.radius for s in cfg.species],
+                          half_width=cfg.world.half_width, radii=cfg.radii,
                           colors=colors, bounded=None, walls=walls, flags=st.anchor,
                           title=f"({chr(97 + j)}) {c.caption}\nt = {t:.1f} s{chain}")
             ax.title.set_fontsize("small")
@@ -566,7 +566,7 @@ def write_bridge_gif(b: BridgeExperiment, path, *, frames: int = 250, fps: float
                 yield Snapshot.from_state(sim.state, text=txt, flag_anchors=True)
 
     vf = snapshot_frames(snapshots(), half_width=cfg.world.half_width,
-                         radii=[s.radius for s in cfg.species], species_names=cfg.species_names,
+                         radii=cfg.radii, species_names=cfg.species_names,
                          colors=bridge_colors(cfg), size=size, walls=_walls(cfg))
     return animate(vf, path, fps=fps), got
 

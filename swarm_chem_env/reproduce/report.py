@@ -436,7 +436,7 @@ def write_run_video(
                     text=f"molecules {int(m.molecules)}  remaining {int(m.remaining_bonds)}")
 
     video_frames = snapshot_frames(snapshots(), half_width=cfg.world.half_width,
-                                   radii=[s.radius for s in cfg.species],
+                                   radii=cfg.radii,
                                    species_names=cfg.species_names, size=size)
     return animate(video_frames, path, fps=fps)
 

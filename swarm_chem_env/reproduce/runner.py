@@ -251,7 +251,7 @@ def execute_run(
         else np.asarray(st.heading, dtype=np.float64),
     )
     drawing = {  # drawing metadata, so the snapshot figure needs no config
-        "radii": np.array([s.radius for s in cfg.species], dtype=np.float64),
+        "radii": np.array(cfg.radii, dtype=np.float64),
         "half_width": np.float64(cfg.world.half_width),
         "species_names": np.array(list(cfg.species_names), dtype=str),
     }
