@@ -26,9 +26,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..configs import ConfigError
-from ..render.font import _blit_text
-from ..render.raster import _Layout
-from ..render.window import _PYGAME_HINT
+from ..render.font import blit_text
+from ..render.raster import FrameLayout
+from ..render.window import PYGAME_HINT
 from ..simulator import Simulator
 from .bindings import DISPATCH, help_rows, key_id, mouse_id
 from .draw import (
@@ -70,7 +70,7 @@ def require_pygame():
         import pygame
     except ImportError as exc:
         raise ImportError(f"swarm-chem play needs pygame, which could not be imported ({exc}); "
-                          f"install it: {_PYGAME_HINT}") from exc
+                          f"install it: {PYGAME_HINT}") from exc
     return pygame
 
 
@@ -181,7 +181,7 @@ class App:
 
     def _relayout(self) -> None:
         c = self.sim.config
-        self._layout = _Layout(c.world.half_width, (self.arena_w, self.size[1]))
+        self._layout = FrameLayout(c.world.half_width, (self.arena_w, self.size[1]))
         self._radii = np.array(c.radii, np.float64)
         self._radius_px = np.maximum(self._radii * self._layout.scale, 1.5)
         arena = getattr(self, "_arena", None)
@@ -656,7 +656,7 @@ class App:
                 for k, (r, c, q) in enumerate(zip(rows, cols, rad, strict=True)):
                     r0, c0 = int(r - q - 18), int(c + q + 2)
                     if 0 <= r0 < img.shape[0] - 14 and 0 <= c0 < img.shape[1] - 24:
-                        _blit_text(img, f"A{k}", r0, c0, ANCHOR_TEXT)
+                        blit_text(img, f"A{k}", r0, c0, ANCHOR_TEXT)
         if self._drag is not None and self._drag.i < st.n:
             i = self._drag.i
             rows, cols = L.rows_cols(st.positions[i:i + 1])

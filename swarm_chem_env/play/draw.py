@@ -15,29 +15,29 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_write
-from ..render.font import _ADVANCE, _FONT_SCALE, _GLYPH_H, _blit_text
+from ..render.font import FONT_SCALE, GLYPH_ADVANCE, GLYPH_H, blit_text
 from ..render.raster import (
-    _BAND,
-    _BAND_PAD,
-    _SIDE_MARGIN,
     BACKGROUND_COLOR,
+    SIDE_MARGIN,
+    TEXT_BAND,
+    TEXT_BAND_PAD,
     TEXT_COLOR,
     WALL_COLOR,
-    _check_colors,
-    _disc_pixels,
-    _draw_legend,
-    _draw_segments,
-    _draw_swarm,
-    _draw_walls,
-    _Layout,
-    _stamp,
+    FrameLayout,
+    check_colors,
+    disc_pixels,
+    draw_legend,
+    draw_segments,
+    draw_swarm,
+    draw_walls,
+    stamp,
 )
 
 __all__ = ["LINE_H", "ArenaRenderer", "Line", "Panel", "draw_help", "draw_rings",
            "draw_polylines", "write_png", "CHAR_W"]
 
-CHAR_W = _ADVANCE  # pixels per character
-TEXT_H = _GLYPH_H * _FONT_SCALE  # 14
+CHAR_W = GLYPH_ADVANCE  # pixels per character
+TEXT_H = GLYPH_H * FONT_SCALE  # 14
 LINE_H = TEXT_H + 4  # 18: one panel line
 PAD = 8
 
@@ -83,13 +83,13 @@ class ArenaRenderer:
         self.half_width = float(half_width)
         self.radii = np.asarray(radii, np.float64)
         self.names = [str(n) for n in species_names]
-        self.colors = _check_colors(None, self.radii.shape[0])
+        self.colors = check_colors(None, self.radii.shape[0])
         self.walls = walls
         self._key = None
         self._bg: np.ndarray | None = None
 
-    def layout(self, size: tuple[int, int]) -> _Layout:
-        return _Layout(self.half_width, size)
+    def layout(self, size: tuple[int, int]) -> FrameLayout:
+        return FrameLayout(self.half_width, size)
 
     def _background(self, size: tuple[int, int], present: tuple[int, ...]) -> np.ndarray:
         key = (size, present)
@@ -97,30 +97,30 @@ class ArenaRenderer:
             w, h = size
             bg = np.empty((h, w, 3), np.uint8)
             bg[...] = BACKGROUND_COLOR
-            layout = _Layout(self.half_width, size)
-            _draw_walls(bg, layout)
+            layout = FrameLayout(self.half_width, size)
+            draw_walls(bg, layout)
             if self.walls:
                 draw_polylines(bg, layout, self.walls, WALL_COLOR)
-            bg[:_BAND] = BACKGROUND_COLOR
-            bg[h - _BAND:] = BACKGROUND_COLOR
-            _draw_legend(bg, [self.names[k] for k in present], self.colors[list(present)])
+            bg[:TEXT_BAND] = BACKGROUND_COLOR
+            bg[h - TEXT_BAND:] = BACKGROUND_COLOR
+            draw_legend(bg, [self.names[k] for k in present], self.colors[list(present)])
             self._bg, self._key = bg, key
         return self._bg
 
     def draw(self, out: np.ndarray, positions, species, bonds, bond_counts, bounded=None, *,
-             line: str = "", velocities=None) -> _Layout:
+             line: str = "", velocities=None) -> FrameLayout:
         """Draw the swarm into ``out``; ``line`` is the top band's text. Returns the layout."""
         h, w = out.shape[:2]
         present = tuple(int(k) for k in np.unique(species))
         bg = self._background((w, h), present)
         np.copyto(out, bg)
-        layout = _Layout(self.half_width, (w, h))
-        _draw_swarm(out, layout, positions, species, bonds, bond_counts, velocities, self.radii,
+        layout = FrameLayout(self.half_width, (w, h))
+        draw_swarm(out, layout, positions, species, bonds, bond_counts, velocities, self.radii,
                     self.colors, None if bounded is None else np.asarray(bounded, bool))
-        out[:_BAND] = bg[:_BAND]
+        out[:TEXT_BAND] = bg[:TEXT_BAND]
         if line:
-            _blit_text(out, line, _BAND_PAD, _SIDE_MARGIN, TEXT_COLOR)
-        out[h - _BAND:] = bg[h - _BAND:]
+            blit_text(out, line, TEXT_BAND_PAD, SIDE_MARGIN, TEXT_COLOR)
+        out[h - TEXT_BAND:] = bg[h - TEXT_BAND:]
         return layout
 
 
@@ -174,7 +174,7 @@ class Panel:
             b = max(a, col0 - 4 + c1 * CHAR_W)
             band[:, a:b] = colour
         if text:
-            _blit_text(view, text, top + 2, col0, fg)
+            blit_text(view, text, top + 2, col0, fg)
 
 
 def draw_help(img: np.ndarray, rows: list[tuple[str, str]], title: str = "KEYS") -> None:
@@ -193,13 +193,13 @@ def draw_help(img: np.ndarray, rows: list[tuple[str, str]], title: str = "KEYS")
     box[:, :2] = HEAD
     box[:, -2:] = HEAD
     row = PAD
-    _blit_text(box, title + "  (? to close)", row, 2 * PAD, HEAD)
+    blit_text(box, title + "  (? to close)", row, 2 * PAD, HEAD)
     row += LINE_H + 10
     for keys, what in rows:
         if row + TEXT_H > bh - PAD:
             break
-        _blit_text(box, keys, row, 2 * PAD, WARN)
-        _blit_text(box, what, row, 2 * PAD + key_w * CHAR_W, FG)
+        blit_text(box, keys, row, 2 * PAD, WARN)
+        blit_text(box, what, row, 2 * PAD + key_w * CHAR_W, FG)
         row += LINE_H
 
 
@@ -208,9 +208,9 @@ def draw_rings(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, inner: np.nd
     """Rings of ``width`` pixels just outside discs of radius ``inner`` (pixels) at (rows,
     cols): the anchor flags and the dragged robot's highlight."""
     for r, c, rad in zip(rows, cols, inner, strict=True):
-        rr, cc, d2 = _disc_pixels(np.array([r]), np.array([c]), float(rad) + width)
+        rr, cc, d2 = disc_pixels(np.array([r]), np.array([c]), float(rad) + width)
         ring = d2 > (float(rad) + 0.5) ** 2
-        _stamp(img, rr[ring], cc[ring], colour)
+        stamp(img, rr[ring], cc[ring], colour)
 
 
 def draw_polylines(img: np.ndarray, layout, polygons, colour, width: int = 2) -> None:
@@ -222,7 +222,7 @@ def draw_polylines(img: np.ndarray, layout, polygons, colour, width: int = 2) ->
         q = np.roll(p, -1, axis=0)
         r0, c0 = layout.rows_cols(p)
         r1, c1 = layout.rows_cols(q)
-        _draw_segments(img, r0, c0, r1, c1, colour, width)
+        draw_segments(img, r0, c0, r1, c1, colour, width)
 
 
 def write_png(img: np.ndarray, path: str | Path) -> Path:

@@ -29,11 +29,11 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .raster import (
-    _check_colors,
     _check_half_width,
     _check_radii,
     _check_size,
     _check_walls,
+    check_colors,
     render_frame,
 )
 from .video import write_video
@@ -126,7 +126,7 @@ def snapshot_frames(
     """
     hw = _check_half_width(half_width)
     r = _check_radii(radii)
-    col = _check_colors(colors, r.shape[0])
+    col = check_colors(colors, r.shape[0])
     wh = _check_size(size)
     polys = None if walls is None else _check_walls(walls)
     names = None

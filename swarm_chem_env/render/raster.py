@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .._checks import check_int
-from .font import _ADVANCE, _FONT_SCALE, _GLYPH_H, _blit_text
+from .font import FONT_SCALE, GLYPH_ADVANCE, GLYPH_H, blit_text
 
 __all__ = [
     "SPECIES_COLORS",
@@ -34,6 +34,9 @@ __all__ = [
     "species_colors",
     "world_to_pixel",
     "render_frame",
+    # the drawing primitives the live window (swarm_chem_env.play) draws with
+    "FrameLayout", "TEXT_BAND", "TEXT_BAND_PAD", "SIDE_MARGIN", "check_colors", "disc_pixels",
+    "draw_legend", "draw_segments", "draw_swarm", "draw_walls", "stamp",
 ]
 
 # Default palette, indexed by species TYPE (RGB, 0-255).  The first four follow the chemistry
@@ -62,13 +65,13 @@ VELOCITY_COLOR: tuple[int, int, int] = (150, 60, 170)
 FLAG_COLOR: tuple[int, int, int] = (230, 20, 20)  # the paper's red flags on the anchor robots
 
 _MIN_RADIUS_PX = 1.5  # smaller robots would vanish at 600 px for a 10 m arena
-_BAND_PAD = 5
-_BAND = _GLYPH_H * _FONT_SCALE + 2 * _BAND_PAD  # height of the top (text) and bottom (legend) bands
-_SIDE_MARGIN = 6
+TEXT_BAND_PAD = 5
+TEXT_BAND = GLYPH_H * FONT_SCALE + 2 * TEXT_BAND_PAD  # height of the top (text) and bottom (legend) bands
+SIDE_MARGIN = 6
 _WALL_WIDTH = 2
 _BOND_WIDTH = 2
 _VELOCITY_SECONDS = 0.5  # a velocity arrow shows the displacement over this many seconds
-_MIN_SIZE = 2 * _BAND + 16
+_MIN_SIZE = 2 * TEXT_BAND + 16
 
 
 def species_colors(n_species: int) -> list[tuple[int, int, int]]:
@@ -119,13 +122,13 @@ def _check_half_width(half_width) -> float:
     return hw
 
 
-class _Layout:
+class FrameLayout:
     """World metres to continuous pixel coordinates; pixel (r, c) spans [r, r+1) x [c, c+1)."""
 
     def __init__(self, half_width: float, size: tuple[int, int]):
         self.half_width = half_width
         self.width, self.height = size
-        side = min(self.width - 2 * _SIDE_MARGIN, self.height - 2 * _BAND)
+        side = min(self.width - 2 * SIDE_MARGIN, self.height - 2 * TEXT_BAND)
         self.scale = side / (2.0 * half_width)  # pixels per metre
         self.cx = self.width / 2.0
         self.cy = self.height / 2.0
@@ -140,7 +143,7 @@ def world_to_pixel(points, *, half_width: float, size: tuple[int, int] = (600, 6
     ``points`` has shape (..., 2); the result has the same shape, dtype int64.  Uses the same
     layout as :func:`render_frame` with the same ``half_width`` and ``size`` (width, height).
     """
-    layout = _Layout(_check_half_width(half_width), _check_size(size))
+    layout = FrameLayout(_check_half_width(half_width), _check_size(size))
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim < 1 or pts.shape[-1] != 2:
         raise ValueError(f"points must have shape (..., 2), found {pts.shape}")
@@ -165,7 +168,7 @@ def _check_radii(radii) -> np.ndarray:
     return r
 
 
-def _check_colors(colors, n_types: int) -> np.ndarray:
+def check_colors(colors, n_types: int) -> np.ndarray:
     if colors is None:
         return np.array(species_colors(n_types), dtype=np.uint8).reshape(n_types, 3)
     c = np.asarray(colors)
@@ -223,7 +226,7 @@ def _validate_swarm(positions, species, bonds, bond_counts, radii, colors, bound
         raise ValueError(
             f"bond_counts must lie in 0..M = 0..{bnd.shape[2]}, found {cnt.min()}..{cnt.max()}"
         )
-    col = _check_colors(colors, n_types)
+    col = check_colors(colors, n_types)
     if bounded is None:
         sat = None
     else:
@@ -270,7 +273,7 @@ def _bond_pairs(bonds: np.ndarray, bond_counts: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 
-def _draw_segments(img, r0, c0, r1, c1, color, width: int) -> None:
+def draw_segments(img, r0, c0, r1, c1, color, width: int) -> None:
     """Draw straight segments by sampling each at <= 1 px steps (all segments at once)."""
     if r0.size == 0:
         return
@@ -294,7 +297,7 @@ def _draw_segments(img, r0, c0, r1, c1, color, width: int) -> None:
     img[rr[inside], cc[inside]] = color
 
 
-def _disc_pixels(rows, cols, radius: float):
+def disc_pixels(rows, cols, radius: float):
     """Pixels whose centres lie within ``radius`` of each (row, col) centre.
 
     Returns (rr, cc, d2) flattened over robots, with d2 the squared distance to the robot centre.
@@ -312,7 +315,7 @@ def _disc_pixels(rows, cols, radius: float):
     return pr, pc, d2[inside]
 
 
-def _stamp(img, rr, cc, color) -> None:
+def stamp(img, rr, cc, color) -> None:
     h, w = img.shape[:2]
     ok = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
     img[rr[ok], cc[ok]] = color
@@ -331,22 +334,22 @@ def _draw_robots(img, rows, cols, species, radius_px, colors, bounded) -> None:
             continue
         rad = float(radius_px[t])
         fill = colors[t]
-        rr, cc, d2 = _disc_pixels(rows[sel], cols[sel], rad)
-        _stamp(img, rr, cc, fill)
+        rr, cc, d2 = disc_pixels(rows[sel], cols[sel], rad)
+        stamp(img, rr, cc, fill)
         if rad >= 2.5:
             # a darker rim keeps light colours (hydrogen grey) visible on the white background
             rim = np.rint(fill.astype(np.float64) * 0.6).astype(np.uint8)
             ring = d2 > (rad - 1.0) ** 2
-            _stamp(img, rr[ring], cc[ring], rim)
+            stamp(img, rr[ring], cc[ring], rim)
         if bounded is not None:
             sat = bounded[sel]
             if np.any(sat):
                 dot = (40, 40, 40) if _luminance(fill) > 140 else (255, 255, 255)
-                dr, dc, _ = _disc_pixels(rows[sel][sat], cols[sel][sat], max(0.75, 0.35 * rad))
-                _stamp(img, dr, dc, dot)
+                dr, dc, _ = disc_pixels(rows[sel][sat], cols[sel][sat], max(0.75, 0.35 * rad))
+                stamp(img, dr, dc, dot)
 
 
-def _draw_walls(img, layout: _Layout) -> None:
+def draw_walls(img, layout: FrameLayout) -> None:
     h, w = img.shape[:2]
     hw = layout.half_width
     top, left = layout.rows_cols(np.array([-hw, hw]))
@@ -384,13 +387,13 @@ def _check_walls(walls) -> list[np.ndarray]:
     return polys
 
 
-def _draw_polygon_walls(img, layout: _Layout, polys: Sequence[np.ndarray]) -> None:
+def _draw_polygon_walls(img, layout: FrameLayout, polys: Sequence[np.ndarray]) -> None:
     """Every edge of the closed polygons (last vertex joined to the first)."""
     for p in polys:
         q = np.roll(p, -1, axis=0)
         r0, c0 = layout.rows_cols(p)
         r1, c1 = layout.rows_cols(q)
-        _draw_segments(img, r0, c0, r1, c1, WALL_COLOR, _WALL_WIDTH)
+        draw_segments(img, r0, c0, r1, c1, WALL_COLOR, _WALL_WIDTH)
 
 
 def _draw_flags(img, rows, cols, radius_px) -> None:
@@ -398,7 +401,7 @@ def _draw_flags(img, rows, cols, radius_px) -> None:
     pole = np.maximum(3.0 * radius_px, 9.0)
     top = rows - pole
     dark = (60, 60, 60)
-    _draw_segments(img, rows - radius_px, cols, top, cols, dark, 1)
+    draw_segments(img, rows - radius_px, cols, top, cols, dark, 1)
     h = np.maximum(np.rint(0.5 * pole), 4.0)  # pennant height (rows) and length (cols)
     for k in range(int(h.max()) + 1):
         on = k <= h
@@ -406,36 +409,36 @@ def _draw_flags(img, rows, cols, radius_px) -> None:
             continue
         frac = 1.0 - np.abs(2.0 * k / h[on] - 1.0)  # 0 at the pennant's top and bottom, 1 mid
         r = top[on] + k
-        _draw_segments(img, r, cols[on] + 1.0, r, cols[on] + 1.0 + frac * 1.4 * h[on],
+        draw_segments(img, r, cols[on] + 1.0, r, cols[on] + 1.0 + frac * 1.4 * h[on],
                        FLAG_COLOR, 1)
 
 
-def _draw_legend(img, names: Sequence[str], colors: np.ndarray) -> None:
+def draw_legend(img, names: Sequence[str], colors: np.ndarray) -> None:
     h, w = img.shape[:2]
-    row = h - _BAND + _BAND_PAD
-    col = _SIDE_MARGIN
-    box = _GLYPH_H * _FONT_SCALE
+    row = h - TEXT_BAND + TEXT_BAND_PAD
+    col = SIDE_MARGIN
+    box = GLYPH_H * FONT_SCALE
     for name, color in zip(names, colors, strict=False):
-        need = box + _FONT_SCALE * 2 + len(name) * _ADVANCE
+        need = box + FONT_SCALE * 2 + len(name) * GLYPH_ADVANCE
         if col + need > w:
             break
         img[row : row + box, col : col + box] = np.rint(color * 0.6).astype(np.uint8)
         img[row + 1 : row + box - 1, col + 1 : col + box - 1] = color
-        col = _blit_text(img, name, row, col + box + 2 * _FONT_SCALE, TEXT_COLOR)
-        col += 2 * _ADVANCE
+        col = blit_text(img, name, row, col + box + 2 * FONT_SCALE, TEXT_COLOR)
+        col += 2 * GLYPH_ADVANCE
 
 
-def _draw_swarm(img, layout, pos, spc, bnd, cnt, vel, radii, colors, sat):
+def draw_swarm(img, layout, pos, spc, bnd, cnt, vel, radii, colors, sat):
     """Bonds, velocity ticks (``vel`` or None) and robots into ``img``; the frame, the window
     and the play view all draw the swarm with this. Returns (rows, cols, radius_px)."""
     rows, cols = layout.rows_cols(pos)
     pairs = _bond_pairs(bnd, cnt)
     if pairs.size:
         i, j = pairs[:, 0], pairs[:, 1]
-        _draw_segments(img, rows[i], cols[i], rows[j], cols[j], BOND_COLOR, _BOND_WIDTH)
+        draw_segments(img, rows[i], cols[i], rows[j], cols[j], BOND_COLOR, _BOND_WIDTH)
     if vel is not None:
         tip_r, tip_c = layout.rows_cols(pos + _VELOCITY_SECONDS * vel)
-        _draw_segments(img, rows, cols, tip_r, tip_c, VELOCITY_COLOR, 1)
+        draw_segments(img, rows, cols, tip_r, tip_c, VELOCITY_COLOR, 1)
     radius_px = np.maximum(radii * layout.scale, _MIN_RADIUS_PX)
     _draw_robots(img, rows, cols, spc, radius_px, colors, sat)
     return rows, cols, radius_px
@@ -506,31 +509,31 @@ def render_frame(
             raise ValueError(f"flags must have shape (n,) = ({pos.shape[0]},), found "
                              f"{flagged.shape}")
         flagged = flagged.astype(bool)
-    layout = _Layout(hw, (width, height))
+    layout = FrameLayout(hw, (width, height))
     img = np.empty((height, width, 3), dtype=np.uint8)
     img[...] = BACKGROUND_COLOR
     if polys is None:
-        _draw_walls(img, layout)
+        draw_walls(img, layout)
     else:
         _draw_polygon_walls(img, layout, polys)
 
-    rows, cols, radius_px = _draw_swarm(img, layout, pos, spc, bnd, cnt, vel, r, col, sat)
+    rows, cols, radius_px = draw_swarm(img, layout, pos, spc, bnd, cnt, vel, r, col, sat)
     if flagged is not None and np.any(flagged):
         ok = flagged & np.isfinite(rows) & np.isfinite(cols)
         _draw_flags(img, rows[ok], cols[ok], radius_px[spc[ok]])
 
     # the bands are cleared so robots pushed past the walls never hide the text
-    img[:_BAND] = BACKGROUND_COLOR
+    img[:TEXT_BAND] = BACKGROUND_COLOR
     line = "" if step is None else f"step {int(step)}"
     if text:
         line = f"{line}  {text}" if line else str(text)
     if line:
-        _blit_text(img, line, _BAND_PAD, _SIDE_MARGIN, TEXT_COLOR)
+        blit_text(img, line, TEXT_BAND_PAD, SIDE_MARGIN, TEXT_COLOR)
     if species_names is not None:
-        img[height - _BAND :] = BACKGROUND_COLOR
+        img[height - TEXT_BAND :] = BACKGROUND_COLOR
         names = [str(s) for s in species_names]
         present = _present_species(spc)
-        _draw_legend(img, [names[k] for k in present], col[present])
+        draw_legend(img, [names[k] for k in present], col[present])
     return img
 
 

@@ -14,18 +14,18 @@ from typing import Any
 import numpy as np
 
 from .raster import (
-    _check_colors,
     _check_frame,
     _check_half_width,
     _check_radii,
     _check_size,
     _check_walls,
+    check_colors,
     render_frame,
 )
 
-__all__ = ["Viewer"]
+__all__ = ["Viewer", "PYGAME_HINT"]
 
-_PYGAME_HINT = (
+PYGAME_HINT = (
     "pip install pygame, or the media extra: pip install 'swarm_chem_env[media]' "
     '(from a checkout: pip install -e ".[media]")'
 )
@@ -64,7 +64,7 @@ class Viewer:
             )
         self.species_names = tuple(str(s) for s in names)
         self.size = _check_size(size)
-        self.colors = _check_colors(colors, self.radii.shape[0])
+        self.colors = check_colors(colors, self.radii.shape[0])
         if fps is not None and not (np.isfinite(fps) and fps > 0):
             raise ValueError(f"fps must be None or a number > 0, found {fps!r}")
         self.fps = fps
@@ -139,7 +139,7 @@ class Viewer:
         except ImportError as exc:
             raise ImportError(
                 f"render_mode='human' (Viewer.show) needs pygame, which could not be imported "
-                f"({exc}); install it: {_PYGAME_HINT}"
+                f"({exc}); install it: {PYGAME_HINT}"
             ) from exc
         pygame.display.init()
         self._screen = pygame.display.set_mode(self.size)
