@@ -35,7 +35,7 @@ class _OneLineParser(argparse.ArgumentParser):
 
 def add_parsers(subparsers) -> None:
     """Register ``design`` (with its ``search`` subcommand) on an argparse subparsers."""
-    from ..reproduce.runner import available_cpus
+    from ..workers import available_cpus
     from .search import METHODS
     from .swarm import DEFAULT_ITERATIONS
 

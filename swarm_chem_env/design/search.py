@@ -73,6 +73,7 @@ import numpy as np
 
 from .._checks import check_int
 from .._io import atomic_write, check_writable_dir, show_progress
+from ..workers import SINGLE_THREAD_ENV, env_vars, init_worker, terminate_pool
 from .canonical import (
     _canonical_lists,
     action_nvec,
@@ -370,12 +371,10 @@ class _Executor:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if self._pool is not None:
-            from ..reproduce.runner import _terminate_pool
-
             if exc_type is None:
                 self._pool.shutdown(wait=True)
             else:
-                _terminate_pool(self._pool)
+                terminate_pool(self._pool)
             self._pool = None
         if self._ray_started:
             import ray
@@ -409,15 +408,13 @@ class _Executor:
         return out  # type: ignore[return-value]
 
     def _run_pool(self, jobs, batch_done) -> None:
-        from ..reproduce.runner import SINGLE_THREAD_ENV, _env, _init_worker
-
         if self._pool is None:
             ctx = multiprocessing.get_context("spawn")
-            with _env(SINGLE_THREAD_ENV):
-                self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                                 initializer=_init_worker)
-        pending = {self._pool.submit(_episode_batch, *self.args, job, self.iterations,
-                                     self.early_stop): k for k, job in enumerate(jobs)}
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
+                                             initializer=init_worker)
+        with env_vars(SINGLE_THREAD_ENV):  # the processes start at the first submit
+            pending = {self._pool.submit(_episode_batch, *self.args, job, self.iterations,
+                                         self.early_stop): k for k, job in enumerate(jobs)}
         while pending:
             done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             for fut in sorted(done, key=pending.__getitem__):
@@ -427,7 +424,6 @@ class _Executor:
     def _run_ray(self, jobs, batch_done) -> None:
         import ray
 
-        from ..reproduce.runner import SINGLE_THREAD_ENV
 
         runtime_env = {"env_vars": dict(SINGLE_THREAD_ENV)}
         if self._remote is None:

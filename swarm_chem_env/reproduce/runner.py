@@ -29,17 +29,14 @@ module-level function, for the local pool; Ray's cloudpickle also takes lambdas)
 from __future__ import annotations
 
 import contextlib
-import multiprocessing
-import os
 import pickle
 import re
 import shutil
-import signal
 import sys
 import time
 import traceback
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -52,6 +49,7 @@ from .._io import check_writable_dir, show_progress
 from ..metrics import METRICS, MetricColumn
 from ..protocol import DEFAULT_SEED, PAPER_EXPERIMENTS, PAPER_ITERATIONS, PAPER_RUNS
 from ..state import SwarmState
+from ..workers import SINGLE_THREAD_ENV, available_cpus, init_worker, process_pool
 from . import store
 from .store import ReproduceError, RunsFailedError
 
@@ -76,23 +74,8 @@ DEFAULT_OUT = "runs/reproduce"
 
 # One thread per worker: the workers already use every core, and a run's result must not depend
 # on a thread count. Set before numba is imported (numba reads NUMBA_NUM_THREADS at import).
-SINGLE_THREAD_ENV = {
-    "NUMBA_NUM_THREADS": "1",
-    "OMP_NUM_THREADS": "1",
-    "OPENBLAS_NUM_THREADS": "1",
-    "MKL_NUM_THREADS": "1",
-}
-
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
 _RAY_HINT = "pip install 'swarm_chem_env[ray]'"
-
-
-def available_cpus() -> int:
-    """CPUs this process may use (its affinity mask where the OS has one)."""
-    try:
-        return len(os.sched_getaffinity(0)) or 1
-    except AttributeError:
-        return os.cpu_count() or 1
 
 
 def package_version() -> str:
@@ -297,21 +280,6 @@ class SweepResult:
         return self.steps[experiment] if isinstance(self.steps, Mapping) else self.steps
 
 
-@contextlib.contextmanager
-def _env(values: Mapping[str, str]) -> Iterator[None]:
-    """Set environment variables for the duration (inherited by processes started meanwhile)."""
-    old = {k: os.environ.get(k) for k in values}
-    os.environ.update(values)
-    try:
-        yield
-    finally:
-        for k, v in old.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-
 def _extra_metrics(backend: str) -> tuple[MetricColumn, ...]:
     """The metrics registered in this process, checked to reach a spawned worker."""
     extra = METRICS.extra
@@ -336,9 +304,7 @@ def _register_extra(extra: Sequence[MetricColumn]) -> None:
 
 
 def _init_worker(extra: Sequence[MetricColumn] = ()) -> None:
-    os.environ.update(SINGLE_THREAD_ENV)
-    # The parent handles Ctrl-C and stops the workers; a worker must not die half-way first.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    init_worker()
     _register_extra(extra)
 
 
@@ -346,17 +312,6 @@ def _execute_with_metrics(extra: Sequence[MetricColumn], *args, **kwargs) -> dic
     """:func:`execute_run` in a Ray task, after registering the parent's added metrics."""
     _register_extra(extra)
     return execute_run(*args, **kwargs)
-
-
-def _terminate_pool(ex: ProcessPoolExecutor) -> None:
-    procs = list(getattr(ex, "_processes", {}).values())
-    ex.shutdown(wait=False, cancel_futures=True)
-    for p in procs:
-        with contextlib.suppress(Exception):
-            p.terminate()
-    for p in procs:
-        with contextlib.suppress(Exception):
-            p.join(timeout=5)
 
 
 def _run_inline(tasks, run_fn, on_done) -> None:
@@ -372,29 +327,21 @@ def _run_inline(tasks, run_fn, on_done) -> None:
 
 
 def _run_local(tasks, workers, run_fn, on_done, extra=()) -> None:
-    ctx = multiprocessing.get_context("spawn")
-    with _env(SINGLE_THREAD_ENV):
-        ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                                 initargs=(tuple(extra),))
-        try:
-            pending = {}
-            for t in tasks:
-                fut = ex.submit(execute_run, t.experiment, t.config, t.seed, t.steps, t.out_dir,
-                                run_fn=run_fn)
-                pending[fut] = t
-            while pending:
-                done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
-                for fut in done:
-                    t = pending.pop(fut)
-                    exc = fut.exception()
-                    if exc is None:
-                        on_done(t, fut.result(), None)
-                    else:
-                        on_done(t, None, _format_exc(exc))
-        except BaseException:
-            _terminate_pool(ex)
-            raise
-        ex.shutdown(wait=True)
+    with process_pool(workers, _init_worker, (tuple(extra),)) as ex:
+        pending = {}
+        for t in tasks:
+            fut = ex.submit(execute_run, t.experiment, t.config, t.seed, t.steps, t.out_dir,
+                            run_fn=run_fn)
+            pending[fut] = t
+        while pending:
+            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            for fut in done:
+                t = pending.pop(fut)
+                exc = fut.exception()
+                if exc is None:
+                    on_done(t, fut.result(), None)
+                else:
+                    on_done(t, None, _format_exc(exc))
 
 
 def _format_exc(exc: BaseException) -> str:
