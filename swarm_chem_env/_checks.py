@@ -129,9 +129,4 @@ def check_per_robot(name: str, a, n: int, kind: str) -> np.ndarray:
             f"{name}: expected a boolean array (saturated flags), found dtype {arr.dtype}; "
             f"fix: pass state.bounded (bond_counts.sum(axis=1) == bound)."
         )
-    if arr.size and arr.dtype.kind not in "iub":
-        raise ValueError(
-            f"{name}: expected an integer array of shape ({n},), found dtype {arr.dtype}; "
-            f"fix: convert with .astype(np.int32)."
-        )
-    return arr
+    return check_int_array(name, arr, 1, f"({n},)")
