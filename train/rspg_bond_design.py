@@ -22,6 +22,9 @@ policy gradient** (Petersen et al., ICLR 2021), built for exactly this best-of o
 * when ``--restart-patience`` generations in a row draw at most two distinct classes, the
   policy restarts from uniform (the tallies are kept): a converged learner spends the rest of
   its budget on a new basin instead of re-running its proposal;
+* with ``--rescore N`` its last N generations (within the budget) re-run its current best
+  ``--batch`` classes on new swarms instead of sampling, so that a class scored once by luck
+  does not become the proposal;
 * the **proposal** is the best class it has sampled, by mean graded score over every episode it
   ran in that class (then mean exact, then episodes) — the same rule the searches use. The
   sampler re-draws its good classes, so a proposal is usually averaged over several seeds.
