@@ -98,17 +98,14 @@ def _simulate(args) -> int:
             raise CLIError(f"--save-state {args.save_state}: writing failed after the run "
                            f"({exc.strerror or exc})") from None
     if args.csv is not None:
-        import numpy as np
-
         from ._io import atomic_open
-        from .metrics import METRICS
+        from .metrics import metrics_csv
 
-        cols = tuple(res.columns)  # METRICS.names: the paper's columns, then any registered
-        fmt = ["%d" if c in METRICS and METRICS[c].dtype == "int" else "%.17g" for c in cols]
+        # METRICS.names: the paper's columns, then any registered; the sweep's writer
+        text = metrics_csv(res.metrics, res.columns)
         try:
             with atomic_open(args.csv, "w") as fh:
-                np.savetxt(fh, res.metrics, delimiter=",", header=",".join(cols),
-                           comments="", fmt=fmt)
+                fh.write(text)
         except OSError as exc:
             raise CLIError(f"--csv {args.csv}: writing failed after the run "
                            f"({exc.strerror or exc})") from None

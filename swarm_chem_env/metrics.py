@@ -77,6 +77,7 @@ __all__ = [
     "bond_graph_is_mutual",
     "census",
     "census_codes_fit",
+    "metrics_csv",
     "code_formula",
     "formula",
     "molecule_labels",
@@ -565,6 +566,28 @@ def molecule_labels(bonds, bond_counts, bounded) -> tuple[np.ndarray, np.ndarray
     b, c = _check_bonds(bonds, bond_counts)
     sat = _check_per_robot("bounded", bounded, b.shape[0], "bool")
     return molecule_labels_kernel(b, c, sat)
+
+
+def _csv_value(v: float) -> str:
+    v = float(v)
+    if v.is_integer():
+        return str(int(v))
+    return repr(v)  # shortest string that round-trips; 'nan' / 'inf' for non-finite values
+
+
+def metrics_csv(metrics, columns: Sequence[str]) -> str:
+    """Metric rows ``(steps, len(columns))`` as CSV text with the header ``columns``: the one
+    writer of ``swarm-chem simulate --csv`` and a sweep's ``metrics.csv.gz``. Integer values are
+    written as integers, other values as the shortest decimal that reads back to the same
+    float64 (``repr``), so the same rows give the same bytes."""
+    m = np.asarray(metrics, dtype=np.float64)
+    cols = tuple(columns)
+    if m.ndim != 2 or m.shape[1] != len(cols):
+        raise ValueError(f"metrics: expected shape (steps, {len(cols)}) for the columns "
+                         f"{','.join(cols)}, found {m.shape}")
+    lines = [",".join(cols)]
+    lines.extend(",".join(_csv_value(v) for v in row) for row in m.tolist())
+    return "\n".join(lines) + "\n"
 
 
 def census_codes_fit(n_robots: int, n_types: int) -> bool:

@@ -254,3 +254,19 @@ def test_register_checks_and_builtins_stay():
     finally:
         unregister_metric(NAME)
     assert names() == BUILT_IN
+
+
+def test_one_metrics_csv_writer_round_trips_and_writes_integers_as_integers():
+    import numpy as np
+
+    from swarm_chem_env.metrics import metrics_csv
+
+    rows = np.array([[0, 0.1, 3, 2], [1, 1 / 3, 0, 4], [2, float("nan"), 1, 5]])
+    text = metrics_csv(rows, ("iteration", "velocity_error", "remaining_bonds", "molecules"))
+    lines = text.splitlines()
+    assert lines[0] == "iteration,velocity_error,remaining_bonds,molecules"
+    assert lines[1] == "0,0.1,3,2" and lines[3].startswith("2,nan,1,5")
+    back = np.array([[float(x) for x in ln.split(",")] for ln in lines[1:]])
+    assert np.array_equal(back, rows, equal_nan=True)  # every float64 reads back exactly
+    with pytest.raises(ValueError, match=r"expected shape \(steps, 3\)"):
+        metrics_csv(rows, ("iteration", "a", "b"))

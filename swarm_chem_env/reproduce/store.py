@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from .._io import atomic_write
-from ..metrics import METRICS
+from ..metrics import METRICS, metrics_csv
 from ..state import SwarmState, save_state
 
 __all__ = [
@@ -136,13 +136,6 @@ def write_json_atomic(path: Path, obj: Any) -> None:
     atomic_write(path, _dumps(obj), tmp_name=f".{path.name}.tmp-{os.getpid()}")
 
 
-def _fmt(v: float) -> str:
-    v = float(v)
-    if v.is_integer():
-        return str(int(v))
-    return repr(v)  # shortest string that round-trips; 'nan' / 'inf' for non-finite values
-
-
 def _header_problem(cols: tuple[str, ...]) -> str | None:
     """Why ``cols`` is not a metrics header (distinct identifiers, ``iteration`` first), or None.
 
@@ -176,13 +169,7 @@ def write_metrics(path: Path, metrics: np.ndarray, columns: Sequence[str] | None
     if why:
         raise ValueError(f"columns: expected 'iteration' and then distinct metric names (e.g. "
                          f"{METRICS.names}), found {cols}: {why}")
-    m = np.asarray(metrics, dtype=np.float64)
-    if m.ndim != 2 or m.shape[1] != len(cols):
-        raise ValueError(f"metrics: expected shape (steps, {len(cols)}) for the columns "
-                         f"{','.join(cols)}, found {m.shape}")
-    lines = [",".join(cols)]
-    lines.extend(",".join(_fmt(v) for v in row) for row in m.tolist())
-    data = ("\n".join(lines) + "\n").encode("ascii")
+    data = metrics_csv(metrics, cols).encode("ascii")
     with open(path, "wb") as fh:
         with gzip.GzipFile(filename="", mode="wb", fileobj=fh, mtime=0, compresslevel=6) as gz:
             gz.write(data)
