@@ -223,11 +223,9 @@ def main(argv=None) -> dict:
     train, held = split(targets, args.holdout, args.split_seed)
     out = args.out
     (out / "tpe").mkdir(parents=True, exist_ok=True)
-    syms = ("H", "O") if args.species == SPECIES else None
-    if syms is None:
-        from swarm_chem_env.design.swarm import design_swarm
+    from swarm_chem_env.design.swarm import design_swarm
 
-        syms = design_swarm(None, args.species).symbols
+    syms = design_swarm(None, args.species).symbols
     spec = {t: parse_target(t, syms).spec for t in train + held}
     tjob = {"targets": train, "species": args.species, "budget": args.budget,
             "iterations": args.iterations, "hidden": args.hidden, "lr": args.lr,

@@ -332,18 +332,19 @@ def best_classes(classes: dict, by: str = "graded") -> dict[str, dict]:
     class ids and comes back as ``{"schedule": [{"bound", "orbitals", "class_id"}...],
     "class_id": [...], ...}``."""
     best: dict[str, tuple] = {}
-    for (t, cid), (n, sg, sx, b, o) in classes.items():
-        key = rank_key([n, sg, sx], by)
-        if t in best and (key < best[t][0] or (key == best[t][0] and cid > best[t][1])):
+    for (t, cid), entry in classes.items():
+        key = (rank_key(entry, by), _neg(cid))
+        if t in best and key <= best[t][0]:
             continue
+        n, sg, sx, b, o = entry
         if isinstance(cid, tuple):
             p = {"schedule": [{"bound": bb, "orbitals": oo, "class_id": c}
                               for bb, oo, c in zip(b, o, cid, strict=True)],
                  "class_id": list(cid)}
         else:
             p = {"bound": b, "orbitals": o, "class_id": cid}
-        best[t] = (key, cid, {**p, "graded": sg / n, "exact": sx / n, "episodes": n})
-    return {t: v[2] for t, v in best.items()}
+        best[t] = (key, {**p, "graded": sg / n, "exact": sx / n, "episodes": n})
+    return {t: v[1] for t, v in best.items()}
 
 
 def record(classes: dict, info: dict, schedule: list[dict] | None = None) -> None:
@@ -503,10 +504,10 @@ class Learner:
                             entropy_coef(self.args, self.episodes))
 
     def rescore(self, g: int) -> None:
-        """One re-scoring generation per target: the ``batch`` best classes (schedules) so far
-        by :func:`rank_key`, each run once more on one new common swarm; charged and tallied
-        like any episode. A class seen fewer than ``batch`` times over these generations is
-        padded with the last one."""
+        """One re-scoring generation per target: the ``batch`` best classes (schedules) so far,
+        in :func:`best_classes`' order, each run once more on one new common swarm; charged and
+        tallied like any episode. Where fewer than ``batch`` classes were seen, the last one
+        fills the batch."""
         from swarm_chem_env.design.canonical import encode_action
 
         a = self.args
