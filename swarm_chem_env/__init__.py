@@ -50,6 +50,10 @@ def _register_gymnasium_envs() -> None:
         register(id="swarm_chem_env/BondDesign-v0",
                  entry_point="swarm_chem_env.design.env:BondDesignEnv",
                  vector_entry_point="swarm_chem_env.design.vector:BondDesignVectorEnv")
+    if "swarm_chem_env/BridgeDesign-v0" not in registry:
+        register(id="swarm_chem_env/BridgeDesign-v0",
+                 entry_point="swarm_chem_env.design.bridge_env:BridgeDesignEnv",
+                 vector_entry_point="swarm_chem_env.design.bridge_env:BridgeDesignVectorEnv")
 
 
 _register_gymnasium_envs()

@@ -504,19 +504,22 @@ class Simulator:
         return RunResult(out, self.census(), self.state.copy(), self.config,
                          time.perf_counter() - t0, columns)
 
-    def advance(self, steps: int) -> StepMetrics:
-        """Run ``steps`` iterations of the built-in controller (compiled chunks where the
-        swarm's metric columns allow, as :meth:`run`), keeping only the last metrics."""
+    def advance(self, steps: int, *, python_metrics: bool = True) -> StepMetrics:
+        """Run ``steps`` iterations of the built-in controller in compiled chunks, keeping only
+        the last metrics: the metric columns computed in Python (e.g. the bridge's) are
+        computed for the last iteration only, or not at all with ``python_metrics=False``
+        (then the returned metrics are the paper's three). The trajectory is the same bits
+        either way, and as :meth:`step` one iteration at a time."""
         steps = int(check_int("steps", steps, min=1))
-        if self._computed:
-            for _ in range(steps):
-                m = self.step()
-            return m
-        buf = np.empty((min(steps, CHUNK), 4))
-        t = 0
-        while t < steps:
-            k = self._chunk(buf, steps - t)
+        last_in_python = bool(self._computed) and python_metrics
+        chunked = steps - 1 if last_in_python else steps
+        buf = np.empty((max(1, min(chunked, CHUNK)), 4))
+        t, k = 0, 0
+        while t < chunked:
+            k = self._chunk(buf, chunked - t)
             t += k
+        if last_in_python:
+            return self.step()
         return self._row_metrics(buf[k - 1])
 
     def _chunk(self, out: np.ndarray, limit: int) -> int:

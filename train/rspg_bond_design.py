@@ -398,17 +398,18 @@ def greedy_episodes(policy, env, seeds, inputs: str) -> list[dict]:
 
 
 class Learner:
-    """The risk-seeking policy-gradient learner over a :class:`BondDesignVectorEnv`."""
+    """The risk-seeking policy-gradient learner over a :class:`BondDesignVectorEnv` (or, for
+    bridge targets, a :class:`~swarm_chem_env.design.bridge_env.BridgeDesignVectorEnv`)."""
 
     def __init__(self, args: Args, kwargs: dict):
         import torch
 
-        from swarm_chem_env.design.vector import BondDesignVectorEnv
+        from swarm_chem_env.design.vector import design_vector_env
 
         self.args = args
         self.torch = torch
         torch.manual_seed(args.seed)
-        self.env = BondDesignVectorEnv(args.batch, **kwargs)
+        self.env = design_vector_env(args.batch, **kwargs)
         first = self.env.envs[0]
         self.decisions = first.decisions
         obs_size = (self.env.single_observation_space.shape[0] if args.inputs == "closed"

@@ -133,7 +133,7 @@ def _result_from_dict(d: dict) -> EpisodeResult:
         class_id=int(d["class_id"]), seed=int(d["seed"]), iterations=int(d["iterations"]),
         exact=float(d["exact"]), graded=float(d["graded"]),
         census={str(k): int(v) for k, v in d["census"].items()},
-        wall_time=float(d["wall_time"]))
+        wall_time=float(d["wall_time"]), details=dict(d.get("details", {})))
 
 
 class EpisodeCache:

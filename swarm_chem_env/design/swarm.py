@@ -36,7 +36,16 @@ from ..configs import ConfigError, SwarmConfig, load_config
 from ..configs.presets import PRESETS
 from ..configs.schema import ControllerConfig, WorldConfig
 from .canonical import canonical, class_id
-from .targets import FormulaTarget, ShapeTarget, Target, parse_target, score
+from .targets import (
+    BRIDGE_RE,
+    BRIDGE_SYMBOLS,
+    BridgeTarget,
+    FormulaTarget,
+    ShapeTarget,
+    Target,
+    parse_target,
+    score,
+)
 
 __all__ = ["DESIGN_SPECIES", "EpisodeResult", "design_swarm", "parse_species", "run_episode",
            "run_episodes", "advance_episode", "DEFAULT_ITERATIONS", "CHECK_EVERY", "swarm_key"]
@@ -103,6 +112,14 @@ def _default_counts(target: Target) -> dict[str, int]:
 def design_swarm(target=None, species=None, *, preset: str | None = None, max_bond: int = 4,
                  seed: int = 1) -> SwarmConfig:
     """The swarm of a design problem (see the module docstring for every choice)."""
+    if isinstance(target, str) and BRIDGE_RE.match(target.strip()) or \
+            isinstance(target, BridgeTarget):
+        from .bridge import bridge_swarm
+
+        if species is not None or preset is not None:
+            raise ValueError("design_swarm: a bridge target fixes its swarm (the bridge preset "
+                             "its spec names); drop species= and preset=")
+        return bridge_swarm(parse_target(target, BRIDGE_SYMBOLS), max_bond=max_bond)
     if species is None:
         if target is None:
             raise ValueError("design_swarm: pass species= or a target that fixes a composition")
@@ -160,6 +177,8 @@ class EpisodeResult:
     graded: float
     census: dict
     wall_time: float
+    #: target-specific figures (a bridge: first connected time, connected at the end, chain)
+    details: dict = dataclasses.field(default_factory=dict)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -188,6 +207,11 @@ def run_episodes(config: SwarmConfig, target, tasks, *, iterations: int = DEFAUL
 
     counts = [s.count for s in config.species]
     tgt = parse_target(target, config.symbols)
+    if isinstance(tgt, BridgeTarget):
+        from .bridge import run_bridge_episodes
+
+        return run_bridge_episodes(config, tgt, tasks, iterations=iterations,
+                                   early_stop=early_stop)
     settings = [canonical(b, o, counts) for b, o, _ in tasks]
     t0 = time.perf_counter()
     batch = SwarmBatch(config, [int(s) for _, _, s in tasks],

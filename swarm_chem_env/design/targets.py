@@ -92,6 +92,9 @@ __all__ = [
     "SHAPE_CODES",
     "SHAPE_KINDS",
     "WEIGHT_TOLERANCE",
+    "BRIDGE_RE",
+    "BRIDGE_SYMBOLS",
+    "BridgeTarget",
     "CompositionFit",
     "FormulaTarget",
     "MixtureTarget",
@@ -121,6 +124,9 @@ _SHAPE_ITEM_RE = re.compile(
     r"^(?P<kind>[a-z]+):(?P<n>[^:\[\]]*)(?P<label>\[[^\]]*\])?(?::(?P<w>[^:]*))?$"
 )
 _FORMULA_ITEM_RE = re.compile(r"^(?P<f>[^:]*)(?::(?P<w>[^:]*))?$")
+BRIDGE_RE = re.compile(r"^(?P<preset>bridge(?:-real)?):(?P<arg>.*)$")
+#: the species symbols of the bridge presets (O-like, C-like, anchor), in type order
+BRIDGE_SYMBOLS = ("O", "C", "X")
 
 
 # --------------------------------------------------------------------------------------------
@@ -691,6 +697,71 @@ class MixtureTarget(Target):
         return "mixture of robots: " + " + ".join(parts)
 
 
+@dataclass(frozen=True)
+class BridgeTarget(Target):
+    """A bridge: anchor 0 and anchor 1 linked by one path of mutual bonds (paper Sec. IV-C).
+
+    ``"bridge:D"`` / ``"bridge-real:D"``: the Gazebo or the real-robot bridge swarm with its two
+    anchors ``D`` metres apart, fixed (:func:`.bridge.bridge_swarm` places them); ``"bridge:moves"``
+    / ``"bridge-real:moves"``: the preset's own anchor places and moves
+    (:data:`~swarm_chem_env.configs.presets.BRIDGE_MOVES`). A bridge is scored over a *run*, not
+    on one state's molecules (:mod:`.bridge`): :func:`score`, ``matches`` and ``similarity``
+    refuse it.
+    """
+
+    preset: str
+    distance: float | None = None  # None: the preset's places and moves
+
+    symbols = BRIDGE_SYMBOLS
+
+    def __post_init__(self) -> None:
+        if self.preset not in ("bridge", "bridge-real"):
+            raise ValueError(f"bridge target: expected the preset 'bridge' or 'bridge-real', "
+                             f"found {self.preset!r}")
+        d = self.distance
+        if d is not None and not (isinstance(d, (int, float)) and math.isfinite(d) and d > 0):
+            raise ValueError(f"bridge target: expected a distance > 0 metres, found {d!r}; fix: "
+                             f"write e.g. 'bridge:1.5' (or 'bridge:moves')")
+
+    @property
+    def moves(self) -> bool:
+        return self.distance is None
+
+    @property
+    def spec(self) -> str:
+        return f"{self.preset}:{'moves' if self.moves else format(self.distance, 'g')}"
+
+    def matches(self, molecule: Molecule) -> bool:
+        raise ValueError(f"target {self.spec!r}: a bridge is scored over a run "
+                         f"(swarm_chem_env.design.bridge), not molecule by molecule")
+
+    similarity = matches
+
+    def describe(self) -> str:
+        where = ("the preset's anchor places and moves" if self.moves
+                 else f"anchors {self.distance:g} m apart")
+        return f"a bridge between the two anchors ({self.preset} swarm, {where})"
+
+
+def _parse_bridge(spec: str, syms: tuple[str, ...]) -> BridgeTarget | None:
+    m = BRIDGE_RE.match(spec.strip())
+    if m is None:
+        return None
+    if syms != BRIDGE_SYMBOLS:
+        raise ValueError(f"target {spec!r}: a bridge target needs the bridge swarm (symbols "
+                         f"{BRIDGE_SYMBOLS}), found the symbols {syms}; fix: build the swarm "
+                         f"with design_swarm({spec!r})")
+    arg = m["arg"].strip()
+    if arg == "moves":
+        return BridgeTarget(m["preset"])
+    try:
+        d = float(arg)
+    except ValueError:
+        raise ValueError(f"target {spec!r}: expected '{m['preset']}:D' with D the anchors' "
+                         f"distance in metres, or '{m['preset']}:moves', found {arg!r}") from None
+    return BridgeTarget(m["preset"], d)
+
+
 def _check_weights(weights, k: int, names: Sequence[str]) -> tuple[float, ...]:
     if isinstance(weights, (str, bytes)) or not isinstance(weights, Sequence) or len(weights) != k:
         raise ValueError(
@@ -826,13 +897,16 @@ def parse_target(spec: TargetLike, symbols: Sequence[str]) -> Target:
         * a mixture string: comma-separated ``spec:weight`` items, e.g. ``"H2O:0.5,H2O2:0.5"``
           or ``"ring:6[C2O4]:0.5,CO2:0.5"`` (a single ``"H2O:1"`` is a one-component mixture);
         * a mapping ``{spec: weight}`` (a mixture);
+        * a bridge: ``"bridge:1.5"``, ``"bridge-real:0.8"`` (anchors that many metres apart) or
+          ``"bridge:moves"`` (the preset's anchor moves): :class:`BridgeTarget`, symbols
+          :data:`BRIDGE_SYMBOLS` only;
         * a target instance, returned as is after checking its symbols.
     symbols : sequence of str
         The swarm's species symbols, one per type.
 
     Returns
     -------
-    FormulaTarget, ShapeTarget or MixtureTarget
+    FormulaTarget, ShapeTarget, MixtureTarget or BridgeTarget
 
     Raises
     ------
@@ -857,6 +931,9 @@ def parse_target(spec: TargetLike, symbols: Sequence[str]) -> Target:
             f"{{spec: weight}} or a target, found {type(spec).__name__} {spec!r}; fix: pass one "
             f"of those."
         )
+    bridge = _parse_bridge(spec, syms)
+    if bridge is not None:
+        return bridge
     items = [_split_item(p, spec) for p in spec.split(",")]
     if len(items) == 1 and items[0][1] is None:
         return _parse_component(items[0][0], syms)
@@ -934,6 +1011,10 @@ def score(target: TargetLike, species, bonds, bond_counts, bounded, symbols: Seq
     n_all, n_types = np.asarray(bonds).shape[:2]
     syms = _check_symbols(symbols, n_types)
     tgt = parse_target(target, syms)
+    if isinstance(tgt, BridgeTarget):
+        raise ValueError(f"score: target {tgt.spec!r} is a bridge, scored over a run, not on one "
+                         f"state; fix: use swarm_chem_env.design.bridge (run_bridge_episodes) or "
+                         f"swarm_chem_env/BridgeDesign-v0")
     if exclude is None:
         ex = np.zeros(n_all, dtype=bool)
     else:

@@ -32,7 +32,7 @@ from ..swarm_batch import SwarmBatch
 from .env import BondDesignEnv
 from .swarm import CHECK_EVERY, _advance_batch
 
-__all__ = ["BondDesignVectorEnv"]
+__all__ = ["BondDesignVectorEnv", "design_vector_env"]
 
 _MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
 
@@ -126,3 +126,18 @@ class BondDesignVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs) -> None:
         self.envs = []
+
+
+def design_vector_env(num_envs: int = 8, **env_kwargs: Any):
+    """The vector design env for ``env_kwargs["target"]``: a
+    :class:`~.bridge_env.BridgeDesignVectorEnv` for bridge targets (``"bridge:1.5"``, a list of
+    them), else a :class:`BondDesignVectorEnv`. Both have the ``decide`` verb of the learners."""
+    from .targets import BRIDGE_RE, BridgeTarget
+
+    t = env_kwargs.get("target", "H2O")
+    first = t[0] if isinstance(t, (list, tuple)) and t else t
+    if isinstance(first, BridgeTarget) or (isinstance(first, str) and BRIDGE_RE.match(first)):
+        from .bridge_env import BridgeDesignVectorEnv
+
+        return BridgeDesignVectorEnv(num_envs, **env_kwargs)
+    return BondDesignVectorEnv(num_envs, **env_kwargs)

@@ -1,0 +1,249 @@
+"""Bridge targets for inverse design: anchors linked through one bonded path, scored over a run.
+
+The paper's application (Sec. IV-C) is a temporary structure — a chain of robots between two
+anchor robots. A :class:`~.targets.BridgeTarget` (``"bridge:1.5"``, ``"bridge-real:0.8"``,
+``"bridge:moves"``) names the swarm (the Gazebo or the real-robot bridge preset, physics
+unchanged: potentials, gains, sensing and kinematics are the authors') and where its anchors are;
+the design methods choose the bond constraints, as for molecules.
+
+* :func:`bridge_swarm` builds the swarm: the preset with ``max_bond`` room for designed
+  capacities and, for ``bridge:D``, its two anchors fixed ``D`` metres apart on a horizontal line
+  through the arena's centre (:func:`anchor_places`; the preset's moves dropped). ``bridge:moves``
+  keeps the preset's own places and moves (:data:`~swarm_chem_env.configs.presets.BRIDGE_MOVES`).
+* A run is **checked** every :data:`CHECK` iterations (0.1 s at the presets' dt): ``connected``
+  (a path of mutual bonds links anchor 0 and anchor 1, :func:`~swarm_chem_env.metrics.
+  anchor_path_kernel`) and ``reach`` = clip(1 − gap / d, 0, 1), where d is the anchors' distance
+  and gap the smallest distance between a robot of anchor 0's mutual-bond component and one of
+  anchor 1's (:func:`bridge_probe`; 0 once connected).
+* Its scores (:func:`score_checks`): ``exact`` = the fraction of checks connected (how long the
+  bridge stands), ``graded`` = the mean over checks of 1 where connected and reach / 2 where
+  not (the arms' progress towards each other, for learners). Both are in [0, 1], exact <= graded.
+  ``details``: the first connected time (s, or None), connected at the end, and the robots on
+  the anchor-to-anchor path at the end.
+
+:func:`run_bridge_episodes` is :func:`~.swarm.run_episodes` for bridge targets (one
+:class:`~swarm_chem_env.Simulator` per episode, compiled chunks between the checks); the search
+baselines, ``BondDesign``'s sibling env ``swarm_chem_env/BridgeDesign-v0`` and the learners in
+``train/`` reach it through ``run_episodes`` and :func:`~.swarm.design_swarm` unchanged.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numba
+import numpy as np
+
+from .._checks import check_int
+from ..configs import load_config
+from ..configs.schema import SwarmConfig
+from .canonical import canonical, class_id
+from .targets import BridgeTarget
+
+__all__ = ["CHECK", "BridgeProbe", "anchor_places", "bridge_probe", "bridge_swarm",
+           "max_distance", "run_bridge", "run_bridge_episodes", "score_checks"]
+
+#: iterations between two connection checks (0.1 s at the presets' dt = 0.01 s)
+CHECK = 10
+
+
+def _walls(config: SwarmConfig) -> np.ndarray:
+    w = config.world
+    if w.walls:
+        return np.array(w.walls[0], float)
+    h = w.half_width
+    return np.array([(-h, -h), (h, -h), (h, h), (-h, h)], float)
+
+
+def _centre_and_width(config: SwarmConfig) -> tuple[tuple[float, float], float]:
+    """The arena's centre (the mean of its outer wall's vertices) and its free width along the
+    horizontal line through it, inside the anchors' safe distance from the walls."""
+    v = _walls(config)
+    cx, cy = v.mean(axis=0)
+    xs = []
+    for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):  # where y = cy crosses each wall
+        if (a[1] - cy) * (b[1] - cy) <= 0 and a[1] != b[1]:
+            xs.append(a[0] + (cy - a[1]) * (b[0] - a[0]) / (b[1] - a[1]))
+    anchor_r = max(s.radius for s in config.species if s.anchor)
+    margin = config.world.safezone + anchor_r
+    return (float(cx), float(cy)), float(max(xs) - min(xs) - 2 * margin)
+
+
+def max_distance(config) -> float:
+    """The largest anchor distance :func:`anchor_places` allows in this arena: its free width
+    along the line through its centre, less the safe zone and an anchor's radius at each end."""
+    return _centre_and_width(load_config(config))[1]
+
+
+def anchor_places(config, distance: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Anchor 0 and anchor 1 ``distance`` metres apart, on the horizontal line through the
+    arena's centre, symmetric about it."""
+    config = load_config(config)
+    (cx, cy), width = _centre_and_width(config)
+    d = float(distance)
+    if not (math.isfinite(d) and 0 < d <= width + 1e-12):
+        raise ValueError(f"bridge: expected an anchor distance in (0, {width:.3g}] m for the "
+                         f"{config.name} arena (its free width), found {distance!r}; fix: pick "
+                         f"a shorter distance")
+    return ((cx - d / 2, cy), (cx + d / 2, cy))
+
+
+def bridge_swarm(target: BridgeTarget, max_bond: int = 4) -> SwarmConfig:
+    """The swarm of a bridge target (see the module docstring)."""
+    base = load_config(target.preset)
+    max_bond = check_int("max_bond", max_bond, min=2)
+    if target.moves:
+        return dataclasses.replace(base, max_bond=max_bond, name=f"{base.name}:moves")
+    return dataclasses.replace(base, anchor_schedule=(), max_bond=max_bond,
+                               anchor_positions=anchor_places(base, target.distance),
+                               name=f"{base.name}:{target.distance:g}")
+
+
+@numba.njit(cache=True)
+def bridge_probe(bonds, bond_counts, positions, a, b):
+    """``(connected, gap)``: whether a path of mutual bonds links robots ``a`` and ``b``, and
+    the smallest distance between a member of a's mutual-bond component and one of b's (0.0
+    when connected)."""
+    n = bonds.shape[0]
+    S = bonds.shape[1]
+    comp = np.full(n, -1, np.int64)
+    queue = np.empty(n, np.int64)
+    for label in range(2):
+        root = a if label == 0 else b
+        if comp[root] >= 0:
+            return True, 0.0
+        comp[root] = label
+        queue[0] = root
+        head, tail = 0, 1
+        while head < tail:
+            u = queue[head]
+            head += 1
+            for k in range(S):
+                for q in range(bond_counts[u, k]):
+                    v = bonds[u, k, q]
+                    if comp[v] == label:
+                        continue
+                    mutual = False
+                    for k2 in range(S):
+                        for q2 in range(bond_counts[v, k2]):
+                            if bonds[v, k2, q2] == u:
+                                mutual = True
+                    if not mutual:
+                        continue
+                    if comp[v] >= 0:  # reached the other component: connected
+                        return True, 0.0
+                    comp[v] = label
+                    queue[tail] = v
+                    tail += 1
+    gap = np.inf
+    for i in range(n):
+        if comp[i] != 0:
+            continue
+        for j in range(n):
+            if comp[j] == 1:
+                dx = positions[i, 0] - positions[j, 0]
+                dy = positions[i, 1] - positions[j, 1]
+                gap = min(gap, math.sqrt(dx * dx + dy * dy))
+    return False, gap
+
+
+@dataclasses.dataclass(frozen=True)
+class BridgeProbe:
+    """The checks of one run: ``connected`` (k,) bool and ``reach`` (k,) in [0, 1] at
+    iterations ``CHECK, 2·CHECK, ...`` (the last one at the run's end), with ``dt``."""
+
+    connected: np.ndarray
+    reach: np.ndarray
+    dt: float
+    every: int
+    chain_end: int
+
+    @property
+    def first_connected_s(self) -> float | None:
+        hit = np.flatnonzero(self.connected)
+        return None if hit.size == 0 else float((hit[0] + 1) * self.every * self.dt)
+
+
+def score_checks(probe: BridgeProbe) -> tuple[float, float]:
+    """``(exact, graded)`` of a run's checks (see the module docstring)."""
+    c = probe.connected
+    if c.size == 0:
+        return 0.0, 0.0
+    exact = float(c.mean())
+    graded = float(np.where(c, 1.0, 0.5 * probe.reach).mean())
+    return exact, max(exact, graded)
+
+
+def _check(sim) -> tuple[bool, float]:
+    st = sim.state
+    a0, a1 = sim.anchor_ids[:2]
+    connected, gap = bridge_probe(st.bonds, st.bond_counts, st.positions, a0, a1)
+    d = float(np.hypot(*(st.positions[a0] - st.positions[a1])))
+    return bool(connected), (1.0 if connected else max(0.0, 1.0 - gap / d) if d > 0 else 0.0)
+
+
+def run_bridge(sim, iterations: int, every: int = CHECK, probe: BridgeProbe | None = None
+               ) -> BridgeProbe:
+    """Advance ``sim`` ``iterations`` iterations (compiled chunks between the checks, every
+    ``every``) and return the checks, appended to ``probe``'s when given (a run over several
+    decisions)."""
+    from ..metrics import anchor_path_kernel
+
+    iterations = check_int("iterations", iterations, min=1)
+    every = check_int("every", every, min=1)
+    con, reach = [], []
+    t = 0
+    while t < iterations:
+        k = min(every, iterations - t)
+        sim.advance(k, python_metrics=False)
+        t += k
+        c, r = _check(sim)
+        con.append(c)
+        reach.append(r)
+    st = sim.state
+    a0, a1 = sim.anchor_ids[:2]
+    chain = max(0, int(anchor_path_kernel(st.bonds, st.bond_counts, a0, a1)))
+    con_a, reach_a = np.array(con, bool), np.array(reach, float)
+    if probe is not None:
+        con_a = np.concatenate([probe.connected, con_a])
+        reach_a = np.concatenate([probe.reach, reach_a])
+    return BridgeProbe(con_a, reach_a, sim.config.world.dt, every, chain)
+
+
+def probe_details(probe: BridgeProbe) -> dict:
+    """The per-run figures an :class:`~.swarm.EpisodeResult` carries in ``details``."""
+    return {"first_connected_s": probe.first_connected_s,
+            "connected_end": bool(probe.connected[-1]) if probe.connected.size else False,
+            "chain_end": int(probe.chain_end)}
+
+
+def run_bridge_episodes(config: SwarmConfig, target: BridgeTarget, tasks, *, iterations: int,
+                        early_stop: int | None = None, check_every: int = CHECK) -> list:
+    """:func:`~.swarm.run_episodes` for a bridge target: every ``(bound, orbitals, seed)`` of
+    ``tasks`` run for ``iterations`` iterations and scored on its checks."""
+    from ..simulator import Simulator
+    from .swarm import EpisodeResult
+
+    if early_stop is not None:
+        raise ValueError(f"early_stop: a bridge target ({target.spec!r}) runs every iteration "
+                         f"(a bridge can break and re-form); pass early_stop=None")
+    counts = [s.count for s in config.species]
+    out = []
+    sim = None
+    for bound, orbitals, seed in tasks:
+        t0 = time.perf_counter()
+        cb, co = canonical(bound, orbitals, counts)
+        if sim is None:
+            sim = Simulator(config, seed=int(seed))
+        else:
+            sim.reset(int(seed))
+        sim.set_constraints(co, cb)
+        probe = run_bridge(sim, iterations, check_every)
+        exact, graded = score_checks(probe)
+        out.append(EpisodeResult(
+            tuple(int(x) for x in cb), tuple(tuple(int(x) for x in r) for r in co),
+            class_id(cb, co, config.max_bond, counts), int(seed), int(iterations), exact,
+            graded, sim.census(), time.perf_counter() - t0, probe_details(probe)))
+    return out
