@@ -592,6 +592,11 @@ def run(make_learner, prog: str, argv=None) -> dict:
         spare = args.rescore * args.batch * len(dict.fromkeys(t.spec for t in learner.targets))
         if spare and not hasattr(learner, "rescore"):
             parser.error("--rescore: this learner has no re-scoring stage; leave it 0")
+        if learner.episodes + args.batch + spare > args.budget:
+            parser.error(f"--budget: expected at least {args.batch + spare} episodes (one "
+                         f"generation of --batch {args.batch}, plus --rescore {args.rescore} x "
+                         f"batch x {spare // max(1, args.rescore * args.batch)} target(s)), "
+                         f"found {args.budget}")
         while learner.episodes + args.batch + spare <= args.budget:
             figs = learner.generation(g)
             g += 1

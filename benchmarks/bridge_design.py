@@ -1,0 +1,401 @@
+"""Bridges on demand: bond constraints designed for a bridge of a given length, and changed when an
+anchor moves, against the paper's constraints — on the Gazebo and the real-robot bridge swarms.
+
+The physics is the authors' throughout (potentials, gains, sensing, kinematics: the ``bridge``
+and ``bridge-real`` presets); the designers choose only the bond constraints
+(:mod:`swarm_chem_env.design.bridge`). Three stages, every simulated iteration charged:
+
+1. **design** (per preset): the risk-seeking policy-gradient learner (``train/rspg_bond_design.py``)
+   trained once over the bridge targets ``<preset>:D`` for the distances ``D`` (goal-conditioned:
+   each generation draws one distance), ``--budget`` episodes of 200 s; and, at the same total
+   cost, a TPE search per distance (``swarm-chem design search``, ``--budget / len(D)`` episodes,
+   2 seeds per class). The reward is the bridge's graded score (the fraction of the 200 s
+   connected, plus half the arms' reach while not).
+2. **success against distance**: the paper's constraints and each designer's proposal per
+   distance, 200 s from ``--fresh`` fresh seeds (10⁶ + k): connected within 200 s (a Clopper–
+   Pearson 95 % interval) and the fraction of the time connected (mean ± 95 % t-interval).
+3. **reconnection after the moves** (the presets' own places and moves, ``bridge:moves``):
+   ``--fresh`` fresh seeds (2·10⁶ + k) under the paper's constraints; the learner's proposals
+   switched at each move to those for the distance nearest the anchors' new distance
+   (``switch``); the same with 2 s of no bonds at each move first (``switch+dissolve``: frees
+   the robots that closed rings hold); and a TPE search on ``bridge:moves`` itself (static,
+   ``--moves-budget`` episodes). Reconnected within 60 s after each move, as the bridge report
+   counts it (:func:`swarm_chem_env.reproduce.bridge.analyse_run`, at the checks' 0.1 s
+   resolution).
+
+    python benchmarks/bridge_design.py --out docs/results/bridge_design          # full
+    python benchmarks/bridge_design.py --tiny --out runs/bridge_design_tiny      # CI
+
+Writes ``distance.md``/``.csv``, ``moves.md``/``.csv``, ``fig_distance.png``, ``results.json``;
+the last stdout line is one JSON object. Resumable: finished jobs (``jobs/*.json``) are read
+back.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import csv  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+for p in (REPO, REPO / "benchmarks"):
+    if str(p) not in sys.path:
+        sys.path.insert(0, str(p))
+
+from design_amortised import _cached  # noqa: E402
+from design_learners import _map  # noqa: E402
+
+#: the paper's bridge constraints (spec §5): O-like [O 2, C 1, anchor 0]/2, C-like [O 2, C 0,
+#: anchor 1]/2, anchor [O 1, C 1, anchor 0]/1
+PAPER = {"bound": [2, 2, 1], "orbitals": [[2, 1, 0], [2, 0, 1], [1, 1, 0]]}
+NONE = {"bound": [1, 1, 1], "orbitals": [[0, 0, 0]] * 3}  # nothing bonds
+DISTANCES = {"bridge": (0.5, 1.0, 1.5, 2.0, 2.5, 3.0), "bridge-real": (0.5, 0.75, 1.0, 1.25)}
+FRESH_SEED0 = 1_000_000
+MOVES_SEED0 = 2_000_000
+DISSOLVE_S = 2.0
+ITERATIONS = 20000  # 200 s: the paper's connection window
+
+
+def _design_rspg(job: dict) -> dict:
+    from train.rspg_bond_design import main as learn
+
+    s = learn(["--targets", ";".join(job["targets"]), "--budget", str(job["budget"]),
+               "--iterations", str(job["iterations"]), "--batch", str(job["batch"]),
+               "--rescore", str(job["rescore"]), "--seed", str(job["seed"]),
+               "--checkpoints", "", "--out", job["dir"]])
+    per = {t: {"bound": p["bound"], "orbitals": p["orbitals"], "graded": p["graded"],
+               "exact": p["exact"], "source": "best sampled"}
+           for t, p in s["per_target"].items()}
+    for t in job["targets"]:  # a distance no generation drew: the policy's one-shot choice
+        if t not in per:
+            per[t] = {**_one_shot(Path(job["dir"]) / "policy.pt", t), "source": "one-shot"}
+    return {"per_target": per,
+            "episodes": s["episodes"], "iterations_used": s["iterations"],
+            "wall_time_s": s["wall_time_s"]}
+
+
+def _one_shot(policy_path: Path, target: str) -> dict:
+    """The trained policy's most likely setting for ``target`` (no simulation)."""
+    import torch
+
+    from swarm_chem_env.design.bridge_env import BridgeDesignEnv
+    from train.rspg_bond_design import load_policy
+
+    env = BridgeDesignEnv(target)
+    obs, _ = env.reset(seed=0)
+    policy = load_policy(policy_path, obs.shape[0], env.S, env.max_bond)
+    a = policy.actions(policy.mode(torch.as_tensor(obs[None])))[0]
+    b, o = env.canonical(a)
+    return {"bound": b.tolist(), "orbitals": o.tolist()}
+
+
+def _design_tpe(job: dict) -> dict:
+    from swarm_chem_env.design.search import search
+
+    r = search(job["target"], method="tpe", budget=job["budget"], seeds=2,
+               iterations=job["iterations"], workers=1, out=job["dir"], seed=job["seed"],
+               progress=False)
+    return {"bound": list(r.best_bound), "orbitals": [list(x) for x in r.best_orbitals],
+            "graded": r.best_score, "exact": r.best_exact, "episodes": r.budget_used,
+            "iterations_used": r.simulated_iterations, "wall_time_s": r.wall_time}
+
+
+def _distance_eval(job: dict) -> dict:
+    from swarm_chem_env.design.swarm import design_swarm, run_episodes
+
+    cfg = design_swarm(job["target"])
+    res = run_episodes(cfg, job["target"], [(job["bound"], job["orbitals"], s)
+                                            for s in job["seeds"]],
+                       iterations=job["iterations"])
+    return {"runs": [{"seed": r.seed, "exact": r.exact, "graded": r.graded, **r.details}
+                     for r in res]}
+
+
+def _moves_run(job: dict) -> dict:
+    """One ``<preset>:moves`` run whose constraints change at each move (``job["phases"]``:
+    one setting per window, the first before any move), optionally with ``dissolve`` seconds of
+    no bonds at each move; the per-event outcomes of the bridge report."""
+    from swarm_chem_env import Simulator
+    from swarm_chem_env.design.bridge import CHECK, run_bridge
+    from swarm_chem_env.design.canonical import canonical
+    from swarm_chem_env.design.swarm import design_swarm
+    from swarm_chem_env.reproduce.bridge import analyse_run, bridge_events
+
+    cfg = design_swarm(f"{job['preset']}:moves")
+    steps = job["steps"]
+    events = bridge_events(cfg, steps)
+    dt = cfg.world.dt
+    counts = [s.count for s in cfg.species]
+    out = []
+    for seed in job["seeds"]:
+        sim = Simulator(cfg, seed=seed)
+        probe = None
+        for e, phase in zip(events, job["phases"], strict=True):
+            n = e.end - e.start
+            if e.is_move and job["dissolve_s"] > 0:
+                k = min(n, round(job["dissolve_s"] / dt))
+                b, o = canonical(NONE["bound"], NONE["orbitals"], counts)
+                sim.set_constraints(o, b)
+                probe = run_bridge(sim, k, CHECK, probe)
+                n -= k
+            if n:
+                b, o = canonical(phase["bound"], phase["orbitals"], counts)
+                sim.set_constraints(o, b)
+                probe = run_bridge(sim, n, CHECK, probe)
+        # per iteration: the last check at or before it (0.1 s resolution, never early)
+        c = np.concatenate([np.zeros(CHECK - 1, bool), np.repeat(probe.connected, CHECK)])[:steps]
+        chain = np.zeros(steps, np.int64)
+        chain[-1] = probe.chain_end
+        for ev in analyse_run(c, chain, events, dt, seed=seed):
+            out.append({"seed": seed, "event": ev.event, "before": ev.before,
+                        "reached": ev.reached, "time_s": ev.time_s,
+                        "connected_fraction": ev.connected_fraction})
+    return {"runs": out}
+
+
+def load_preset(name: str):
+    from swarm_chem_env import load_config
+
+    return load_config(name)
+
+
+def _run_job(item) -> dict:
+    path, job = item
+    fn = {"rspg": _design_rspg, "tpe": _design_tpe, "eval": _distance_eval,
+          "moves": _moves_run}[job["kind"]]
+    return _cached(Path(path), job, fn)
+
+
+def _anchor_distances(preset: str) -> list[float]:
+    """The anchors' distance in each window of the preset's moves run (launch places first)."""
+    cfg = load_preset(preset)
+    p = [np.array(x, float) for x in cfg.anchor_positions]
+    out = [float(np.linalg.norm(p[0] - p[1]))]
+    for m in cfg.anchor_schedule:
+        p[m.anchor] = np.array(m.position, float)
+        out.append(float(np.linalg.norm(p[0] - p[1])))
+    return out
+
+
+def _nearest(ds, d: float) -> float:
+    return min(ds, key=lambda x: (abs(x - d), x))
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="docs/results/bridge_design")
+    ap.add_argument("--presets", default="bridge,bridge-real")
+    ap.add_argument("--budget", type=int, default=384, help="design episodes per preset")
+    ap.add_argument("--moves-budget", type=int, default=64)
+    ap.add_argument("--fresh", type=int, default=20)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--tiny", action="store_true", help="CI size: 2 distances, 200 iterations")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    (out / "jobs").mkdir(parents=True, exist_ok=True)
+    presets = [p for p in args.presets.split(",") if p]
+    its = 200 if args.tiny else ITERATIONS
+    dists = {p: DISTANCES[p][:2] if args.tiny else DISTANCES[p] for p in presets}
+    budget, mbudget, fresh = ((24, 4, 2) if args.tiny else
+                              (args.budget, args.moves_budget, args.fresh))
+    t0 = time.perf_counter()
+
+    def job(name, **kw):
+        return (str(out / "jobs" / f"{name}.json"), kw)
+
+    design = []
+    for p in presets:
+        targets = [f"{p}:{d:g}" for d in dists[p]]
+        design.append(job(f"rspg_{p}", kind="rspg", targets=targets, budget=budget,
+                          iterations=its, batch=8, rescore=1, seed=args.seed,
+                          dir=str(out / "train" / p)))
+        per = budget // len(targets)
+        design += [job(f"tpe_{t}", kind="tpe", target=t, budget=per, iterations=its,
+                       seed=args.seed, dir=str(out / "search" / t)) for t in targets]
+        design.append(job(f"tpe_{p}:moves", kind="tpe", target=f"{p}:moves", budget=mbudget,
+                          iterations=_moves_iterations(p, args.tiny), seed=args.seed,
+                          dir=str(out / "search" / f"{p}:moves")))
+    done = dict(zip([j[0] for j in design], _map(_run_job, design, args.workers), strict=True))
+    print(f"designs done ({time.perf_counter() - t0:.0f} s)", flush=True)
+
+    evals, moves = [], []
+    fresh_seeds = [FRESH_SEED0 + k for k in range(fresh)]
+    moves_seeds = [MOVES_SEED0 + k for k in range(fresh)]
+    for p in presets:
+        learned = done[str(out / "jobs" / f"rspg_{p}.json")]["per_target"]
+        for d in dists[p]:
+            t = f"{p}:{d:g}"
+            tpe = done[str(out / "jobs" / f"tpe_{t}.json")]
+            for rules, s in (("paper", PAPER), ("rspg", learned[t]), ("tpe", tpe)):
+                evals.append(job(f"eval_{t}_{rules}", kind="eval", target=t, rules=rules,
+                                 bound=s["bound"], orbitals=s["orbitals"], seeds=fresh_seeds,
+                                 iterations=its))
+        windows = _anchor_distances(p)
+        moves_steps = _moves_iterations(p, args.tiny)
+        if args.tiny:
+            windows = windows[:1]  # 200 iterations: the connect window only
+        switch = [learned[f"{p}:{_nearest(dists[p], d):g}"] for d in windows]
+        tpe_m = done[str(out / "jobs" / f"tpe_{p}:moves.json")]
+        variants = {"paper": ([PAPER] * len(windows), 0.0), "switch": (switch, 0.0),
+                    "switch+dissolve": (switch, DISSOLVE_S),
+                    "tpe (static, on the moves)": ([tpe_m] * len(windows), 0.0)}
+        for name, (phases, dis) in variants.items():
+            for k in range(0, fresh, max(1, fresh // 4)):  # 4 jobs per variant: both cores busy
+                seeds = moves_seeds[k:k + max(1, fresh // 4)]
+                moves.append(job(f"moves_{p}_{name.split()[0]}_{k}", kind="moves", preset=p,
+                                 variant=name, windows=windows, steps=moves_steps,
+                                 phases=[{"bound": s["bound"], "orbitals": s["orbitals"]}
+                                         for s in phases], dissolve_s=dis, seeds=seeds))
+    later = evals + moves
+    res = dict(zip([j[0] for j in later], _map(_run_job, later, args.workers), strict=True))
+    results = _summarise(presets, dists, done, res, evals, moves, out)
+    results.update(wall_time_s=round(time.perf_counter() - t0, 1), tiny=args.tiny,
+                   budget=budget, moves_budget=mbudget, fresh=fresh, iterations=its)
+    _write(out, results, args.tiny)
+    print(json.dumps({k: results[k] for k in ("wall_time_s", "goal_moves", "budget")}))
+    return results
+
+
+def _moves_iterations(preset: str, tiny: bool) -> int:
+    from swarm_chem_env.reproduce.bridge import default_steps
+
+    return 200 if tiny else default_steps(load_preset(preset))
+
+
+def _ci_rate(k: int, n: int) -> tuple[float, float]:
+    from scipy.stats import binomtest
+
+    if n == 0:
+        return (math.nan, math.nan)
+    ci = binomtest(k, n).proportion_ci(0.95)
+    return (float(ci.low), float(ci.high))
+
+
+def _summarise(presets, dists, done, res, evals, moves, out) -> dict:
+    from swarm_chem_env.reproduce.stats import mean_ci
+
+    rows = []
+    for path, j in evals:
+        runs = res[path]["runs"]
+        n = len(runs)
+        k = sum(r["first_connected_s"] is not None for r in runs)
+        lo, hi = _ci_rate(k, n)
+        f, fh = mean_ci([r["exact"] for r in runs], 0.95) if n > 1 else (runs[0]["exact"], 0)
+        t = [r["first_connected_s"] for r in runs if r["first_connected_s"] is not None]
+        rows.append({"preset": j["target"].split(":")[0], "distance_m": float(
+            j["target"].split(":")[1]), "rules": j["rules"], "bound": j["bound"],
+            "orbitals": j["orbitals"], "connected": k, "runs": n, "rate": k / n,
+            "rate_lo95": lo, "rate_hi95": hi, "fraction_connected": f,
+            "fraction_ci95": fh, "median_connect_s": float(np.median(t)) if t else None})
+    mrows = []
+    by_variant: dict[tuple, list] = {}
+    for path, j in moves:
+        by_variant.setdefault((j["preset"], j["variant"]), []).extend(res[path]["runs"])
+    goal = {}
+    for (p, v), runs in by_variant.items():
+        ds = _anchor_distances(p)
+        for e in sorted({r["event"] for r in runs}, key=lambda s: (s != "connect", s)):
+            ev = [r for r in runs if r["event"] == e]
+            n = len(ev)
+            win = 200.0 if e == "connect" else 60.0
+            k = sum(r["reached"] and r["time_s"] <= win for r in ev)
+            lo, hi = _ci_rate(k, n)
+            idx = 0 if e == "connect" else int(e[4:])
+            mrows.append({"preset": p, "variant": v, "event": e, "anchors_m": ds[idx],
+                          "within": k, "runs": n, "rate": k / n, "rate_lo95": lo,
+                          "rate_hi95": hi, "window_s": win,
+                          "connected_fraction": float(np.mean([r["connected_fraction"]
+                                                               for r in ev]))})
+        goal[f"{p} / {v}"] = all(r["rate"] >= 0.8 for r in mrows
+                                 if r["preset"] == p and r["variant"] == v)
+    cost = {}
+    for p in presets:
+        r = done[str(out / "jobs" / f"rspg_{p}.json")]
+        tp = [done[str(out / "jobs" / f"tpe_{p}:{d:g}.json")] for d in dists[p]]
+        cost[p] = {"rspg_iterations": r["iterations_used"],
+                   "tpe_iterations": sum(x["iterations_used"] for x in tp),
+                   "rspg_wall_s": r["wall_time_s"],
+                   "tpe_wall_s": round(sum(x["wall_time_s"] for x in tp), 1)}
+    return {"distance": rows, "moves": mrows, "goal_moves": goal, "cost": cost,
+            "anchor_distances": {p: _anchor_distances(p) for p in presets}}
+
+
+def _fmt(b, o) -> str:
+    syms = ("O", "C", "X")
+    return " ".join(f"{s}:{b[i]}[{' '.join(f'{t}{o[i][j]}' for j, t in enumerate(syms))}]"
+                    for i, s in enumerate(syms))
+
+
+def _write(out: Path, results: dict, tiny: bool) -> None:
+    rows, mrows = results["distance"], results["moves"]
+    for name, rs in (("distance", rows), ("moves", mrows)):
+        if rs:
+            with open(out / f"{name}.csv", "w", newline="") as fh:
+                w = csv.DictWriter(fh, fieldnames=list(rs[0]))
+                w.writeheader()
+                w.writerows(rs)
+    lines = ["| swarm | anchors | rules | constraints (canonical) | connected ≤ 200 s [95 % CI] "
+             "| time connected | median connect |", "|---|---:|---|---|---|---|---:|"]
+    for r in rows:
+        med = "—" if r["median_connect_s"] is None else f"{r['median_connect_s']:.1f} s"
+        lines.append(
+            f"| {r['preset']} | {r['distance_m']:g} m | {r['rules']} | "
+            f"`{_fmt(r['bound'], r['orbitals'])}` | {r['connected']}/{r['runs']} "
+            f"[{r['rate_lo95']:.2f}, {r['rate_hi95']:.2f}] | "
+            f"{r['fraction_connected']:.2f} ± {r['fraction_ci95']:.2f} | {med} |")
+    (out / "distance.md").write_text("\n".join(lines) + "\n")
+    ml = ["| swarm | rules | event | anchors apart | within window [95 % CI] | time connected |",
+          "|---|---|---|---:|---|---:|"]
+    for r in mrows:
+        ml.append(f"| {r['preset']} | {r['variant']} | {r['event']} (≤ {r['window_s']:g} s) | "
+                  f"{r['anchors_m']:.2f} m | {r['within']}/{r['runs']} "
+                  f"[{r['rate_lo95']:.2f}, {r['rate_hi95']:.2f}] | "
+                  f"{r['connected_fraction']:.2f} |")
+    (out / "moves.md").write_text("\n".join(ml) + "\n")
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    if rows and not tiny:
+        _figure(out / "fig_distance.png", rows)
+
+
+def _figure(path: Path, rows) -> None:
+    from swarm_chem_env.render.figures import new_figure
+
+    presets = list(dict.fromkeys(r["preset"] for r in rows))
+    fig = new_figure((5.2 * len(presets), 3.8))
+    axes = np.atleast_1d(fig.subplots(1, len(presets)))
+    style = {"paper": ("k", "o", "paper's constraints"), "rspg": ("C3", "s", "designed (RSPG)"),
+             "tpe": ("C0", "^", "designed (TPE)")}
+    for ax, p in zip(axes, presets, strict=True):
+        for rules, (c, m, label) in style.items():
+            rs = sorted((r for r in rows if r["preset"] == p and r["rules"] == rules),
+                        key=lambda r: r["distance_m"])
+            if not rs:
+                continue
+            x = [r["distance_m"] for r in rs]
+            y = [r["rate"] for r in rs]
+            err = [[r["rate"] - r["rate_lo95"] for r in rs], [r["rate_hi95"] - r["rate"]
+                                                               for r in rs]]
+            ax.errorbar(x, y, yerr=err, color=c, marker=m, capsize=3, label=label)
+        ax.axhline(0.8, color="0.6", ls=":", lw=1)
+        ax.set_title(f"{p}: connected within 200 s")
+        ax.set_xlabel("anchor distance (m)")
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("fraction of fresh seeds (95 % CI)")
+    axes[0].legend(loc="lower left", fontsize=8)
+    fig.savefig(path, dpi=120)
+
+
+if __name__ == "__main__":
+    main()
