@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import swarm_chem_env  # noqa: F401 - registers the env id
+from swarm_chem_env.design.env import BondDesignEnv
 
 ENV_ID = "swarm_chem_env/BondDesign-v0"
 SMALL = "hydrogen=8,oxygen=4"
@@ -209,3 +210,71 @@ def test_hydrogen_rule_follows_the_hydrogen_species(species, target, expected):
 def test_bad_options_raise_one_clear_value_error(kw, match):
     with pytest.raises(ValueError, match=match):
         make(**kw)
+
+
+# ---- composition design ------------------------------------------------------------------
+
+
+def test_composition_counts_apportion_the_budget():
+    from swarm_chem_env.design.env import composition_counts
+
+    assert composition_counts([0, 0], 36) == (18, 18)  # all zero: equal shares
+    assert composition_counts([4, 2], 36) == (24, 12)  # 1 + 34·(2/3, 1/3): 22.67 → 23, 11.33 → 11
+    assert composition_counts([1, 0], 36) == (35, 1)  # every species keeps one robot
+    assert composition_counts([1, 1, 1], 10) == (4, 3, 3)  # ties to the earlier species
+    assert sum(composition_counts([3, 1, 4], 50)) == 50
+    with pytest.raises(ValueError, match="at least|>= 3"):
+        composition_counts([1, 1, 1], 2)
+
+
+def test_composition_env_builds_the_chosen_swarm_and_is_deterministic():
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    from swarm_chem_env.design.canonical import encode_action
+    from swarm_chem_env.design.swarm import design_swarm, run_episodes
+
+    env = BondDesignEnv("ring:6", "oxygen=1,carbon=1", composition=36, iterations=150)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, skip_render_check=True)
+    assert list(env.action_space.nvec[:2]) == [5, 5] and env.action_space.shape == (8,)
+    setting = ((2, 2), ((2, 2), (2, 0)))
+    act = np.concatenate([[4, 1], encode_action(*setting, 4)])
+    out = []
+    for _ in range(2):
+        _, info0 = env.reset(seed=9)
+        assert info0["composition"] == {"oxygen": 18, "carbon": 18}  # equal until chosen
+        seed = env.sim.state.seed
+        _, r, term, _, info = env.step(act)
+        out.append((r, info["census"]))
+    assert out[0] == out[1] and term
+    assert info["composition"] == {"oxygen": 28, "carbon": 8}  # 1 + 34·(4/5, 1/5)
+    assert env.sim.config.n_robots == 36 and info["action"] == act.tolist()
+    # the episode is the plain episode of that swarm, setting and swarm seed
+    cfg = design_swarm("ring:6", "oxygen=28,carbon=8")
+    res = run_episodes(cfg, "ring:6", [(*setting, seed)], iterations=150)[0]
+    assert (res.graded, res.exact) == (info["graded"], info["exact"])
+
+
+def test_composition_needs_species_and_a_sequential_vector_env():
+    from swarm_chem_env.design.vector import (
+        BondDesignVectorEnv,
+        SequentialDesignVectorEnv,
+        design_vector_env,
+    )
+
+    with pytest.raises(ValueError, match="needs species"):
+        BondDesignEnv("ring:6", composition=36)
+    with pytest.raises(ValueError, match="at least one robot per species"):
+        BondDesignEnv("ring:6", "oxygen=1,carbon=1", composition=1)
+    with pytest.raises(ValueError, match="design_vector_env"):
+        BondDesignVectorEnv(2, target="ring:6", species="oxygen=1,carbon=1", composition=36)
+    vec = design_vector_env(2, target="ring:6", species="oxygen=1,carbon=1", composition=36,
+                            iterations=50)
+    assert isinstance(vec, SequentialDesignVectorEnv)
+    vec.reset(seed=[3, 3])
+    a = vec.single_action_space.sample()
+    res = vec.decide(np.stack([a, a]))
+    assert res[0][1] == res[1][1] and res[0][4]["composition"] == res[1][4]["composition"]

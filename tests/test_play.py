@@ -570,3 +570,46 @@ def test_the_docs_list_the_key_table():
     text = doc.read_text(encoding="utf-8")
     for keys, what in help_rows():
         assert f"| `{keys}` | {what} |" in text
+
+
+# ---- a bridge on demand ----------------------------------------------------------------------
+
+
+def test_a_bridge_on_demand_follows_the_dragged_anchor(tmp_path, capsys):
+    # an events script drives the headless window: ask for "bridge", then drag anchor 1 away;
+    # the designed rules for the nearest designed distance are applied, then re-applied
+    from swarm_chem_env.design.bridge import DESIGNED_RULES, designed_rules
+
+    script = tmp_path / "events.json"
+    script.write_text(json.dumps([
+        {"frame": 0, "type": "target", "text": "bridge"},
+        {"frame": 3, "type": "drag", "anchor": 1, "to": [0.62, 0.3], "hold": 2},
+    ]))
+    app = App("bridge-real", seed=3, speed=5, background=False)
+    from swarm_chem_env.play.run import load_events, run_headless
+
+    run_headless(app, 30, load_events(script), None)
+    d = float(np.hypot(*np.subtract(*app.sim.state.positions[app.sim.anchor_ids])))
+    near = min(DESIGNED_RULES["bridge-real"], key=lambda x: (abs(x - d), x))
+    assert app.target.spec == f"bridge-real:{near:g}"
+    bound, orbitals = designed_rules("bridge-real", d)
+    orb_now, bound_now = app.sim.constraints
+    from swarm_chem_env.design.canonical import canonical
+
+    counts = [s.count for s in app.sim.config.species]
+    cb, co = canonical(bound, orbitals, counts)
+    nb, no = canonical(bound_now, orb_now, counts)
+    np.testing.assert_array_equal(cb, nb)
+    np.testing.assert_array_equal(co, no)
+    text = [ln.text for ln in app.panel_lines()]
+    assert "designed rules live" in text and any(t.startswith("now ") for t in text)
+    assert main(["play", "bridge-real", "--headless-frames", "30", "--events", str(script)]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["target"] == f"bridge-real:{near:g}" and out["exact"] in (0.0, 1.0)
+
+
+def test_a_bridge_needs_the_bridge_swarm():
+    app = App(small_water(), seed=1, background=False)
+    assert not app.request_bridge()
+    assert "designed rules are for the bridge" in app._message[0]
+    assert app.target is None and app.bridge is None

@@ -259,3 +259,13 @@ def test_rescore_schedules(tmp_path):
              "30", "--rescore", "1")
     assert s["episodes"] == 16 and s["iterations"] == 16 * 60
     assert s["proposal"]["episodes"] >= 2  # the proposal was re-run at least once
+
+
+def test_composition_design_proposes_counts_and_constraints(tmp_path):
+    s = rspg.main(["--target", "chain:3", "--species", "oxygen=1,carbon=1", "--composition",
+                   "8", "--iterations", "40", "--budget", "24", "--batch", "8", "--rescore",
+                   "1", "--out", str(tmp_path)])
+    p = s["proposal"]
+    assert sum(p["composition"].values()) == 8 and min(p["composition"].values()) >= 1
+    assert len(p["action"]) == 2 + 2 * 3 and s["episodes"] == 24
+    assert 0.0 <= p["exact"] <= p["graded"] <= 1.0

@@ -109,6 +109,10 @@ class DesignEnvArgs:
         "help": "graded or exact", "choices": ("graded", "exact")})
     early_stop: int | None = field(default=None, metadata={
         "help": "end a decision after this many saturated, unchanged iterations", "min": 1})
+    composition: int | None = field(default=None, metadata={
+        "help": "a robot budget N: the designer also chooses how many robots of each species "
+                "of --species the swarm has (N in all; the action grows a composition part)",
+        "min": 2})
 
 
 @dataclass
@@ -228,7 +232,9 @@ def env_kwargs(args) -> dict:
         raise ValueError("pass --target T (or --targets T1,T2,... with --species)")
     return {"target": targets if len(targets) > 1 else targets[0], "species": args.species,
             "iterations": args.iterations, "decisions": args.decisions,
-            "max_bond": args.max_bond, "reward": args.reward, "early_stop": args.early_stop}
+            "max_bond": args.max_bond, "reward": args.reward, "early_stop": args.early_stop,
+            **({"composition": args.composition} if getattr(args, "composition", None)
+               else {})}
 
 
 def _single_thread_worker() -> None:

@@ -148,11 +148,16 @@ class _Policy:
     """
 
     def __init__(self, obs_size: int, S: int, max_bond: int, hidden: int, kind: str, torch,
-                 rows: int | None = None):
+                 rows: int | None = None, prefix: tuple[int, ...] = ()):
         self.torch, self.S, self.mb, self.kind = torch, S, max_bond, kind
         nn = torch.nn
-        if kind == "flat":  # ``rows`` species rows of the action (default: all S)
-            self.sizes = ([max_bond] + [max_bond + 1] * S) * (S if rows is None else rows)
+        if prefix and kind != "flat":
+            raise ValueError("--composition needs --policy flat (the composition entries are "
+                             "categoricals in front of the constraints)")
+        if kind == "flat":  # ``rows`` species rows of the action (default: all S), after the
+            # ``prefix`` entries (a composition part) when the action has them
+            self.sizes = list(prefix) + ([max_bond] + [max_bond + 1] * S) * (
+                S if rows is None else rows)
         else:
             self.pairs = [(i, k) for i in range(S) for k in range(i, S)]
             # bounds (S), pair coins (P), capacities i->k in 1..max_bond (S*S)
@@ -336,8 +341,11 @@ def best_classes(classes: dict, by: str = "graded") -> dict[str, dict]:
         key = (rank_key(entry, by), _neg(cid))
         if t in best and key <= best[t][0]:
             continue
-        n, sg, sx, b, o = entry
-        if isinstance(cid, tuple):
+        n, sg, sx, b, o, *extra = entry
+        if extra:  # a composition design: its counts, the constraint class alone
+            p = {"bound": b, "orbitals": o, "class_id": cid % _CLASS_SPAN,
+                 "composition": extra[0]["composition"], "action": extra[0]["action"]}
+        elif isinstance(cid, tuple):
             p = {"schedule": [{"bound": bb, "orbitals": oo, "class_id": c}
                               for bb, oo, c in zip(b, o, cid, strict=True)],
                  "class_id": list(cid)}
@@ -351,6 +359,15 @@ def record(classes: dict, info: dict, schedule: list[dict] | None = None) -> Non
     """Add one episode's scores (its last decision's ``info``) to its class's tally (see
     :func:`best_classes`); with ``schedule`` (every decision's info, D > 1) to its schedule's:
     the tuple of the decisions' classes."""
+    if "composition" in info:  # composition + constraints: one design per (counts, class)
+        key = (info["target"], design_key(info))
+        b, o = list(info["bound"]), [list(r) for r in info["orbitals"]]
+        c = classes.setdefault(key, [0, 0.0, 0.0, b, o, {
+            "composition": dict(info["composition"]), "action": list(info["action"])}])
+        c[0] += 1
+        c[1] += info["graded"]
+        c[2] += info["exact"]
+        return
     if schedule is None:
         key = (info["target"], int(info["class_id"]))
         b, o = list(info["bound"]), [list(r) for r in info["orbitals"]]
@@ -362,6 +379,21 @@ def record(classes: dict, info: dict, schedule: list[dict] | None = None) -> Non
     c[0] += 1
     c[1] += info["graded"]
     c[2] += info["exact"]
+
+
+#: a composition's index times this, plus the class id: one int per (counts, class)
+_CLASS_SPAN = 2**40
+
+
+def design_key(info: dict) -> int:
+    """The tally key of a composition-design episode: its counts (mixed radix, base the robot
+    budget + 1) times :data:`_CLASS_SPAN`, plus its class id."""
+    counts = list(info["composition"].values())
+    base = sum(counts) + 1
+    idx = 0
+    for c in counts:
+        idx = idx * base + int(c)
+    return idx * _CLASS_SPAN + int(info["class_id"])
 
 
 def _neg(cid):
@@ -414,8 +446,10 @@ class Learner:
         self.decisions = first.decisions
         obs_size = (self.env.single_observation_space.shape[0] if args.inputs == "closed"
                     else self.decisions)
+        nvec = [int(x) for x in self.env.single_action_space.nvec]
+        prefix = tuple(nvec[:len(nvec) - first.S * (first.S + 1)])  # a composition part
         self.policy = _Policy(obs_size, first.S, first.max_bond, args.hidden, args.policy,
-                              torch)
+                              torch, prefix=prefix)
         self.opt = torch.optim.Adam(self.policy.net.parameters(), lr=args.learning_rate)
         self.gen = torch.Generator().manual_seed(args.seed)
         self.classes: dict[tuple[str, int], list] = {}  # (target, class) -> [n, Σg, Σx, b, o]
@@ -525,7 +559,10 @@ class Learner:
             for d in range(self.decisions):
                 acts = []
                 for k in keys:
-                    _, _, _, b, o = self.classes[k]
+                    _, _, _, b, o, *extra = self.classes[k]
+                    if extra:  # a composition design: its own action again
+                        acts.append(np.array(extra[0]["action"], np.int64))
+                        continue
                     bd, od = (b, o) if self.decisions == 1 else (b[d], o[d])
                     acts.append(encode_action(bd, od, self.env.envs[0].max_bond))
                 res = self.env.decide(np.array(acts))

@@ -9,6 +9,11 @@ module          what
                 settings that behave alike), class ids, the MultiDiscrete action encoding
 ``swarm``       the swarm of a design problem and one scored episode (:func:`run_episode`)
 ``env``         ``swarm_chem_env/BondDesign-v0``, the Gymnasium env (imports gymnasium)
+``vector``      its ``VectorEnv`` (all swarms in one compiled batch per step) and
+                ``design_vector_env``, the learners' way to the right vector env
+``bridge``      bridge targets (``bridge:1.5``, ``bridge:moves``): the bridge swarm with its
+                anchors placed, runs scored on their connection checks, the designed rules
+``bridge_env``  ``swarm_chem_env/BridgeDesign-v0``, the sibling env for bridges
 ``search``      exhaustive, random and TPE (Optuna) search over the canonical classes, cached
 ==============  ==============================================================================
 """

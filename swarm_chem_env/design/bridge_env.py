@@ -55,6 +55,7 @@ from .bridge import CHECK, _check, max_distance, probe_details, run_bridge, scor
 from .canonical import action_nvec, canonical, class_id, decode_action
 from .swarm import design_swarm
 from .targets import BRIDGE_RE, BRIDGE_SYMBOLS, BridgeTarget, parse_target
+from .vector import SequentialDesignVectorEnv
 
 __all__ = ["BridgeDesignEnv", "BridgeDesignVectorEnv", "BRIDGE_ITERATIONS"]
 
@@ -235,20 +236,9 @@ class BridgeDesignEnv(gym.Env):
         return info
 
 
-class BridgeDesignVectorEnv(gym.vector.SyncVectorEnv):
+class BridgeDesignVectorEnv(SequentialDesignVectorEnv):
     """``num_envs`` BridgeDesign-v0 envs stepped one after the other (a bridge swarm has anchors,
     which a :class:`~swarm_chem_env.SwarmBatch` does not batch), with the ``decide`` verb of
     :class:`~.vector.BondDesignVectorEnv` that the learners in ``train/`` use."""
 
-    def __init__(self, num_envs: int = 8, **env_kwargs: Any):
-        n = check_int("num_envs", num_envs, min=1)
-        super().__init__([lambda: BridgeDesignEnv(**env_kwargs) for _ in range(n)],
-                         autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
-
-    def decide(self, actions, stepping=None) -> list[tuple | None]:
-        """One decision of every sub-env with ``stepping[k]`` (default all): each sub-env's
-        ``(obs, reward, terminated, truncated, info)`` as its own ``step`` returns it (``None``
-        where not stepping). No autoreset: the caller resets terminated sub-envs."""
-        B = self.num_envs
-        stepping = np.ones(B, bool) if stepping is None else np.asarray(stepping, bool)
-        return [self.envs[k].step(actions[k]) if stepping[k] else None for k in range(B)]
+    env_cls = BridgeDesignEnv

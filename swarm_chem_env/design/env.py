@@ -27,7 +27,19 @@ Option               Meaning
 ``reward``           ``"graded"`` (default) or ``"exact"`` (:func:`.targets.score`)
 ``early_stop``       None (default: every iteration runs), or a window w: a decision ends once
                      every robot has been saturated with an unchanged census for w iterations
+``composition``      None (default: the swarm of ``species``), or a robot budget N: the
+                     designer also chooses how many robots of each species of ``species``
+                     (its counts are then ignored) the swarm has, N in all, at least one each;
+                     the action grows a composition part (below) and the swarm is built per
+                     episode, in an arena of the paper's density for N robots
 ===================  ============================================================================
+
+**Composition part** (with ``composition=N``): S more entries *in front of* the constraints,
+a weight w_i in 0..``COMPOSITION_LEVELS`` − 1 per species; the counts are 1 + the largest-
+remainder apportionment of N − S robots by the weights (all weights 0: equal shares; ties to
+the earlier species), :func:`composition_counts`. Read at the first decision only (the swarm
+is built then); later decisions' composition entries are ignored. ``info["composition"]``:
+name → count; ``info["action"]``: the raw action.
 
 **Action** — ``MultiDiscrete(action_nvec(S, max_bond))``: per species i in type order,
 ``[bound_i − 1, orbitals_i,0, ..., orbitals_i,S−1]`` (bound 1..max_bond, capacities
@@ -71,12 +83,35 @@ from gymnasium import spaces
 
 from .._checks import check_int
 from .canonical import action_nvec, canonical, class_id, decode_action
-from .swarm import CHECK_EVERY, DEFAULT_ITERATIONS, advance_episode, design_swarm
+from .swarm import CHECK_EVERY, DEFAULT_ITERATIONS, advance_episode, design_swarm, parse_species
 from .targets import MixtureTarget, molecules, parse_target, score, target_counts
 
-__all__ = ["BondDesignEnv", "SIZE_BINS"]
+__all__ = ["BondDesignEnv", "COMPOSITION_LEVELS", "SIZE_BINS", "composition_counts"]
 
 SIZE_BINS = 12  # molecules of 2, 3, ..., 12 robots, and > 12
+#: weight levels of a composition entry (0..4)
+COMPOSITION_LEVELS = 5
+
+
+def composition_counts(weights, budget: int) -> tuple[int, ...]:
+    """Robots per species for composition weights: 1 each, plus the largest-remainder
+    apportionment of ``budget − S`` by ``weights`` (all 0: equal; ties to the earlier
+    species)."""
+    w = np.asarray(weights, np.int64)
+    S = w.size
+    rest = int(budget) - S
+    if rest < 0:
+        raise ValueError(f"composition: expected a robot budget >= {S} (one per species), "
+                         f"found {budget}")
+    if w.sum() == 0:
+        w = np.ones(S, np.int64)
+    quota = rest * w / w.sum()
+    base = np.floor(quota).astype(np.int64)
+    left = rest - int(base.sum())
+    order = sorted(range(S), key=lambda i: (-(quota[i] - base[i]), i))
+    for i in order[:left]:
+        base[i] += 1
+    return tuple(int(1 + b) for b in base)
 
 
 class BondDesignEnv(gym.Env):
@@ -87,7 +122,7 @@ class BondDesignEnv(gym.Env):
     def __init__(self, target="H2O", species=None, *, iterations: int = DEFAULT_ITERATIONS,
                  decisions: int = 1, max_bond: int = 4, reward: str = "graded",
                  early_stop: int | None = None, preset: str | None = None,
-                 render_mode: str | None = None):
+                 composition: int | None = None, render_mode: str | None = None):
         targets = list(target) if isinstance(target, (list, tuple)) else [target]
         if not targets:
             raise ValueError("target: expected a target or a non-empty list of targets")
@@ -105,7 +140,20 @@ class BondDesignEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: expected None or 'rgb_array', found {render_mode!r}")
         self.render_mode = render_mode
+        self.composition = None
+        if composition is not None:
+            if species is None:
+                raise ValueError("composition: needs species= (the species the designer "
+                                 "shares the robots among), e.g. 'oxygen=1,carbon=1'")
+            names = list(parse_species(species))
+            self.composition = check_int("composition", composition, min=len(names),
+                                         fix=f"give at least one robot per species "
+                                             f"({len(names)})")
+            species = dict(zip(names, composition_counts([0] * len(names),
+                                                         self.composition), strict=True))
+        self._preset = preset
         self.config = design_swarm(targets[0], species, preset=preset, max_bond=self.max_bond)
+        self._configs = {tuple(s.count for s in self.config.species): self.config}
         c = self.config
         self.symbols = c.symbols
         self.S = c.n_species
@@ -117,7 +165,11 @@ class BondDesignEnv(gym.Env):
             if size > self.N:
                 raise ValueError(f"target {t.spec!r} has {size} robots, more than the swarm's "
                                  f"{self.N}; pass a larger species=")
-        self.action_space = spaces.MultiDiscrete(action_nvec(self.S, self.max_bond))
+        nvec = action_nvec(self.S, self.max_bond)
+        self._nc = 0 if self.composition is None else self.S  # composition entries in front
+        if self._nc:
+            nvec = np.concatenate([np.full(self.S, COMPOSITION_LEVELS, np.int64), nvec])
+        self.action_space = spaces.MultiDiscrete(nvec)
         S = self.S
         self._obs_size = S + 5 + 1 + S + S + S * S + SIZE_BINS + 1 + 2 + 1
         self.observation_space = spaces.Box(0.0, 1.0, (self._obs_size,), np.float32)
@@ -129,13 +181,30 @@ class BondDesignEnv(gym.Env):
     # ---- the action mapping ---------------------------------------------------------------
     def canonical(self, action) -> tuple[np.ndarray, np.ndarray]:
         """``(bound (S,), orbitals (S, S))``: the canonical setting an action applies."""
-        bound, orb = decode_action(action, self.S, self.max_bond)
+        bound, orb = decode_action(np.asarray(action)[self._nc:], self.S, self.max_bond)
         return canonical(bound, orb, self.counts)
 
     def class_id(self, action) -> int:
         """The class id (:func:`.canonical.class_id`) of an action's canonical setting."""
-        bound, orb = decode_action(action, self.S, self.max_bond)
+        bound, orb = decode_action(np.asarray(action)[self._nc:], self.S, self.max_bond)
         return class_id(bound, orb, self.max_bond, self.counts)
+
+    def _compose(self, weights) -> None:
+        """Build (or take from the cache) the swarm of the composition ``weights`` chose, from
+        this episode's swarm seed."""
+        from ..simulator import Simulator
+
+        counts = composition_counts(weights, self.composition)
+        if counts not in self._configs:
+            names = [s.name for s in self.config.species]
+            self._configs[counts] = design_swarm(self.targets[0], dict(zip(names, counts,
+                                                                           strict=True)),
+                                                 preset=self._preset, max_bond=self.max_bond)
+        cfg = self._configs[counts]
+        if cfg is not self.sim.config:
+            seed = self.sim.state.seed
+            self.sim = Simulator(cfg, seed=seed)
+        self.counts = np.array(counts, np.int64)
 
     # ---- Gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -150,6 +219,10 @@ class BondDesignEnv(gym.Env):
         else:
             self.target = self.targets[0]
         sim_seed = int(self.np_random.integers(0, 2**62))
+        if self.composition is not None and self.sim is not None and \
+                self.sim.config is not self.config:  # back to the equal shares until chosen
+            self.sim = None
+            self.counts = np.array([s.count for s in self.config.species], np.int64)
         if self.sim is None:  # (a vector env hands its sub-envs their swarm slots)
             self.sim = Simulator(self.config, seed=sim_seed)
         else:
@@ -175,6 +248,9 @@ class BondDesignEnv(gym.Env):
                 self.action_space.shape[0],):
             raise ValueError(f"action: expected an element of {self.action_space} (per species "
                              f"[bound - 1, orbitals...]), found {np.asarray(action).tolist()}")
+        if self._nc and self._t == 0:
+            self._compose(a[:self._nc])
+        self._action = a.astype(np.int64).tolist()
         bound, orb = self.canonical(a)
         self.sim.set_constraints(orb, bound)
         self._applied = (bound, orb)
@@ -192,11 +268,10 @@ class BondDesignEnv(gym.Env):
             return None
         from ..render import render_frame
 
-        st = self.sim.state
+        st, c = self.sim.state, self.sim.config
         return render_frame(st.positions, st.species, st.bonds, st.bond_counts,
-                            half_width=self.config.world.half_width,
-                            radii=self.config.radii,
-                            species_names=self.config.species_names, bounded=st.bounded)
+                            half_width=c.world.half_width, radii=c.radii,
+                            species_names=c.species_names, bounded=st.bounded)
 
     # ---- helpers --------------------------------------------------------------------------
     def _score_now(self):
@@ -232,4 +307,9 @@ class BondDesignEnv(gym.Env):
             info["bound"] = b.tolist()
             info["orbitals"] = o.tolist()
             info["class_id"] = class_id(b, o, self.max_bond, self.counts)
+        if self.composition is not None:
+            info["composition"] = {s.name: int(c) for s, c in zip(self.config.species,
+                                                                   self.counts, strict=True)}
+            if self._applied is not None:
+                info["action"] = self._action
         return info

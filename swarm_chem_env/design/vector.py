@@ -24,7 +24,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .._checks import check_int
@@ -32,7 +32,7 @@ from ..swarm_batch import SwarmBatch
 from .env import BondDesignEnv
 from .swarm import CHECK_EVERY, _advance_batch
 
-__all__ = ["BondDesignVectorEnv", "design_vector_env"]
+__all__ = ["BondDesignVectorEnv", "SequentialDesignVectorEnv", "design_vector_env"]
 
 _MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
 
@@ -46,6 +46,10 @@ class BondDesignVectorEnv(VectorEnv):
             raise ValueError(f"autoreset_mode: expected one of {sorted(_MODES)}, found "
                              f"{autoreset_mode!r}")
         self.num_envs = check_int("num_envs", num_envs, min=1)
+        if env_kwargs.get("composition") is not None:
+            raise ValueError("composition: each episode builds its own swarm, which one swarm "
+                             "batch cannot hold; use design_vector_env(...) (its sub-envs step "
+                             "one after the other)")
         self.envs = [BondDesignEnv(**env_kwargs) for _ in range(self.num_envs)]
         first = self.envs[0]
         self.config = first.config
@@ -128,10 +132,34 @@ class BondDesignVectorEnv(VectorEnv):
         self.envs = []
 
 
+class SequentialDesignVectorEnv(SyncVectorEnv):
+    """``num_envs`` design envs (``env_cls``, default :class:`~.env.BondDesignEnv`) stepped one
+    after the other — for what one swarm batch cannot hold (a swarm built per episode, anchors)
+    — with the ``decide`` verb of :class:`BondDesignVectorEnv` that the learners use. Autoreset
+    in the same step (as stable-baselines3 expects)."""
+
+    env_cls = BondDesignEnv
+
+    def __init__(self, num_envs: int = 8, **env_kwargs: Any):
+        n = check_int("num_envs", num_envs, min=1)
+        cls = self.env_cls
+        super().__init__([lambda: cls(**env_kwargs) for _ in range(n)],
+                         autoreset_mode=AutoresetMode.SAME_STEP)
+
+    def decide(self, actions, stepping=None) -> list[tuple | None]:
+        """One decision of every sub-env with ``stepping[k]`` (default all): each sub-env's
+        ``(obs, reward, terminated, truncated, info)`` as its own ``step`` returns it (``None``
+        where not stepping). No autoreset: the caller resets terminated sub-envs."""
+        B = self.num_envs
+        stepping = np.ones(B, bool) if stepping is None else np.asarray(stepping, bool)
+        return [self.envs[k].step(actions[k]) if stepping[k] else None for k in range(B)]
+
+
 def design_vector_env(num_envs: int = 8, **env_kwargs: Any):
-    """The vector design env for ``env_kwargs["target"]``: a
-    :class:`~.bridge_env.BridgeDesignVectorEnv` for bridge targets (``"bridge:1.5"``, a list of
-    them), else a :class:`BondDesignVectorEnv`. Both have the ``decide`` verb of the learners."""
+    """The vector design env for ``env_kwargs``: a :class:`~.bridge_env.BridgeDesignVectorEnv`
+    for bridge targets (``"bridge:1.5"``, a list of them), a :class:`SequentialDesignVectorEnv`
+    with ``composition``, else a :class:`BondDesignVectorEnv`. All have the ``decide`` verb of
+    the learners."""
     from .targets import BRIDGE_RE, BridgeTarget
 
     t = env_kwargs.get("target", "H2O")
@@ -140,4 +168,6 @@ def design_vector_env(num_envs: int = 8, **env_kwargs: Any):
         from .bridge_env import BridgeDesignVectorEnv
 
         return BridgeDesignVectorEnv(num_envs, **env_kwargs)
+    if env_kwargs.get("composition") is not None:
+        return SequentialDesignVectorEnv(num_envs, **env_kwargs)
     return BondDesignVectorEnv(num_envs, **env_kwargs)

@@ -47,6 +47,7 @@ from .draw import (
     draw_rings,
     write_png,
 )
+from .bridge_demand import BridgeDemand, BridgeScore, is_bridge_request
 from .edit import add_robot, remove_robot
 from .ondemand import DesignJob, SearchOptions
 from .record import Recorder
@@ -145,6 +146,7 @@ class App:
         self.typing: str | None = None
         self.target = None
         self.target_score = None
+        self.bridge: BridgeDemand | None = None
         self._score_due = False
         self.job: DesignJob | None = None
         self._job_seen = True
@@ -317,6 +319,8 @@ class App:
                 self._step()
         self._hold()
         self.ticks += 1
+        if self.bridge is not None and self.ticks % 10 == 0:
+            self._apply_bridge()
         if self.target is not None and (self.ticks % 10 == 0 or self._score_due):
             self._update_score()
 
@@ -332,6 +336,9 @@ class App:
 
         self._score_due = False
         st = self.sim.state
+        if self.bridge is not None:
+            self.target_score = self.bridge.score(self.sim)
+            return
         try:
             self.target_score = score(self.target, st.species, st.bonds, st.bond_counts,
                                       st.bounded, self.sim.config.symbols)
@@ -350,6 +357,10 @@ class App:
         self._drag = None
         self._relayout()
         self._score_due = True
+        if self.bridge is not None:  # the anchors may have changed: ask again
+            self.bridge = None
+            self.target = None
+            self.request_bridge()
 
     def set_constraints(self, orbitals=None, bound=None) -> bool:
         try:
@@ -584,6 +595,8 @@ class App:
         ends. False (and a message) if the target does not parse."""
         from ..design.targets import parse_target
 
+        if is_bridge_request(text):
+            return self.request_bridge()
         cfg = self.sim.config
         try:
             tgt = parse_target(text, cfg.symbols)
@@ -607,6 +620,7 @@ class App:
         if self.job is not None:
             self.job.cancel()
         self.target = tgt
+        self.bridge = None
         self.target_score = None
         self.job = DesignJob(tgt.spec, cfg, self.sim.constraints, options=self.search_options,
                              search_fn=self.search_fn, policy=self.policy,
@@ -619,6 +633,33 @@ class App:
             self._times.clear()  # the frame rate is not the wait for the request
             self._fps_text = "-"
         return True
+
+    def request_bridge(self) -> bool:
+        """``bridge``: the designed bridge constraints for the anchors' distance on screen,
+        applied now and again whenever a dragged anchor changes which designed distance is
+        nearest (:mod:`.bridge_demand`). False (and a message) for a swarm without them."""
+        try:
+            demand = BridgeDemand(self.sim)
+        except ValueError as exc:
+            self.say(_first_line(exc), WARN, 240)
+            return False
+        if self.job is not None:
+            self.job.cancel()
+            self.job = None
+        self.bridge = demand
+        self._apply_bridge()
+        return True
+
+    def _apply_bridge(self) -> None:
+        change = self.bridge.update(self.sim)
+        if change is None:
+            return
+        near, orbitals, bound = change
+        self.target = self.bridge.target
+        if self.set_constraints(orbitals, bound):
+            self.say(f"bridge: rules designed for {near:g} m applied "
+                     f"(anchors {self.bridge.distance(self.sim):.2f} m apart)", GOOD, 180)
+        self._score_due = True
 
     def _poll_job(self) -> None:
         job = self.job
@@ -747,7 +788,12 @@ class App:
             else:
                 out.append(Line(job.state, DIM))
         sc = self.target_score
-        if sc is not None:
+        if isinstance(sc, BridgeScore):
+            out.append(Line("designed rules live", DIM))
+            out.append(Line(f"now {'connected' if sc.connected else 'reach'} "
+                            f"{sc.graded:.2f} chain {sc.chain}",
+                            GOOD if sc.connected else HEAD))
+        elif sc is not None:
             out.append(Line(f"now graded {sc.graded:.2f} exact {sc.exact:.2f}", HEAD))
         return out
 
