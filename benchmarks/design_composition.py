@@ -202,9 +202,10 @@ def _summarise(rows, targets) -> dict:
 
 def _write(out: Path, rows, summary, results, args) -> None:
     write_csv(out / "table.csv", rows)
+    budget = sum(int(x.split("=")[1]) for x in args.fixed.split(","))
     lines = [f"Fresh-seed exact scores ({args.eval_seeds} seeds x {args.iterations} iterations, "
-             f"mean ± 95 % CI); robot budget {sum(int(x.split('=')[1]) for x in args.fixed.split(','))}"
-             f"; the learner's cost includes its re-scoring.", "",
+             f"mean ± 95 % CI); robot budget {budget}; the learner's cost includes its "
+             f"re-scoring.", "",
              "| target | method | run | composition | constraints | exact | graded | "
              "simulated iterations |", "|---|---|---|---|---|---|---|---:|"]
     for r in rows:

@@ -1,4 +1,4 @@
-"""``swarm_chem_env/BridgeDesign-v0``: choose the bond constraints that make the swarm bridge its anchors.
+"""``swarm_chem_env/BridgeDesign-v0``: the bond constraints that make the swarm bridge its anchors.
 
 The sibling of ``BondDesign-v0`` (:mod:`.env`) for the paper's application, a chain of robots
 between two anchor robots (Sec. IV-C). The swarm is the Gazebo or the real-robot bridge preset
