@@ -68,6 +68,9 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="short warm-up, sizes 180 and 1000")
     ap.add_argument("--no-compile", action="store_true", help="skip the JIT compile timing")
     ap.add_argument("--json", action="store_true", help="print one JSON object last")
+    ap.add_argument("--sizes", default=None,
+                    help="robot counts of the per-robot-step cost, e.g. 180,10000,100000 "
+                         "(default 180,1000,10000; --quick 180,1000)")
     args = ap.parse_args()
     if args.quick:
         args.warmup, args.steady = 1000, 500
@@ -102,6 +105,14 @@ def main() -> None:
     out["steady_float64_steps_per_s"] = (args.steady // 4) / best64
 
     sizes = (180, 1000) if args.quick else (180, 1000, 10000)
+    if args.sizes:
+        try:
+            sizes = tuple(int(x) for x in args.sizes.split(",") if x.strip())
+        except ValueError:
+            ap.error(f"--sizes: expected comma-separated robot counts, found {args.sizes!r}")
+        if not sizes or sizes[0] != 180 or min(sizes) < 3:
+            ap.error(f"--sizes: expected counts >= 3 starting with 180 (the reference), found "
+                     f"{args.sizes!r}")
     per_robot = {}
     for n in sizes:
         sz = Simulator(scaled_water(n), seed=1)

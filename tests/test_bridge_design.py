@@ -67,6 +67,14 @@ def test_probe_on_hand_built_chains():
     _drop(bonds, counts, 0, 1)  # anchor 0 alone now: its component is itself
     connected, gap = bridge_probe(bonds, counts, pos, 0, 4)
     assert not connected and gap == pytest.approx(0.6)  # 0 to 3
+    # anchors bonded to each other span nothing: a direct 0–1 bond is not a bridge
+    bonds, counts, pos = _chain_state(n=2)
+    assert bridge_probe(bonds, counts, pos, 0, 1) == (False, pytest.approx(0.2))
+    bonds, counts, pos = _chain_state(n=3)  # 0–1–2 plus a direct 0–2 bond: bridged via 1
+    for i, j in ((0, 2), (2, 0)):
+        bonds[i, 0, counts[i, 0]] = j
+        counts[i, 0] += 1
+    assert bridge_probe(bonds, counts, pos, 0, 2) == (True, 0.0)
 
 
 def test_scores_of_hand_made_checks():

@@ -11,8 +11,8 @@ the design methods choose the bond constraints, as for molecules.
   through the arena's centre (:func:`anchor_places`; the preset's moves dropped). ``bridge:moves``
   keeps the preset's own places and moves (:data:`~swarm_chem_env.configs.presets.BRIDGE_MOVES`).
 * A run is **checked** every :data:`CHECK` iterations (0.1 s at the presets' dt): ``connected``
-  (a path of mutual bonds links anchor 0 and anchor 1, :func:`~swarm_chem_env.metrics.
-  anchor_path_kernel`) and ``reach`` = clip(1 − gap / d, 0, 1), where d is the anchors' distance
+  (a path of mutual bonds through at least one robot links anchor 0 and anchor 1; a direct
+  anchor–anchor bond spans nothing and does not count) and ``reach`` = clip(1 − gap / d, 0, 1), where d is the anchors' distance
   and gap the smallest distance between a robot of anchor 0's mutual-bond component and one of
   anchor 1's (:func:`bridge_probe`; 0 once connected).
 * Its scores (:func:`score_checks`): ``exact`` = the fraction of checks connected (how long the
@@ -103,9 +103,10 @@ def bridge_swarm(target: BridgeTarget, max_bond: int = 4) -> SwarmConfig:
 
 @numba.njit(cache=True)
 def bridge_probe(bonds, bond_counts, positions, a, b):
-    """``(connected, gap)``: whether a path of mutual bonds links robots ``a`` and ``b``, and
-    the smallest distance between a member of a's mutual-bond component and one of b's (0.0
-    when connected)."""
+    """``(connected, gap)``: whether a path of mutual bonds through at least one other robot
+    links robots ``a`` and ``b`` (a direct a–b bond is not a bridge: anchors bonded to each
+    other span nothing), and the smallest distance between a member of a's component and one
+    of b's over those bonds (0.0 when connected)."""
     n = bonds.shape[0]
     S = bonds.shape[1]
     comp = np.full(n, -1, np.int64)
@@ -123,7 +124,7 @@ def bridge_probe(bonds, bond_counts, positions, a, b):
             for k in range(S):
                 for q in range(bond_counts[u, k]):
                     v = bonds[u, k, q]
-                    if comp[v] == label:
+                    if comp[v] == label or (u == a and v == b) or (u == b and v == a):
                         continue
                     mutual = False
                     for k2 in range(S):
