@@ -95,8 +95,9 @@ def _median_us(fn, reps: int) -> float:
 
 def profile(sim: Simulator, reps: int) -> dict:
     st, t, c = sim.state, sim.tables, sim.config
-    f, i = sim._params
-    ap, kind = sim._arena_params, sim.arena.kind
+    k = sim.kernel_inputs
+    f, i = k.f_params, k.i_params
+    ap, kind = k.arena_params, sim.arena.kind
     lam = c.world.sensing
     start, index, _ = neighbour_lists(st.positions, lam)
     start, index = visible_neighbours(kind, ap, st.positions, start, index)
@@ -114,7 +115,7 @@ def profile(sim: Simulator, reps: int) -> dict:
     seed = np.uint64(st.seed)
 
     def sample(o=obs):
-        return gibbs_velocities(o, sim._ids, step, seed, f, i, t.mass, t.pair, ap)
+        return gibbs_velocities(o, k.ids, step, seed, f, i, t.mass, t.pair, ap)
 
     v = sample()
     lone = obs.copy()
@@ -125,8 +126,8 @@ def profile(sim: Simulator, reps: int) -> dict:
     def fused():
         p, q, h = pos.copy(), vel.copy(), hd.copy()
         advance(p, q, h, st.species, st.bonds, st.bond_counts, st.bounded, st.anchor,
-                sim._bound, t.orbitals, t.bound, t.precedence, step, seed, lam, ap, sim._kinds,
-                sim._kparams, f, i, t.mass, t.pair, sim._ids)
+                k.bound, t.orbitals, t.bound, t.precedence, step, seed, lam, ap, k.kinds,
+                k.kinematics_params, f, i, t.mass, t.pair, k.ids)
 
     stages = {
         "neighbour lists": lambda: neighbour_lists(st.positions, lam),
@@ -136,9 +137,9 @@ def profile(sim: Simulator, reps: int) -> dict:
                                                         start, index),
         "observation rows": build,
         "sampler": sample,
-        "move": lambda: integrate(sim._kinds, sim._kparams, pos.copy(), vel.copy(), hd.copy(), v,
-                                  st.anchor, c.world.dt, c.world.v_max, False),
-        "metrics": lambda: swarm_metrics_kernel(vel, nb, nc, nbd, sim._bound),
+        "move": lambda: integrate(k.kinds, k.kinematics_params, pos.copy(), vel.copy(),
+                                  hd.copy(), v, st.anchor, c.world.dt, c.world.v_max, False),
+        "metrics": lambda: swarm_metrics_kernel(vel, nb, nc, nbd, k.bound),
     }
     us = {k: _median_us(fn, reps) for k, fn in stages.items()}
     us["sampler without pair terms"] = _median_us(lambda: sample(lone), reps)

@@ -25,6 +25,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -156,6 +157,22 @@ def robot_kinds(config: SwarmConfig, species: np.ndarray) -> np.ndarray:
     return per_type[species]
 
 
+class KernelInputs(NamedTuple):
+    """What the compiled step takes besides the state and the species tables, for callers
+    that run the kernels themselves (:class:`~swarm_chem_env.SwarmBatch`,
+    ``benchmarks/profile_step.py``): the controller's float and int parameters, the arena's
+    parameters, each robot's kinematics kind, the kinematics parameters, the robot ids (the
+    counter-based draws' streams) and each robot's bound (int32). Read-only by convention."""
+
+    f_params: np.ndarray
+    i_params: np.ndarray
+    arena_params: tuple
+    kinds: np.ndarray
+    kinematics_params: np.ndarray
+    ids: np.ndarray
+    bound: np.ndarray
+
+
 class Simulator:
     """A swarm under the authors' rules. ``step()`` runs the built-in GRF–MH controller;
     ``step(velocities)`` applies given velocity commands instead.
@@ -231,6 +248,14 @@ class Simulator:
         self._kinds = robot_kinds(c, self.state.species)
         self._anchor_ids = np.flatnonzero(self.state.anchor)
         self._sensing: Sensing | None = None
+
+    @property
+    def kernel_inputs(self) -> KernelInputs:
+        """The compiled step's other inputs (:class:`KernelInputs`) for the current state and
+        constraints."""
+        f, i = self._params
+        return KernelInputs(f, i, self._arena_params, self._kinds, self._kparams, self._ids,
+                            self._bound)
 
     # ---- anchors --------------------------------------------------------------------------
     @property

@@ -167,14 +167,15 @@ class SwarmBatch:
                                  f"{act.dtype} {act.shape}")
         sim = self._sim
         st = sim.state
-        f, i = sim._params
+        k = sim.kernel_inputs
         t = sim.tables
         out = np.full((self.size, steps, 4), np.nan)
         advance_batch(steps, act, self.positions, self.velocities, self.heading, st.species,
                       self.bonds, self.bond_counts, self.bounded, st.anchor, self._bound_r,
                       _readonly(self.orbitals), _readonly(self.bound), t.precedence,
-                      self.steps, self.seeds, self.config.world.sensing, sim._arena_params,
-                      sim._kinds, sim._kparams, f, i, t.mass, t.pair, sim._ids, out)
+                      self.steps, self.seeds, self.config.world.sensing, k.arena_params,
+                      k.kinds, k.kinematics_params, k.f_params, k.i_params, t.mass, t.pair,
+                      k.ids, out)
         return out
 
 

@@ -42,8 +42,9 @@ from ..configs.schema import SwarmConfig
 from .canonical import canonical, class_id
 from .targets import BridgeTarget
 
-__all__ = ["CHECK", "BridgeProbe", "anchor_places", "bridge_probe", "bridge_swarm",
-           "max_distance", "run_bridge", "run_bridge_episodes", "score_checks"]
+__all__ = ["CHECK", "DESIGNED_RULES", "BridgeProbe", "anchor_places", "bridge_probe",
+           "bridge_swarm", "designed_rules", "max_distance", "run_bridge", "run_bridge_episodes",
+           "score_checks"]
 
 #: iterations between two connection checks (0.1 s at the presets' dt = 0.01 s)
 CHECK = 10
@@ -248,3 +249,24 @@ def run_bridge_episodes(config: SwarmConfig, target: BridgeTarget, tasks, *, ite
             class_id(cb, co, config.max_bond, counts), int(seed), int(iterations), exact,
             graded, sim.census(), time.perf_counter() - t0, probe_details(probe)))
     return out
+
+
+#: The bridge constraints designed by ``benchmarks/bridge_design.py`` (table:
+#: ``docs/results/bridge_design/distance.md``): per preset and anchor distance (m), canonical
+#: ``(bound, orbitals)`` in type order (O-like, C-like, anchor) — of the paper's and the
+#: designers' rules, the ones that connected within 200 s on the most of the 20 fresh seeds
+#: (then the longest time connected). ``swarm-chem play`` applies them on demand.
+DESIGNED_RULES: dict[str, dict[float, tuple[tuple[int, ...], tuple[tuple[int, ...], ...]]]] = {
+}
+
+
+def designed_rules(preset: str, distance: float):
+    """``(bound, orbitals)`` of :data:`DESIGNED_RULES` for the designed distance nearest
+    ``distance`` on ``preset`` (ties to the shorter)."""
+    if preset not in DESIGNED_RULES:
+        raise ValueError(f"designed_rules: expected a preset of {sorted(DESIGNED_RULES)}, found "
+                         f"{preset!r}")
+    table = DESIGNED_RULES[preset]
+    near = min(table, key=lambda x: (abs(x - float(distance)), x))
+    bound, orbitals = table[near]
+    return np.array(bound, np.int64), np.array(orbitals, np.int64)
