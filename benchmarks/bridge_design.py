@@ -121,13 +121,39 @@ def _distance_eval(job: dict) -> dict:
                      for r in res]}
 
 
+def _moves_sim(cfg, seed: int, events, phases, dissolve_s: float):
+    """Run one moves run window by window (each window's setting applied at its start, after
+    ``dissolve_s`` seconds of no bonds at each move); returns the checks and the state at the
+    end of every window."""
+    from swarm_chem_env import Simulator
+    from swarm_chem_env.design.bridge import CHECK, run_bridge
+    from swarm_chem_env.design.canonical import canonical
+
+    dt = cfg.world.dt
+    counts = [s.count for s in cfg.species]
+    sim = Simulator(cfg, seed=seed)
+    probe, ends = None, []
+    for e, phase in zip(events, phases, strict=True):
+        n = e.end - e.start
+        if e.is_move and dissolve_s > 0:
+            k = min(n, round(dissolve_s / dt))
+            b, o = canonical(NONE["bound"], NONE["orbitals"], counts)
+            sim.set_constraints(o, b)
+            probe = run_bridge(sim, k, CHECK, probe)
+            n -= k
+        if n:
+            b, o = canonical(phase["bound"], phase["orbitals"], counts)
+            sim.set_constraints(o, b)
+            probe = run_bridge(sim, n, CHECK, probe)
+        ends.append(sim.state.copy())
+    return probe, ends
+
+
 def _moves_run(job: dict) -> dict:
     """One ``<preset>:moves`` run whose constraints change at each move (``job["phases"]``:
     one setting per window, the first before any move), optionally with ``dissolve`` seconds of
     no bonds at each move; the per-event outcomes of the bridge report."""
-    from swarm_chem_env import Simulator
-    from swarm_chem_env.design.bridge import CHECK, run_bridge
-    from swarm_chem_env.design.canonical import canonical
+    from swarm_chem_env.design.bridge import CHECK
     from swarm_chem_env.design.swarm import design_swarm
     from swarm_chem_env.reproduce.bridge import analyse_run, bridge_events
 
@@ -135,23 +161,9 @@ def _moves_run(job: dict) -> dict:
     steps = job["steps"]
     events = bridge_events(cfg, steps)
     dt = cfg.world.dt
-    counts = [s.count for s in cfg.species]
     out = []
     for seed in job["seeds"]:
-        sim = Simulator(cfg, seed=seed)
-        probe = None
-        for e, phase in zip(events, job["phases"], strict=True):
-            n = e.end - e.start
-            if e.is_move and job["dissolve_s"] > 0:
-                k = min(n, round(job["dissolve_s"] / dt))
-                b, o = canonical(NONE["bound"], NONE["orbitals"], counts)
-                sim.set_constraints(o, b)
-                probe = run_bridge(sim, k, CHECK, probe)
-                n -= k
-            if n:
-                b, o = canonical(phase["bound"], phase["orbitals"], counts)
-                sim.set_constraints(o, b)
-                probe = run_bridge(sim, n, CHECK, probe)
+        probe, _ = _moves_sim(cfg, seed, events, job["phases"], job["dissolve_s"])
         # per iteration: the last check at or before it (0.1 s resolution, never early)
         c = np.concatenate([np.zeros(CHECK - 1, bool), np.repeat(probe.connected, CHECK)])[:steps]
         chain = np.zeros(steps, np.int64)
@@ -229,7 +241,7 @@ def main(argv=None) -> dict:
     done = dict(zip([j[0] for j in design], _map(_run_job, design, args.workers), strict=True))
     print(f"designs done ({time.perf_counter() - t0:.0f} s)", flush=True)
 
-    evals, moves = [], []
+    evals, moves, fig_variants = [], [], {}
     fresh_seeds = [FRESH_SEED0 + k for k in range(fresh)]
     moves_seeds = [MOVES_SEED0 + k for k in range(fresh)]
     for p in presets:
@@ -250,6 +262,7 @@ def main(argv=None) -> dict:
         variants = {"paper": ([PAPER] * len(windows), 0.0), "switch": (switch, 0.0),
                     "switch+dissolve": (switch, DISSOLVE_S),
                     "tpe (static, on the moves)": ([tpe_m] * len(windows), 0.0)}
+        fig_variants[p] = {k: variants[k] for k in ("paper", "switch+dissolve")}
         for name, (phases, dis) in variants.items():
             for k in range(0, fresh, max(1, fresh // 4)):  # 4 jobs per variant: both cores busy
                 seeds = moves_seeds[k:k + max(1, fresh // 4)]
@@ -263,6 +276,10 @@ def main(argv=None) -> dict:
     results.update(wall_time_s=round(time.perf_counter() - t0, 1), tiny=args.tiny,
                    budget=budget, moves_budget=mbudget, fresh=fresh, iterations=its)
     _write(out, results, args.tiny)
+    if not args.tiny:
+        for p, variants in fig_variants.items():
+            _fig5(out / f"fig_bridge_{p}.png", p, variants, MOVES_SEED0,
+                  _moves_iterations(p, False))
     print(json.dumps({k: results[k] for k in ("wall_time_s", "goal_moves", "budget")}))
     return results
 
@@ -366,6 +383,51 @@ def _write(out: Path, results: dict, tiny: bool) -> None:
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     if rows and not tiny:
         _figure(out / "fig_distance.png", rows)
+
+
+def _fig5(path: Path, preset: str, variants: dict, seed: int, steps: int) -> None:
+    """Fig. 5 analogue: one moves run (``seed``) per variant, a row of snapshots at the end
+    of each window (just before each move, and at the end), bonds drawn, anchors flagged."""
+    from matplotlib.lines import Line2D
+
+    from swarm_chem_env.design.bridge import bridge_probe
+    from swarm_chem_env.design.swarm import design_swarm
+    from swarm_chem_env.render import plot_snapshot
+    from swarm_chem_env.render.figures import new_figure
+    from swarm_chem_env.reproduce.bridge import bridge_colors, bridge_events
+
+    cfg = design_swarm(f"{preset}:moves")
+    events = bridge_events(cfg, steps)
+    w = cfg.world
+    walls = ([list(p) for p in w.walls] if w.walls else
+             [[(-w.half_width, -w.half_width), (w.half_width, -w.half_width),
+               (w.half_width, w.half_width), (-w.half_width, w.half_width)]])
+    colors = bridge_colors(cfg)
+    fig = new_figure((3.1 * len(events), 3.5 * len(variants) + 0.4))
+    axes = fig.subplots(len(variants), len(events), squeeze=False)
+    for i, (name, (phases, dis)) in enumerate(variants.items()):
+        _, ends = _moves_sim(cfg, seed, events, phases, dis)
+        for j, (e, st) in enumerate(zip(events, ends, strict=True)):
+            a = np.flatnonzero(st.anchor)[:2]
+            connected = bridge_probe(st.bonds, st.bond_counts, st.positions, a[0], a[1])[0]
+            when = "before the next move" if j + 1 < len(events) else "at the end"
+            plot_snapshot(axes[i, j], st.positions, st.species, st.bonds, st.bond_counts,
+                          half_width=w.half_width, radii=cfg.radii, colors=colors,
+                          bounded=None, walls=walls, flags=st.anchor,
+                          title=f"{e.label if e.is_move else 'connect'}\n{when} "
+                                f"(t = {e.end * w.dt:.0f} s): "
+                                f"{'bridged' if connected else 'not bridged'}")
+            axes[i, j].title.set_fontsize("x-small")
+        axes[i, 0].set_ylabel(name)
+    rgb = colors.astype(float) / 255.0
+    handles = [Line2D([], [], marker="o", linestyle="", markerfacecolor=rgb[k],
+                      markeredgecolor=rgb[k] * 0.6, label=sp.name)
+               for k, sp in enumerate(cfg.species)]
+    axes[-1, 0].legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0),
+                       ncol=len(handles), frameon=False, fontsize="x-small")
+    fig.suptitle(f"{preset}: the paper's constraints and the designed ones, one run "
+                 f"(seed {seed}); red flags: the anchors, lines: bonds")
+    fig.savefig(path, dpi=100, bbox_inches="tight", pad_inches=0.15)
 
 
 def _figure(path: Path, rows) -> None:
