@@ -161,3 +161,39 @@ def test_design_schedules_tiny_scores_static_open_and_closed_loop(tmp_path):
                           cwd=REPO)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert fig.stat().st_size > 0 and "static optimum" in _last_json(proc.stdout)
+
+
+def test_design_composition_tiny_scores_the_fixed_and_the_designed_swarms(tmp_path):
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_composition.py"),
+                           "--tiny", "--workers", "1", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=900, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = _last_json(proc.stdout)["summary"]["chain:3"]
+    res = json.loads((tmp_path / "results.json").read_text())
+    fixed = [r for r in res["rows"] if r["method"] == "fixed by hand"]
+    designed = [r for r in res["rows"] if r["method"] != "fixed by hand"]
+    assert len(fixed) == 1 and len(designed) == 1  # the best of the fixed side's top, one run
+    assert fixed[0]["composition"] == "oxygen=4,carbon=2"
+    counts = dict(x.split("=") for x in designed[0]["composition"].split(","))
+    assert sum(int(v) for v in counts.values()) == 6 and min(int(v) for v in counts.values()) >= 1
+    assert summary["fixed_exact"] == fixed[0]["exact"]
+    for r in res["rows"]:
+        assert 0.0 <= r["exact"] <= r["graded"] <= 1.0 and r["cost_iterations"] > 0
+
+
+def test_bridge_design_tiny_writes_the_distance_and_moves_tables(tmp_path):
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "bridge_design.py"),
+                           "--tiny", "--workers", "1", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=900, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    res = json.loads((tmp_path / "results.json").read_text())
+    rules = {(r["preset"], r["distance_m"], r["rules"]) for r in res["distance"]}
+    assert rules == {(p, d, k) for p, ds in (("bridge", (0.5, 1.0)),
+                                            ("bridge-real", (0.5, 0.75)))
+                     for d in ds for k in ("paper", "rspg", "tpe")}
+    for r in res["distance"]:
+        assert r["runs"] == 2 and 0 <= r["connected"] <= 2
+        assert r["rate_lo95"] <= r["rate"] <= r["rate_hi95"]
+    variants = {(r["preset"], r["variant"]) for r in res["moves"]}
+    assert len(variants) == 8 and all(r["event"] == "connect" for r in res["moves"])
+    assert (tmp_path / "distance.md").read_text().count("\n") == 2 + len(res["distance"])
