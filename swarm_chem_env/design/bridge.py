@@ -12,9 +12,9 @@ the design methods choose the bond constraints, as for molecules.
   keeps the preset's own places and moves (:data:`~swarm_chem_env.configs.presets.BRIDGE_MOVES`).
 * A run is **checked** every :data:`CHECK` iterations (0.1 s at the presets' dt): ``connected``
   (a path of mutual bonds through at least one robot links anchor 0 and anchor 1; a direct
-  anchor–anchor bond spans nothing and does not count) and ``reach`` = clip(1 − gap / d, 0, 1), where d is the anchors' distance
-  and gap the smallest distance between a robot of anchor 0's mutual-bond component and one of
-  anchor 1's (:func:`bridge_probe`; 0 once connected).
+  anchor–anchor bond spans nothing and does not count) and ``reach`` = clip(1 − gap / d, 0,
+  1), where d is the anchors' distance and gap the smallest distance between a robot of anchor
+  0's mutual-bond component and one of anchor 1's (:func:`bridge_probe`; 0 once connected).
 * Its scores (:func:`score_checks`): ``exact`` = the fraction of checks connected (how long the
   bridge stands), ``graded`` = the mean over checks of 1 where connected and reach / 2 where
   not (the arms' progress towards each other, for learners). Both are in [0, 1], exact <= graded.
@@ -256,7 +256,32 @@ def run_bridge_episodes(config: SwarmConfig, target: BridgeTarget, tasks, *, ite
 #: ``(bound, orbitals)`` in type order (O-like, C-like, anchor) — of the paper's and the
 #: designers' rules, the ones that connected within 200 s on the most of the 20 fresh seeds
 #: (then the longest time connected). ``swarm-chem play`` applies them on demand.
-DESIGNED_RULES: dict[str, dict[float, tuple[tuple[int, ...], tuple[tuple[int, ...], ...]]]] = {
+Setting = tuple[tuple[int, ...], tuple[tuple[int, ...], ...]]  # (bound, orbitals)
+DESIGNED_RULES: dict[str, dict[float, Setting]] = {
+    "bridge": {
+        # 0.5 m: tpe: 20/20 connected, 0.97 of the time
+        0.5: ((2, 3, 4), ((2, 0, 2), (0, 0, 3), (3, 3, 1))),
+        # 1.0 m: tpe: 20/20 connected, 0.49 of the time
+        1.0: ((4, 4, 2), ((4, 1, 2), (3, 2, 4), (2, 2, 2))),
+        # 1.5 m: tpe: 14/20 connected, 0.12 of the time
+        1.5: ((3, 3, 2), ((3, 1, 3), (2, 0, 3), (2, 2, 1))),
+        # 2.0 m: paper: 4/20 connected, 0.01 of the time
+        2.0: ((2, 2, 1), ((2, 1, 0), (2, 0, 1), (1, 1, 0))),
+        # 2.5 m: tpe: 2/20 connected, 0.00 of the time
+        2.5: ((3, 3, 2), ((3, 1, 3), (3, 2, 3), (2, 2, 2))),
+        # 3.0 m: paper: 1/20 connected, 0.01 of the time
+        3.0: ((2, 2, 1), ((2, 1, 0), (2, 0, 1), (1, 1, 0))),
+    },
+    "bridge-real": {
+        # 0.5 m: tpe: 20/20 connected, 0.98 of the time
+        0.5: ((3, 2, 4), ((0, 0, 2), (0, 2, 2), (4, 2, 3))),
+        # 0.75 m: rspg: 20/20 connected, 0.48 of the time
+        0.75: ((3, 4, 2), ((0, 3, 3), (3, 4, 0), (2, 0, 1))),
+        # 1.0 m: paper: 19/20 connected, 0.11 of the time
+        1.0: ((2, 2, 1), ((2, 1, 0), (2, 0, 1), (1, 1, 0))),
+        # 1.25 m: tpe: 20/20 connected, 0.08 of the time
+        1.25: ((2, 4, 1), ((2, 2, 2), (2, 1, 3), (1, 1, 0))),
+    },
 }
 
 
