@@ -31,6 +31,7 @@ from ..render.raster import FrameLayout
 from ..render.window import PYGAME_HINT
 from ..simulator import Simulator
 from .bindings import DISPATCH, help_rows, key_id, mouse_id
+from .bridge_demand import BridgeDemand, BridgeScore, is_bridge_request
 from .draw import (
     BOUND_MARK,
     CELL_MARK,
@@ -47,7 +48,6 @@ from .draw import (
     draw_rings,
     write_png,
 )
-from .bridge_demand import BridgeDemand, BridgeScore, is_bridge_request
 from .edit import add_robot, remove_robot
 from .ondemand import DesignJob, SearchOptions
 from .record import Recorder
