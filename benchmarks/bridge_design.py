@@ -161,18 +161,20 @@ def _moves_run(job: dict) -> dict:
     steps = job["steps"]
     events = bridge_events(cfg, steps)
     dt = cfg.world.dt
-    out = []
+    out, checks = [], {}
     for seed in job["seeds"]:
         probe, _ = _moves_sim(cfg, seed, events, job["phases"], job["dissolve_s"])
-        # per iteration: the last check at or before it (0.1 s resolution, never early)
-        c = np.concatenate([np.zeros(CHECK - 1, bool), np.repeat(probe.connected, CHECK)])[:steps]
+        # per iteration: the check at the end of its block of CHECK iterations (0.1 s
+        # resolution; a move starts a block, so no block mixes the before and the after)
+        c = np.repeat(probe.connected, CHECK)[:steps]
         chain = np.zeros(steps, np.int64)
         chain[-1] = probe.chain_end
         for ev in analyse_run(c, chain, events, dt, seed=seed):
             out.append({"seed": seed, "event": ev.event, "before": ev.before,
                         "reached": ev.reached, "time_s": ev.time_s,
                         "connected_fraction": ev.connected_fraction})
-    return {"runs": out}
+        checks[str(seed)] = "".join("1" if x else "0" for x in probe.connected)
+    return {"runs": out, "checks": checks, "check_every": CHECK}
 
 
 def load_preset(name: str):
@@ -267,6 +269,7 @@ def main(argv=None) -> dict:
             for k in range(0, fresh, max(1, fresh // 4)):  # 4 jobs per variant: both cores busy
                 seeds = moves_seeds[k:k + max(1, fresh // 4)]
                 moves.append(job(f"moves_{p}_{name.split()[0]}_{k}", kind="moves", preset=p,
+                                 analysis=2,
                                  variant=name, windows=windows, steps=moves_steps,
                                  phases=[{"bound": s["bound"], "orbitals": s["orbitals"]}
                                          for s in phases], dissolve_s=dis, seeds=seeds))
