@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -130,7 +131,9 @@ def test_profile_step_prints_every_stage_and_the_pair_loop_alone():
     assert last["pair loop alone, ns per term"] > 0.0
     for name in ("water (steady)", "design H2O (36 robots)"):
         r = last[name]
-        assert r["pair terms"] > 0 and r["ns per pair term in the sampler"] > 0.0
+        # a difference of two timings: finite, but its sign is noise at this tiny size under
+        # load (speed is shown by the script's figures, never asserted)
+        assert r["pair terms"] > 0 and math.isfinite(r["ns per pair term in the sampler"])
         for stage in ("neighbour lists", "bond partition", "sampler", "fused step"):
             assert r["us"][stage] > 0.0
 
