@@ -281,6 +281,17 @@ def unregister_metric(name: str) -> None:
 
 
 @numba.njit(cache=True)
+def mutual_bond(bonds, bond_counts, u, v):
+    """Whether robot ``v`` lists ``u`` among its partners (so that u → v, as listed by u, is a
+    mutual bond)."""
+    for k in range(bonds.shape[1]):
+        for m in range(bond_counts[v, k]):
+            if bonds[v, k, m] == u:
+                return True
+    return False
+
+
+@numba.njit(cache=True)
 def anchor_path_kernel(bonds, bond_counts, a, b):
     """The number of robots strictly between ``a`` and ``b`` on the shortest path of mutual bonds
     (i–j iff i lists j and j lists i), breadth first; −1 if there is no such path."""
@@ -302,12 +313,7 @@ def anchor_path_kernel(bonds, bond_counts, a, b):
                 v = bonds[u, k, m]
                 if dist[v] >= 0:
                     continue
-                mutual = False
-                for k2 in range(S):
-                    for m2 in range(bond_counts[v, k2]):
-                        if bonds[v, k2, m2] == u:
-                            mutual = True
-                if mutual:
+                if mutual_bond(bonds, bond_counts, u, v):
                     dist[v] = dist[u] + 1
                     queue[tail] = v
                     tail += 1

@@ -39,6 +39,7 @@ import numpy as np
 from .._checks import check_int
 from ..configs import load_config
 from ..configs.schema import SwarmConfig
+from ..metrics import mutual_bond
 from .canonical import canonical, class_id
 from .targets import BridgeTarget
 
@@ -127,12 +128,7 @@ def bridge_probe(bonds, bond_counts, positions, a, b):
                     v = bonds[u, k, q]
                     if comp[v] == label or (u == a and v == b) or (u == b and v == a):
                         continue
-                    mutual = False
-                    for k2 in range(S):
-                        for q2 in range(bond_counts[v, k2]):
-                            if bonds[v, k2, q2] == u:
-                                mutual = True
-                    if not mutual:
+                    if not mutual_bond(bonds, bond_counts, u, v):
                         continue
                     if comp[v] >= 0:  # reached the other component: connected
                         return True, 0.0

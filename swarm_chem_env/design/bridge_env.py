@@ -53,6 +53,7 @@ from gymnasium import spaces
 from .._checks import check_int
 from .bridge import CHECK, _check, max_distance, probe_details, run_bridge, score_checks
 from .canonical import action_nvec, canonical, class_id, decode_action
+from .env import check_action
 from .swarm import design_swarm
 from .targets import BRIDGE_RE, BRIDGE_SYMBOLS, BridgeTarget, parse_target
 from .vector import SequentialDesignVectorEnv
@@ -172,11 +173,7 @@ class BridgeDesignEnv(gym.Env):
             raise RuntimeError("step(): call reset() first")
         if self._t >= self.decisions:
             raise RuntimeError("step(): the episode has ended (terminated); call reset()")
-        a = np.asarray(action)
-        if not self.action_space.contains(a.astype(np.int64)) or a.shape != (
-                self.action_space.shape[0],):
-            raise ValueError(f"action: expected an element of {self.action_space} (per species "
-                             f"[bound - 1, orbitals...]), found {np.asarray(action).tolist()}")
+        a = check_action(self.action_space, action)
         bound, orb = self.canonical(a)
         self.sim.set_constraints(orb, bound)
         self._applied = (bound, orb)

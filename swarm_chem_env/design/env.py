@@ -93,6 +93,16 @@ SIZE_BINS = 12  # molecules of 2, 3, ..., 12 robots, and > 12
 COMPOSITION_LEVELS = 5
 
 
+def check_action(space, action) -> np.ndarray:
+    """``action`` as an array, if it is an element of the MultiDiscrete ``space`` (one clear
+    ``ValueError`` otherwise: the design envs never clip an action)."""
+    a = np.asarray(action)
+    if not space.contains(a.astype(np.int64)) or a.shape != (space.shape[0],):
+        raise ValueError(f"action: expected an element of {space} (per species [bound - 1, "
+                         f"orbitals...]), found {a.tolist()}")
+    return a
+
+
 def composition_counts(weights, budget: int) -> tuple[int, ...]:
     """Robots per species for composition weights: 1 each, plus the largest-remainder
     apportionment of ``budget − S`` by ``weights`` (all 0: equal; ties to the earlier
@@ -243,11 +253,7 @@ class BondDesignEnv(gym.Env):
             raise RuntimeError("step(): call reset() first")
         if self._t >= self.decisions:
             raise RuntimeError("step(): the episode has ended (terminated); call reset()")
-        a = np.asarray(action)
-        if not self.action_space.contains(a.astype(np.int64)) or a.shape != (
-                self.action_space.shape[0],):
-            raise ValueError(f"action: expected an element of {self.action_space} (per species "
-                             f"[bound - 1, orbitals...]), found {np.asarray(action).tolist()}")
+        a = check_action(self.action_space, action)
         if self._nc and self._t == 0:
             self._compose(a[:self._nc])
         self._action = a.astype(np.int64).tolist()
