@@ -38,7 +38,6 @@ import os
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
-import csv  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
@@ -52,8 +51,11 @@ for p in (REPO, REPO / "benchmarks"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-from design_amortised import _cached  # noqa: E402
+from design_amortised import _cached, _fmt, write_csv  # noqa: E402
 from design_learners import _map  # noqa: E402
+
+from swarm_chem_env import load_config  # noqa: E402
+from swarm_chem_env.design.targets import BRIDGE_SYMBOLS  # noqa: E402
 
 #: the paper's bridge constraints (spec §5): O-like [O 2, C 1, anchor 0]/2, C-like [O 2, C 0,
 #: anchor 1]/2, anchor [O 1, C 1, anchor 0]/1
@@ -177,12 +179,6 @@ def _moves_run(job: dict) -> dict:
     return {"runs": out, "checks": checks, "check_every": CHECK}
 
 
-def load_preset(name: str):
-    from swarm_chem_env import load_config
-
-    return load_config(name)
-
-
 def _run_job(item) -> dict:
     path, job = item
     fn = {"rspg": _design_rspg, "tpe": _design_tpe, "eval": _distance_eval,
@@ -192,7 +188,7 @@ def _run_job(item) -> dict:
 
 def _anchor_distances(preset: str) -> list[float]:
     """The anchors' distance in each window of the preset's moves run (launch places first)."""
-    cfg = load_preset(preset)
+    cfg = load_config(preset)
     p = [np.array(x, float) for x in cfg.anchor_positions]
     out = [float(np.linalg.norm(p[0] - p[1]))]
     for m in cfg.anchor_schedule:
@@ -290,7 +286,7 @@ def main(argv=None) -> dict:
 def _moves_iterations(preset: str, tiny: bool) -> int:
     from swarm_chem_env.reproduce.bridge import default_steps
 
-    return 200 if tiny else default_steps(load_preset(preset))
+    return 200 if tiny else default_steps(load_config(preset))
 
 
 def _ci_rate(k: int, n: int) -> tuple[float, float]:
@@ -351,27 +347,18 @@ def _summarise(presets, dists, done, res, evals, moves, out) -> dict:
             "anchor_distances": {p: _anchor_distances(p) for p in presets}}
 
 
-def _fmt(b, o) -> str:
-    syms = ("O", "C", "X")
-    return " ".join(f"{s}:{b[i]}[{' '.join(f'{t}{o[i][j]}' for j, t in enumerate(syms))}]"
-                    for i, s in enumerate(syms))
-
-
 def _write(out: Path, results: dict, tiny: bool) -> None:
     rows, mrows = results["distance"], results["moves"]
     for name, rs in (("distance", rows), ("moves", mrows)):
         if rs:
-            with open(out / f"{name}.csv", "w", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=list(rs[0]))
-                w.writeheader()
-                w.writerows(rs)
+            write_csv(out / f"{name}.csv", rs)
     lines = ["| swarm | anchors | rules | constraints (canonical) | connected ≤ 200 s [95 % CI] "
              "| time connected | median connect |", "|---|---:|---|---|---|---|---:|"]
     for r in rows:
         med = "—" if r["median_connect_s"] is None else f"{r['median_connect_s']:.1f} s"
         lines.append(
             f"| {r['preset']} | {r['distance_m']:g} m | {r['rules']} | "
-            f"`{_fmt(r['bound'], r['orbitals'])}` | {r['connected']}/{r['runs']} "
+            f"`{_fmt(BRIDGE_SYMBOLS, r)}` | {r['connected']}/{r['runs']} "
             f"[{r['rate_lo95']:.2f}, {r['rate_hi95']:.2f}] | "
             f"{r['fraction_connected']:.2f} ± {r['fraction_ci95']:.2f} | {med} |")
     (out / "distance.md").write_text("\n".join(lines) + "\n")

@@ -39,7 +39,7 @@ import numpy as np
 from .._checks import check_int
 from ..configs import load_config
 from ..configs.schema import SwarmConfig
-from ..metrics import mutual_bond
+from ..metrics import anchor_path_kernel, mutual_bond
 from .canonical import canonical, class_id
 from .targets import BridgeTarget
 
@@ -187,8 +187,6 @@ def run_bridge(sim, iterations: int, every: int = CHECK, probe: BridgeProbe | No
     """Advance ``sim`` ``iterations`` iterations (compiled chunks between the checks, every
     ``every``) and return the checks, appended to ``probe``'s when given (a run over several
     decisions)."""
-    from ..metrics import anchor_path_kernel
-
     iterations = check_int("iterations", iterations, min=1)
     every = check_int("every", every, min=1)
     con, reach = [], []
