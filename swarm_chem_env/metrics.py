@@ -102,8 +102,11 @@ class MetricColumn:
     ``dtype`` is ``"int"`` or ``"float"``; ``fmt`` a format spec for tables (``".2f"``);
     ``label`` the axis/table label; ``doc`` its one-line meaning. ``compute(sim) -> number``
     evaluates an added metric on the simulator after each step; the built-in columns have none
-    (one compiled pass computes them). ``paper`` marks the paper's three metrics, the ones its
-    table and Fig. 4 report.
+    (one compiled pass computes them). With ``shared=True`` it is called ``compute(sim, cache)``,
+    ``cache`` a dict made fresh for each iteration's metrics and handed to every such column, so
+    that columns built on one quantity compute it once (the bridge's two columns share the
+    anchor path). ``paper`` marks the paper's three metrics, the ones its table and Fig. 4
+    report.
     """
 
     name: str
@@ -115,6 +118,7 @@ class MetricColumn:
     paper: bool = False
     applies: Callable | None = None  # applies(config) -> bool; None: every swarm
     builtin: bool = False
+    shared: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.isidentifier():
@@ -130,6 +134,12 @@ class MetricColumn:
         if self.compute is not None and not callable(self.compute):
             raise ValueError(f"metric {self.name!r}: compute expected a callable(sim) -> "
                              f"number, found {self.compute!r}")
+
+    def evaluate(self, sim, cache: dict):
+        """This column's value on the simulator's current state, as its Python type; ``cache``:
+        the iteration's shared dict (see the class docstring)."""
+        value = self.compute(sim, cache) if self.shared else self.compute(sim)
+        return self.cast(value)
 
     def cast(self, value):
         """``value`` as this column's Python type."""
@@ -228,46 +238,44 @@ def _two_anchors(config) -> bool:
     return sum(s.count for s in config.species if s.anchor) >= 2
 
 
-def _anchor_path(sim) -> int:
-    """The anchor path length of the current state, computed once per metrics pass of the
-    simulator (``metric_pass`` counts them) for both bridge columns."""
-    tick = getattr(sim, "metric_pass", None)
-    memo = getattr(sim, "_anchor_path_memo", None)
-    if tick is not None and memo is not None and memo[0] == tick:
-        return memo[1]
-    st = sim.state
-    a = sim.anchor_ids
-    value = int(anchor_path_kernel(st.bonds, st.bond_counts, a[0], a[1]))
-    sim._anchor_path_memo = (tick, value)
-    return value
+def _anchor_path(sim, cache: dict) -> int:
+    """The anchor path length of the current state, computed once per iteration's metrics (kept
+    in that iteration's ``cache``) for both bridge columns."""
+    if "anchor_path" not in cache:
+        st = sim.state
+        a = sim.anchor_ids
+        cache["anchor_path"] = int(anchor_path_kernel(st.bonds, st.bond_counts, a[0], a[1]))
+    return cache["anchor_path"]
 
 
-def _chain_length(sim) -> int:
-    return max(0, _anchor_path(sim))
+def _chain_length(sim, cache: dict) -> int:
+    return max(0, _anchor_path(sim, cache))
 
 
-def _connected(sim) -> int:
-    return int(_anchor_path(sim) >= 0)
+def _connected(sim, cache: dict) -> int:
+    return int(_anchor_path(sim, cache) >= 0)
 
 
 METRICS.register(MetricColumn(
     "connected", "int", ".2f", "anchors connected",
     "1 if a path of mutual bonds links anchor 0 and anchor 1 (the bridge), else 0",
-    compute=_connected, applies=_two_anchors, builtin=True))
+    compute=_connected, applies=_two_anchors, builtin=True, shared=True))
 METRICS.register(MetricColumn(
     "chain_length", "int", ".2f", "chain length",
     "robots on the shortest mutual-bond path between anchors 0 and 1, anchors excluded "
-    "(0 when not connected)", compute=_chain_length, applies=_two_anchors, builtin=True))
+    "(0 when not connected)", compute=_chain_length, applies=_two_anchors, builtin=True,
+    shared=True))
 
 
 def register_metric(name: str, compute: Callable, *, dtype: str = "float", fmt: str = ".3f",
                     label: str | None = None, doc: str = "",
-                    applies: Callable | None = None) -> MetricColumn:
+                    applies: Callable | None = None, shared: bool = False) -> MetricColumn:
     """Add a per-iteration metric ``compute(sim) -> number`` to :data:`METRICS` (evaluated after
     every step of every simulator it ``applies`` to — default all — and carried by every
-    consumer of the table)."""
+    consumer of the table). ``shared=True``: it is called ``compute(sim, cache)`` with the
+    iteration's dict shared by such columns (see :class:`MetricColumn`)."""
     return METRICS.register(MetricColumn(name, dtype, fmt, label or name.replace("_", " "), doc,
-                                         compute, applies=applies))
+                                         compute, applies=applies, shared=shared))
 
 
 def unregister_metric(name: str) -> None:

@@ -482,9 +482,9 @@ class Simulator:
         extra = self._computed
         if not extra:
             return StepMetrics(it, float(ve), int(rb), int(mo))
-        self.metric_pass = getattr(self, "metric_pass", 0) + 1  # lets columns share work
+        cache: dict = {}  # this iteration's work shared between columns
         return StepMetrics(it, float(ve), int(rb), int(mo),
-                           {c.name: c.cast(c.compute(self)) for c in extra})
+                           {c.name: c.evaluate(self, cache) for c in extra})
 
     def bound_velocities(self, v: np.ndarray) -> np.ndarray:
         """The robots' velocity bound (config ``velocity_bound``) applied to commands (n, 2);

@@ -270,3 +270,40 @@ def test_one_metrics_csv_writer_round_trips_and_writes_integers_as_integers():
     assert np.array_equal(back, rows, equal_nan=True)  # every float64 reads back exactly
     with pytest.raises(ValueError, match=r"expected shape \(steps, 3\)"):
         metrics_csv(rows, ("iteration", "a", "b"))
+
+
+def test_shared_columns_get_one_fresh_cache_per_iteration():
+    """Columns registered ``shared=True`` see the same dict within an iteration (so one computes
+    a quantity the other reuses) and a new one at the next iteration."""
+    seen: list[tuple[str, int, int]] = []
+
+    def first(sim, cache):
+        assert "n" not in cache  # fresh each iteration
+        cache["n"] = int(sim.state.step)
+        seen.append(("first", id(cache), cache["n"]))
+        return cache["n"]
+
+    def second(sim, cache):
+        seen.append(("second", id(cache), cache["n"]))
+        return cache["n"] + 0.5
+
+    register_metric("shared_a", first, dtype="int", fmt="d", shared=True)
+    register_metric("shared_b", second, dtype="float", fmt=".1f", shared=True)
+    try:
+        res = Simulator(SMALL, 3).run(4)
+        cols = list(res.columns)
+        a, b = res.metrics[:, cols.index("shared_a")], res.metrics[:, cols.index("shared_b")]
+        np.testing.assert_array_equal(a, [1, 2, 3, 4])  # the state's step after each iteration
+        np.testing.assert_array_equal(b, a + 0.5)
+        assert [s[0] for s in seen] == ["first", "second"] * 4
+        assert all(seen[2 * k][1] == seen[2 * k + 1][1] for k in range(4))
+    finally:
+        unregister_metric("shared_a")
+        unregister_metric("shared_b")
+    assert names() == BUILT_IN
+
+
+def test_bridge_columns_share_the_anchor_path_without_touching_the_simulator():
+    sim = Simulator(load_config("bridge"), 0)
+    sim.run(20)
+    assert not hasattr(sim, "metric_pass") and not hasattr(sim, "_anchor_path_memo")
