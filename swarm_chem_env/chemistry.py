@@ -7,7 +7,7 @@ the PettingZoo env's ``info_census`` all use it); :func:`parse_atoms` reads a fo
 Two notions of *molecule* live elsewhere and are named apart: the census's molecules
 (:func:`swarm_chem_env.metrics.census`: the authors' directed traversal of every robot's bond
 lists, counted when every member is saturated) and the design targets' mutual-bond molecules
-(:func:`swarm_chem_env.design.targets.molecules`: connected components of the bonds both robots
+(:func:`swarm_chem_env.design.molecules.molecules`: connected components of the bonds both robots
 list, with their graphs, for shapes).
 """
 
