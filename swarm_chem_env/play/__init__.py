@@ -5,14 +5,21 @@ a molecule on demand.
 Module          What it holds
 ==============  ===============================================================================
 ``app``         :class:`App`: the loop as a function of (state, events) -> (state, frame):
-                ``handle(event)``, ``tick()``, ``frame()``; no window of its own
+                ``handle(event)``, ``tick()``, ``frame()``; no window of its own; it wires
+                the three modules below
+``session``     :class:`~.session.Session`: the model (the simulator and the constraints in
+                force, speed and pause, the dragged robot, the target or bridge request, the
+                recording, the panel's message); no drawing, no pygame
+``commands``    :class:`~.commands.Commands`: one ``act_<action>(input_id, event)`` per binding
+``panel``       :func:`~.panel.panel_lines`: the side panel's lines built from a session
 ``bindings``    :data:`BINDINGS` (the one table the handler dispatches on and the help overlay
                 shows), input ids of pygame events, synthetic events
 ``edit``        :func:`add_robot` / :func:`remove_robot`: pure (state, config) -> (state, config)
 ``ondemand``    :class:`DesignJob`: constraints for a target from the design search (or a PPO
                 policy), in a background thread, with progress
 ``record``      :class:`Recorder`: frames streamed to a ``.gif`` / ``.mp4`` writer thread
-``draw``        the side panel (redrawn line by line), help overlay, anchor rings, PNG writer
+``draw``        the side panel's drawing (redrawn line by line), help overlay, anchor rings,
+                PNG writer
 ``run``         :func:`run_window` (pygame window) and :func:`run_headless` (scripted events,
                 ``--headless-frames``)
 ``cli``         the ``play`` subcommand of ``swarm-chem``
@@ -29,7 +36,8 @@ from .bindings import BINDINGS, DISPATCH, Binding, help_rows
 from .edit import add_robot, remove_robot
 from .ondemand import DesignJob, SearchOptions
 from .run import ScriptError, load_events, run_headless, run_window
+from .session import Session
 
 __all__ = ["App", "BINDINGS", "Binding", "DISPATCH", "DesignJob", "SPEEDS", "ScriptError",
-           "SearchOptions", "add_robot", "help_rows", "load_events", "remove_robot",
+           "SearchOptions", "Session", "add_robot", "help_rows", "load_events", "remove_robot",
            "require_pygame", "run_headless", "run_window"]

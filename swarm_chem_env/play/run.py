@@ -72,6 +72,99 @@ def _frame(e: dict, where: str) -> int:
     return f
 
 
+def _key(e: dict, f: int, where: str) -> list[tuple[int, EventFn]]:
+    k = e.get("key")
+    if not isinstance(k, str) or not k:
+        raise ScriptError(f"{where}: expected 'key': a key id like 'space' or '+'")
+    path = e.get("path")
+
+    def fn(app, k=k, path=path, where=where):
+        try:
+            ev = key_event(app.pg, k)
+        except ValueError as exc:
+            raise ScriptError(f"{where}: {exc}") from None
+        if path is not None:
+            ev.path = str(path)
+        return [ev]
+
+    return [(f, fn)]
+
+
+def _text(e: dict, f: int, where: str) -> list[tuple[int, EventFn]]:
+    text = e.get("text")
+    if not isinstance(text, str):
+        raise ScriptError(f"{where}: expected 'text': a string")
+    submit = e.get("type") == "target"
+
+    def fn(app, text=text, submit=submit):
+        evs = text_events(app.pg, text)
+        if submit:
+            evs = [key_event(app.pg, "t"), *evs, key_event(app.pg, "enter")]
+        return evs
+
+    return [(f, fn)]
+
+
+def _drag(e: dict, f: int, where: str) -> list[tuple[int, EventFn]]:
+    to = _xy(e, "to", where)
+    hold = e.get("hold", 1)
+    if isinstance(hold, bool) or not isinstance(hold, int) or hold < 0:
+        raise ScriptError(f"{where}: expected 'hold': frames >= 0")
+    if ("robot" in e) == ("anchor" in e):
+        raise ScriptError(f"{where}: expected one of 'robot': id or 'anchor': index")
+    who = ("robot", e["robot"]) if "robot" in e else ("anchor", e["anchor"])
+    if isinstance(who[1], bool) or not isinstance(who[1], int):
+        raise ScriptError(f"{where}: expected {who[0]!r}: an integer")
+
+    def down(app, who=who, to=to, where=where):
+        sim = app.sim
+        i = who[1] if who[0] == "robot" else (
+            int(sim.anchor_ids[who[1]]) if 0 <= who[1] < sim.anchor_ids.size else -1)
+        if not 0 <= i < sim.n:
+            raise ScriptError(f"{where}: no such {who[0]} {who[1]}")
+        start = app.world_to_screen(sim.state.positions[i])
+        pos = app.world_to_screen(to)
+        return [mouse_event(app.pg, "down", start, 1),
+                mouse_event(app.pg, "motion", pos)]
+
+    def up(app, to=to):
+        return [mouse_event(app.pg, "up", app.world_to_screen(to), 1)]
+
+    return [(f, down), (f + hold, up)]
+
+
+def _click(e: dict, f: int, where: str) -> list[tuple[int, EventFn]]:
+    at = _xy(e, "at", where)
+    button = e.get("button", 1)
+    if button not in (1, 3):
+        raise ScriptError(f"{where}: expected 'button': 1 or 3, found {button!r}")
+    shift = bool(e.get("shift", False))
+
+    def fn(app, at=at, button=button, shift=shift):
+        pos = app.world_to_screen(at)
+        return [mouse_event(app.pg, "down", pos, button, shift),
+                mouse_event(app.pg, "up", pos, button, shift)]
+
+    return [(f, fn)]
+
+
+def _resize(e: dict, f: int, where: str) -> list[tuple[int, EventFn]]:
+    size = e.get("size")
+    if not (isinstance(size, (list, tuple)) and len(size) == 2
+            and all(isinstance(s, int) and s > 0 for s in size)):
+        raise ScriptError(f"{where}: expected 'size': [width, height] pixels")
+
+    def fn(app, size=tuple(size)):
+        return [app.pg.event.Event(app.pg.VIDEORESIZE, size=size, w=size[0], h=size[1])]
+
+    return [(f, fn)]
+
+
+#: event type -> the builder of its ``[(frame, fn)]`` (checking the event first)
+_BUILDERS = {"key": _key, "text": _text, "target": _text, "drag": _drag, "click": _click,
+             "resize": _resize}
+
+
 def script_actions(events: Iterable[dict]) -> list[tuple[int, EventFn]]:
     """``[(frame, fn)]``: ``fn(app)`` returns the pygame events to handle at that frame (built
     then, so a drag starts wherever its robot is by that time). Checked before anything runs."""
@@ -80,86 +173,11 @@ def script_actions(events: Iterable[dict]) -> list[tuple[int, EventFn]]:
         where = f"event {n} ({json.dumps(e)[:60]})"
         f = _frame(e, where)
         kind = e.get("type")
-        if kind == "key":
-            k = e.get("key")
-            if not isinstance(k, str) or not k:
-                raise ScriptError(f"{where}: expected 'key': a key id like 'space' or '+'")
-            path = e.get("path")
-
-            def fn(app, k=k, path=path, where=where):
-                try:
-                    ev = key_event(app.pg, k)
-                except ValueError as exc:
-                    raise ScriptError(f"{where}: {exc}") from None
-                if path is not None:
-                    ev.path = str(path)
-                return [ev]
-
-            out.append((f, fn))
-        elif kind in ("text", "target"):
-            text = e.get("text")
-            if not isinstance(text, str):
-                raise ScriptError(f"{where}: expected 'text': a string")
-
-            def fn(app, text=text, submit=kind == "target"):
-                evs = text_events(app.pg, text)
-                if submit:
-                    evs = [key_event(app.pg, "t"), *evs, key_event(app.pg, "enter")]
-                return evs
-
-            out.append((f, fn))
-        elif kind == "drag":
-            to = _xy(e, "to", where)
-            hold = e.get("hold", 1)
-            if isinstance(hold, bool) or not isinstance(hold, int) or hold < 0:
-                raise ScriptError(f"{where}: expected 'hold': frames >= 0")
-            if ("robot" in e) == ("anchor" in e):
-                raise ScriptError(f"{where}: expected one of 'robot': id or 'anchor': index")
-            who = ("robot", e["robot"]) if "robot" in e else ("anchor", e["anchor"])
-            if isinstance(who[1], bool) or not isinstance(who[1], int):
-                raise ScriptError(f"{where}: expected {who[0]!r}: an integer")
-
-            def down(app, who=who, to=to, where=where):
-                sim = app.sim
-                i = who[1] if who[0] == "robot" else (
-                    int(sim.anchor_ids[who[1]]) if 0 <= who[1] < sim.anchor_ids.size else -1)
-                if not 0 <= i < sim.n:
-                    raise ScriptError(f"{where}: no such {who[0]} {who[1]}")
-                start = app.world_to_screen(sim.state.positions[i])
-                pos = app.world_to_screen(to)
-                return [mouse_event(app.pg, "down", start, 1),
-                        mouse_event(app.pg, "motion", pos)]
-
-            def up(app, to=to):
-                return [mouse_event(app.pg, "up", app.world_to_screen(to), 1)]
-
-            out += [(f, down), (f + hold, up)]
-        elif kind == "click":
-            at = _xy(e, "at", where)
-            button = e.get("button", 1)
-            if button not in (1, 3):
-                raise ScriptError(f"{where}: expected 'button': 1 or 3, found {button!r}")
-            shift = bool(e.get("shift", False))
-
-            def fn(app, at=at, button=button, shift=shift):
-                pos = app.world_to_screen(at)
-                return [mouse_event(app.pg, "down", pos, button, shift),
-                        mouse_event(app.pg, "up", pos, button, shift)]
-
-            out.append((f, fn))
-        elif kind == "resize":
-            size = e.get("size")
-            if not (isinstance(size, (list, tuple)) and len(size) == 2
-                    and all(isinstance(s, int) and s > 0 for s in size)):
-                raise ScriptError(f"{where}: expected 'size': [width, height] pixels")
-
-            def fn(app, size=tuple(size)):
-                return [app.pg.event.Event(app.pg.VIDEORESIZE, size=size, w=size[0], h=size[1])]
-
-            out.append((f, fn))
-        else:
+        build = _BUILDERS.get(kind) if isinstance(kind, str) else None
+        if build is None:
             raise ScriptError(f"{where}: unknown type {kind!r}; expected key, text, target, "
                               "drag, click or resize")
+        out += build(e, f, where)
     return sorted(out, key=lambda t: t[0])
 
 
