@@ -17,6 +17,7 @@ from .configs import (
     from_reference_yaml,
     load_config,
 )
+from .physics.constraints import Constraints
 from .simulator import RunResult, Simulator, StepMetrics, run_swarm
 from .state import StateFileError, SwarmState, load_state, save_state
 from .swarm_batch import SwarmBatch
@@ -24,7 +25,7 @@ from .swarm_batch import SwarmBatch
 __version__ = "0.1.0"
 
 __all__ = [
-    "ConfigError", "ControllerConfig", "Species", "SwarmConfig", "WorldConfig",
+    "ConfigError", "Constraints", "ControllerConfig", "Species", "SwarmConfig", "WorldConfig",
     "from_reference_yaml", "load_config", "PRESETS", "RunResult", "Simulator", "StepMetrics",
     "run_swarm", "SwarmBatch", "SwarmState", "StateFileError", "load_state", "save_state", "parallel_env",
     "env", "__version__",

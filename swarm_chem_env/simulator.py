@@ -35,6 +35,7 @@ from .metrics import METRICS, swarm_metrics_kernel
 from .metrics import census as _census
 from .physics.arena import arena_for, visible_neighbours
 from .physics.bonds import bond_partition_kernel, empty_bonds
+from .physics.constraints import Constraints
 from .physics.kinematics import (
     HOLONOMIC,
     KINEMATICS,
@@ -49,7 +50,7 @@ from .physics.sampler import controller_params, gibbs_velocities
 from .physics.step import advance, advance_many, integrate
 from .physics.tables import SpeciesTables
 from .protocol import PAPER_ITERATIONS
-from .state import StateFileError, SwarmState, load_extra, load_state, save_state
+from .state import StateFileError, SwarmState, load_constraints, load_state, save_state
 
 __all__ = ["Simulator", "StepMetrics", "RunResult", "Sensing", "run_swarm", "initial_state"]
 
@@ -316,17 +317,26 @@ class Simulator:
     # ---- bond constraints -----------------------------------------------------------------
     @property
     def constraints(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(orbitals (S, S), bound (S,))`` in force (read-only int64 arrays)."""
+        """``(orbitals (S, S), bound (S,))`` in force (read-only int64 arrays); the same as one
+        value: :attr:`bond_constraints`."""
         return self.tables.constraints()
+
+    @property
+    def bond_constraints(self) -> Constraints:
+        """The bond constraints in force as one :class:`~swarm_chem_env.Constraints` value
+        (``bound``, ``orbitals``): what :meth:`set_constraints` takes back."""
+        return self.tables.bond_constraints
 
     def set_constraints(self, orbitals=None, bound=None) -> None:
         """Swap the bond constraints between two steps (the other species tables are kept).
 
-        ``orbitals`` (S, S) capacities in [0, ``config.max_bond``], ``bound`` (S,) totals >= 1;
-        either may be omitted (kept as is). Nothing is rebuilt or recompiled and the state keeps
-        its shape. Bonds the new constraints no longer allow are dropped by the next step's
-        partition, as the rule does (existing bonds persist only within the new capacities);
-        robots' saturation flags are those of the last partition until then.
+        Either one :class:`~swarm_chem_env.Constraints` (``sim.set_constraints(c)``: checked
+        when it was built, here only against ``config.max_bond``), or ``orbitals`` (S, S)
+        capacities in [0, ``config.max_bond``] and ``bound`` (S,) totals >= 1, either omitted
+        (kept as is). Nothing is rebuilt or recompiled and the state keeps its shape. Bonds the
+        new constraints no longer allow are dropped by the next step's partition, as the rule
+        does (existing bonds persist only within the new capacities); robots' saturation flags
+        are those of the last partition until then.
         """
         self.tables = self.tables.with_constraints(orbitals, bound)
         self._bound = self.tables.bound[self.state.species].astype(np.int32)
@@ -335,9 +345,7 @@ class Simulator:
     def save(self, path: str | Path) -> Path:
         """Write the state, the config and the bond constraints in force (``.npz``): a run
         resumed from it continues exactly, across :meth:`set_constraints` changes too."""
-        orb, bound = self.tables.constraints()
-        return save_state(self.state, path, self.config,
-                          extra={"constraint_orbitals": orb, "constraint_bound": bound})
+        return save_state(self.state, path, self.config, constraints=self.bond_constraints)
 
     @classmethod
     def load(cls, path: str | Path, config=None) -> Simulator:
@@ -349,10 +357,10 @@ class Simulator:
             config = SwarmConfig.from_dict(cfg)
         sim = cls(config, seed=state.seed)
         sim.set_state(state)
-        cons = load_extra(path, ("constraint_orbitals", "constraint_bound"))
-        if cons:
+        cons = load_constraints(path)
+        if cons is not None:
             try:
-                sim.set_constraints(cons.get("constraint_orbitals"), cons.get("constraint_bound"))
+                sim.set_constraints(cons)
             except ValueError as exc:
                 raise StateFileError(f"state file {path}: its bond constraints do not fit the "
                                      f"config ({exc}); pass the config it was saved with"

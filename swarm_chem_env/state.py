@@ -13,8 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_open
+from .physics.constraints import Constraints
 
-__all__ = ["load_extra", "SwarmState", "StateFileError", "save_state", "load_state"]
+__all__ = ["load_constraints", "load_extra", "SwarmState", "StateFileError", "save_state",
+           "load_state"]
 
 STATE_FORMAT = 1
 
@@ -64,7 +66,10 @@ _ARRAYS = ("positions", "velocities", "species", "bonds", "bond_counts", "bounde
 # Fixed date for the zip entries (the earliest a zip can hold), so that equal states give
 # byte-identical files (``np.savez_compressed`` stamps the current time).
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
-_RESERVED = frozenset(("format", "step", "seed", "config", "heading", *_ARRAYS))
+#: the names the bond constraints in force are saved under (``save_state(constraints=)``)
+CONSTRAINT_KEYS = ("constraint_orbitals", "constraint_bound")
+_RESERVED = frozenset(("format", "step", "seed", "config", "heading", *_ARRAYS,
+                       *CONSTRAINT_KEYS))
 _HINT = "pass a file written by `swarm-chem simulate --save-state` or save_state()"
 
 
@@ -85,19 +90,24 @@ def _write_npz(fh, arrays: dict[str, np.ndarray]) -> None:
 
 
 def save_state(state: SwarmState, path: str | Path, config=None, *,
-               extra: dict[str, np.ndarray] | None = None) -> Path:
+               extra: dict[str, np.ndarray] | None = None,
+               constraints: Constraints | None = None) -> Path:
     """Write ``state`` (and the config it runs under, if given) to a compressed ``.npz``.
 
     The file is written to ``<path>.tmp``, synced and renamed onto ``path``, so ``path`` is
     either the old file or the complete new one. Equal inputs give byte-identical files.
     ``extra`` adds arrays under other names (e.g. drawing metadata); :func:`load_state` ignores
-    them.
+    them. ``constraints`` (a :class:`~swarm_chem_env.physics.constraints.Constraints`) are the
+    bond constraints in force, read back by :func:`load_constraints`.
     """
     path = Path(path)
     extra = dict(extra or {})
     clash = sorted(_RESERVED & set(extra))
     if clash:
         raise ValueError(f"save_state extra: the names {clash} are the state's own; rename them")
+    if constraints is not None:
+        extra = {CONSTRAINT_KEYS[0]: constraints.orbitals, CONSTRAINT_KEYS[1]: constraints.bound,
+                 **extra}
     if config is not None:
         extra["config"] = np.array(json.dumps(config.to_dict()))
     arrays = {"format": np.array(STATE_FORMAT), "step": np.array(state.step),
@@ -177,6 +187,24 @@ def load_extra(path: str | Path, names) -> dict[str, np.ndarray]:
             return {k: np.array(z[k]) for k in names if k in z.files}
     except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error) as exc:
         raise _fail(path, f"is damaged ({type(exc).__name__}: {exc})") from None
+
+
+def load_constraints(path: str | Path) -> Constraints | None:
+    """The bond constraints a state file holds (``save_state(constraints=)``), None if it holds
+    none; a :class:`StateFileError` if they are incomplete or malformed. Call after
+    :func:`load_state` has accepted the file."""
+    found = load_extra(path, CONSTRAINT_KEYS)
+    if not found:
+        return None
+    if len(found) != len(CONSTRAINT_KEYS):
+        missing = [k for k in CONSTRAINT_KEYS if k not in found]
+        raise _fail(Path(path), f"holds only part of its bond constraints ({missing[0]} is "
+                                f"missing)", "save it again with Simulator.save()")
+    try:
+        return Constraints(found["constraint_bound"], found["constraint_orbitals"])
+    except ValueError as exc:
+        raise _fail(Path(path), f"its bond constraints are malformed ({exc})",
+                    "save it again with Simulator.save()") from None
 
 
 def _check_shapes(path: Path, st: SwarmState) -> None:

@@ -27,6 +27,7 @@ import numpy as np
 from ._checks import check_int
 from .configs import load_config
 from .metrics import census as _census
+from .physics.constraints import Constraints, constraints_arg
 from .physics.step import advance_batch
 from .simulator import Simulator
 from .state import SwarmState
@@ -49,8 +50,9 @@ class SwarmBatch:
     ----------
     config : SwarmConfig, preset name or YAML path (the same for every swarm).
     seeds : one seed per swarm (B = len(seeds)).
-    constraints : optional, one ``(orbitals (S, S), bound (S,))`` per swarm, or ``None`` entries
-        for the config's own; validated as :meth:`Simulator.set_constraints` does.
+    constraints : optional, one :class:`~swarm_chem_env.Constraints` or ``(orbitals (S, S),
+        bound (S,))`` per swarm, or ``None`` entries for the config's own; validated as
+        :meth:`Simulator.set_constraints` does.
     """
 
     def __init__(self, config, seeds: Sequence[int], constraints: Sequence | None = None):
@@ -100,7 +102,8 @@ class SwarmBatch:
     # ---- per swarm ------------------------------------------------------------------------
     def reset(self, b: int, seed: int, constraints=None) -> None:
         """Swarm ``b`` back to the initial state of ``seed`` under ``constraints``
-        (``(orbitals, bound)``; default the config's)."""
+        (a :class:`~swarm_chem_env.Constraints` or ``(orbitals, bound)``; default the
+        config's)."""
         b = self._index(b)
         sim = self._sim
         sim.reset(seed)
@@ -111,23 +114,31 @@ class SwarmBatch:
         self.steps[b] = st.step
         self.seeds[b] = np.uint64(st.seed)
         if constraints is None:
-            constraints = (self._config_tables.orbitals, self._config_tables.bound)
-        self.set_constraints(b, *constraints)
+            constraints = self._config_tables.bond_constraints
+        if isinstance(constraints, Constraints):
+            self.set_constraints(b, constraints)
+        else:
+            self.set_constraints(b, *constraints)
 
     def set_constraints(self, b: int, orbitals=None, bound=None) -> None:
         """Swap swarm ``b``'s bond constraints between two steps (as
-        :meth:`Simulator.set_constraints`: validated, nothing recompiled)."""
+        :meth:`Simulator.set_constraints`: one :class:`~swarm_chem_env.Constraints`, or the
+        arrays, either omitted to keep swarm ``b``'s; validated, nothing recompiled)."""
         b = self._index(b)
-        t = self._sim.tables.with_constraints(
-            self.orbitals[b] if orbitals is None else orbitals,
-            self.bound[b] if bound is None else bound)
-        self.orbitals[b], self.bound[b] = t.orbitals, t.bound
-        self._bound_r[b] = t.bound[self._sim.state.species]
+        c = constraints_arg(orbitals, bound, self.bond_constraints(b), self.config.max_bond)
+        self.orbitals[b], self.bound[b] = c.orbitals, c.bound
+        self._bound_r[b] = c.bound[self._sim.state.species]
 
     def constraints(self, b: int) -> tuple[np.ndarray, np.ndarray]:
         """``(orbitals, bound)`` in force in swarm ``b`` (copies)."""
         b = self._index(b)
         return self.orbitals[b].copy(), self.bound[b].copy()
+
+    def bond_constraints(self, b: int) -> Constraints:
+        """Swarm ``b``'s bond constraints in force as one :class:`~swarm_chem_env.Constraints`
+        (a copy)."""
+        b = self._index(b)
+        return Constraints._trusted(self.bound[b], self.orbitals[b])
 
     def state(self, b: int, copy: bool = True) -> SwarmState:
         """Swarm ``b``'s state (a copy; ``copy=False``: views into the batch, valid until the
@@ -201,10 +212,14 @@ class SwarmSlot:
     def constraints(self) -> tuple[np.ndarray, np.ndarray]:
         return self.batch.constraints(self.b)
 
+    @property
+    def bond_constraints(self) -> Constraints:
+        return self.batch.bond_constraints(self.b)
+
     def reset(self, seed: int) -> SwarmState:
         """The initial state of ``seed``; the constraints in force are kept (as
         :meth:`Simulator.reset`)."""
-        self.batch.reset(self.b, seed, self.batch.constraints(self.b))
+        self.batch.reset(self.b, seed, self.batch.bond_constraints(self.b))
         return self.state
 
     def set_constraints(self, orbitals=None, bound=None) -> None:

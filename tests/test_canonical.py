@@ -362,8 +362,8 @@ def test_rule2b_is_not_exact_with_three_types():
 
 def test_design_modules_import_only_numpy_networkx_and_the_stdlib():
     # the targets and the canonical classes are leaf modules: besides numpy, networkx and the
-    # stdlib they may use only the package's own leaf modules (formulas, argument checks),
-    # which import the stdlib (and numpy) alone
+    # stdlib they may use only the package's own leaf modules (formulas, argument checks, the
+    # Constraints value, the design molecules), which import the stdlib (and numpy) alone
     import ast
     import sys
     from pathlib import Path
@@ -371,12 +371,16 @@ def test_design_modules_import_only_numpy_networkx_and_the_stdlib():
     import swarm_chem_env._checks as checks_module
     import swarm_chem_env.chemistry as chemistry_module
     import swarm_chem_env.design.canonical as canonical_module
+    import swarm_chem_env.design.molecules as molecules_module
     import swarm_chem_env.design.targets as targets_module
+    import swarm_chem_env.physics.constraints as constraints_module
 
-    leaves = {"chemistry", "_checks"}
+    leaves = {2: {"chemistry", "_checks", "physics.constraints"}, 1: {"molecules"}}
     for mod, allowed in ((canonical_module, {"numpy", "networkx"}),
                          (targets_module, {"numpy", "networkx"}),
-                         (chemistry_module, set()), (checks_module, {"numpy"})):
+                         (molecules_module, {"numpy", "networkx"}),
+                         (chemistry_module, set()), (checks_module, {"numpy"}),
+                         (constraints_module, {"numpy"})):
         tree = ast.parse(Path(mod.__file__).read_text())
         roots = set()
         for node in ast.walk(tree):
@@ -384,7 +388,7 @@ def test_design_modules_import_only_numpy_networkx_and_the_stdlib():
                 roots |= {a.name.split(".")[0] for a in node.names}
             elif isinstance(node, ast.ImportFrom) and node.level:
                 names = {node.module} if node.module else {a.name for a in node.names}
-                assert node.level == 2 and names <= leaves, (mod.__name__, node.module)
+                assert names <= leaves.get(node.level, set()), (mod.__name__, node.module)
             elif isinstance(node, ast.ImportFrom):
                 roots.add(node.module.split(".")[0])
         third_party = roots - set(sys.stdlib_module_names) - {"__future__"}

@@ -40,7 +40,7 @@ from .._checks import check_int
 from ..configs import load_config
 from ..configs.schema import SwarmConfig
 from ..metrics import anchor_path_kernel, mutual_bond
-from .canonical import canonical, class_id
+from .canonical import action_id
 from .targets import BridgeTarget
 
 __all__ = ["CHECK", "DESIGNED_RULES", "BridgeProbe", "anchor_places", "bridge_probe",
@@ -220,7 +220,7 @@ def run_bridge_episodes(config: SwarmConfig, target: BridgeTarget, tasks, *, ite
     """:func:`~.swarm.run_episodes` for a bridge target: every ``(bound, orbitals, seed)`` of
     ``tasks`` run for ``iterations`` iterations and scored on its checks."""
     from ..simulator import Simulator
-    from .swarm import EpisodeResult
+    from .swarm import EpisodeResult, canonical_tasks
 
     if early_stop is not None:
         raise ValueError(f"early_stop: a bridge target ({target.spec!r}) runs every iteration "
@@ -228,20 +228,18 @@ def run_bridge_episodes(config: SwarmConfig, target: BridgeTarget, tasks, *, ite
     counts = [s.count for s in config.species]
     out = []
     sim = None
-    for bound, orbitals, seed in tasks:
+    for c, seed in canonical_tasks(tasks, counts):
         t0 = time.perf_counter()
-        cb, co = canonical(bound, orbitals, counts)
         if sim is None:
-            sim = Simulator(config, seed=int(seed))
+            sim = Simulator(config, seed=seed)
         else:
-            sim.reset(int(seed))
-        sim.set_constraints(co, cb)
+            sim.reset(seed)
+        sim.set_constraints(c)
         probe = run_bridge(sim, iterations, check_every)
         exact, graded = score_checks(probe)
-        out.append(EpisodeResult(
-            tuple(int(x) for x in cb), tuple(tuple(int(x) for x in r) for r in co),
-            class_id(cb, co, config.max_bond, counts), int(seed), int(iterations), exact,
-            graded, sim.census(), time.perf_counter() - t0, probe_details(probe)))
+        out.append(EpisodeResult(*c.key, action_id(c, config.max_bond), seed, int(iterations),
+                                 exact, graded, sim.census(), time.perf_counter() - t0,
+                                 probe_details(probe)))
     return out
 
 

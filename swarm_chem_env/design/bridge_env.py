@@ -51,8 +51,9 @@ import numpy as np
 from gymnasium import spaces
 
 from .._checks import check_int
+from ..physics.constraints import Constraints
 from .bridge import CHECK, _check, max_distance, probe_details, run_bridge, score_checks
-from .canonical import action_nvec, canonical, class_id, decode_action
+from .canonical import action_constraints, action_id, action_nvec, canonical
 from .env import check_action
 from .swarm import design_swarm
 from .targets import BRIDGE_RE, BRIDGE_SYMBOLS, BridgeTarget, parse_target
@@ -127,14 +128,25 @@ class BridgeDesignEnv(gym.Env):
         self._t = 0
 
     # ---- the action mapping (as BondDesign-v0) -------------------------------------------
+    def constraints_of(self, action, *, checked: bool = False) -> Constraints:
+        """The canonical setting an action applies, as one :class:`~swarm_chem_env.Constraints`
+        (``checked=True``: the action is already known to be in the action space)."""
+        return canonical(action_constraints(action, self.S, self.max_bond, checked=checked),
+                         self.counts)
+
+    @property
+    def applied(self) -> Constraints | None:
+        """The canonical constraints the last decision applied (None before the first)."""
+        return self._applied
+
     def canonical(self, action) -> tuple[np.ndarray, np.ndarray]:
-        """``(bound (S,), orbitals (S, S))``: the canonical setting an action applies."""
-        bound, orb = decode_action(action, self.S, self.max_bond)
-        return canonical(bound, orb, self.counts)
+        """``(bound (S,), orbitals (S, S))``: the canonical setting an action applies (new
+        arrays; :meth:`constraints_of` gives it as one value)."""
+        c = self.constraints_of(action)
+        return c.bound.copy(), c.orbitals.copy()
 
     def class_id(self, action) -> int:
-        bound, orb = decode_action(action, self.S, self.max_bond)
-        return class_id(bound, orb, self.max_bond, self.counts)
+        return action_id(self.constraints_of(action), self.max_bond)
 
     # ---- Gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -174,9 +186,10 @@ class BridgeDesignEnv(gym.Env):
         if self._t >= self.decisions:
             raise RuntimeError("step(): the episode has ended (terminated); call reset()")
         a = check_action(self.action_space, action)
-        bound, orb = self.canonical(a)
-        self.sim.set_constraints(orb, bound)
-        self._applied = (bound, orb)
+        c = self.constraints_of(a, checked=True)
+        self.sim.set_constraints(c)
+        self._applied = c
+        self._applied_id = action_id(c, self.max_bond)
         before = 0 if self._probe is None else self._probe.connected.size
         self._probe = run_bridge(self.sim, self.iterations, CHECK, self._probe)
         mine = type(self._probe)(self._probe.connected[before:], self._probe.reach[before:],
@@ -206,7 +219,7 @@ class BridgeDesignEnv(gym.Env):
         if self._applied is None:
             parts += [np.zeros(S), np.zeros(S * S)]
         else:
-            parts += [self._applied[0] / mb, self._applied[1].ravel() / mb]
+            parts += [self._applied.bound / mb, self._applied.orbitals.ravel() / mb]
         connected, reach = _check(self.sim)
         p = self._probe
         frac = 0.0 if p is None else float(p.connected.mean())
@@ -226,10 +239,7 @@ class BridgeDesignEnv(gym.Env):
             info.update(run_exact=run_exact, run_graded=run_graded,
                         **probe_details(self._probe))
         if self._applied is not None:
-            b, o = self._applied
-            info["bound"] = b.tolist()
-            info["orbitals"] = o.tolist()
-            info["class_id"] = class_id(b, o, self.max_bond, self.counts)
+            info.update(self._applied.to_dict(), class_id=self._applied_id)
         return info
 
 

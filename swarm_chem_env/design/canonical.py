@@ -87,6 +87,16 @@ r = ``action_nvec``, first entry most significant: id = Σ_j a_j · Π_{l > j} r
 ``numpy.ravel_multi_index(a, r)``). Settings share an id iff they share a class; the ids are not
 contiguous (use the index into :func:`enumerate_classes` for a dense one).
 
+The :class:`~swarm_chem_env.Constraints` value
+--------------------------------------------
+Every function that takes a setting takes either the two arrays, ``f(bound, orbitals, ...)``,
+or one :class:`~swarm_chem_env.Constraints` (checked once when it was built, never again
+here), ``f(c, ...)``: ``canonical(c, counts)`` returns a ``Constraints`` (the array form
+returns arrays), ``class_id(c, max_bond, counts)``, ``class_key(c, counts)``. An action
+decodes straight into one, :func:`action_constraints`, and :func:`action_id` numbers a
+setting already canonical without canonicalising it again (``class_id(c, mb, counts) ==
+action_id(canonical(c, counts), mb)``).
+
 Every malformed input raises one ``ValueError`` saying what was expected, what was found and
 how to fix it.
 """
@@ -95,10 +105,15 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
+from ..physics.constraints import Constraints
+
 __all__ = [
+    "action_constraints",
+    "action_id",
     "action_nvec",
     "canonical",
     "class_id",
@@ -141,38 +156,36 @@ def _check_int(name: str, v, lo: int) -> int:
     return int(v)
 
 
+def _check_counts(counts, s: int) -> np.ndarray | None:
+    if counts is None:
+        return None
+    c = _int_array("counts", counts, f"({s},)")
+    if c.shape != (s,) or (c.size and c.min() < 0):
+        raise ValueError(
+            f"counts: expected {s} robot counts >= 0, one per species type, found "
+            f"{np.asarray(counts).tolist()}; fix: pass [sp.count for sp in config.species]."
+        )
+    return c
+
+
+def _as_constraints(fn: str, bound, orbitals, counts) -> tuple[Constraints, Any, bool]:
+    """``(setting, counts, given as a Constraints)`` of ``fn(bound, orbitals, counts)`` or of
+    ``fn(constraints, counts)``; the arrays are checked (:class:`Constraints`), a
+    ``Constraints`` is not (it was when it was built)."""
+    if isinstance(bound, Constraints):
+        if orbitals is not None and counts is not None:
+            raise TypeError(f"{fn}(constraints, counts): expected at most one more argument "
+                            f"(counts), found two")
+        return bound, (orbitals if orbitals is not None else counts), True
+    if orbitals is None:
+        raise TypeError(f"{fn}: expected (bound, orbitals[, counts]) or (Constraints[, "
+                        f"counts]), found no orbitals")
+    return Constraints(bound, orbitals), counts, False
+
+
 def _check_setting(bound, orbitals, counts=None):
-    b = _int_array("bound", bound, "(S,)")
-    if b.ndim != 1 or b.size == 0:
-        raise ValueError(
-            f"bound: expected a 1-D array of S >= 1 valences, found shape {b.shape}; fix: pass "
-            f"one bound per species type, e.g. [1, 2]."
-        )
-    s = b.shape[0]
-    o = _int_array("orbitals", orbitals, f"({s}, {s})")
-    if o.shape != (s, s):
-        raise ValueError(
-            f"orbitals: expected shape (S, S) = ({s}, {s}) to match bound {b.tolist()}, found "
-            f"{o.shape}; fix: orbitals[i, k] is type i's capacity towards type k."
-        )
-    if b.min() < 1:
-        raise ValueError(
-            f"bound: expected every valence >= 1, found {b.tolist()}; fix: a species holds at "
-            f"least one bond when saturated."
-        )
-    if o.min() < 0:
-        raise ValueError(
-            f"orbitals: expected capacities >= 0, found {o.tolist()}; fix: use 0 for no bond."
-        )
-    c = None
-    if counts is not None:
-        c = _int_array("counts", counts, f"({s},)")
-        if c.shape != (s,) or (c.size and c.min() < 0):
-            raise ValueError(
-                f"counts: expected {s} robot counts >= 0, one per species type, found "
-                f"{np.asarray(counts).tolist()}; fix: pass [sp.count for sp in config.species]."
-            )
-    return b, o, c
+    c = bound if isinstance(bound, Constraints) else Constraints(bound, orbitals)
+    return c.bound, c.orbitals, _check_counts(counts, c.n_species)
 
 
 # --------------------------------------------------------------------------------------------
@@ -196,13 +209,14 @@ def _canonical_lists(bound: list[int], orb: list[list[int]],
     return b, o
 
 
-def canonical(bound, orbitals, counts=None) -> tuple[np.ndarray, np.ndarray]:
+def canonical(bound, orbitals=None, counts=None):
     """The canonical representative of a bond-constraint setting (rules 1, 2, 3, 1).
 
     Parameters
     ----------
-    bound : (S,) int array_like
-        Valence of each type, >= 1.
+    bound : (S,) int array_like, or a :class:`~swarm_chem_env.Constraints`
+        Valence of each type, >= 1 — or the whole setting (then ``orbitals`` is left out:
+        ``canonical(c, counts)``).
     orbitals : (S, S) int array_like
         ``orbitals[i, k]``: capacity of type i towards type k, >= 0.
     counts : (S,) int array_like, optional
@@ -210,29 +224,36 @@ def canonical(bound, orbitals, counts=None) -> tuple[np.ndarray, np.ndarray]:
 
     Returns
     -------
-    (bound, orbitals) : int64 arrays of shapes (S,) and (S, S)
-        New arrays; the inputs are not modified.
+    (bound, orbitals) : int64 arrays of shapes (S,) and (S, S), or a ``Constraints``
+        New arrays (the inputs are not modified); a ``Constraints`` when given one.
     """
-    b, o, c = _check_setting(bound, orbitals, counts)
-    cb, co = _canonical_lists(b.tolist(), o.tolist(), None if c is None else c.tolist())
-    return np.array(cb, dtype=np.int64), np.array(co, dtype=np.int64).reshape(o.shape)
+    c, counts, as_value = _as_constraints("canonical", bound, orbitals, counts)
+    cnt = _check_counts(counts, c.n_species)
+    cb, co = _canonical_lists(c.bound.tolist(), c.orbitals.tolist(),
+                              None if cnt is None else cnt.tolist())
+    b_arr = np.array(cb, dtype=np.int64)
+    o_arr = np.array(co, dtype=np.int64).reshape(c.orbitals.shape)
+    if as_value:  # only lowered from a checked setting: still valid
+        return Constraints._trusted(b_arr, o_arr)
+    return b_arr, o_arr
 
 
-def is_canonical(bound, orbitals, counts=None) -> bool:
-    """Whether the setting is its own canonical representative."""
-    b, o, _ = _check_setting(bound, orbitals, counts)
-    cb, co = canonical(b, o, counts)
-    return bool(np.array_equal(cb, b) and np.array_equal(co, o))
+def is_canonical(bound, orbitals=None, counts=None) -> bool:
+    """Whether the setting (arrays, or a ``Constraints`` then counts) is its own canonical
+    representative."""
+    c, counts, _ = _as_constraints("is_canonical", bound, orbitals, counts)
+    return canonical(c, counts) == c
 
 
-def class_key(bound, orbitals, counts=None) -> ClassKey:
+def class_key(bound, orbitals=None, counts=None) -> ClassKey:
     """Hashable key of the setting's class: ``(bound tuple, orbitals as a tuple of rows)``.
 
     The key is that of the canonical setting, so two settings share a key iff they share a
-    class; ``np.array(key[0]), np.array(key[1])`` rebuilds the canonical arrays.
+    class; ``np.array(key[0]), np.array(key[1])`` rebuilds the canonical arrays (and
+    ``Constraints(*key)`` the value). Takes the arrays or a ``Constraints`` then counts.
     """
-    cb, co = canonical(bound, orbitals, counts)
-    return tuple(cb.tolist()), tuple(tuple(row) for row in co.tolist())
+    c, counts, _ = _as_constraints("class_key", bound, orbitals, counts)
+    return canonical(c, counts).key
 
 
 def _check_space(S, max_bond) -> tuple[int, int]:
@@ -322,18 +343,7 @@ def action_nvec(S: int, max_bond: int) -> np.ndarray:
     return np.tile(np.array([mb] + [mb + 1] * s, dtype=np.int64), s)
 
 
-def decode_action(action, S: int, max_bond: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """``(bound (S,), orbitals (S, S))`` int64 of a raw action (not canonicalised).
-
-    Parameters
-    ----------
-    action : (S·(S + 1),) int array_like
-        Per species i: ``[bound[i] − 1, orbitals[i, 0], ..., orbitals[i, S − 1]]``.
-    S : int
-        Number of species types.
-    max_bond : int, optional
-        If given, the action is also checked against :func:`action_nvec` (S, max_bond).
-    """
+def _decode(action, S: int, max_bond: int | None) -> tuple[np.ndarray, np.ndarray]:
     s = _check_int("S", S, 1)
     a = _int_array("action", action, f"({s * (s + 1)},)")
     if a.shape != (s * (s + 1),):
@@ -358,13 +368,52 @@ def decode_action(action, S: int, max_bond: int | None = None) -> tuple[np.ndarr
     return rows[:, 0] + 1, rows[:, 1:].copy()
 
 
-def encode_action(bound, orbitals, max_bond: int | None = None) -> np.ndarray:
+def decode_action(action, S: int, max_bond: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(bound (S,), orbitals (S, S))`` int64 of a raw action (not canonicalised).
+
+    Parameters
+    ----------
+    action : (S·(S + 1),) int array_like
+        Per species i: ``[bound[i] − 1, orbitals[i, 0], ..., orbitals[i, S − 1]]``.
+    S : int
+        Number of species types.
+    max_bond : int, optional
+        If given, the action is also checked against :func:`action_nvec` (S, max_bond).
+    """
+    return _decode(action, S, max_bond)
+
+
+def action_constraints(action, S: int, max_bond: int | None = None, *,
+                       checked: bool = False) -> Constraints:
+    """:func:`decode_action` as one :class:`~swarm_chem_env.Constraints` (not canonicalised;
+    the action's check is the setting's: every entry >= 0 gives bound >= 1, orbitals >= 0).
+
+    ``checked=True``: the caller has already checked ``action`` (an int array of S·(S + 1)
+    entries in range, e.g. an element of its ``MultiDiscrete`` space); it is only decoded.
+    """
+    if checked:
+        rows = np.asarray(action, np.int64).reshape(S, S + 1)
+        return Constraints._trusted(rows[:, 0] + 1, rows[:, 1:])
+    return Constraints._trusted(*_decode(action, S, max_bond))
+
+
+def encode_action(bound, orbitals=None, max_bond: int | None = None) -> np.ndarray:
     """The action of a setting, inverse of :func:`decode_action`: int64 (S·(S + 1),).
 
-    With ``max_bond`` the setting must fit :func:`action_nvec` (bound <= max_bond, orbitals
-    <= max_bond).
+    ``encode_action(bound, orbitals[, max_bond])`` or ``encode_action(c[, max_bond])`` with a
+    ``Constraints``. With ``max_bond`` the setting must fit :func:`action_nvec` (bound <=
+    max_bond, orbitals <= max_bond).
     """
-    b, o, _ = _check_setting(bound, orbitals)
+    if isinstance(bound, Constraints):
+        c = bound
+        if orbitals is not None:
+            if max_bond is not None:
+                raise TypeError("encode_action(constraints, max_bond): expected at most one "
+                                "more argument, found two")
+            max_bond = orbitals
+    else:
+        c = Constraints(bound, orbitals)
+    b, o = c.bound, c.orbitals
     if max_bond is not None:
         mb = _check_int("max_bond", max_bond, 1)
         if b.max() > mb or o.max() > mb:
@@ -375,17 +424,33 @@ def encode_action(bound, orbitals, max_bond: int | None = None) -> np.ndarray:
     return np.concatenate([(b - 1)[:, None], o], axis=1).reshape(-1)
 
 
-def class_id(bound, orbitals, max_bond: int, counts=None) -> int:
-    """Mixed-radix integer of the canonical setting's action (see the module docstring).
-
-    id = Σ_j a_j · Π_{l > j} r_l with a = ``encode_action(*canonical(bound, orbitals,
-    counts))`` and r = ``action_nvec(S, max_bond)``; the canonical setting must fit max_bond
-    (bound <= max_bond, orbitals <= max_bond).
-    """
-    cb, co = canonical(bound, orbitals, counts)
-    a = encode_action(cb, co, max_bond)
-    nvec = action_nvec(cb.shape[0], max_bond)
+def action_id(c: Constraints, max_bond: int) -> int:
+    """Mixed-radix integer of the action of ``c`` itself (radices ``action_nvec(S,
+    max_bond)``, first entry most significant), *not* canonicalised: the class id of a setting
+    that already is canonical, ``class_id(c, mb, counts) == action_id(canonical(c, counts),
+    mb)``."""
+    a = encode_action(c, max_bond)
     out = 0
-    for digit, radix in zip(a.tolist(), nvec.tolist(), strict=True):
+    for digit, radix in zip(a.tolist(), action_nvec(c.n_species, max_bond).tolist(),
+                            strict=True):
         out = out * radix + digit
     return out
+
+
+def class_id(bound, orbitals=None, max_bond: int | None = None, counts=None) -> int:
+    """Mixed-radix integer of the canonical setting's action (see the module docstring).
+
+    ``class_id(bound, orbitals, max_bond[, counts])`` or ``class_id(c, max_bond[, counts])``
+    with a ``Constraints``. id = Σ_j a_j · Π_{l > j} r_l with a = ``encode_action(
+    *canonical(bound, orbitals, counts))`` and r = ``action_nvec(S, max_bond)``; the canonical
+    setting must fit max_bond (bound <= max_bond, orbitals <= max_bond).
+    """
+    if isinstance(bound, Constraints) and orbitals is not None:  # class_id(c, max_bond, ...)
+        if max_bond is not None and counts is not None:
+            raise TypeError("class_id(constraints, max_bond, counts): expected at most two "
+                            "more arguments, found three")
+        orbitals, max_bond, counts = None, orbitals, (counts if max_bond is None else max_bond)
+    if max_bond is None:
+        raise TypeError("class_id: expected max_bond, found none")
+    c, counts, _ = _as_constraints("class_id", bound, orbitals, counts)
+    return action_id(canonical(c, counts), max_bond)

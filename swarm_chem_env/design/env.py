@@ -69,7 +69,9 @@ progress                  1      decisions made / decisions
 **Reward** — after each decision's iterations: the target's graded score of the state (or the
 exact fraction with ``reward="exact"``), in [0, 1]. ``info``: ``exact``, ``graded``,
 ``census`` (formula → count of the molecules of :mod:`.targets`), ``bound``/``orbitals``
-(canonical, as applied), ``class_id``, ``iterations`` (simulated, this decision), ``target``.
+(canonical, as applied: ``env.unwrapped.applied`` holds them as one
+:class:`~swarm_chem_env.Constraints`), ``class_id``, ``iterations`` (simulated, this
+decision), ``target``.
 The episode terminates after ``decisions`` decisions. The same seed gives the same episode.
 """
 
@@ -82,7 +84,8 @@ import numpy as np
 from gymnasium import spaces
 
 from .._checks import check_int
-from .canonical import action_nvec, canonical, class_id, decode_action
+from ..physics.constraints import Constraints
+from .canonical import action_constraints, action_id, action_nvec, canonical
 from .swarm import CHECK_EVERY, DEFAULT_ITERATIONS, advance_episode, design_swarm, parse_species
 from .targets import MixtureTarget, molecules, parse_target, score, target_counts
 
@@ -189,15 +192,28 @@ class BondDesignEnv(gym.Env):
         self._t = 0
 
     # ---- the action mapping ---------------------------------------------------------------
+    def constraints_of(self, action, *, checked: bool = False) -> Constraints:
+        """The canonical setting an action applies, as one :class:`~swarm_chem_env.Constraints`
+        (decoded and canonicalised once; ``checked=True``: the action is already known to be
+        an element of the action space)."""
+        c = action_constraints(np.asarray(action)[self._nc:], self.S, self.max_bond,
+                               checked=checked)
+        return canonical(c, self.counts)
+
+    @property
+    def applied(self) -> Constraints | None:
+        """The canonical constraints the last decision applied (None before the first)."""
+        return self._applied
+
     def canonical(self, action) -> tuple[np.ndarray, np.ndarray]:
-        """``(bound (S,), orbitals (S, S))``: the canonical setting an action applies."""
-        bound, orb = decode_action(np.asarray(action)[self._nc:], self.S, self.max_bond)
-        return canonical(bound, orb, self.counts)
+        """``(bound (S,), orbitals (S, S))``: the canonical setting an action applies (new
+        arrays; :meth:`constraints_of` gives it as one value)."""
+        c = self.constraints_of(action)
+        return c.bound.copy(), c.orbitals.copy()
 
     def class_id(self, action) -> int:
         """The class id (:func:`.canonical.class_id`) of an action's canonical setting."""
-        bound, orb = decode_action(np.asarray(action)[self._nc:], self.S, self.max_bond)
-        return class_id(bound, orb, self.max_bond, self.counts)
+        return action_id(self.constraints_of(action), self.max_bond)
 
     def _compose(self, weights) -> None:
         """Build (or take from the cache) the swarm of the composition ``weights`` chose, from
@@ -257,9 +273,10 @@ class BondDesignEnv(gym.Env):
         if self._nc and self._t == 0:
             self._compose(a[:self._nc])
         self._action = a.astype(np.int64).tolist()
-        bound, orb = self.canonical(a)
-        self.sim.set_constraints(orb, bound)
-        self._applied = (bound, orb)
+        c = self.constraints_of(a, checked=True)
+        self.sim.set_constraints(c)
+        self._applied = c
+        self._applied_id = action_id(c, self.max_bond)
 
     def _end_decision(self, done: int):
         """Score the swarm after a decision's ``done`` iterations: the step's return."""
@@ -293,7 +310,7 @@ class BondDesignEnv(gym.Env):
         if self._applied is None:
             parts += [np.zeros(S), np.zeros(S * S)]
         else:
-            parts += [self._applied[0] / mb, self._applied[1].ravel() / mb]
+            parts += [self._applied.bound / mb, self._applied.orbitals.ravel() / mb]
         st = self.sim.state
         hist = np.zeros(SIZE_BINS)
         for m in molecules(st.species, st.bonds, st.bond_counts, st.bounded):
@@ -309,10 +326,7 @@ class BondDesignEnv(gym.Env):
                 "iterations": int(iterations), "target": self.target.spec,
                 "decision": self._t}
         if self._applied is not None:
-            b, o = self._applied
-            info["bound"] = b.tolist()
-            info["orbitals"] = o.tolist()
-            info["class_id"] = class_id(b, o, self.max_bond, self.counts)
+            info.update(self._applied.to_dict(), class_id=self._applied_id)
         if self.composition is not None:
             info["composition"] = {s.name: int(c) for s, c in zip(self.config.species,
                                                                    self.counts, strict=True)}

@@ -73,14 +73,14 @@ import numpy as np
 
 from .._checks import check_int
 from .._io import atomic_write, check_writable_dir, show_progress
+from ..physics.constraints import Constraints
 from ..workers import SINGLE_THREAD_ENV, env_vars, init_worker, terminate_pool
 from .canonical import (
-    _canonical_lists,
+    action_constraints,
+    action_id,
     action_nvec,
     canonical,
-    class_id,
     count_classes,
-    decode_action,
     enumerate_classes,
 )
 from .swarm import (
@@ -112,7 +112,8 @@ MAX_EXHAUSTIVE_CLASSES = 20_000
 _MAX_DUPLICATES = 2000
 _CACHE_FORMAT = 1
 
-ClassSetting = tuple[tuple[int, ...], tuple[tuple[int, ...], ...]]
+#: a class's canonical setting
+ClassSetting = Constraints
 
 
 class SearchError(ValueError):
@@ -254,6 +255,11 @@ class Evaluation(NamedTuple):
         return self.results[0].orbitals
 
     @property
+    def constraints(self) -> Constraints:
+        """The class's canonical setting as one :class:`~swarm_chem_env.Constraints`."""
+        return self.results[0].constraints
+
+    @property
     def sort_key(self) -> tuple[float, float, int]:
         """Ascending = best first: higher graded, then higher exact, then lower class id."""
         return (-self.graded, -self.exact, self.class_id)
@@ -308,8 +314,8 @@ def evaluate(config, target, bound, orbitals, seeds, iterations: int = DEFAULT_I
     iterations = check_int("iterations", iterations, min=1)
     early_stop = _check_early_stop(early_stop)
     counts = [s.count for s in config.species]
-    b, o = _canonical_setting(bound, orbitals, counts)
-    cid = class_id(b, o, config.max_bond, counts)
+    c = _canonical_setting(bound, orbitals, counts)
+    cid = action_id(c, config.max_bond)
     spec = parse_target(target, config.symbols).spec
     skey = swarm_key(config)
     keys = [EpisodeCache.key(spec, skey, cid, s, iterations, early_stop) for s in seed_t]
@@ -317,7 +323,7 @@ def evaluate(config, target, bound, orbitals, seeds, iterations: int = DEFAULT_I
              for s, k in zip(seed_t, keys, strict=True)}
     todo = [s for s in seed_t if found[s] is None]
     if todo:  # the seeds not in the cache, as one batch
-        for s, r in zip(todo, run_episodes(config, spec, [(b, o, s) for s in todo],
+        for s, r in zip(todo, run_episodes(config, spec, [(c, s) for s in todo],
                                            iterations=iterations, early_stop=early_stop,
                                            check_every=CHECK_EVERY), strict=True):
             found[s] = r
@@ -327,8 +333,10 @@ def evaluate(config, target, bound, orbitals, seeds, iterations: int = DEFAULT_I
 
 
 def _canonical_setting(bound, orbitals, counts) -> ClassSetting:
-    cb, co = canonical(bound, orbitals, counts)
-    return tuple(int(x) for x in cb), tuple(tuple(int(x) for x in r) for r in co)
+    """The canonical setting of ``(bound, orbitals)`` arrays, or of a ``Constraints`` passed
+    as ``bound`` (``orbitals`` None)."""
+    c = bound if isinstance(bound, Constraints) else Constraints(bound, orbitals)
+    return canonical(c, counts)
 
 
 # --------------------------------------------------------------------------------------------
@@ -338,8 +346,7 @@ def _canonical_setting(bound, orbitals, counts) -> ClassSetting:
 
 @dataclass(frozen=True)
 class _Task:
-    bound: tuple[int, ...]
-    orbitals: tuple[tuple[int, ...], ...]
+    constraints: Constraints  # canonical
     seed: int
 
 
@@ -350,7 +357,7 @@ BATCH = 16
 def _episode_batch(config, target_spec: str, tasks: Sequence[_Task], iterations: int,
                    early_stop: int | None) -> list[EpisodeResult]:
     """A batch of episodes in a worker (module level, so that it pickles)."""
-    return run_episodes(config, target_spec, [(t.bound, t.orbitals, t.seed) for t in tasks],
+    return run_episodes(config, target_spec, [(t.constraints, t.seed) for t in tasks],
                         iterations=iterations, early_stop=early_stop, check_every=CHECK_EVERY)
 
 
@@ -492,6 +499,11 @@ class SearchResult:
     def best(self) -> Evaluation:
         return min(self.evaluations, key=lambda e: e.sort_key)
 
+    @property
+    def best_constraints(self) -> Constraints:
+        """The best class's canonical setting as one :class:`~swarm_chem_env.Constraints`."""
+        return Constraints(self.best_bound, self.best_orbitals)
+
     def ranking(self) -> list[Evaluation]:
         """Evaluated classes, best first."""
         return sorted(self.evaluations, key=lambda e: e.sort_key)
@@ -532,16 +544,17 @@ class _Search:
                                 self.early_stop)
 
     def evaluate_many(self, classes: Sequence[tuple[int, ClassSetting]]) -> list[Evaluation]:
-        """Evaluate distinct new classes ``[(class_id, (bound, orbitals)), ...]`` in order."""
+        """Evaluate distinct new classes ``[(class_id, canonical Constraints), ...]`` in
+        order."""
         found: dict[tuple[int, int], EpisodeResult] = {}
         tasks: list[_Task] = []
         task_keys: list[tuple[int, int]] = []
         n_hits = 0
-        for cid, (b, o) in classes:
+        for cid, c in classes:
             for s in self.seeds:
                 r = self.cache.get(self._key(cid, s))
                 if r is None:
-                    tasks.append(_Task(b, o, s))
+                    tasks.append(_Task(c, s))
                     task_keys.append((cid, s))
                 else:
                     found[(cid, s)] = r
@@ -592,16 +605,15 @@ def _total_classes(S: int, max_bond: int, counts) -> int | None:
 
 
 def _setting_of(action, S: int, max_bond: int, counts) -> tuple[int, ClassSetting]:
-    b, o = decode_action(action, S)
-    cb, co = _canonical_lists(b.tolist(), o.tolist(), counts)
-    setting = (tuple(cb), tuple(tuple(r) for r in co))
-    return class_id(cb, co, max_bond, counts), setting
+    """``(class id, canonical setting)`` of a sampler's action (in range by construction):
+    decoded and canonicalised once."""
+    c = canonical(action_constraints(action, S, checked=True), counts)
+    return action_id(c, max_bond), c
 
 
 def _run_exhaustive(st: _Search, S: int, max_bond: int, counts, chunk: int) -> str | None:
-    keys = enumerate_classes(S, max_bond, counts)
-    classes = sorted(((class_id(b, o, max_bond, counts), (b, o)) for b, o in keys),
-                     key=lambda c: c[0])
+    settings = (Constraints(b, o) for b, o in enumerate_classes(S, max_bond, counts))
+    classes = sorted(((action_id(c, max_bond), c) for c in settings), key=lambda c: c[0])
     for i in range(0, len(classes), chunk):  # chunks: the cache file grows as the search goes
         st.evaluate_many(classes[i:i + chunk])
     return None
@@ -729,52 +741,96 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
         Exhaustive search refuses spaces with more classes.
     """
     t0 = time.perf_counter()
+    plan = _plan(target, species, method, budget, seeds, iterations, workers, backend, out,
+                 seed, early_stop, max_bond, preset, batch, ray_address, max_classes)
+    st, note = _execute(plan, cache, progress)
+    return _report(plan, st, note, time.perf_counter() - t0)
+
+
+class _Plan(NamedTuple):
+    """A search as checked and sized before any episode runs (:func:`_plan`)."""
+
+    method: str
+    config: Any
+    spec: str
+    seeds: tuple[int, ...]
+    iterations: int
+    early_stop: int | None
+    workers: int
+    backend: str
+    ray_address: str | None
+    seed: int
+    batch: int
+    budget: int
+    total: int | None  # classes in the space (None: too many to count)
+    n_classes: int  # classes the budget pays for
+    out_dir: Path | None
+
+
+def _plan(target, species, method, budget, seeds, iterations, workers, backend, out, seed,
+          early_stop, max_bond, preset, batch, ray_address, max_classes) -> _Plan:
+    """Every argument of :func:`search` checked (one :class:`SearchError` each), the swarm
+    built, the space counted and the budget sized; ``out`` checked writable."""
     (seed_t, iterations, workers, seed, early_stop, max_classes, batch, budget, config,
      spec) = _check_search_args(target, species, method, backend, ray_address, seeds,
                                 iterations, workers, seed, early_stop, max_classes, batch,
                                 budget, preset, max_bond)
     k = len(seed_t)
     S, mb = config.n_species, config.max_bond
-    counts = [s.count for s in config.species]
-    total = _total_classes(S, mb, counts)
+    total = _total_classes(S, mb, [s.count for s in config.species])
     budget = _check_budget(method, budget, total, k, max_classes, S, mb)
     _check_optional_deps(method, backend)
     out_dir = None if out is None else check_writable_dir(out, "--out")
+    return _Plan(method, config, spec, seed_t, iterations, early_stop, workers, backend,
+                 ray_address, seed, batch, budget, total, budget // k, out_dir)
+
+
+def _execute(plan: _Plan, cache: EpisodeCache | None, progress) -> tuple[_Search, str | None]:
+    """Run the planned search (its own cache unless ``cache`` is given, a progress bar if
+    asked); returns the search state and why it stopped early, if it did."""
     own_cache = cache is None
     if own_cache:
-        cache = EpisodeCache(None if out_dir is None else out_dir / "cache.jsonl")
-    n_classes = budget // k
+        cache = EpisodeCache(None if plan.out_dir is None else plan.out_dir / "cache.jsonl")
+    k, total = len(plan.seeds), plan.total
     bar = None
     if show_progress(progress):
         from tqdm.auto import tqdm
 
-        bar_total = (min(n_classes, total) if total is not None else n_classes) * k
-        bar = tqdm(total=bar_total, desc=f"design {method}", unit="ep", file=sys.stderr,
+        bar_total = (min(plan.n_classes, total) if total is not None else plan.n_classes) * k
+        bar = tqdm(total=bar_total, desc=f"design {plan.method}", unit="ep", file=sys.stderr,
                    dynamic_ncols=True, smoothing=0.05)
     try:
-        with _Executor(config, spec, iterations, early_stop, workers, backend,
-                       ray_address) as ex:
-            st = _Search(config, spec, seed_t, iterations, early_stop, cache, ex, bar)
-            note = _run_method(st, method, config, n_classes, total, seed, batch, workers)
+        with _Executor(plan.config, plan.spec, plan.iterations, plan.early_stop, plan.workers,
+                       plan.backend, plan.ray_address) as ex:
+            st = _Search(plan.config, plan.spec, plan.seeds, plan.iterations, plan.early_stop,
+                         cache, ex, bar)
+            note = _run_method(st, plan.method, plan.config, plan.n_classes, total, plan.seed,
+                               plan.batch, plan.workers)
     finally:
         if bar is not None:
             bar.close()
         if own_cache:
             cache.close()
+    return st, note
+
+
+def _report(plan: _Plan, st: _Search, note: str | None, wall_time: float) -> SearchResult:
+    """The :class:`SearchResult` of a finished search (and its files, with ``out``)."""
     if not st.order:
-        raise SearchError(f"{method}: no class was evaluated")
+        raise SearchError(f"{plan.method}: no class was evaluated")
     best = min(st.order, key=lambda e: e.sort_key)
+    config = plan.config
     res = SearchResult(
-        target=spec, species={s.name: s.count for s in config.species}, method=method,
-        best_bound=best.bound, best_orbitals=best.orbitals, best_class_id=best.class_id,
-        best_score=best.graded, best_exact=best.exact, episodes=st.episodes,
-        simulated_iterations=st.sim_iterations, cache_hits=st.hits,
-        classes_evaluated=len(st.order), budget=budget, budget_used=st.used,
-        history=list(st.history), wall_time=time.perf_counter() - t0, evaluations=st.order,
-        seed=seed, seeds=seed_t, iterations=iterations, early_stop=early_stop, out=out_dir,
-        note=note)
-    if out_dir is not None:
-        _write_outputs(res, st.rows, config, batch)
+        target=plan.spec, species={s.name: s.count for s in config.species},
+        method=plan.method, best_bound=best.bound, best_orbitals=best.orbitals,
+        best_class_id=best.class_id, best_score=best.graded, best_exact=best.exact,
+        episodes=st.episodes, simulated_iterations=st.sim_iterations, cache_hits=st.hits,
+        classes_evaluated=len(st.order), budget=plan.budget, budget_used=st.used,
+        history=list(st.history), wall_time=wall_time, evaluations=st.order, seed=plan.seed,
+        seeds=plan.seeds, iterations=plan.iterations, early_stop=plan.early_stop,
+        out=plan.out_dir, note=note)
+    if plan.out_dir is not None:
+        _write_outputs(res, st.rows, config, plan.batch)
     return res
 
 

@@ -35,7 +35,8 @@ from .._checks import check_int
 from ..configs import ConfigError, SwarmConfig, load_config
 from ..configs.presets import PRESETS
 from ..configs.schema import ControllerConfig, WorldConfig
-from .canonical import canonical, class_id
+from ..physics.constraints import Constraints
+from .canonical import action_id, canonical
 from .targets import (
     BRIDGE_RE,
     BRIDGE_SYMBOLS,
@@ -183,24 +184,42 @@ class EpisodeResult:
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
+    @property
+    def constraints(self) -> Constraints:
+        """The canonical setting run, as one :class:`~swarm_chem_env.Constraints`."""
+        return Constraints(self.bound, self.orbitals)
 
-def run_episode(config: SwarmConfig, target, bound, orbitals, *, seed: int,
+
+def canonical_tasks(tasks, counts) -> list[tuple[Constraints, int]]:
+    """``(canonical setting, seed)`` of each task ``(bound, orbitals, seed)`` or
+    ``(Constraints, seed)``: every setting checked and canonicalised once."""
+    out = []
+    for task in tasks:
+        c = task[0] if len(task) == 2 else Constraints(task[0], task[1])
+        out.append((canonical(c, counts), int(task[-1])))
+    return out
+
+
+def run_episode(config: SwarmConfig, target, bound, orbitals=None, *, seed: int,
                 iterations: int = DEFAULT_ITERATIONS, early_stop: int | None = None,
                 check_every: int = CHECK_EVERY) -> EpisodeResult:
-    """Run ``config`` under the canonical form of (bound, orbitals) for ``iterations`` steps of
-    the paper's controller from seed ``seed`` and score the final state on ``target``.
+    """Run ``config`` under the canonical form of (bound, orbitals) — or of one
+    :class:`~swarm_chem_env.Constraints` passed as ``bound`` — for ``iterations`` steps of the
+    paper's controller from seed ``seed`` and score the final state on ``target``.
 
     ``early_stop=w`` ends the run once every robot has been saturated and the census unchanged
     for w iterations (checked every ``check_every``); ``None`` runs every iteration.
     """
-    return run_episodes(config, target, [(bound, orbitals, seed)], iterations=iterations,
+    task = (bound, seed) if isinstance(bound, Constraints) else (bound, orbitals, seed)
+    return run_episodes(config, target, [task], iterations=iterations,
                         early_stop=early_stop, check_every=check_every)[0]
 
 
 def run_episodes(config: SwarmConfig, target, tasks, *, iterations: int = DEFAULT_ITERATIONS,
                  early_stop: int | None = None, check_every: int = CHECK_EVERY
                  ) -> list[EpisodeResult]:
-    """:func:`run_episode` for every ``(bound, orbitals, seed)`` of ``tasks``, all swarms
+    """:func:`run_episode` for every ``(bound, orbitals, seed)`` (or ``(Constraints, seed)``)
+    of ``tasks``, all swarms
     advanced together in compiled calls (:class:`~swarm_chem_env.SwarmBatch`); each result is
     bit-identical to its :func:`run_episode` alone. ``wall_time`` is the batch's share."""
     from ..swarm_batch import SwarmBatch
@@ -212,21 +231,18 @@ def run_episodes(config: SwarmConfig, target, tasks, *, iterations: int = DEFAUL
 
         return run_bridge_episodes(config, tgt, tasks, iterations=iterations,
                                    early_stop=early_stop)
-    settings = [canonical(b, o, counts) for b, o, _ in tasks]
+    settings = canonical_tasks(tasks, counts)
     t0 = time.perf_counter()
-    batch = SwarmBatch(config, [int(s) for _, _, s in tasks],
-                       [(co, cb) for cb, co in settings])
+    batch = SwarmBatch(config, [s for _, s in settings], [c for c, _ in settings])
     done = _advance_batch(batch, int(iterations), early_stop, check_every)
     sp = batch.state(0).species
     wall = (time.perf_counter() - t0) / len(tasks)
     out = []
-    for b, ((cb, co), (_, _, seed)) in enumerate(zip(settings, tasks, strict=True)):
+    for b, (c, seed) in enumerate(settings):
         sc = score(tgt, sp, batch.bonds[b], batch.bond_counts[b], batch.bounded[b],
                    config.symbols)
-        out.append(EpisodeResult(
-            tuple(int(x) for x in cb), tuple(tuple(int(x) for x in r) for r in co),
-            class_id(cb, co, config.max_bond, counts), int(seed), int(done[b]),
-            float(sc.exact), float(sc.graded), dict(sc.census), wall))
+        out.append(EpisodeResult(*c.key, action_id(c, config.max_bond), seed, int(done[b]),
+                                 float(sc.exact), float(sc.graded), dict(sc.census), wall))
     return out
 
 

@@ -143,8 +143,10 @@ for such swarms) as "Differential-drive robots" says. ``reset(seed)``: the first
 unseeded reset uses ``config.seed``; later unseeded resets draw a fresh episode seed from a
 generator seeded by the last explicit seed. ``env.episode_seed`` is the seed of the running
 episode (pass it to ``GibbsPolicy``). ``reset(options={"constraints": {"orbitals": (S, S),
-"bound": (S,)}})`` starts the episode under other bond constraints (either key may be left out);
-``env.set_constraints(orbitals=..., bound=...)`` changes them mid-episode (from the next step's
+"bound": (S,)}})`` (or a :class:`~swarm_chem_env.Constraints`) starts the episode under other
+bond constraints (either key may be left out);
+``env.set_constraints(orbitals=..., bound=...)`` (or ``env.set_constraints(c)`` with one
+:class:`~swarm_chem_env.Constraints`) changes them mid-episode (from the next step's
 bond partition on); a reset without that option returns to the config's constraints.
 ``reset(options={"anchors": [[x, y], ...]})`` places the anchors (see "Anchors").
 """
@@ -167,6 +169,7 @@ from ..batch import BatchedDict, batch_of
 from ..chemistry import formula, parse_atoms
 from ..configs import SwarmConfig, load_config
 from ..physics.arena import arena_for
+from ..physics.constraints import Constraints, constraints_arg
 from ..physics.fixedmath import sincos_array
 from ..physics.kinematics import (
     HOLONOMIC,
@@ -277,7 +280,7 @@ class SwarmChemParallelEnv(ParallelEnv):
         self.render_mode = render_mode
         self.render_size = render_size
         self.sim = Simulator(self.config, initial_state=initial_state)
-        self._config_constraints = self.sim.constraints
+        self._config_constraints = self.sim.bond_constraints
 
         c = self.config
         self.possible_agents = agent_names(c)
@@ -430,7 +433,7 @@ class SwarmChemParallelEnv(ParallelEnv):
                 f"initial state: expected velocity components within ±{self._vel_bound} "
                 f"(max(v_max, init_velocity_spread·W), the observation bounds), found {peak}; "
                 "make initial_state respect world.init_velocity_spread")
-        self.sim.set_constraints(*constraints)
+        self.sim.set_constraints(constraints)
         self._metrics = self.sim.metrics()
         self._t = 0
         if hasattr(self.reward_fn, "reset"):
@@ -445,11 +448,10 @@ class SwarmChemParallelEnv(ParallelEnv):
             self.render()
         return obs, dict.fromkeys(self.agents, info)
 
-    def _reset_constraints(self, options) -> tuple:
-        """The (orbitals, bound) an episode starts with: the config's, or ``options`` ones."""
-        orb, bound = self._config_constraints
+    def _reset_constraints(self, options) -> Constraints:
+        """The constraints an episode starts with: the config's, or ``options`` ones."""
         if options is None:
-            return orb, bound
+            return self._config_constraints
         if not isinstance(options, Mapping):
             raise TypeError(f"reset(options=...): expected None or a mapping, found "
                             f"{type(options).__name__}")
@@ -457,18 +459,22 @@ class SwarmChemParallelEnv(ParallelEnv):
         # wrappers (PettingZoo's API test passes arbitrary options), as Gymnasium envs do
         cons = options.get("constraints")
         if cons is None:
-            return orb, bound
+            return self._config_constraints
+        if isinstance(cons, Constraints):
+            return cons.check(self.config.n_species, self.config.max_bond)
         if not isinstance(cons, Mapping) or set(cons) - {"orbitals", "bound"}:
             raise ValueError("reset(options={'constraints': ...}): expected a mapping with keys "
                              f"'orbitals' and/or 'bound', found {cons!r}")
-        # validated now, before the episode starts (same checks as set_constraints)
-        t = self.sim.tables.with_constraints(cons.get("orbitals", orb), cons.get("bound", bound))
-        return t.orbitals, t.bound
+        # validated now, before the episode starts (same checks as set_constraints); a key
+        # left out keeps the config's
+        return constraints_arg(cons.get("orbitals"), cons.get("bound"),
+                               self._config_constraints, self.config.max_bond)
 
     def set_constraints(self, orbitals=None, bound=None) -> None:
-        """Change the bond constraints mid-episode (``Simulator.set_constraints``): the next
-        ``step``'s bond partition uses them. ``reset()`` goes back to the config's constraints
-        unless ``options={"constraints": {...}}`` is given."""
+        """Change the bond constraints mid-episode (``Simulator.set_constraints``: one
+        :class:`~swarm_chem_env.Constraints`, or the arrays): the next ``step``'s bond
+        partition uses them. ``reset()`` goes back to the config's constraints unless
+        ``options={"constraints": {...}}`` is given."""
         self.sim.set_constraints(orbitals, bound)
 
     @property

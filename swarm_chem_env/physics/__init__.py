@@ -3,6 +3,7 @@
 ==================  ========================================================================
 module              what
 ==================  ========================================================================
+``constraints``     the bond constraints (bound, orbitals) as one value, checked once
 ``tables``          the species tables (orbitals, bound, mass, charge, precedence,
                     interaction matrices) compiled once from a config, swappable mid-run
 ``neighbours``      who senses whom: cell-grid neighbour lists within λ, sorted by distance
@@ -18,3 +19,7 @@ module              what
 ``step``            one whole iteration as a single compiled call; n iterations, B swarms
 ==================  ========================================================================
 """
+
+from .constraints import Constraints
+
+__all__ = ["Constraints"]

@@ -3,7 +3,8 @@
 A :class:`SpeciesTables` is frozen (its arrays are read-only) and is what the simulator passes
 to the bond partition, the observation builder, the sampler and the metrics. The *bond
 constraints* — ``orbitals`` (S, S) and ``bound`` (S,) — can be swapped between two steps with
-:meth:`SpeciesTables.with_constraints`: the kernels take the arrays as arguments, so nothing is
+:meth:`SpeciesTables.with_constraints` (a :class:`~.constraints.Constraints` value, or the two
+arrays): the kernels take the arrays as arguments, so nothing is
 rebuilt or recompiled, and the bond-slot width ``max_bond`` (the last axis of the bond lists)
 stays fixed, so new constraints never reshape the state.
 
@@ -25,14 +26,14 @@ field              shape         meaning
 
 from __future__ import annotations
 
-import numbers
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .constraints import Constraints, constraints_arg
 from .potential import P_I_BONDED_DIFF, pair_table
 
-__all__ = ["SpeciesTables", "check_constraints"]
+__all__ = ["Constraints", "SpeciesTables", "check_constraints"]
 
 
 def _frozen(a, dtype) -> np.ndarray:
@@ -41,41 +42,18 @@ def _frozen(a, dtype) -> np.ndarray:
     return out
 
 
-def _int_matrix(where: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    a = np.asarray(value)
-    if a.shape != shape:
-        raise ValueError(f"{where}: expected shape {shape}, found {a.shape}")
-    if a.size and not (np.issubdtype(a.dtype, np.integer) or (
-            np.issubdtype(a.dtype, np.floating) and np.all(np.isfinite(a))
-            and np.all(a == np.round(a)))):
-        raise ValueError(f"{where}: expected integers, found {a.tolist()!r}")
-    if a.dtype == object:
-        if not all(isinstance(x, numbers.Integral) and not isinstance(x, bool)
-                   for x in a.ravel()):
-            raise ValueError(f"{where}: expected integers, found {a.tolist()!r}")
-    return a.astype(np.int64)
-
-
 def check_constraints(orbitals, bound, n_species: int, max_bond: int
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """Validated ``(orbitals (S, S), bound (S,))`` int64 arrays.
+    """Validated ``(orbitals (S, S), bound (S,))`` read-only int64 arrays.
 
     Every capacity must lie in ``[0, max_bond]`` (the bond-slot width the state was built with:
     a larger one would not fit the bond lists) and every bound must be ``>= 1``. Nothing else is
     required: a species left with no usable partner simply never bonds, and a bound above the
-    usable capacity simply never saturates (the rule handles both).
+    usable capacity simply never saturates (the rule handles both). The array form of
+    :meth:`Constraints.of <.constraints.Constraints.of>` (``n_species=``, ``max_bond=``).
     """
-    S, M = int(n_species), int(max_bond)
-    orb = _int_matrix("orbitals", orbitals, (S, S))
-    bnd = _int_matrix("bound", bound, (S,))
-    if orb.size and (orb.min() < 0 or orb.max() > M):
-        raise ValueError(
-            f"orbitals: expected capacities in [0, {M}] (max_bond, the bond-slot width), "
-            f"found {orb.tolist()}; lower them, or build the simulator with a config whose "
-            f"max_bond is at least {int(orb.max())}")
-    if bnd.size and bnd.min() < 1:
-        raise ValueError(f"bound: expected total capacities >= 1, found {bnd.tolist()}")
-    return orb, bnd
+    c = Constraints.of(bound, orbitals, n_species=n_species, max_bond=max_bond)
+    return c.orbitals, c.bound
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,9 +72,9 @@ class SpeciesTables:
     @classmethod
     def from_config(cls, config) -> SpeciesTables:
         sp = config.species
-        orb, bnd = check_constraints([s.orbitals for s in sp], [s.bound for s in sp],
-                                     config.n_species, config.max_bond)
-        return cls(orbitals=_frozen(orb, np.int64), bound=_frozen(bnd, np.int64),
+        c = Constraints.of([s.bound for s in sp], [s.orbitals for s in sp],
+                           n_species=config.n_species, max_bond=config.max_bond)
+        return cls(orbitals=c.orbitals, bound=c.bound,
                    mass=_frozen([s.mass for s in sp], np.float64),
                    charge=_frozen([s.charge for s in sp], np.float64),
                    precedence=_frozen(config.precedence_order, np.int64),
@@ -114,14 +92,22 @@ class SpeciesTables:
         return int(self.bound.shape[0])
 
     def with_constraints(self, orbitals=None, bound=None) -> SpeciesTables:
-        """A copy with new bond constraints (validated by :func:`check_constraints`); the
-        others (masses, charges, precedence, interaction strengths) are kept."""
-        orb, bnd = check_constraints(self.orbitals if orbitals is None else orbitals,
-                                     self.bound if bound is None else bound, self.n_species,
-                                     self.max_bond)
-        return SpeciesTables(orbitals=_frozen(orb, np.int64), bound=_frozen(bnd, np.int64),
-                             mass=self.mass, charge=self.charge, precedence=self.precedence,
-                             pair=self.pair, anchor=self.anchor, max_bond=self.max_bond)
+        """A copy with new bond constraints; the others (masses, charges, precedence,
+        interaction strengths) are kept.
+
+        ``orbitals`` may be a :class:`~.constraints.Constraints` (``bound`` then None): it was
+        checked when built, so only its fit (species count, capacities <= ``max_bond``) is
+        checked here. Otherwise ``orbitals`` (S, S) and/or ``bound`` (S,) arrays, either
+        omitted to keep the one in force, checked as :meth:`Constraints.of
+        <.constraints.Constraints.of>` does.
+        """
+        c = constraints_arg(orbitals, bound, self.bond_constraints, self.max_bond)
+        return replace(self, orbitals=c.orbitals, bound=c.bound)
+
+    @property
+    def bond_constraints(self) -> Constraints:
+        """The bond constraints in force, as one :class:`~.constraints.Constraints` value."""
+        return Constraints._trusted(self.bound, self.orbitals)
 
     def constraints(self) -> tuple[np.ndarray, np.ndarray]:
         """``(orbitals, bound)`` in force (read-only views)."""
