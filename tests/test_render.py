@@ -173,9 +173,27 @@ def test_text_changes_only_top_band():
     assert changed.any()
     rows = np.nonzero(changed.any(axis=1))[0]
     assert rows.max() < 24  # the text band
-    assert np.all(with_step[changed] == TEXT_COLOR)
+    assert_text_drawn(plain, with_step, 5, 6, len("step 42"), TEXT_COLOR)
     assert (np.any(with_text != plain, axis=-1)).sum() > changed.sum()
     assert not np.array_equal(frame(pos, spc, b, c, step=41), frame(pos, spc, b, c, step=42))
+
+
+def assert_text_drawn(before, after, row, col, n_chars, color, bg=BACKGROUND_COLOR):
+    """``after`` differs from ``before`` only by text of ``n_chars`` characters drawn at (row,
+    col) in ``color`` over ``bg``: inside the text box (12 px per character, 14 px rows plus 2
+    for descenders), every changed pixel is a blend of ``bg`` and ``color``, and some are fully
+    ``color`` (the anti-aliased glyphs' cores, or every glyph pixel of the bitmap font)."""
+    changed = np.any(before != after, axis=-1)
+    rr, cc = np.nonzero(changed)
+    assert rr.size
+    assert rr.min() >= row and rr.max() < row + 16
+    assert cc.min() >= col and cc.max() < col + 12 * n_chars
+    px = after[changed].astype(np.float64)
+    fg, back = np.array(color, np.float64), np.array(bg, np.float64)
+    t = (px - back) @ (fg - back) / ((fg - back) @ (fg - back))  # 0: bg, 1: the colour
+    assert np.all((t > 0) & (t <= 1 + 1e-9))
+    assert np.abs(back + t[:, None] * (fg - back) - px).max() <= 2.0  # on the bg-colour line
+    assert np.any(np.all(after[changed] == color, axis=-1))
 
 
 def test_legend_in_bottom_band():
@@ -573,3 +591,124 @@ def test_render_package_imports_no_rl_stack_and_media_lazily():
                 assert not roots & {"pygame", "imageio", "imageio_ffmpeg", "matplotlib"}, (
                     path.name, names,
                 )  # fmt: skip
+
+
+# ---- text ----------------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def bitmap_font(monkeypatch):
+    """Text drawn with the fallback 5x7 bitmap font (as without Pillow or the font file)."""
+    from swarm_chem_env.render import font
+
+    font._text_mask.cache_clear()
+    monkeypatch.setattr(font, "_truetype", lambda: None)
+    yield font
+    font._text_mask.cache_clear()
+
+
+def test_blit_text_keeps_the_grid_and_the_case():
+    from swarm_chem_env.render.font import GLYPH_ADVANCE, _text_mask, blit_text, font_name
+
+    assert font_name() == "DejaVu Sans Mono"  # matplotlib (a dependency) ships it
+    blank = np.full((40, 130, 3), 255, np.uint8)
+    img = blank.copy()
+    end = blit_text(img, "Step gj", 10, 4, (30, 70, 150))
+    assert end == 4 + 7 * GLYPH_ADVANCE
+    assert_text_drawn(blank, img, 10, 4, 7, (30, 70, 150))
+    # the characters that do not fit whole are left out; nothing fits: col comes back
+    cut = blank.copy()
+    assert blit_text(cut, "abcdefghijklmn", 0, 100, (0, 0, 0)) == 100 + 2 * GLYPH_ADVANCE
+    assert blit_text(cut, "abc", 0, 125, (0, 0, 0)) == 125
+    assert blit_text(cut, "abc", 50, 0, (0, 0, 0)) == 0
+    # lower and upper case as given
+    lower, upper = blank.copy(), blank.copy()
+    blit_text(lower, "abc", 10, 4, (0, 0, 0))
+    blit_text(upper, "ABC", 10, 4, (0, 0, 0))
+    assert not np.array_equal(lower, upper)
+    # a text's mask is cached and read-only
+    assert _text_mask("Step gj", 15) is _text_mask("Step gj", 15)
+    assert not _text_mask("Step gj", 15).flags.writeable
+    # the text is blended onto what is there: over a dark band it stays within that band
+    dark = np.full((40, 130, 3), 40, np.uint8)
+    on_dark = dark.copy()
+    blit_text(on_dark, "Hi", 10, 4, (255, 255, 0))
+    assert_text_drawn(dark, on_dark, 10, 4, 2, (255, 255, 0), bg=(40, 40, 40))
+
+
+def test_the_bitmap_font_is_the_fallback(bitmap_font):
+    assert bitmap_font.font_name() == "bitmap 5x7"
+    blank = np.full((40, 130, 3), 255, np.uint8)
+    img = blank.copy()
+    assert bitmap_font.blit_text(img, "Step 42", 10, 4, TEXT_COLOR) == 4 + 7 * 12
+    changed = np.any(img != blank, axis=-1)
+    assert np.all(img[changed] == TEXT_COLOR)  # solid 2x2 blocks, no blending
+    rr, cc = np.nonzero(changed)
+    assert rr.min() >= 10 and rr.max() < 10 + 14 and cc.min() >= 4 and cc.max() < 4 + 84
+    lower, upper = blank.copy(), blank.copy()
+    bitmap_font.blit_text(lower, "abc", 0, 0, TEXT_COLOR)
+    bitmap_font.blit_text(upper, "ABC", 0, 0, TEXT_COLOR)
+    assert np.array_equal(lower, upper)  # capital shapes for both cases
+    # frames still draw
+    pos, spc, b, c, sat = water_scene()
+    plain = frame(pos, spc, b, c, bounded=sat)
+    assert_text_drawn(plain, frame(pos, spc, b, c, bounded=sat, step=7), 5, 6, 6, TEXT_COLOR)
+
+
+# ---- the scene -----------------------------------------------------------------------------------
+
+
+def test_scene_from_config_holds_the_fixed_parts():
+    from swarm_chem_env import load_config
+    from swarm_chem_env.render.raster import FrameLayout
+    from swarm_chem_env.render.scene import Scene
+
+    cfg = load_config("water")
+    scene = Scene.from_config(cfg)
+    assert scene.half_width == cfg.world.half_width
+    assert scene.radii.tolist() == list(cfg.radii) and not scene.radii.flags.writeable
+    assert scene.names == cfg.species_names and scene.symbols == cfg.symbols
+    assert scene.colors.tolist() == [list(c) for c in species_colors(cfg.n_species)]
+    assert scene.walls is None  # a square arena
+    assert len(scene.wall_polygons()) == 1
+    layout = FrameLayout(scene.half_width, (600, 600))
+    assert np.array_equal(scene.radius_px(layout), np.maximum(scene.radii * layout.scale, 1.5))
+    assert Scene.from_config(cfg, legend=False).names is None
+    with pytest.raises(ValueError, match="species_names"):
+        Scene.from_arrays(W, RADII, NAMES[:2])
+    # the scene draws what render_frame draws
+    pos, spc, b, c, sat = water_scene()
+    s4 = Scene.from_arrays(W, RADII, NAMES)
+    assert np.array_equal(
+        s4.frame(pos, spc, b, c, sat, step=3, text="x", size=(200, 180)),
+        frame(pos, spc, b, c, bounded=sat, step=3, text="x", size=(200, 180),
+              species_names=NAMES),
+    )  # fmt: skip
+
+
+def test_one_wall_rule_polygons_replace_the_square():
+    from swarm_chem_env.render.scene import Scene
+
+    pytest.importorskip("matplotlib")
+    from swarm_chem_env.play.draw import ArenaRenderer
+    from swarm_chem_env.render.figures import new_figure
+
+    pos, spc, b, c, sat = water_scene()
+    poly = ((-4.0, -4.0), (4.0, -4.0), (0.0, 4.5))
+    want = frame(pos, spc, b, c, bounded=sat, step=1, size=(300, 260), species_names=NAMES,
+                 walls=[poly])  # fmt: skip
+    square = frame(pos, spc, b, c, bounded=sat, step=1, size=(300, 260), species_names=NAMES)
+    out = np.zeros_like(want)
+    ArenaRenderer(W, RADII, NAMES, (poly,)).draw(out, pos, spc, b, c, sat, line="step 1")
+    assert np.array_equal(out, want) and not np.array_equal(out, square)
+    ArenaRenderer(W, RADII, NAMES, ()).draw(out, pos, spc, b, c, sat, line="step 1")
+    assert np.array_equal(out, square)
+    scene = Scene.from_arrays(W, RADII, NAMES, walls=[poly])
+    arena = ArenaRenderer.from_scene(scene)
+    arena.draw(out, pos, spc, b, c, sat, line="step 1")
+    assert np.array_equal(out, want)
+    assert np.array_equal(Viewer(W, RADII, NAMES, (300, 260), walls=[poly]).frame(
+        pos, spc, b, c, sat, step=1), want)
+    ax = new_figure((3, 3)).add_subplot()
+    plot_snapshot(ax, pos, spc, b, c, half_width=W, radii=RADII, walls=[poly])
+    assert [p.get_xy().shape[0] for p in ax.patches] == [4]  # one triangle (closed), no square

@@ -1,10 +1,14 @@
-"""Drawing helpers of ``swarm-chem play``: the side panel (redrawn line by line, only where a
-line changed), the help overlay, anchor flags, polygon walls, and a dependency-free PNG writer.
+"""Drawing helpers of ``swarm-chem play``: the arena (:class:`ArenaRenderer`, the renderer's
+:class:`~swarm_chem_env.render.scene.Scene` with its background cached), the side panel
+(redrawn line by line, only where a line changed), the help overlay, anchor flags, polygon
+walls, and the PNG writer (Pillow).
 
-Text uses the viewer's 5x7 bitmap font at scale 2 (:mod:`swarm_chem_env.render.font`: 12 px per
-character, 14 px high), so frames look the same with or without a display. Every glyph pixel is
-a 2x2 block, so a frame halved by taking every other pixel (the recorded GIFs) keeps the glyphs
-exact.
+Text is the renderer's (:mod:`swarm_chem_env.render.font`): DejaVu Sans Mono, anti-aliased, on a
+fixed grid of ``CHAR_W`` = 12 pixels per character and 14-pixel text rows (descenders take up to
+2 more rows, inside a panel line's ``LINE_H`` = 18), or the 5x7 bitmap font at scale 2 on the
+same grid when Pillow or the font file is missing.  A recorded GIF halves the frames by taking
+every other pixel, so its text is a subsample of the anti-aliased glyphs, not an exact copy
+(the bitmap font's 2x2 pixel blocks were kept exactly).
 """
 
 from __future__ import annotations
@@ -15,23 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from .._io import atomic_write
-from ..render.font import FONT_SCALE, GLYPH_ADVANCE, GLYPH_H, blit_text
-from ..render.raster import (
-    BACKGROUND_COLOR,
-    SIDE_MARGIN,
-    TEXT_BAND,
-    TEXT_BAND_PAD,
-    TEXT_COLOR,
-    WALL_COLOR,
-    FrameLayout,
-    check_colors,
-    disc_pixels,
-    draw_legend,
-    draw_segments,
-    draw_swarm,
-    draw_walls,
-    stamp,
-)
+from ..render.font import FONT_SCALE, GLYPH_ADVANCE, GLYPH_H, TEXT_DESCENT, blit_text
+from ..render.raster import FrameLayout, disc_pixels, draw_polygons, stamp
+from ..render.scene import Scene, SwarmArrays
 
 __all__ = ["LINE_H", "ArenaRenderer", "Line", "Panel", "draw_help", "draw_rings",
            "draw_polylines", "write_png", "CHAR_W"]
@@ -72,39 +62,48 @@ class ArenaRenderer:
     """:func:`~swarm_chem_env.render.render_frame`'s picture of a swarm, drawn into a given
     buffer with the static parts (background, walls, legend) kept from frame to frame.
 
-    ``draw(out, ...)`` draws into ``out`` (an (H, W, 3) uint8 array or a view of the frame
-    buffer) exactly what ``render_frame(..., size=(W, H), species_names=names)`` returns (the
-    tests compare them pixel for pixel), but copies a cached background instead of filling
-    and redrawing it, and skips the input checks (the simulator's state is valid by
-    construction). The cache is rebuilt when the size or the set of species present changes.
+    ``ArenaRenderer(half_width, radii, species_names, walls)`` (``walls``: a polygon arena's
+    polygons, drawn instead of the square; empty or None for the square) or
+    ``ArenaRenderer.from_scene(scene)``. ``draw(out, ...)`` draws into ``out`` (an (H, W, 3)
+    uint8 array or a view of the frame buffer) exactly what ``render_frame(..., size=(W, H),
+    species_names=names, walls=walls or None)`` returns (the tests compare them pixel for
+    pixel): both draw with the same :class:`~swarm_chem_env.render.scene.Scene`, but here the
+    scene's background is cached instead of redrawn, and the per-frame input checks are
+    skipped (the simulator's state is valid by construction). The cache is rebuilt when the
+    size or the set of species present changes.
     """
 
     def __init__(self, half_width: float, radii, species_names, walls=()):
-        self.half_width = float(half_width)
-        self.radii = np.asarray(radii, np.float64)
-        self.names = [str(n) for n in species_names]
-        self.colors = check_colors(None, self.radii.shape[0])
-        self.walls = walls
+        self.walls = walls  # as given: the live window compares it with its config's
+        self._init(Scene.from_arrays(half_width, radii, species_names, walls=walls or None))
+
+    @classmethod
+    def from_scene(cls, scene: Scene) -> ArenaRenderer:
+        """The renderer of a built scene (it must have species names: the legend)."""
+        if scene.names is None:
+            raise ValueError("ArenaRenderer needs a scene with species names (the legend), "
+                             "found names=None; fix: Scene.from_config(config)")
+        self = cls.__new__(cls)
+        self.walls = () if scene.walls is None else scene.walls
+        self._init(scene)
+        return self
+
+    def _init(self, scene: Scene) -> None:
+        self.scene = scene
+        self.half_width = scene.half_width
+        self.radii = scene.radii
+        self.names = list(scene.names)
+        self.colors = scene.colors
         self._key = None
         self._bg: np.ndarray | None = None
 
     def layout(self, size: tuple[int, int]) -> FrameLayout:
-        return FrameLayout(self.half_width, size)
+        return self.scene.layout(size)
 
     def _background(self, size: tuple[int, int], present: tuple[int, ...]) -> np.ndarray:
         key = (size, present)
         if key != self._key:
-            w, h = size
-            bg = np.empty((h, w, 3), np.uint8)
-            bg[...] = BACKGROUND_COLOR
-            layout = FrameLayout(self.half_width, size)
-            draw_walls(bg, layout)
-            if self.walls:
-                draw_polylines(bg, layout, self.walls, WALL_COLOR)
-            bg[:TEXT_BAND] = BACKGROUND_COLOR
-            bg[h - TEXT_BAND:] = BACKGROUND_COLOR
-            draw_legend(bg, [self.names[k] for k in present], self.colors[list(present)])
-            self._bg, self._key = bg, key
+            self._bg, self._key = self.scene.background(size, present), key
         return self._bg
 
     def draw(self, out: np.ndarray, positions, species, bonds, bond_counts, bounded=None, *,
@@ -113,15 +112,9 @@ class ArenaRenderer:
         h, w = out.shape[:2]
         present = tuple(int(k) for k in np.unique(species))
         bg = self._background((w, h), present)
-        np.copyto(out, bg)
-        layout = FrameLayout(self.half_width, (w, h))
-        draw_swarm(out, layout, positions, species, bonds, bond_counts, velocities, self.radii,
-                    self.colors, None if bounded is None else np.asarray(bounded, bool))
-        out[:TEXT_BAND] = bg[:TEXT_BAND]
-        if line:
-            blit_text(out, line, TEXT_BAND_PAD, SIDE_MARGIN, TEXT_COLOR)
-        out[h - TEXT_BAND:] = bg[h - TEXT_BAND:]
-        return layout
+        s = SwarmArrays(positions, species, bonds, bond_counts,
+                        None if bounded is None else np.asarray(bounded, bool), velocities, None)
+        return self.scene.draw(out, bg, s, line=line)
 
 
 class Panel:
@@ -196,7 +189,7 @@ def draw_help(img: np.ndarray, rows: list[tuple[str, str]], title: str = "KEYS")
     blit_text(box, title + "  (? to close)", row, 2 * PAD, HEAD)
     row += LINE_H + 10
     for keys, what in rows:
-        if row + TEXT_H > bh - PAD:
+        if row + TEXT_H + TEXT_DESCENT > bh - PAD:
             break
         blit_text(box, keys, row, 2 * PAD, WARN)
         blit_text(box, what, row, 2 * PAD + key_w * CHAR_W, FG)
@@ -214,15 +207,9 @@ def draw_rings(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, inner: np.nd
 
 
 def draw_polylines(img: np.ndarray, layout, polygons, colour, width: int = 2) -> None:
-    """Closed polygons (world metres) as line segments, e.g. a polygon arena's walls."""
-    for poly in polygons:
-        p = np.asarray(poly, np.float64)
-        if p.shape[0] < 2:
-            continue
-        q = np.roll(p, -1, axis=0)
-        r0, c0 = layout.rows_cols(p)
-        r1, c1 = layout.rows_cols(q)
-        draw_segments(img, r0, c0, r1, c1, colour, width)
+    """Closed polygons (world metres) as line segments, e.g. a polygon arena's walls (the
+    renderer's :func:`~swarm_chem_env.render.raster.draw_polygons`)."""
+    draw_polygons(img, layout, polygons, colour, width)
 
 
 def write_png(img: np.ndarray, path: str | Path) -> Path:

@@ -16,12 +16,18 @@ Module          What it holds
                 numpy), its helpers (discs, line segments, walls, legend, input checks), the
                 colours (:data:`SPECIES_COLORS`, :func:`species_colors`, ``*_COLOR``) and
                 :func:`world_to_pixel`
-``font``        the built-in 5x7 bitmap font and its text drawing
+``scene``       :class:`Scene`: the fixed drawing parameters of one swarm (radii, colours,
+                names, symbols, walls), built once from a config (:meth:`Scene.from_config`)
+                or checked arrays; draws frames (:meth:`Scene.frame`) and holds the one wall
+                rule and pixel-radius rule every renderer uses
+``font``        text: DejaVu Sans Mono (matplotlib's copy, rendered by Pillow, anti-aliased) on
+                a 12-pixel character grid, or the built-in 5x7 bitmap font as the fallback
 ``window``      :class:`Viewer`: fixed drawing parameters of one swarm and, for
                 ``render_mode="human"``, the pygame window (pygame imported lazily)
 ``video``       :func:`write_video`: frames to ``.gif`` / ``.mp4`` (imageio imported lazily)
-``figures``     :func:`plot_snapshot`: the same picture in a matplotlib ``Axes``, true radii in
-                metres (the paper's Fig. 3 panels)
+``figures``     :func:`plot_snapshot` (and :func:`~.figures.plot_scene`, from a scene): the
+                same picture in a matplotlib ``Axes``, true radii in metres (the paper's
+                Fig. 3 panels)
 ``animate``     :func:`animate` (frames to a video file, streamed), :class:`Snapshot` and
                 :func:`snapshot_frames` (snapshots of a running simulation to frames); used by
                 ``envs.parallel.record_episode`` and ``reproduce.report.write_run_video``
@@ -53,6 +59,7 @@ from .raster import (
     species_colors,
     world_to_pixel,
 )
+from .scene import Scene
 from .video import write_video
 from .window import Viewer
 
@@ -67,6 +74,7 @@ __all__ = [
     "species_colors",
     "world_to_pixel",
     "render_frame",
+    "Scene",
     "Viewer",
     "write_video",
     "plot_snapshot",

@@ -28,14 +28,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .raster import (
-    _check_half_width,
-    _check_radii,
-    _check_size,
-    _check_walls,
-    check_colors,
-    render_frame,
-)
+from .raster import _check_size
+from .scene import Scene
 from .video import write_video
 
 __all__ = ["Snapshot", "snapshot_frames", "animate"]
@@ -122,42 +116,18 @@ def snapshot_frames(
     :func:`render_frame` takes them) are checked here, before any snapshot is read; each
     snapshot is drawn only when the returned iterator is advanced, so ``animate`` streams a
     simulation one frame at a time.  Items are :class:`Snapshot` (or tuples / mappings of its
-    fields).
+    fields).  The fixed parameters make one :class:`~swarm_chem_env.render.scene.Scene`, built
+    here once.
     """
-    hw = _check_half_width(half_width)
-    r = _check_radii(radii)
-    col = check_colors(colors, r.shape[0])
+    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls)
     wh = _check_size(size)
-    polys = None if walls is None else _check_walls(walls)
-    names = None
-    if species_names is not None:
-        names = [species_names] if isinstance(species_names, str) else list(species_names)
-        if len(names) != r.shape[0]:
-            raise ValueError(
-                f"species_names must have one name per species type ({r.shape[0]} radii), "
-                f"found {len(names)}: {names!r}"
-            )
 
     def frames() -> Iterator[np.ndarray]:
         for k, item in enumerate(snapshots):
             s = _as_snapshot(item, k)
-            yield render_frame(
-                s.positions,
-                s.species,
-                s.bonds,
-                s.bond_counts,
-                half_width=hw,
-                radii=r,
-                colors=col,
-                bounded=s.bounded,
-                step=s.step,
-                text=s.text,
-                size=wh,
-                velocities=s.velocities,
-                species_names=names,
-                walls=polys,
-                flags=s.flags,
-            )
+            yield scene.frame(s.positions, s.species, s.bonds, s.bond_counts, s.bounded,
+                              step=s.step, text=s.text, size=wh, velocities=s.velocities,
+                              flags=s.flags)
 
     return frames()
 

@@ -12,19 +12,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .raster import (
-    BOND_COLOR,
-    FLAG_COLOR,
-    WALL_COLOR,
-    _bond_pairs,
-    _check_half_width,
-    _check_walls,
-    _luminance,
-    _present_species,
-    _validate_swarm,
-)
+from .raster import BOND_COLOR, FLAG_COLOR, WALL_COLOR, _bond_pairs, _luminance, _present_species
+from .scene import Scene
 
-__all__ = ["plot_snapshot", "new_figure"]
+__all__ = ["plot_snapshot", "plot_scene", "new_figure"]
 
 
 def new_figure(figsize):
@@ -65,87 +56,39 @@ def plot_snapshot(
     present in ``species`` (a type no robot has is left out).  ``walls`` (closed polygons of
     (x, y) vertices, e.g. a polygon arena's ``config.world.walls``) are drawn instead of the
     square of ``half_width``; ``flags`` ((n,) bool) marks robots with a red flag (the paper's
-    flagged anchors).  Returns ``ax``.
+    flagged anchors).  Returns ``ax``.  :func:`plot_scene` draws the same from a
+    :class:`~swarm_chem_env.render.scene.Scene`.
     """
-    hw = _check_half_width(half_width)
-    pos, spc, bnd, cnt, r, col, sat, _ = _validate_swarm(
-        positions, species, bonds, bond_counts, radii, colors, bounded, None
-    )
-    if species_names is not None and len(species_names) != r.shape[0]:
-        raise ValueError(
-            f"species_names must have one name per species type ({r.shape[0]}), "
-            f"found {len(species_names)}"
-        )
+    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls)
+    return plot_scene(ax, scene, positions, species, bonds, bond_counts, bounded=bounded,
+                      flags=flags, title=title, margin=margin)
+
+
+def plot_scene(ax, scene: Scene, positions, species, bonds, bond_counts, *, bounded=None,
+               flags=None, title: str | None = None, margin: float = 0.1):
+    """:func:`plot_snapshot` with the fixed parts (arena, radii, colours, names, walls) taken
+    from ``scene``; the legend is drawn when the scene has names. Returns ``ax``."""
+    s = scene.check(positions, species, bonds, bond_counts, bounded, None, flags)
     try:
-        from matplotlib.collections import LineCollection, PatchCollection
-        from matplotlib.lines import Line2D
-        from matplotlib.patches import Circle, Polygon, Rectangle
+        from matplotlib.patches import Polygon, Rectangle
     except ImportError as exc:
         raise ImportError("plot_snapshot needs matplotlib: pip install matplotlib") from exc
-
-    rgb = col.astype(np.float64) / 255.0
+    hw = scene.half_width
     wall = np.array(WALL_COLOR) / 255.0
-    if walls is None:
+    if scene.walls is None:
         ax.add_patch(Rectangle((-hw, -hw), 2 * hw, 2 * hw, fill=False, edgecolor=wall,
                                linewidth=1.5, zorder=0))
     else:
-        for poly in _check_walls(walls):
+        for poly in scene.walls:
             ax.add_patch(Polygon(poly, closed=True, fill=False, edgecolor=wall, linewidth=1.5,
                                  zorder=0))
-    pairs = _bond_pairs(bnd, cnt)
-    if pairs.size:
-        segs = np.stack([pos[pairs[:, 0]], pos[pairs[:, 1]]], axis=1)
-        ax.add_collection(
-            LineCollection(segs, colors=[np.array(BOND_COLOR) / 255.0], linewidths=1.0, zorder=1)
-        )
-    finite = np.all(np.isfinite(pos), axis=1)
-    idx = np.nonzero(finite)[0]
-    if idx.size:
-        circles = [Circle((pos[i, 0], pos[i, 1]), r[spc[i]]) for i in idx]
-        face = rgb[spc[idx]]
-        ax.add_collection(
-            PatchCollection(
-                circles, facecolors=face, edgecolors=face * 0.6, linewidths=0.5, zorder=2
-            )
-        )
-        if sat is not None and np.any(sat[idx]):
-            sidx = idx[sat[idx]]
-            dots = [Circle((pos[i, 0], pos[i, 1]), 0.35 * r[spc[i]]) for i in sidx]
-            dot_col = [
-                (0.16, 0.16, 0.16) if _luminance(col[spc[i]]) > 140 else (1.0, 1.0, 1.0)
-                for i in sidx
-            ]
-            ax.add_collection(
-                PatchCollection(dots, facecolors=dot_col, edgecolors="none", zorder=3)
-            )
-    if flags is not None:
-        fl = np.asarray(flags)
-        if fl.shape != (pos.shape[0],):
-            raise ValueError(f"flags must have shape (n,) = ({pos.shape[0]},), found {fl.shape}")
-        fidx = np.nonzero(fl.astype(bool) & finite)[0]
-        red = np.array(FLAG_COLOR) / 255.0
-        for i in fidx:
-            x, y, rad = pos[i, 0], pos[i, 1], r[spc[i]]
-            h = max(3.0 * rad, 0.12)
-            ax.plot([x, x], [y, y + h], color="0.2", linewidth=0.8, zorder=4)
-            ax.add_patch(Polygon([(x, y + h), (x + 0.7 * h, y + 0.75 * h), (x, y + 0.5 * h)],
-                                 closed=True, facecolor=red, edgecolor=red * 0.6,
-                                 linewidth=0.5, zorder=4))
-    if species_names is not None:
-        names = [str(s) for s in species_names]
-        handles = [
-            Line2D(
-                [],
-                [],
-                marker="o",
-                linestyle="",
-                markerfacecolor=rgb[k],
-                markeredgecolor=rgb[k] * 0.6,
-                label=names[k],
-            )
-            for k in _present_species(spc)
-        ]
-        ax.legend(handles=handles, loc="upper right", fontsize="small", frameon=False)
+    _plot_bonds(ax, s)
+    finite = np.all(np.isfinite(s.positions), axis=1)
+    _plot_robots(ax, scene, s, finite)
+    if s.flags is not None:
+        _plot_flags(ax, scene, s, finite)
+    if scene.names is not None:
+        _plot_legend(ax, scene, s.species)
     lim = hw + margin
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
@@ -155,3 +98,66 @@ def plot_snapshot(
     if title is not None:
         ax.set_title(title)
     return ax
+
+
+def _plot_bonds(ax, s) -> None:
+    """Grey lines, each unordered bonded pair once."""
+    from matplotlib.collections import LineCollection
+
+    pairs = _bond_pairs(s.bonds, s.bond_counts)
+    if pairs.size:
+        segs = np.stack([s.positions[pairs[:, 0]], s.positions[pairs[:, 1]]], axis=1)
+        ax.add_collection(
+            LineCollection(segs, colors=[np.array(BOND_COLOR) / 255.0], linewidths=1.0, zorder=1)
+        )
+
+
+def _plot_robots(ax, scene: Scene, s, finite: np.ndarray) -> None:
+    """Circles of the true radii (a darker rim), and a small inner dot on saturated robots."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
+    pos, spc, sat, r, col = s.positions, s.species, s.bounded, scene.radii, scene.colors
+    idx = np.nonzero(finite)[0]
+    if not idx.size:
+        return
+    circles = [Circle((pos[i, 0], pos[i, 1]), r[spc[i]]) for i in idx]
+    face = (col.astype(np.float64) / 255.0)[spc[idx]]
+    ax.add_collection(
+        PatchCollection(circles, facecolors=face, edgecolors=face * 0.6, linewidths=0.5, zorder=2)
+    )
+    if sat is not None and np.any(sat[idx]):
+        sidx = idx[sat[idx]]
+        dots = [Circle((pos[i, 0], pos[i, 1]), 0.35 * r[spc[i]]) for i in sidx]
+        dot_col = [
+            (0.16, 0.16, 0.16) if _luminance(col[spc[i]]) > 140 else (1.0, 1.0, 1.0)
+            for i in sidx
+        ]
+        ax.add_collection(PatchCollection(dots, facecolors=dot_col, edgecolors="none", zorder=3))
+
+
+def _plot_flags(ax, scene: Scene, s, finite: np.ndarray) -> None:
+    """A red flag on a pole above each flagged robot."""
+    from matplotlib.patches import Polygon
+
+    red = np.array(FLAG_COLOR) / 255.0
+    for i in np.nonzero(s.flags & finite)[0]:
+        x, y, rad = s.positions[i, 0], s.positions[i, 1], scene.radii[s.species[i]]
+        h = max(3.0 * rad, 0.12)
+        ax.plot([x, x], [y, y + h], color="0.2", linewidth=0.8, zorder=4)
+        ax.add_patch(Polygon([(x, y + h), (x + 0.7 * h, y + 0.75 * h), (x, y + 0.5 * h)],
+                             closed=True, facecolor=red, edgecolor=red * 0.6, linewidth=0.5,
+                             zorder=4))
+
+
+def _plot_legend(ax, scene: Scene, species: np.ndarray) -> None:
+    """A legend of the species types present."""
+    from matplotlib.lines import Line2D
+
+    rgb = scene.colors.astype(np.float64) / 255.0
+    handles = [
+        Line2D([], [], marker="o", linestyle="", markerfacecolor=rgb[k],
+               markeredgecolor=rgb[k] * 0.6, label=scene.names[k])
+        for k in _present_species(species)
+    ]
+    ax.legend(handles=handles, loc="upper right", fontsize="small", frameon=False)

@@ -1,10 +1,12 @@
 """The numpy rasteriser: one swarm snapshot to an ``(H, W, 3)`` uint8 RGB frame.
 
-:func:`render_frame` draws in pure numpy (disc stamping, sampled line segments, the 5x7 bitmap
-font of :mod:`.font`), so ``render_mode="rgb_array"`` works headless and costs a few milliseconds
-for the paper's 180 robots.  Also here: the colours (:data:`SPECIES_COLORS`,
-:func:`species_colors`), :func:`world_to_pixel`, and the input checks shared by the window, the
-video writer and the matplotlib figures.
+:func:`render_frame` draws in numpy (disc stamping, sampled line segments, the text of
+:mod:`.font`), so ``render_mode="rgb_array"`` works headless and costs a few milliseconds for the
+paper's 180 robots; it checks its inputs, builds a :class:`~swarm_chem_env.render.scene.Scene`
+and draws with it (build the scene once to draw many frames).  Also here: the colours
+(:data:`SPECIES_COLORS`, :func:`species_colors`), :func:`world_to_pixel`, the drawing primitives
+the scene and the live window draw with, and the input checks shared by the window, the video
+writer and the matplotlib figures.
 
 Layout of a frame: a text band on top ("step N" and optional text), the arena ``[-W, W]^2`` as a
 square in the middle (world +y points up), and a band of the same height at the bottom that holds
@@ -35,8 +37,9 @@ __all__ = [
     "world_to_pixel",
     "render_frame",
     # the drawing primitives the live window (swarm_chem_env.play) draws with
-    "FrameLayout", "TEXT_BAND", "TEXT_BAND_PAD", "SIDE_MARGIN", "check_colors", "disc_pixels",
-    "draw_legend", "draw_segments", "draw_swarm", "draw_walls", "stamp",
+    "FrameLayout", "TEXT_BAND", "TEXT_BAND_PAD", "SIDE_MARGIN", "MIN_RADIUS_PX", "WALL_WIDTH",
+    "check_colors", "disc_pixels", "draw_legend", "draw_polygons", "draw_segments",
+    "draw_swarm", "draw_walls", "stamp",
 ]
 
 # Default palette, indexed by species TYPE (RGB, 0-255).  The first four follow the chemistry
@@ -64,11 +67,12 @@ TEXT_COLOR: tuple[int, int, int] = (20, 20, 20)
 VELOCITY_COLOR: tuple[int, int, int] = (150, 60, 170)
 FLAG_COLOR: tuple[int, int, int] = (230, 20, 20)  # the paper's red flags on the anchor robots
 
-_MIN_RADIUS_PX = 1.5  # smaller robots would vanish at 600 px for a 10 m arena
+MIN_RADIUS_PX = 1.5  # smaller robots would vanish at 600 px for a 10 m arena
 TEXT_BAND_PAD = 5
-TEXT_BAND = GLYPH_H * FONT_SCALE + 2 * TEXT_BAND_PAD  # height of the top (text) and bottom (legend) bands
+# height of the top (text) and bottom (legend) bands
+TEXT_BAND = GLYPH_H * FONT_SCALE + 2 * TEXT_BAND_PAD
 SIDE_MARGIN = 6
-_WALL_WIDTH = 2
+WALL_WIDTH = 2
 _BOND_WIDTH = 2
 _VELOCITY_SECONDS = 0.5  # a velocity arrow shows the displacement over this many seconds
 _MIN_SIZE = 2 * TEXT_BAND + 16
@@ -196,13 +200,13 @@ def _as_int_array(a, name: str, ndim: int) -> np.ndarray:
     return arr.astype(np.int64, copy=False)
 
 
-def _validate_swarm(positions, species, bonds, bond_counts, radii, colors, bounded, velocities):
+def _validate_swarm(positions, species, bonds, bond_counts, n_types: int, bounded, velocities):
+    """Checked arrays of one snapshot of a swarm with ``n_types`` species types:
+    ``(positions, species, bonds, bond_counts, bounded or None, velocities or None)``."""
     pos = np.asarray(positions, dtype=np.float64)
     if pos.ndim != 2 or pos.shape[1] != 2:
         raise ValueError(f"positions must have shape (n, 2) metres, found {pos.shape}")
     n = pos.shape[0]
-    r = _check_radii(radii)
-    n_types = r.shape[0]
     spc = _as_int_array(species, "species", 1)
     if spc.shape != (n,):
         raise ValueError(
@@ -226,7 +230,6 @@ def _validate_swarm(positions, species, bonds, bond_counts, radii, colors, bound
         raise ValueError(
             f"bond_counts must lie in 0..M = 0..{bnd.shape[2]}, found {cnt.min()}..{cnt.max()}"
         )
-    col = check_colors(colors, n_types)
     if bounded is None:
         sat = None
     else:
@@ -240,7 +243,7 @@ def _validate_swarm(positions, species, bonds, bond_counts, radii, colors, bound
         vel = np.asarray(velocities, dtype=np.float64)
         if vel.shape != (n, 2):
             raise ValueError(f"velocities must have shape (n, 2) = ({n}, 2), found {vel.shape}")
-    return pos, spc, bnd, cnt, r, col, sat, vel
+    return pos, spc, bnd, cnt, sat, vel
 
 
 def _present_species(species: np.ndarray) -> np.ndarray:
@@ -354,7 +357,7 @@ def draw_walls(img, layout: FrameLayout) -> None:
     hw = layout.half_width
     top, left = layout.rows_cols(np.array([-hw, hw]))
     bottom, right = layout.rows_cols(np.array([hw, -hw]))
-    half = _WALL_WIDTH / 2.0
+    half = WALL_WIDTH / 2.0
 
     def band(lo_edge: float, hi_edge: float, limit: int) -> tuple[int, int]:
         # pixels whose centre lies within the line's half width of [lo_edge, hi_edge]
@@ -387,13 +390,17 @@ def _check_walls(walls) -> list[np.ndarray]:
     return polys
 
 
-def _draw_polygon_walls(img, layout: FrameLayout, polys: Sequence[np.ndarray]) -> None:
-    """Every edge of the closed polygons (last vertex joined to the first)."""
-    for p in polys:
+def draw_polygons(img, layout: FrameLayout, polygons, color, width: int = WALL_WIDTH) -> None:
+    """Every edge of the closed polygons (world metres; the last vertex joined to the first) as
+    ``width``-pixel segments; a polygon of fewer than 2 vertices is skipped."""
+    for poly in polygons:
+        p = np.asarray(poly, np.float64)
+        if p.shape[0] < 2:
+            continue
         q = np.roll(p, -1, axis=0)
         r0, c0 = layout.rows_cols(p)
         r1, c1 = layout.rows_cols(q)
-        draw_segments(img, r0, c0, r1, c1, WALL_COLOR, _WALL_WIDTH)
+        draw_segments(img, r0, c0, r1, c1, color, width)
 
 
 def _draw_flags(img, rows, cols, radius_px) -> None:
@@ -439,7 +446,7 @@ def draw_swarm(img, layout, pos, spc, bnd, cnt, vel, radii, colors, sat):
     if vel is not None:
         tip_r, tip_c = layout.rows_cols(pos + _VELOCITY_SECONDS * vel)
         draw_segments(img, rows, cols, tip_r, tip_c, VELOCITY_COLOR, 1)
-    radius_px = np.maximum(radii * layout.scale, _MIN_RADIUS_PX)
+    radius_px = np.maximum(radii * layout.scale, MIN_RADIUS_PX)
     _draw_robots(img, rows, cols, spc, radius_px, colors, sat)
     return rows, cols, radius_px
 
@@ -491,50 +498,11 @@ def render_frame(
         (height, width, 3) uint8 RGB array.  White background; arena walls, bonds (grey, each
         unordered pair once), robots as filled discs, then the text band.
     """
-    width, height = _check_size(size)
-    hw = _check_half_width(half_width)
-    pos, spc, bnd, cnt, r, col, sat, vel = _validate_swarm(
-        positions, species, bonds, bond_counts, radii, colors, bounded, velocities
-    )
-    if species_names is not None and len(species_names) != r.shape[0]:
-        raise ValueError(
-            f"species_names must have one name per species type ({r.shape[0]}), "
-            f"found {len(species_names)}"
-        )
-    polys = None if walls is None else _check_walls(walls)
-    flagged = None
-    if flags is not None:
-        flagged = np.asarray(flags)
-        if flagged.shape != (pos.shape[0],):
-            raise ValueError(f"flags must have shape (n,) = ({pos.shape[0]},), found "
-                             f"{flagged.shape}")
-        flagged = flagged.astype(bool)
-    layout = FrameLayout(hw, (width, height))
-    img = np.empty((height, width, 3), dtype=np.uint8)
-    img[...] = BACKGROUND_COLOR
-    if polys is None:
-        draw_walls(img, layout)
-    else:
-        _draw_polygon_walls(img, layout, polys)
+    from .scene import Scene  # the scene draws with the primitives above
 
-    rows, cols, radius_px = draw_swarm(img, layout, pos, spc, bnd, cnt, vel, r, col, sat)
-    if flagged is not None and np.any(flagged):
-        ok = flagged & np.isfinite(rows) & np.isfinite(cols)
-        _draw_flags(img, rows[ok], cols[ok], radius_px[spc[ok]])
-
-    # the bands are cleared so robots pushed past the walls never hide the text
-    img[:TEXT_BAND] = BACKGROUND_COLOR
-    line = "" if step is None else f"step {int(step)}"
-    if text:
-        line = f"{line}  {text}" if line else str(text)
-    if line:
-        blit_text(img, line, TEXT_BAND_PAD, SIDE_MARGIN, TEXT_COLOR)
-    if species_names is not None:
-        img[height - TEXT_BAND :] = BACKGROUND_COLOR
-        names = [str(s) for s in species_names]
-        present = _present_species(spc)
-        draw_legend(img, [names[k] for k in present], col[present])
-    return img
+    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls)
+    return scene.frame(positions, species, bonds, bond_counts, bounded, step=step, text=text,
+                       size=size, velocities=velocities, flags=flags)
 
 
 # ---------------------------------------------------------------------------------------------

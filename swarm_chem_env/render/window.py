@@ -13,15 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from .raster import (
-    _check_frame,
-    _check_half_width,
-    _check_radii,
-    _check_size,
-    _check_walls,
-    check_colors,
-    render_frame,
-)
+from .raster import _check_frame, _check_size
+from .scene import Scene
 
 __all__ = ["Viewer", "PYGAME_HINT"]
 
@@ -54,23 +47,19 @@ class Viewer:
         walls=None,
         flag_anchors: bool = False,
     ):
-        self.half_width = _check_half_width(half_width)
-        self.radii = _check_radii(radii)
-        names = [species_names] if isinstance(species_names, str) else list(species_names)
-        if len(names) != self.radii.shape[0]:
-            raise ValueError(
-                f"species_names must have one name per species type ({self.radii.shape[0]} "
-                f"radii), found {len(names)}: {names!r}"
-            )
-        self.species_names = tuple(str(s) for s in names)
+        # the fixed drawing parameters, checked once
+        self.scene = Scene.from_arrays(half_width, radii, species_names, colors=colors,
+                                       walls=walls)
+        self.half_width = self.scene.half_width
+        self.radii = self.scene.radii
+        self.species_names = self.scene.names
+        self.colors = self.scene.colors
+        self.walls = None if self.scene.walls is None else list(self.scene.walls)
         self.size = _check_size(size)
-        self.colors = check_colors(colors, self.radii.shape[0])
         if fps is not None and not (np.isfinite(fps) and fps > 0):
             raise ValueError(f"fps must be None or a number > 0, found {fps!r}")
         self.fps = fps
         self.title = title
-        # polygon walls drawn instead of the square (render_frame's walls); anchors flagged
-        self.walls = None if walls is None else _check_walls(walls)
         self.flag_anchors = bool(flag_anchors)
         self._pygame: Any = None
         self._screen: Any = None
@@ -97,23 +86,9 @@ class Viewer:
         flags=None,
     ) -> np.ndarray:
         """RGB frame (H, W, 3) uint8 of the given arrays (see :func:`render_frame`)."""
-        return render_frame(
-            positions,
-            species,
-            bonds,
-            bond_counts,
-            half_width=self.half_width,
-            radii=self.radii,
-            colors=self.colors,
-            bounded=bounded,
-            step=step,
-            text=text,
-            size=self.size,
-            velocities=velocities,
-            species_names=self.species_names if legend else None,
-            walls=self.walls,
-            flags=flags,
-        )
+        return self.scene.frame(positions, species, bonds, bond_counts, bounded, step=step,
+                                text=text, size=self.size, velocities=velocities,
+                                legend=legend, flags=flags)
 
     def frame_from_state(
         self, state, *, text: str | None = None, show_velocities: bool = False

@@ -1,0 +1,230 @@
+"""What every picture of one swarm shares, built once: :class:`Scene`.
+
+A :class:`Scene` holds the drawing parameters that stay fixed while a swarm moves: the arena's
+half width, one radius, colour, name and symbol per species TYPE, and the walls (a polygon
+arena's polygons, or None for the square of ``half_width``).  It is built once per figure,
+window or video, from a config (:meth:`Scene.from_config`, also given a ``Simulator``) or from
+plain arrays (:meth:`Scene.from_arrays`, which runs the input checks), and then draws any number
+of frames: :meth:`Scene.frame` is :func:`~swarm_chem_env.render.raster.render_frame` without
+re-checking or rebuilding the fixed parts.  The one wall rule lives here
+(:meth:`Scene.draw_walls`: the polygons when given, else the square), and so does the one
+pixel radius rule (:meth:`Scene.radius_px`).
+
+A frame is drawn in two layers: :meth:`Scene.background` (the background colour, the walls,
+the cleared text band and, with a legend, the legend band), which a live window can keep from
+frame to frame, and :meth:`Scene.draw` (the swarm over a copy of the background, then the bands
+restored from it and the top line of text).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .font import blit_text
+from .raster import (
+    BACKGROUND_COLOR,
+    MIN_RADIUS_PX,
+    SIDE_MARGIN,
+    TEXT_BAND,
+    TEXT_BAND_PAD,
+    TEXT_COLOR,
+    WALL_COLOR,
+    WALL_WIDTH,
+    FrameLayout,
+    _check_half_width,
+    _check_radii,
+    _check_size,
+    _check_walls,
+    _draw_flags,
+    _present_species,
+    _validate_swarm,
+    check_colors,
+    draw_legend,
+    draw_polygons,
+    draw_swarm,
+    draw_walls,
+)
+
+__all__ = ["Scene", "SwarmArrays"]
+
+
+class SwarmArrays(NamedTuple):
+    """One snapshot's arrays after :meth:`Scene.check` (``bounded``, ``velocities``, ``flags``
+    may be None)."""
+
+    positions: np.ndarray
+    species: np.ndarray
+    bonds: np.ndarray
+    bond_counts: np.ndarray
+    bounded: np.ndarray | None
+    velocities: np.ndarray | None
+    flags: np.ndarray | None
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a)
+    a.flags.writeable = False
+    return a
+
+
+def _names(species_names, n_types: int, what: str = "species_names") -> tuple[str, ...] | None:
+    if species_names is None:
+        return None
+    names = [species_names] if isinstance(species_names, str) else list(species_names)
+    if len(names) != n_types:
+        raise ValueError(
+            f"{what} must have one name per species type ({n_types} radii), found "
+            f"{len(names)}: {names!r}; fix: pass config.{what}"
+        )
+    return tuple(str(s) for s in names)
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """The fixed drawing parameters of one swarm (see the module docstring).
+
+    Attributes:
+        half_width: W, the arena is [-W, W]^2 metres; sets the frame's scale.
+        radii: (S,) float64 robot radius per species type, metres (read-only).
+        colors: (S, 3) uint8 RGB per species type (read-only).
+        names: one name per species type (the legend), or None: no legend.
+        symbols: one chemical symbol per species type, or None.
+        walls: closed polygons ((k, 2) float64 arrays, metres) drawn instead of the square of
+            ``half_width``, or None for the square.
+    """
+
+    half_width: float
+    radii: np.ndarray
+    colors: np.ndarray
+    names: tuple[str, ...] | None = None
+    symbols: tuple[str, ...] | None = None
+    walls: tuple[np.ndarray, ...] | None = None
+
+    @classmethod
+    def from_arrays(cls, half_width, radii, species_names: Sequence[str] | None = None, *,
+                    colors=None, walls=None, symbols: Sequence[str] | None = None) -> Scene:
+        """Checked scene from plain values (what :func:`render_frame` takes): ``radii`` one per
+        species type (metres), ``colors`` (S, 3) RGB 0-255 or None for the default palette,
+        ``walls`` closed polygons or None for the square. ValueError on bad input."""
+        hw = _check_half_width(half_width)
+        r = _check_radii(radii)
+        col = check_colors(colors, r.shape[0])
+        polys = None if walls is None else tuple(_frozen(p) for p in _check_walls(walls))
+        return cls(hw, _frozen(r), _frozen(col), _names(species_names, r.shape[0]),
+                   _names(symbols, r.shape[0], "symbols"), polys)
+
+    @classmethod
+    def from_config(cls, config: Any, *, colors=None, legend: bool = True) -> Scene:
+        """The scene of a ``SwarmConfig`` (or of anything with a ``.config``, e.g. a
+        ``Simulator``): its radii, names, symbols, ``world.half_width`` and, for a polygon
+        arena, ``world.walls``; ``colors`` default to :func:`species_colors`; ``legend=False``
+        leaves the names out (frames without a legend)."""
+        config = getattr(config, "config", config)
+        world = config.world
+        walls = world.walls if world.arena == "polygon" and world.walls else None
+        return cls.from_arrays(world.half_width, config.radii,
+                               config.species_names if legend else None, colors=colors,
+                               walls=walls, symbols=config.symbols)
+
+    @property
+    def n_types(self) -> int:
+        return int(self.radii.shape[0])
+
+    def layout(self, size: tuple[int, int]) -> FrameLayout:
+        """The pixel layout of a (width, height) frame of this arena."""
+        return FrameLayout(self.half_width, size)
+
+    def radius_px(self, layout: FrameLayout) -> np.ndarray:
+        """(S,) drawn radius in pixels per species type: ``max(radius * scale, 1.5)``."""
+        return np.maximum(self.radii * layout.scale, MIN_RADIUS_PX)
+
+    def wall_polygons(self) -> list[np.ndarray]:
+        """The drawn walls as closed polygons: ``walls``, or the square of ``half_width``."""
+        if self.walls is not None:
+            return list(self.walls)
+        hw = self.half_width
+        return [np.array([(-hw, -hw), (hw, -hw), (hw, hw), (-hw, hw)])]
+
+    def draw_walls(self, img: np.ndarray, layout: FrameLayout) -> None:
+        """The walls into ``img``: every polygon edge when ``walls`` is given, else the square."""
+        if self.walls is None:
+            draw_walls(img, layout)
+        else:
+            draw_polygons(img, layout, self.walls, WALL_COLOR, WALL_WIDTH)
+
+    def check(self, positions, species, bonds, bond_counts, bounded=None, velocities=None,
+              flags=None) -> SwarmArrays:
+        """Checked arrays of one snapshot (shapes as :func:`render_frame` documents them)."""
+        pos, spc, bnd, cnt, sat, vel = _validate_swarm(
+            positions, species, bonds, bond_counts, self.n_types, bounded, velocities)
+        if flags is not None:
+            flags = np.asarray(flags)
+            if flags.shape != (pos.shape[0],):
+                raise ValueError(f"flags must have shape (n,) = ({pos.shape[0]},), found "
+                                 f"{flags.shape}; fix: one bool per robot")
+            flags = flags.astype(bool)
+        return SwarmArrays(pos, spc, bnd, cnt, sat, vel, flags)
+
+    def background(self, size: tuple[int, int], present: Sequence[int] | None) -> np.ndarray:
+        """A new (H, W, 3) frame holding only the static parts: background, walls, the cleared
+        top band and, when ``present`` (the species types to list) is given, the legend band."""
+        w, h = size
+        bg = np.empty((h, w, 3), np.uint8)
+        bg[...] = BACKGROUND_COLOR
+        self.draw_walls(bg, self.layout(size))
+        bg[:TEXT_BAND] = BACKGROUND_COLOR
+        if present is not None:
+            bg[h - TEXT_BAND:] = BACKGROUND_COLOR
+            if self.names is not None:
+                keep = [int(k) for k in present]
+                draw_legend(bg, [self.names[k] for k in keep], self.colors[keep])
+        return bg
+
+    def draw(self, out: np.ndarray, bg: np.ndarray, s: SwarmArrays, *, line: str = "",
+             legend: bool = True) -> FrameLayout:
+        """Draw snapshot ``s`` into ``out`` over ``bg`` (:meth:`background` of out's size): the
+        swarm, flags, then the top band (and the legend band when ``legend``) restored from
+        ``bg`` so robots pushed past the walls never hide the text, then ``line`` in the top
+        band. No input checks (see :meth:`check`). Returns the layout."""
+        h, w = out.shape[:2]
+        np.copyto(out, bg)
+        layout = self.layout((w, h))
+        rows, cols, radius_px = draw_swarm(out, layout, s.positions, s.species, s.bonds,
+                                           s.bond_counts, s.velocities, self.radii,
+                                           self.colors, s.bounded)
+        if s.flags is not None and np.any(s.flags):
+            ok = s.flags & np.isfinite(rows) & np.isfinite(cols)
+            _draw_flags(out, rows[ok], cols[ok], radius_px[s.species[ok]])
+        out[:TEXT_BAND] = bg[:TEXT_BAND]
+        if line:
+            blit_text(out, line, TEXT_BAND_PAD, SIDE_MARGIN, TEXT_COLOR)
+        if legend:
+            out[h - TEXT_BAND:] = bg[h - TEXT_BAND:]
+        return layout
+
+    def frame(self, positions, species, bonds, bond_counts, bounded=None, *,
+              step: int | None = None, text: str | None = None,
+              size: tuple[int, int] = (600, 600), velocities=None, legend: bool = True,
+              flags=None) -> np.ndarray:
+        """:func:`render_frame` of this scene: a new (H, W, 3) uint8 frame; the legend (when
+        the scene has names and ``legend``) lists the species types present."""
+        wh = _check_size(size)
+        s = self.check(positions, species, bonds, bond_counts, bounded, velocities, flags)
+        legend = legend and self.names is not None
+        present = _present_species(s.species) if legend else None
+        out = np.empty((wh[1], wh[0], 3), np.uint8)
+        self.draw(out, self.background(wh, present), s, line=_top_line(step, text),
+                  legend=legend)
+        return out
+
+
+def _top_line(step: int | None, text: str | None) -> str:
+    """The top band's text: "step N", then ``text`` after two spaces."""
+    line = "" if step is None else f"step {int(step)}"
+    if text:
+        line = f"{line}  {text}" if line else str(text)
+    return line
