@@ -478,6 +478,27 @@ def test_a_typed_target_runs_the_real_search():
 # ---- drawing ---------------------------------------------------------------------------------
 
 
+def test_panel_text_stays_in_its_line():
+    from swarm_chem_env.play.draw import LINE_H, PAD, PANEL_BG, Line, Panel
+    from swarm_chem_env.render.font import font_name
+
+    assert font_name() == "DejaVu Sans Mono"
+    view = np.zeros((200, 300, 3), np.uint8)
+    panel = Panel()
+    panel.draw(view, [Line("")] * 3)
+    empty = view.copy()
+    # descenders and underscores are drawn inside the line's band (anti-aliased, in fg)...
+    assert panel.draw(view, [Line(""), Line("gjpq_y Ag", fg=(30, 70, 150))]) == 1
+    changed = np.any(view != empty, axis=-1)
+    rows = np.nonzero(changed.any(axis=1))[0]
+    assert PAD + LINE_H <= rows.min() and rows.max() < PAD + 2 * LINE_H
+    assert np.any(np.all(view[changed] == (30, 70, 150), axis=-1))
+    assert np.all(view[changed].astype(int) <= np.array(PANEL_BG))  # blends toward the fg
+    # ...so redrawing the line as blank leaves no trace
+    panel.draw(view, [Line("")] * 3)
+    np.testing.assert_array_equal(view, empty)
+
+
 def test_the_arena_is_render_frames_picture():
     from swarm_chem_env.render import render_frame
 
