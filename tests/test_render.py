@@ -712,3 +712,20 @@ def test_one_wall_rule_polygons_replace_the_square():
     ax = new_figure((3, 3)).add_subplot()
     plot_snapshot(ax, pos, spc, b, c, half_width=W, radii=RADII, walls=[poly])
     assert [p.get_xy().shape[0] for p in ax.patches] == [4]  # one triangle (closed), no square
+
+
+def test_a_built_scene_feeds_the_viewer_and_the_snapshot_frames():
+    from swarm_chem_env.render.scene import Scene
+
+    pos, spc, b, c, sat = water_scene()
+    scene = Scene.from_arrays(W, RADII, NAMES)
+    want = frame(pos, spc, b, c, bounded=sat, step=2, size=(200, 160), species_names=NAMES)
+    viewer = Viewer.from_scene(scene, (200, 160))
+    assert np.array_equal(viewer.frame(pos, spc, b, c, sat, step=2), want)
+    got = next(snapshot_frames([Snapshot(pos, spc, b, c, sat, step=2)], scene=scene,
+                               size=(200, 160)))  # fmt: skip
+    assert np.array_equal(got, want)
+    with pytest.raises(ValueError, match="either scene"):
+        snapshot_frames([], scene=scene, radii=RADII)
+    with pytest.raises(ValueError, match="half_width and radii"):
+        snapshot_frames([])

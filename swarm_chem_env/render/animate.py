@@ -102,12 +102,13 @@ def _as_snapshot(item: Any, index: int) -> Snapshot:
 def snapshot_frames(
     snapshots: Iterable[Snapshot],
     *,
-    half_width: float,
-    radii,
+    half_width: float | None = None,
+    radii=None,
     species_names: Sequence[str] | None = None,
     colors=None,
     size: tuple[int, int] = (600, 600),
     walls=None,
+    scene: Scene | None = None,
 ) -> Iterator[np.ndarray]:
     """Lazily render each snapshot with :func:`render_frame` and the same drawing parameters.
 
@@ -117,9 +118,18 @@ def snapshot_frames(
     snapshot is drawn only when the returned iterator is advanced, so ``animate`` streams a
     simulation one frame at a time.  Items are :class:`Snapshot` (or tuples / mappings of its
     fields).  The fixed parameters make one :class:`~swarm_chem_env.render.scene.Scene`, built
-    here once.
+    here once; or pass a built one as ``scene`` (e.g. ``Scene.from_config(cfg)``) instead of
+    ``half_width``, ``radii``, ``species_names``, ``colors`` and ``walls``.
     """
-    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls)
+    if scene is None:
+        if half_width is None or radii is None:
+            raise ValueError("snapshot_frames needs half_width and radii (or a scene), found "
+                             f"half_width={half_width!r}, radii={radii!r}; fix: pass "
+                             "half_width=cfg.world.half_width, radii=cfg.radii")
+        scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls)
+    elif any(v is not None for v in (half_width, radii, species_names, colors, walls)):
+        raise ValueError("snapshot_frames takes either scene or half_width/radii/species_names/"
+                         "colors/walls, found both; fix: pass only scene=")
     wh = _check_size(size)
 
     def frames() -> Iterator[np.ndarray]:

@@ -66,6 +66,14 @@ class Viewer:
         self._clock: Any = None
         self.user_closed = False
 
+    @classmethod
+    def from_scene(cls, scene: Scene, size: tuple[int, int] = (600, 600), **kwargs) -> Viewer:
+        """The viewer of a built :class:`~swarm_chem_env.render.scene.Scene` (e.g.
+        ``Viewer.from_scene(Scene.from_config(cfg), flag_anchors=True)``); ``kwargs``: ``fps``,
+        ``title``, ``flag_anchors``."""
+        return cls(scene.half_width, scene.radii, scene.names, size, colors=scene.colors,
+                   walls=scene.walls, **kwargs)
+
     def __repr__(self) -> str:
         return (
             f"Viewer(half_width={self.half_width}, species={self.species_names}, size={self.size})"
