@@ -634,3 +634,195 @@ def test_a_bridge_needs_the_bridge_swarm():
     assert not app.request_bridge()
     assert "designed rules are for the bridge" in app._message[0]
     assert app.target is None and app.bridge is None
+
+
+# ---- a learned schedule, live ------------------------------------------------------------------
+
+#: three phases on oxygen and carbon (the schedule's order), 7, 5 and 4 iterations long
+SCHEDULE = {"target": "ring:6", "species": ["oxygen", "carbon"],
+            "phases": [{"iterations": 7, "bound": [2, 3], "orbitals": [[1, 1], [1, 3]]},
+                       {"iterations": 5, "bound": [2, 2], "orbitals": [[2, 2], [2, 2]]},
+                       {"iterations": 4, "bound": [1, 2], "orbitals": [[0, 1], [2, 1]]}]}
+
+
+def small_oxocarbon():
+    cfg = load_config("oxocarbon")
+    return cfg.with_counts(oxygen=24, carbon=12).replace(half_width=2.2)
+
+
+def write_schedule(tmp_path, data=None, name="sched.json"):
+    path = tmp_path / name
+    path.write_text(json.dumps(SCHEDULE if data is None else data))
+    return path
+
+
+def mapped_phase(sim0_constraints, phase):
+    """A phase put onto the H, O, N, C table by hand: O is row 1, C row 3, the rest kept."""
+    orb, bound = (np.array(a) for a in sim0_constraints)
+    for a, i in enumerate((1, 3)):
+        bound[i] = phase["bound"][a]
+        for b, k in enumerate((1, 3)):
+            orb[i, k] = phase["orbitals"][a][b]
+    return orb, bound
+
+
+def test_a_schedule_switches_phases_at_their_iterations(tmp_path):
+    from swarm_chem_env.play import Session
+
+    path = write_schedule(tmp_path)
+    s = Session(Simulator(small_oxocarbon(), seed=1), speed=1, background=False)
+    base = [np.array(a) for a in s.sim.constraints]
+    for _ in range(3):
+        s.step()  # the schedule starts at iteration 3, not 0
+    assert s.request_schedule(path)
+    assert s.target.spec == "ring:6" and s.schedule is not None
+    want = [mapped_phase(base, p) for p in SCHEDULE["phases"]]
+    ref = Simulator(small_oxocarbon(), seed=1)  # the same swarm, switched by hand
+    ref.run(3)
+    starts = {3: 0, 3 + 7: 1, 3 + 12: 2}
+    while s.sim.state.step < 3 + 16 + 6:
+        step = s.sim.state.step
+        if step in starts:
+            ref.set_constraints(*want[starts[step]])
+        k = max(v for t, v in starts.items() if t <= step)
+        for got, exp in zip(s.sim.constraints, want[k], strict=True):
+            np.testing.assert_array_equal(got, exp, err_msg=f"iteration {step}")
+        s.step()
+        ref.step()
+    np.testing.assert_array_equal(s.sim.state.positions, ref.state.positions)
+    assert s.schedule.status(s.sim.state.step) == "phase 3/3, last phase"
+    # ticks of several steps switch inside the tick, at the boundary iteration too
+    s.reset()
+    s.speed = 5
+    assert s.schedule.status(0) == "phase 1/3, next change in 7 it"
+    s.tick()
+    s.tick()
+    assert s.sim.state.step == 10
+    np.testing.assert_array_equal(s.sim.constraints[1], want[1][1])
+    assert s.schedule.status(10) == "phase 2/3, next change in 2 it"
+    s.update_score()
+    lines = [ln.text for ln in panel_of(s)]
+    assert "schedule: phase 2/3" in lines and "next change in 2 it" in lines
+    assert "ring:6" in lines and any(t.startswith("now graded") for t in lines)
+
+
+def panel_of(session):
+    from swarm_chem_env.play.panel import panel_lines
+
+    return panel_lines(session)
+
+
+def test_a_design_schedules_job_file_is_read_in_the_design_order(tmp_path):
+    from swarm_chem_env.play.schedule_demand import ScheduleDemand
+
+    job = {"job": {"target": "ring:6", "species": "carbon=12,oxygen=24", "total": 20,
+                   "decisions": 2},
+           "proposal": {"schedule": [{"bound": [2, 3], "orbitals": [[1, 1], [1, 3]],
+                                      "class_id": 1},
+                                     {"bound": [2, 2], "orbitals": [[2, 2], [2, 2]],
+                                      "class_id": 2}]}}
+    d = ScheduleDemand.load(write_schedule(tmp_path, job))
+    assert d.species == ["oxygen", "carbon"]  # the design swarm's type order
+    assert [p.iterations for p in d.phases] == [10, 10]
+    sim = Simulator(small_oxocarbon(), seed=1)
+    base = sim.constraints
+    d.start(sim)
+    k, orb, bound = d.update(0)
+    want = mapped_phase(base, job["proposal"]["schedule"][0])
+    np.testing.assert_array_equal(orb, want[0])
+    np.testing.assert_array_equal(bound, want[1])
+    assert d.update(9) is None and d.update(10)[0] == 1 and d.update(500) is None
+
+
+def test_a_typed_target_or_an_edit_stops_the_schedule(tmp_path):
+    from swarm_chem_env.play.run import run_headless
+
+    def fake_search(target, **kw):
+        return SimpleNamespace(species=dict(kw["species"]), best_bound=(1, 1),
+                               best_orbitals=((0, 1), (1, 0)), best_score=0.5, best_exact=0.0)
+
+    path = write_schedule(tmp_path)
+    app = App(small_oxocarbon(), seed=1, speed=2, background=False, search_fn=fake_search)
+    run_headless(app, 5, [{"frame": 0, "type": "target", "text": f"schedule {path}"},
+                          {"frame": 4, "type": "target", "text": "CO2"}])
+    assert app.schedule is None and app.target.spec == "CO2"
+    assert app.message.startswith("schedule stopped (new target CO2); CO2: constraints")
+    np.testing.assert_array_equal(app.sim.constraints[1][[1, 3]], [1, 1])
+    assert app.sim.state.step == 10
+    for _ in range(5):  # no phase comes back
+        app.tick()
+    np.testing.assert_array_equal(app.sim.constraints[1][[1, 3]], [1, 1])
+    # a bond-rule key stops it too, the target (and its score) kept
+    assert app.request_schedule(path) and app.schedule is not None
+    press(app, "2", "]")
+    assert app.schedule is None and app.target.spec == "ring:6"
+    assert app.message == "schedule stopped (bond rules edited)"
+    assert app.request_schedule(path)
+    assert app.request_target("bridge") is False  # not a bridge swarm: the schedule runs on
+    assert app.schedule is not None
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"target": "ring:6", "species": ["oxygen", "carbon"]}, r"expected the key 'phases'"),
+    ({"phases": []}, r"expected the key 'target'"),
+    ([1, 2], r"expected a design_schedules job JSON .* found list"),
+    ({**SCHEDULE, "species": "oxygen"}, r"species: expected a list of distinct species"),
+    ({**SCHEDULE, "phases": [{"iterations": 5, "bound": [2], "orbitals": [[1, 1], [1, 3]]}]},
+     r"phases\[0\] bound: expected a list of 2 integers"),
+    ({**SCHEDULE, "phases": [{"iterations": 5, "bound": [2, 2], "orbitals": [[1, 1]]}]},
+     r"phases\[0\] orbitals: expected 2 rows of 2 integers"),
+    ({**SCHEDULE, "phases": [{"bound": [2, 2], "orbitals": [[1, 1], [1, 1]]}]},
+     r"phases\[0\] iterations: expected an integer >= 1, found None"),
+    ({**SCHEDULE, "species": ["hydrogen", "carbon"]},
+     r"expected robots of its species \['hydrogen', 'carbon'\] on screen, found no hydrogen"),
+    ({**SCHEDULE, "phases": [{"iterations": 5, "bound": [2, 2], "orbitals": [[1, 9], [1, 1]]}]},
+     r"phase 0: "),
+    ({"job": {"target": "ring:6", "species": "oxygen=4,carbon=2", "total": 20, "decisions": 2},
+      "proposal": {"schedule": [{"bound": [2, 2], "orbitals": [[1, 1], [1, 1]]}]}},
+     r"proposal schedule: expected a list of 2 settings \(decisions\), found 1"),
+    ({"job": {"target": "ring:6", "species": "oxygen=4", "decisions": 1},
+      "proposal": {"schedule": []}}, r"job: expected the key 'total'"),
+])
+def test_a_bad_schedule_file_is_one_clear_line(tmp_path, data, match):
+    from swarm_chem_env.play import Session
+    from swarm_chem_env.play.schedule_demand import ScheduleDemand
+
+    path = write_schedule(tmp_path, data)
+    sim = Simulator(small_oxocarbon(), seed=1)
+    with pytest.raises(ValueError, match=match) as info:
+        ScheduleDemand.load(path).start(sim)
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith("schedule sched.json") and "fix: " in msg
+    s = Session(sim, background=False)
+    cons = [np.array(a) for a in sim.constraints]
+    assert not s.request_schedule(path)
+    assert s.message == msg[:300] and s.schedule is None and s.target is None
+    np.testing.assert_array_equal(sim.constraints[0], cons[0])  # nothing applied
+
+
+def test_a_schedule_file_that_is_not_there_or_not_json(tmp_path):
+    from swarm_chem_env.play import Session
+
+    s = Session(Simulator(small_oxocarbon(), seed=1), background=False)
+    assert not s.request_target(f"schedule {tmp_path / 'none.json'}")
+    assert s.message.startswith("schedule none.json: expected a readable JSON file")
+    (tmp_path / "bad.json").write_text("{")
+    assert not s.request_target(f"schedule {tmp_path / 'bad.json'}")
+    assert s.message.startswith("schedule bad.json: expected JSON, found a parse error")
+    assert not s.request_target("schedule")
+    assert "expected a file after 'schedule'" in s.message
+
+
+def test_play_schedule_from_the_cli(tmp_path, capsys):
+    yaml_path = tmp_path / "oxo.yaml"
+    small_oxocarbon().to_yaml(yaml_path)
+    path = write_schedule(tmp_path)
+    assert main(["play", str(yaml_path), "--headless-frames", "2", "--speed", "4",
+                 "--schedule", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["step"] == 8 and out["target"] == "ring:6"
+    assert out["schedule"] == {"phase": 2, "phases": 3}
+    assert main(["play", "water", "--headless-frames", "1", "--schedule", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: schedule sched.json: expected robots of its species")
+    assert len(err.strip().splitlines()) == 1

@@ -125,6 +125,7 @@ class App:
     target = _forward("target", "The target asked for (None: none).")
     target_score = _forward("target_score", "The swarm's score against the target.")
     bridge = _forward("bridge", "The bridge request (:class:`.BridgeDemand`), or None.")
+    schedule = _forward("schedule", "The running schedule (:class:`.ScheduleDemand`), or None.")
     job = _forward("job", "The last target request (:class:`.DesignJob`), or None.")
     selected = _forward("selected", "The species the bond-rule keys edit (0-based).")
     partner = _forward("partner", "The partner species of the capacity keys (0-based).")
@@ -245,7 +246,7 @@ class App:
             self.typing = self.typing[:-1]
         else:
             u = getattr(event, "unicode", "") or ""
-            if len(u) == 1 and u.isprintable() and len(self.typing) < 40:
+            if len(u) == 1 and u.isprintable() and len(self.typing) < 200:
                 self.typing += u
 
     # ---- the session's actions ----------------------------------------------------------------
@@ -272,6 +273,10 @@ class App:
     def request_bridge(self) -> bool:
         """Ask for the designed bridge rules: :meth:`.Session.request_bridge`."""
         return self.session.request_bridge()
+
+    def request_schedule(self, path) -> bool:
+        """Start the learned schedule of ``path``: :meth:`.Session.request_schedule`."""
+        return self.session.request_schedule(path)
 
     def save(self, stem) -> tuple[Path, Path]:
         """Write ``<stem>.yaml`` and ``<stem>.npz``: :meth:`.Session.save`."""

@@ -3,6 +3,7 @@
     swarm-chem play water --seed 3 --speed 10
     swarm-chem play bridge-numerical                  # drag the orange-ringed anchors
     swarm-chem play water --policy runs/ppo_h2o/model.zip
+    swarm-chem play oxocarbon --schedule docs/results/design_schedules/ring6/closed_2.json
     swarm-chem play water --headless-frames 300 --screenshot docs/play.png
     swarm-chem play water --headless-frames 120 --events docs/play-events.json --screenshot x.png
 
@@ -55,6 +56,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("--policy", type=Path, default=None, metavar="MODEL",
                    help="a PPO model.zip of train/ppo_bond_design.py: asked for the "
                         "constraints of a typed target instead of the search")
+    p.add_argument("--schedule", type=Path, default=None, metavar="FILE",
+                   help="a learned constraint schedule (a job JSON of "
+                        "benchmarks/design_schedules.py, or a plain schedule JSON: see "
+                        "swarm_chem_env.play.schedule_demand) started at launch; typing "
+                        "'schedule FILE' after t does the same")
     p.add_argument("--load-state", type=Path, default=None,
                    help="start from a state saved with s (or simulate --save-state)")
     p.add_argument("--size", type=_size, default=(960, 640), metavar="WxH",
@@ -100,6 +106,7 @@ def _play(args) -> int:
     from .app import App, require_pygame
     from .ondemand import SearchOptions
     from .run import ScriptError, load_events, run_headless, run_window
+    from .schedule_demand import ScheduleDemand
 
     headless = args.headless_frames is not None
     if not headless and (args.screenshot is not None or args.events is not None):
@@ -113,7 +120,8 @@ def _play(args) -> int:
         raise PlayError(str(exc)) from None
     try:
         events = load_events(args.events) if args.events is not None else []
-    except ScriptError as exc:
+        schedule = ScheduleDemand.load(args.schedule) if args.schedule is not None else None
+    except ValueError as exc:  # ScriptError is one
         raise PlayError(str(exc)) from None
     config = load_config(args.config)
     if args.load_state is not None:
@@ -127,6 +135,11 @@ def _play(args) -> int:
                          method=args.method)
     app = App(sim=sim, speed=args.speed, size=args.size, out_dir=args.out,
               policy=args.policy, search_options=opts, background=not headless)
+    if schedule is not None:
+        try:
+            app.session.start_schedule(schedule)
+        except ValueError as exc:
+            raise PlayError(str(exc)) from None
     if not headless:
         try:
             run_window(app, max_fps=args.fps)
@@ -148,6 +161,9 @@ def _play(args) -> int:
         out["target"] = app.target.spec
         if sc is not None:
             out["graded"], out["exact"] = sc.graded, sc.exact
+    if app.schedule is not None:
+        out["schedule"] = {"phase": app.schedule.due(st.step) + 1,
+                           "phases": len(app.schedule.phases)}
     print(json.dumps(out))
     sys.stdout.flush()
     return 0

@@ -17,7 +17,8 @@ calling thread, ``background=False``, as headless runs do), and reports its prog
 
 The result is mapped back to the swarm's own species table by name (:meth:`DesignJob.result`):
 ``(orbitals (S, S), bound (S,))`` for ``Simulator.set_constraints``, with the rows and columns
-of species absent from the design swarm kept as they were.
+of species absent from the design swarm kept as they were (:func:`map_by_name`, which the
+learned schedules of :mod:`.schedule_demand` are mapped with too).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["DesignJob", "SearchOptions", "load_policy"]
+__all__ = ["DesignJob", "SearchOptions", "load_policy", "map_by_name", "swarm_misfit"]
 
 
 @dataclass
@@ -99,6 +100,43 @@ def load_policy(path: str | Path, device: str = "cpu"):
         return PPO.load(str(p), device=device)
     except Exception as exc:  # noqa: BLE001 - any unreadable file gets one message
         raise ValueError(f"--policy: cannot load {str(p)!r} as an SB3 PPO model ({exc})") from None
+
+
+def swarm_misfit(tgt, config) -> str | None:
+    """Why ``config``'s swarm cannot make target ``tgt`` (a species it needs has no robots,
+    or it has more robots than the swarm), saying what to add; None when it can."""
+    from ..design.targets import target_counts
+
+    need, _, size = target_counts(tgt, config.n_species)
+    have = np.array([sp.count for sp in config.species])
+    missing = [config.species_names[k] for k in np.flatnonzero((need > 0) & (have == 0))]
+    if missing:
+        k = config.species_names.index(missing[0])
+        return (f"{tgt.spec} needs {', '.join(missing)}: press {k + 1} and right-click to add "
+                "some" if k < 9 else f"{tgt.spec} needs {', '.join(missing)}")
+    if size > int(have.sum()):
+        return f"{tgt.spec} has {size} robots, more than the swarm's {int(have.sum())}"
+    return None
+
+
+def map_by_name(screen_names, constraints, names, bound, orbitals
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Constraints given for the species ``names`` (``bound`` (K,), ``orbitals`` (K, K) in that
+    order) put onto a swarm whose species table is ``screen_names``: ``(orbitals (S, S),
+    bound (S,))``, a copy of ``constraints`` (the ``(orbitals, bound)`` in force) with the rows
+    and columns of ``names`` replaced; those of the other species are kept as they were. Every
+    name must be in ``screen_names``."""
+    all_names = list(screen_names)
+    orb = np.array(constraints[0], np.int64)
+    bnd = np.array(constraints[1], np.int64)
+    idx = [all_names.index(n) for n in names]
+    b = np.asarray(bound, np.int64)
+    o = np.asarray(orbitals, np.int64)
+    for a, la in enumerate(idx):
+        bnd[la] = b[a]
+        for k, lk in enumerate(idx):
+            orb[la, lk] = o[a, k]
+    return orb, bnd
 
 
 class DesignJob:
@@ -280,17 +318,8 @@ class DesignJob:
 
     # ---- the result -------------------------------------------------------------------------
     def _full(self, names, bound, orbitals) -> tuple[np.ndarray, np.ndarray]:
-        all_names = list(self.config.species_names)
-        orb = self.orbitals0.copy()
-        bnd = self.bound0.copy()
-        idx = [all_names.index(n) for n in names]
-        b = np.asarray(bound, np.int64)
-        o = np.asarray(orbitals, np.int64)
-        for a, la in enumerate(idx):
-            bnd[la] = b[a]
-            for k, lk in enumerate(idx):
-                orb[la, lk] = o[a, k]
-        return orb, bnd
+        return map_by_name(self.config.species_names, (self.orbitals0, self.bound0), names,
+                           bound, orbitals)
 
     def result(self) -> tuple[np.ndarray, np.ndarray] | None:
         """``(orbitals (S, S), bound (S,))`` in the swarm's species order, once done."""

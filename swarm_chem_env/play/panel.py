@@ -2,7 +2,8 @@
 
 :func:`panel_lines` is what the panel shows for the session now: the status (preset, seed, robots,
 frame rate, the message), the census, the metrics, the bond-rule matrix with the selection
-highlighted, and the target (what is being typed, the request's progress or result, the score).
+highlighted, and the target (what is being typed, the request's progress or result, a running
+schedule's phase, the score).
 :class:`~.draw.Panel` draws them (only the lines that changed).
 """
 
@@ -125,13 +126,18 @@ def target_lines(session, typing: str | None = None) -> list[Line]:
     """The TARGET block: what is typed, or the target, its request and its score."""
     out = [Line("TARGET  (t to type)", HEAD)]
     if typing is not None:
-        out.append(Line(f"> {typing}_", FG, ROW_MARK))
+        out.append(Line(f"> {typing[-(PANEL_CHARS - 3):]}_", FG, ROW_MARK))
         out.append(Line("Enter asks, Esc cancels", DIM))
         return out
     if session.target is None:
         out.append(Line("none: t, then H2O, ring:6", DIM))
         return out
     out.append(Line(session.target.spec[:PANEL_CHARS]))
+    sch = session.schedule
+    if sch is not None:
+        phase, _, rest = sch.status(session.sim.state.step).partition(", ")
+        out.append(Line(f"schedule: {phase}"[:PANEL_CHARS], GOOD))
+        out.append(Line(rest[:PANEL_CHARS], DIM))
     if session.job is not None:
         out += _job_lines(session.job, session.sim.config)
     sc = session.target_score

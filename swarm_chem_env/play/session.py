@@ -2,8 +2,9 @@
 
 :class:`Session` holds the simulator and the constraints in force, the speed and pause, the
 dragged robot (held at the pointer before every step), the species selection the bond-rule keys
-edit, a request for a target (a :class:`~.ondemand.DesignJob`) or a bridge
-(:class:`~.bridge_demand.BridgeDemand`) and the target's score, the recording and its writers
+edit, a request for a target (a :class:`~.ondemand.DesignJob`), a bridge
+(:class:`~.bridge_demand.BridgeDemand`) or a learned schedule
+(:class:`~.schedule_demand.ScheduleDemand`) and the target's score, the recording and its writers
 (:class:`Recordings`), and the message the panel shows. Nothing here draws or touches pygame:
 the window (:class:`~swarm_chem_env.play.app.App`) turns pixels into world points before it
 calls in, and draws the session after.
@@ -23,8 +24,9 @@ from ..configs import ConfigError
 from ..simulator import Simulator
 from .bridge_demand import BridgeDemand, is_bridge_request
 from .draw import FG, GOOD, WARN
-from .ondemand import DesignJob, SearchOptions
+from .ondemand import DesignJob, SearchOptions, swarm_misfit
 from .record import Recorder
+from .schedule_demand import ScheduleDemand, schedule_request
 
 __all__ = ["FpsMeter", "SPEEDS", "Session", "first_line"]
 
@@ -145,6 +147,8 @@ class Session:
         self.target = None
         self.target_score = None
         self.bridge: BridgeDemand | None = None
+        self.schedule: ScheduleDemand | None = None
+        self._note: str | None = None  # a stopped schedule, said with the next message
         self.score_due = False
         self.job: DesignJob | None = None
         self._job_seen = True
@@ -165,7 +169,11 @@ class Session:
 
     # ---- messages -----------------------------------------------------------------------------
     def say(self, text: str, colour=FG, frames: int = 120) -> None:
-        """Show ``text`` on the panel for ``frames`` frames."""
+        """Show ``text`` on the panel for ``frames`` frames (after the note of a schedule
+        stopped by the same request)."""
+        note, self._note = self._note, None
+        if note is not None and text != note:
+            text = f"{note}; {text}"
         self._message = (str(text), tuple(colour), self.frames + int(frames))
 
     @property
@@ -225,9 +233,12 @@ class Session:
 
     # ---- stepping -----------------------------------------------------------------------------
     def step(self) -> None:
-        """One simulation step, the dragged robot held first."""
+        """One simulation step, the dragged robot held first; then the next phase of a running
+        schedule if its iteration is reached."""
         self.hold()
         self.last_metrics = self.sim.step()
+        if self.schedule is not None:
+            self.apply_schedule()
 
     def single_step(self) -> None:
         """Pause and advance one step."""
@@ -244,6 +255,7 @@ class Session:
     def tick(self) -> None:
         """One frame's worth of simulation: apply a finished request, then ``speed`` steps
         unless paused (the dragged robot held before each), then the target's score."""
+        self._note = None
         self.poll_job()
         if self.recording.writers:
             self.recording.poll_writers()
@@ -302,10 +314,21 @@ class Session:
         self.drag = None
         self.score_due = True
         self.say(f"reset, seed {seed}")
+        if self.schedule is not None:
+            self.schedule.restart(sim.state.step)
+            self.apply_schedule()
+            self.say(f"reset, seed {seed}; schedule restarted at phase 1")
 
     # ---- the bond rules -----------------------------------------------------------------------
     def set_constraints(self, orbitals=None, bound=None) -> bool:
-        """Apply constraints; False (and the reason on the panel) if the simulator refuses."""
+        """Apply constraints; False (and the reason on the panel) if the simulator refuses. An
+        edit that applies stops a running schedule."""
+        if not self._apply(orbitals, bound):
+            return False
+        self.cancel_schedule("bond rules edited")
+        return True
+
+    def _apply(self, orbitals=None, bound=None) -> bool:
         try:
             self.sim.set_constraints(orbitals, bound)
         except ValueError as exc:
@@ -391,6 +414,9 @@ class Session:
 
         if is_bridge_request(text):
             return self.request_bridge()
+        path = schedule_request(text)
+        if path is not None:
+            return self.request_schedule(path)
         try:
             tgt = parse_target(text, self.sim.config.symbols)
         except ValueError as exc:
@@ -400,6 +426,7 @@ class Session:
             return False
         if self.job is not None:
             self.job.cancel()
+        self.cancel_schedule(f"new target {tgt.spec}")
         self.target = tgt
         self.bridge = None
         self.target_score = None
@@ -418,20 +445,9 @@ class Session:
     def _swarm_fits(self, tgt) -> bool:
         """Whether the swarm on screen has the species and the robots target ``tgt`` needs
         (else a message saying what to add)."""
-        from ..design.targets import target_counts
-
-        cfg = self.sim.config
-        need, _, size = target_counts(tgt, cfg.n_species)
-        have = np.array([sp.count for sp in cfg.species])
-        missing = [cfg.species_names[k] for k in np.flatnonzero((need > 0) & (have == 0))]
-        if missing:
-            k = cfg.species_names.index(missing[0])
-            self.say(f"{tgt.spec} needs {', '.join(missing)}: press {k + 1} and right-click to "
-                     "add some" if k < 9 else f"{tgt.spec} needs {', '.join(missing)}", WARN, 240)
-            return False
-        if size > int(have.sum()):
-            self.say(f"{tgt.spec} has {size} robots, more than the swarm's {int(have.sum())}",
-                     WARN, 240)
+        why = swarm_misfit(tgt, self.sim.config)
+        if why is not None:
+            self.say(why, WARN, 240)
             return False
         return True
 
@@ -447,8 +463,63 @@ class Session:
         if self.job is not None:
             self.job.cancel()
             self.job = None
+        self.cancel_schedule("bridge asked")
         self.bridge = demand
         self.apply_bridge()
+        return True
+
+    # ---- a learned schedule -------------------------------------------------------------------
+    def request_schedule(self, path) -> bool:
+        """``schedule FILE``: the learned constraint schedule of ``path``
+        (:mod:`.schedule_demand`) started now (:meth:`start_schedule`). False (and the one-line
+        reason on the panel) for a file it cannot use."""
+        try:
+            if not str(path).strip():
+                raise ValueError("schedule: expected a file after 'schedule', found none; "
+                                 "fix: type schedule FILE, e.g. schedule ring6/closed_2.json")
+            self.start_schedule(ScheduleDemand.load(path))
+        except ValueError as exc:
+            self.say(first_line(exc, 300), WARN, 300)
+            return False
+        return True
+
+    def start_schedule(self, demand: ScheduleDemand) -> None:
+        """Start ``demand`` at the iteration now: its phase 0 applied at once, each next phase
+        at its iteration (:meth:`step`), its target the session's. Raises ``ValueError`` (one
+        line) for a schedule this swarm cannot run; a running request or schedule stops."""
+        demand.start(self.sim)
+        if self.job is not None:
+            self.job.cancel()
+            self.job = None
+        self.bridge = None
+        self.schedule = demand
+        self.target = demand.target
+        self.target_score = None
+        self.apply_schedule()
+        self.score_due = True
+
+    def apply_schedule(self) -> None:
+        """Apply the running schedule's phase due at the iteration now, if it changed."""
+        sch = self.schedule
+        change = sch.update(self.sim.state.step)
+        if change is None:
+            return
+        k, orbitals, bound = change
+        if not self._apply(orbitals, bound):
+            self.schedule = None
+            return
+        self.say(f"{sch.source}: phase {k + 1}/{len(sch.phases)} at it {self.sim.state.step}",
+                 GOOD, 180)
+        self.score_due = True
+
+    def cancel_schedule(self, why: str) -> bool:
+        """Stop a running schedule (its phase in force stays) and say ``why``; False if none
+        ran."""
+        if self.schedule is None:
+            return False
+        self.schedule = None
+        self.say(f"schedule stopped ({why})", WARN, 240)
+        self._note = self._message[0]
         return True
 
     def apply_bridge(self) -> None:
