@@ -97,12 +97,15 @@ COMPOSITION_LEVELS = 5
 
 
 def check_action(space, action) -> np.ndarray:
-    """``action`` as an array, if it is an element of the MultiDiscrete ``space`` (one clear
-    ``ValueError`` otherwise: the design envs never clip an action)."""
+    """``action`` as an array, if it is an element of the MultiDiscrete ``space``: whole
+    numbers in range (one clear ``ValueError`` otherwise: the design envs never clip an
+    action)."""
     a = np.asarray(action)
-    if not space.contains(a.astype(np.int64)) or a.shape != (space.shape[0],):
+    whole = a.dtype.kind in "iub" or (a.dtype.kind == "f" and bool(np.all(a == np.round(a))))
+    if not whole or not space.contains(a.astype(np.int64)) or a.shape != (space.shape[0],):
         raise ValueError(f"action: expected an element of {space} (per species [bound - 1, "
-                         f"orbitals...]), found {a.tolist()}")
+                         f"orbitals...]), found {a.tolist()}; fix: sample from "
+                         f"env.action_space")
     return a
 
 
