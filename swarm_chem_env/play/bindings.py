@@ -50,7 +50,7 @@ BINDINGS: tuple[Binding, ...] = (
     Binding(("s",), "save", "save config .yaml + state .npz"),
     Binding(("p",), "screenshot", "screenshot .png"),
     Binding(("g",), "record", "start / stop recording .gif"),
-    Binding(("t",), "type_target", "type a target (H2O, ring:6)"),
+    Binding(("t",), "type_target", "type a target (H2O, ring:6), bridge or schedule FILE"),
     Binding(("?", "h", "f1"), "help", "show / hide this help"),
     Binding(("escape",), "escape", "close help / stop typing"),
     Binding(("q",), "quit", "quit"),
