@@ -27,6 +27,7 @@ simulator's built-in controller and :class:`swarm_chem_env.agents.GibbsPolicy` a
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -46,7 +47,8 @@ from .potential import (
 from .rng import STREAM_MH, fill_neg_log_uniforms, fill_normals, robot_key
 from .tables import SpeciesTables
 
-__all__ = ["ControllerParams", "controller_params", "gibbs_velocities", "proposal_energies"]
+__all__ = ["Controller", "ControllerParams", "controller_params", "controller_record",
+           "gibbs_velocities", "proposal_energies"]
 
 # float parameter vector
 (F_DT, F_VMAX, F_SIGMA, F_TEMP, F_A, F_B, F_C, F_K, F_PHI_SCALE, F_WALL_SCALE, F_WALL_R,
@@ -58,6 +60,82 @@ I_ITER, I_BURN, I_KINETIC, I_VBOUND, I_PRECISION, I_ARENA, I_NWALL, I_SIZE = ran
 class ControllerParams(tuple):
     """``(fparams, iparams)`` arrays for :func:`gibbs_velocities` (the controller's scalar
     constants; the per-species arrays come from :class:`~.tables.SpeciesTables`)."""
+
+
+class Controller(NamedTuple):
+    """The controller's scalar constants as one typed record, the form the kernels read them in.
+
+    :func:`controller_record` builds it, inside compiled code, from the ``(fparams, iparams)``
+    arrays of :func:`controller_params` (the arrays stay the kernels' arguments: they are
+    what :class:`~swarm_chem_env.simulator.Simulator` holds and passes); the ``F_*``/``I_*``
+    indices are read there and in :func:`controller_params` only.
+    """
+
+    dt: float  # time step (s)
+    vmax: float  # velocity bound v_max
+    sigma: float  # proposal spread σ
+    temp: float  # Metropolis–Hastings temperature T
+    A: float  # Coulomb–Buckingham coefficients (:func:`.potential.buckingham_coefficients`)
+    B: float
+    C: float
+    K: float
+    phi_scale: float
+    wall_scale: float
+    wall_r: float  # radius of the wall points around p (wall_radius_factor · safezone)
+    wall_step: float
+    wall_q: float  # wall charge
+    penalty: float  # out-of-range penalty
+    anchor_penalty: float
+    lam: float  # sensing range λ
+    safezone: float
+    n_iter: int  # Metropolis–Hastings iterations (n_iter + 1 chain states)
+    burn: int  # first chain state of the mean
+    kin_bonded: bool  # kinetic rule "bonded"
+    l2: bool  # velocity bound "l2"
+    single: bool  # float32 pair terms
+    arena: int  # arena kind (:mod:`.arena`)
+    n_wall: int  # wall features in an observation row
+
+
+@numba.njit(cache=True)
+def controller_record(fparams, iparams):
+    """The :class:`Controller` record of :func:`controller_params`' arrays."""
+    return Controller(fparams[F_DT], fparams[F_VMAX], fparams[F_SIGMA], fparams[F_TEMP],
+                      fparams[F_A], fparams[F_B], fparams[F_C], fparams[F_K],
+                      fparams[F_PHI_SCALE], fparams[F_WALL_SCALE], fparams[F_WALL_R],
+                      fparams[F_WALL_STEP], fparams[F_WALL_Q], fparams[F_PENALTY],
+                      fparams[F_ANCHOR_PENALTY], fparams[F_LAMBDA], fparams[F_SAFEZONE],
+                      iparams[I_ITER], iparams[I_BURN], iparams[I_KINETIC] == 1,
+                      iparams[I_VBOUND] == 1, iparams[I_PRECISION] == 1, iparams[I_ARENA],
+                      iparams[I_NWALL])
+
+
+class _Scratch(NamedTuple):
+    """Per-candidate arrays of :func:`_energies`: the candidates (ux, uy), the energies and
+    penalty codes, the consensus sums, the displacements u·dt, and float32 copies (``*32``)
+    for float32 pair terms."""
+
+    ux: np.ndarray
+    uy: np.ndarray
+    E: np.ndarray
+    pen: np.ndarray
+    vrx: np.ndarray
+    vry: np.ndarray
+    msum: np.ndarray
+    udx: np.ndarray
+    udy: np.ndarray
+    udx32: np.ndarray
+    udy32: np.ndarray
+    E32: np.ndarray
+    pen32: np.ndarray
+
+
+@numba.njit(cache=True)
+def _scratch(m):
+    """:class:`_Scratch` arrays for ``m`` candidates."""
+    return _Scratch(np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m),
+                    np.empty(m), np.empty(m), np.empty(m), np.empty(m, np.float32),
+                    np.empty(m, np.float32), np.empty(m, np.float32), np.empty(m, np.float32))
 
 
 def controller_params(config) -> ControllerParams:
@@ -104,18 +182,44 @@ def _interaction(pair, ti, tj, bonded, sat_i, sat_j):
     return pair[P_I_NONBONDED, ti, tj]
 
 
+class _Lanes(NamedTuple):
+    """The pair term's constants in the precision of its SIMD lanes (float32 or float64)."""
+
+    A: float
+    B: float
+    C: float
+    phs: float  # phi_scale
+    lam: float  # λ, the range an attracting neighbour must stay within
+    one: float
+    eps: float  # 1e-9, added to every distance
+    zero: float
+
+
 @numba.njit(cache=True, inline="always")
-def _pair_terms(cx, cy, qk, udx, udy, E, pen, n1, attracting, pscale, lam, A, B, C, one, eps,
-                phs, code, zero):
+def _pair_terms(cx, cy, qk, pscale, code, attracting, udx, udy, E, pen, n1, ln):
     """Φ(phs·d; Q) with d = pscale·(‖c + u·dt‖ + eps) of one neighbour for every candidate, in
-    the precision of the arrays (float32 or float64), vectorised over candidates; candidates
-    that would leave an attracting neighbour beyond λ (d > λ) get its penalty code."""
-    for k in range(n1):
-        dx = cx + udx[k]
-        dy = cy + udy[k]
-        d = pscale * (math.sqrt(dx * dx + dy * dy) + eps)
-        E[k] += phi(phs * d, qk, A, B, C, one)
-        pen[k] = max(pen[k], code if (attracting and d > lam) else zero)
+    the precision of the arrays and of ``ln`` (:class:`_Lanes`), vectorised over candidates;
+    candidates that would leave an attracting neighbour beyond λ (d > λ) get its penalty code.
+
+    Used for float64 pair terms. The float32 ones (the default) are a written-out copy of it in
+    :func:`_energies`: measured faster than this generic loop with float32 arrays (min of 400
+    calls of :func:`gibbs_velocities` on a 1500-step water state, one thread: 0.70-0.72 ms
+    with the copy, 0.77-0.79 ms through this function, 0.74-0.75 ms with the copy as a helper
+    of its own), so the copy stays.
+    """
+    if attracting:  # two loops, so that neither tests `attracting` per candidate
+        for k in range(n1):
+            dx = cx + udx[k]
+            dy = cy + udy[k]
+            d = pscale * (math.sqrt(dx * dx + dy * dy) + ln.eps)
+            E[k] += phi(ln.phs * d, qk, ln.A, ln.B, ln.C, ln.one)
+            pen[k] = max(pen[k], code if d > ln.lam else ln.zero)
+    else:  # no penalty to flag (max(pen, 0) == pen: pen stays as it is)
+        for k in range(n1):
+            dx = cx + udx[k]
+            dy = cy + udy[k]
+            d = pscale * (math.sqrt(dx * dx + dy * dy) + ln.eps)
+            E[k] += phi(ln.phs * d, qk, ln.A, ln.B, ln.C, ln.one)
 
 
 @numba.njit(cache=True, inline="always")
@@ -128,18 +232,17 @@ def _consensus_all(vjx, vjy, mj, ux, uy, vrx, vry, msum, n1):
 
 
 @numba.njit(cache=True, inline="always")
-def _consensus_band(cx, cy, vjx, vjy, mj, ux, uy, udx, udy, vrx, vry, msum, n1, pscale, lam,
-                    safez):
+def _consensus_band(cx, cy, vjx, vjy, mj, s, n1, pscale, lam, safez):
     """An attracting neighbour in the consensus for the candidates that leave it in the band
     safezone < d < λ (the code's kinetic rule)."""
     for k in range(n1):
-        dx = cx + udx[k]
-        dy = cy + udy[k]
+        dx = cx + s.udx[k]
+        dy = cy + s.udy[k]
         d = pscale * (math.sqrt(dx * dx + dy * dy) + 1.0e-9)
         inband = (d < lam) and (d > safez)
-        vrx[k] += (vjx - ux[k]) if inband else 0.0
-        vry[k] += (vjy - uy[k]) if inband else 0.0
-        msum[k] += mj if inband else 0.0
+        s.vrx[k] += (vjx - s.ux[k]) if inband else 0.0
+        s.vry[k] += (vjy - s.uy[k]) if inband else 0.0
+        s.msum[k] += mj if inband else 0.0
 
 
 @numba.njit(cache=True, inline="always")
@@ -157,125 +260,168 @@ def _kinetic_term(E, ux, uy, vrx, vry, msum, consensus, m_i, vmax, l2, n1):
             E[k] += e0 + 0.5 * m_i * (vmax - (ux[k] * ux[k] + uy[k] * uy[k]))
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, pen32,
-              fparams, iparams, mass, pair, arena_params):
-    """H_i(u) for every candidate velocity (ux[k], uy[k]) of the robot whose row is ``row``.
+@numba.njit(cache=True, inline="always")
+def _start(s, c, n1, m_i):
+    """Zero the sums (the consensus mass starts at the robot's own, ``m_i``) and store the
+    candidates' own displacements u·dt, shared by every pair term (also in float32 when the
+    pair terms are)."""
+    s.E[:] = 0.0
+    s.pen[:] = 0.0
+    if c.kin_bonded or c.safezone < c.lam:
+        s.vrx[:] = 0.0
+        s.vry[:] = 0.0
+        s.msum[:] = m_i
+    for k in range(n1):
+        s.udx[k] = s.ux[k] * c.dt
+        s.udy[k] = s.uy[k] * c.dt
+    if c.single:
+        for k in range(n1):
+            s.udx32[k] = np.float32(s.udx[k])
+            s.udy32[k] = np.float32(s.udy[k])
+            s.E32[k] = 0.0
+            s.pen32[k] = 0.0
 
-    Every argument after ``E`` up to ``pen32`` is a scratch array of the same length (``*32``:
-    float32), passed in so that no robot allocates.
+
+@numba.njit(cache=True, inline="always")
+def _finish(row, s, c, mass, arena_params, ti, consensus, penalised, n1):
+    """Fold the float32 pair sums into ``s.E``, then add the kinetic term, apply the penalty
+    codes and add the wall term."""
+    S = mass.shape[0]
+    E = s.E
+    if c.single:
+        for k in range(n1):
+            E[k] += np.float64(s.E32[k])
+            s.pen[k] = max(s.pen[k], np.float64(s.pen32[k]))
+    _kinetic_term(E, s.ux, s.uy, s.vrx, s.vry, s.msum, consensus, mass[ti], c.vmax, c.l2, n1)
+    if penalised:  # pen[k]: 0 none, 1 the out-of-range penalty, 2 the anchor penalty
+        for k in range(n1):
+            if s.pen[k] > 1.5:
+                E[k] = c.anchor_penalty
+            elif s.pen[k] > 0.0:
+                E[k] = c.penalty
+    # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
+    wall_energy(c.arena, arena_params, row, 3 + 3 * S, s.ux, s.uy, c.dt, c.wall_r, c.wall_step,
+                c.A, c.B, c.C, c.wall_q * c.K, c.wall_scale, E)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _energies(row, s, c, mass, pair, arena_params):
+    """H_i(u) into ``s.E`` for every candidate velocity (s.ux[k], s.uy[k]) of the robot whose
+    row is ``row``.
+
+    ``s``: :func:`_scratch` arrays of the candidates' length (no robot allocates); ``c``: the
+    :class:`Controller` record; ``mass``, ``pair``: the species tables'; ``arena_params``: the
+    arena's. The loop over the neighbours stays here, with the float32 pair loop written out
+    (see :func:`_pair_terms`): in helpers of their own it measured 5-15 % slower.
     """
     S = mass.shape[0]
-    wb = 3 + 3 * S
-    nb = wb + iparams[I_NWALL]
+    nb = 3 + 3 * S + c.n_wall
     stride = 7 + S
     k_slots = (row.shape[0] - nb) // stride
-    n1 = ux.shape[0]
-    dt = fparams[F_DT]
-    A = fparams[F_A]
-    B = fparams[F_B]
-    C = fparams[F_C]
-    K = fparams[F_K]
-    phs = fparams[F_PHI_SCALE]
-    lam = fparams[F_LAMBDA]
-    safez = fparams[F_SAFEZONE]
-    kin_bonded = iparams[I_KINETIC] == 1
-    band_possible = safez < lam
-    single = iparams[I_PRECISION] == 1
+    n1 = s.ux.shape[0]
     vx = np.float64(row[0])
     vy = np.float64(row[1])
     ti = _one_hot_type(row, 2, S)
     sat_i = row[2 + 3 * S] > 0.5
-    E[:] = 0.0
-    pen[:] = 0.0
-    for k in range(n1):  # own displacement u·dt, shared by every pair term
-        udx[k] = ux[k] * dt
-        udy[k] = uy[k] * dt
-    if single:
-        for k in range(n1):
-            udx32[k] = np.float32(udx[k])
-            udy32[k] = np.float32(udy[k])
-            E32[k] = 0.0
-            pen32[k] = 0.0
-    one32 = np.float32(1.0)
-    eps32 = np.float32(1.0e-9)
-    phs32 = np.float32(phs)
-    zero32 = np.float32(0.0)
-    lam32 = np.float32(lam)
-    A32 = np.float32(A)
-    B32 = np.float32(B)
-    C32 = np.float32(C)
-    K32 = np.float32(K)
+    band_possible = c.safezone < c.lam
+    _start(s, c, n1, mass[ti])
+    f = np.float32
+    l32 = _Lanes(f(c.A), f(c.B), f(c.C), f(c.phi_scale), f(c.lam), f(1.0), f(1.0e-9), f(0.0))
+    l64 = _Lanes(c.A, c.B, c.C, c.phi_scale, c.lam, 1.0, 1.0e-9, 0.0)
     consensus = False
     penalised = False
-    if kin_bonded or band_possible:
-        vrx[:] = 0.0
-        vry[:] = 0.0
-        msum[:] = mass[ti]
-    for s in range(k_slots):
-        b = nb + s * stride
+    for sl in range(k_slots):
+        b = nb + sl * stride
         if row[b] < 0.5:
             break
         tj = _one_hot_type(row, b + 5, S)
         bonded = row[b + 5 + S] > 0.5
-        sat_j = row[b + 6 + S] > 0.5
-        I = _interaction(pair, ti, tj, bonded, sat_i, sat_j)
+        I = _interaction(pair, ti, tj, bonded, sat_i, row[b + 6 + S] > 0.5)
         pscale = pair[P_SCALE_BONDED if bonded else P_SCALE_NONBONDED, ti, tj]
         code = pair[P_PENALTY_CODE, ti, tj]
         # p − p_j = (q_i − q_j) + (u − v_j)·dt, with q_j − q_i and v_j − v_i observed
         vjx = vx + np.float64(row[b + 3])
         vjy = vy + np.float64(row[b + 4])
-        cx = -np.float64(row[b + 1]) - vjx * dt
-        cy = -np.float64(row[b + 2]) - vjy * dt
-        q = -I
+        cx = -np.float64(row[b + 1]) - vjx * c.dt
+        cy = -np.float64(row[b + 2]) - vjy * c.dt
         attracting = I > 0.0  # then also flag candidates that would leave it beyond λ
-        if single:  # float32 pair terms: twice the SIMD lanes (written out: see _pair_terms)
-            cx32 = np.float32(cx)
-            cy32 = np.float32(cy)
-            qk32 = np.float32(q) * K32
-            ps32 = np.float32(pscale)
-            code32 = np.float32(code)
-            if attracting:  # two loops, so that neither tests `attracting` per candidate
+        if c.single:  # float32 pair terms, twice the SIMD lanes: _pair_terms written out, the
+            # faster form (measured: see _pair_terms); two loops, neither tests `attracting`
+            cx32 = f(cx)
+            cy32 = f(cy)
+            qk32 = f(-I) * f(c.K)
+            ps32 = f(pscale)
+            code32 = f(code)
+            if attracting:
                 for k in range(n1):
-                    dx = cx32 + udx32[k]
-                    dy = cy32 + udy32[k]
-                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
-                    E32[k] += phi(phs32 * d, qk32, A32, B32, C32, one32)
-                    pen32[k] = max(pen32[k], code32 if d > lam32 else zero32)
-            else:  # no penalty to flag (max(pen, 0) == pen: pen stays as it is)
+                    dx = cx32 + s.udx32[k]
+                    dy = cy32 + s.udy32[k]
+                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + l32.eps)
+                    s.E32[k] += phi(l32.phs * d, qk32, l32.A, l32.B, l32.C, l32.one)
+                    s.pen32[k] = max(s.pen32[k], code32 if d > l32.lam else l32.zero)
+            else:  # no penalty to flag
                 for k in range(n1):
-                    dx = cx32 + udx32[k]
-                    dy = cy32 + udy32[k]
-                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + eps32)
-                    E32[k] += phi(phs32 * d, qk32, A32, B32, C32, one32)
+                    dx = cx32 + s.udx32[k]
+                    dy = cy32 + s.udy32[k]
+                    d = ps32 * (math.sqrt(dx * dx + dy * dy) + l32.eps)
+                    s.E32[k] += phi(l32.phs * d, qk32, l32.A, l32.B, l32.C, l32.one)
         else:
-            _pair_terms(cx, cy, q * K, udx, udy, E, pen, n1, attracting, pscale, lam, A, B, C,
-                        1.0, 1.0e-9, phs, code, 0.0)
-        if attracting:
-            penalised = True
-        if kin_bonded:
+            _pair_terms(cx, cy, -I * c.K, pscale, code, attracting, s.udx, s.udy, s.E, s.pen,
+                        n1, l64)
+        penalised = penalised or attracting
+        if c.kin_bonded:
             if bonded:
                 consensus = True
-                _consensus_all(vjx, vjy, mass[tj], ux, uy, vrx, vry, msum, n1)
-        elif band_possible and I > 0.0:
+                _consensus_all(vjx, vjy, mass[tj], s.ux, s.uy, s.vrx, s.vry, s.msum, n1)
+        elif band_possible and attracting:
             consensus = True
-            _consensus_band(cx, cy, vjx, vjy, mass[tj], ux, uy, udx, udy, vrx, vry, msum, n1,
-                            pscale, lam, safez)
-    if single:
-        for k in range(n1):
-            E[k] += np.float64(E32[k])
-            pen[k] = max(pen[k], np.float64(pen32[k]))
-    _kinetic_term(E, ux, uy, vrx, vry, msum, consensus, mass[ti], fparams[F_VMAX],
-                  iparams[I_VBOUND] == 1, n1)
-    if penalised:  # pen[k]: 0 none, 1 the out-of-range penalty, 2 the anchor penalty
-        for k in range(n1):
-            if pen[k] > 1.5:
-                E[k] = fparams[F_ANCHOR_PENALTY]
-            elif pen[k] > 0.0:
-                E[k] = fparams[F_PENALTY]
-    # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
-    wall_energy(iparams[I_ARENA], arena_params, row, wb, ux, uy, dt, fparams[F_WALL_R], fparams[F_WALL_STEP],
-                A, B, C, fparams[F_WALL_Q] * K, fparams[F_WALL_SCALE], E)
+            _consensus_band(cx, cy, vjx, vjy, mass[tj], s, n1, pscale, c.lam, c.safezone)
+    _finish(row, s, c, mass, arena_params, ti, consensus, penalised, n1)
+
+
+@numba.njit(cache=True, inline="always")
+def _proposals(row, key, c, s, z, zbits, n1):
+    """Chain state 0 = the robot's current velocity as stored, then n1 − 1 proposals
+    sat(v + σ·n) all centred on it, into ``s.ux``/``s.uy``; the padding past n1 copies
+    state 0."""
+    vx = np.float64(row[0])
+    vy = np.float64(row[1])
+    s.ux[0] = vx
+    s.uy[0] = vy
+    fill_normals(key, z, zbits)
+    for k in range(1, n1):
+        px, py = saturate(vx + c.sigma * z[2 * k - 2], vy + c.sigma * z[2 * k - 1], c.vmax,
+                          c.l2)
+        s.ux[k] = px
+        s.uy[k] = py
+    for k in range(n1, s.ux.shape[0]):
+        s.ux[k] = vx
+        s.uy[k] = vy
+
+
+@numba.njit(cache=True, inline="always")
+def _chain(ux, uy, E, thr, c, n1):
+    """The Metropolis–Hastings chain over the precomputed energies ``E`` with thresholds
+    ``thr`` = −ln U; returns sat(mean of the chain states from ``c.burn`` on, v_max)."""
+    cur_x = ux[0]
+    cur_y = uy[0]
+    cur_e = E[0]
+    sx = 0.0
+    sy = 0.0
+    if c.burn == 0:
+        sx += cur_x
+        sy += cur_y
+    # accept iff dE < 0 or U_k < exp(-dE/T), i.e. iff dE < T·(−ln U_k) (−ln U_k > 0)
+    for k in range(1, n1):
+        if E[k] - cur_e < c.temp * thr[k]:
+            cur_x = ux[k]
+            cur_y = uy[k]
+            cur_e = E[k]
+        if k >= c.burn:
+            sx += cur_x
+            sy += cur_y
+    cnt = n1 - c.burn
+    return saturate(sx / cnt, sy / cnt, c.vmax, c.l2)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -289,29 +435,12 @@ def gibbs_velocities(obs, robot_ids, step, seed, fparams, iparams, mass, pair, a
     ``robot_ids`` and ``step`` key each robot's random draws (with ``seed``), so a robot's new
     velocity depends only on its own row, its id, the step and the seed.
     """
+    c = controller_record(fparams, iparams)
     n = obs.shape[0]
-    vmax = fparams[F_VMAX]
-    sigma = fparams[F_SIGMA]
-    temp = fparams[F_TEMP]
-    n1 = iparams[I_ITER] + 1
-    burn = iparams[I_BURN]
-    l2 = iparams[I_VBOUND] == 1
+    n1 = c.n_iter + 1
     # energies are computed for a multiple of 8 candidates (the extra ones copy candidate 0 and
     # are never used): the SIMD loops then have no scalar remainder
-    n1p = (n1 + 7) // 8 * 8
-    ux = np.empty(n1p)
-    uy = np.empty(n1p)
-    E = np.empty(n1p)
-    pen = np.empty(n1p)
-    vrx = np.empty(n1p)
-    vry = np.empty(n1p)
-    msum = np.empty(n1p)
-    udx = np.empty(n1p)
-    udy = np.empty(n1p)
-    udx32 = np.empty(n1p, np.float32)
-    udy32 = np.empty(n1p, np.float32)
-    E32 = np.empty(n1p, np.float32)
-    pen32 = np.empty(n1p, np.float32)
+    s = _scratch((n1 + 7) // 8 * 8)
     thr = np.empty(n1)
     fbits = np.empty(n1)
     expo = np.empty(n1, np.int64)
@@ -320,43 +449,11 @@ def gibbs_velocities(obs, robot_ids, step, seed, fparams, iparams, mass, pair, a
     out = np.empty((n, 2))
     for i in range(n):
         row = obs[i]
-        vx = np.float64(row[0])
-        vy = np.float64(row[1])
         key = robot_key(seed, STREAM_MH, step, robot_ids[i])
-        # chain state 0 is the current velocity as stored; proposals all centred on it
-        ux[0] = vx
-        uy[0] = vy
-        fill_normals(key, z, zbits)
-        for k in range(1, n1):
-            px, py = saturate(vx + sigma * z[2 * k - 2], vy + sigma * z[2 * k - 1], vmax, l2)
-            ux[k] = px
-            uy[k] = py
-        for k in range(n1, n1p):
-            ux[k] = vx
-            uy[k] = vy
-        _energies(row, ux, uy, E, pen, vrx, vry, msum, udx, udy, udx32, udy32, E32, pen32,
-                  fparams, iparams, mass, pair, arena_params)
-        # Metropolis–Hastings chain over the precomputed energies
-        cur_x = ux[0]
-        cur_y = uy[0]
-        cur_e = E[0]
-        sx = 0.0
-        sy = 0.0
-        if burn == 0:
-            sx += cur_x
-            sy += cur_y
-        # accept iff dE < 0 or U_k < exp(-dE/T), i.e. iff dE < T·(−ln U_k) (−ln U_k > 0)
+        _proposals(row, key, c, s, z, zbits, n1)
+        _energies(row, s, c, mass, pair, arena_params)
         fill_neg_log_uniforms(key, thr, fbits, expo)
-        for k in range(1, n1):
-            if E[k] - cur_e < temp * thr[k]:
-                cur_x = ux[k]
-                cur_y = uy[k]
-                cur_e = E[k]
-            if k >= burn:
-                sx += cur_x
-                sy += cur_y
-        cnt = n1 - burn
-        nx, ny = saturate(sx / cnt, sy / cnt, vmax, l2)
+        nx, ny = _chain(s.ux, s.uy, s.E, thr, c, n1)
         out[i, 0] = nx
         out[i, 1] = ny
     return out
@@ -371,12 +468,12 @@ def proposal_energies(obs_row, velocities, config) -> np.ndarray:
     row = np.ascontiguousarray(obs_row, dtype=np.float32)
     u = np.ascontiguousarray(velocities, dtype=np.float64)
     if u.ndim != 2 or u.shape[1] != 2 or u.shape[0] < 1:
-        raise ValueError(f"proposal_energies: velocities must be (m, 2), found {u.shape}")
-    f, i = controller_params(config)
+        raise ValueError(f"proposal_energies: velocities must be (m, 2), found {u.shape}; "
+                         "fix: pass one (vx, vy) row per candidate")
     tables = SpeciesTables.from_config(config)
-    m = u.shape[0]
-    bufs = [np.empty(m) for _ in range(7)] + [np.empty(m, np.float32) for _ in range(4)]
-    E = bufs[0]
-    _energies(row, np.ascontiguousarray(u[:, 0]), np.ascontiguousarray(u[:, 1]), E, *bufs[1:],
-              f, i, tables.mass, tables.pair, arena_for(config).params)
-    return E
+    s = _scratch(u.shape[0])
+    s.ux[:] = u[:, 0]
+    s.uy[:] = u[:, 1]
+    _energies(row, s, controller_record(*controller_params(config)), tables.mass, tables.pair,
+              arena_for(config).params)
+    return s.E

@@ -18,7 +18,7 @@ from .bonds import bond_partition_kernel
 from .kinematics import move
 from .neighbours import neighbour_lists
 from .observation import build_observations
-from .sampler import F_DT, F_VMAX, I_ARENA, I_NWALL, I_VBOUND, gibbs_velocities
+from .sampler import controller_record, gibbs_velocities
 
 __all__ = ["advance", "advance_many", "advance_batch", "integrate"]
 
@@ -29,23 +29,22 @@ def advance(pos, vel, heading, species, bonds, counts, bounded, anchor, bound_r,
             pair, ids):
     """One iteration in place on pos/vel/heading; returns (bonds, counts, bounded, metrics
     triple)."""
+    c = controller_record(fparams, iparams)
     n = pos.shape[0]
     S = orbitals.shape[0]
     start, index, _ = neighbour_lists(pos, lam)
-    start, index = visible_neighbours(iparams[I_ARENA], arena_params, pos, start, index)
+    start, index = visible_neighbours(c.arena, arena_params, pos, start, index)
     nb, nc, nbd = bond_partition_kernel(species, orbitals, bound_t, prec, bonds, counts, start,
                                         index)
     kmax = 0
     for i in range(n):
         kmax = max(kmax, start[i + 1] - start[i])
-    n_wall = iparams[I_NWALL]
-    obs = np.empty((n, 3 + 3 * S + n_wall + kmax * (7 + S)), np.float32)
+    obs = np.empty((n, 3 + 3 * S + c.n_wall + kmax * (7 + S)), np.float32)
     build_observations(pos, vel, species, orbitals, nb, nc, nbd, bounded, start, index, kmax,
-                       iparams[I_ARENA], arena_params, n_wall, obs)
+                       c.arena, arena_params, c.n_wall, obs)
     v = gibbs_velocities(obs, ids, step, seed, fparams, iparams, mass, pair, arena_params)
     # the controller's velocities are already within the bound (sat is exact and idempotent)
-    integrate(kinds, kparams, pos, vel, heading, v, anchor, fparams[F_DT], fparams[F_VMAX],
-              iparams[I_VBOUND] == 1)
+    integrate(kinds, kparams, pos, vel, heading, v, anchor, c.dt, c.vmax, c.l2)
     ve, rb, mo = swarm_metrics_kernel(vel, nb, nc, nbd, bound_r)
     return nb, nc, nbd, ve, rb, mo
 
