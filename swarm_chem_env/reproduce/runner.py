@@ -167,6 +167,46 @@ def _run_index(out_dir: Path) -> int | None:
     return int(m.group(1)) if m else None
 
 
+def _checked_metrics(res: Any, steps: int) -> tuple[np.ndarray, tuple[str, ...]]:
+    """``run_fn``'s metrics (steps, len(columns)) float64 and their column names, checked."""
+    metrics = np.asarray(res.metrics, dtype=np.float64)
+    columns = tuple(getattr(res, "columns", None) or METRICS.names)
+    if metrics.shape != (int(steps), len(columns)) or columns[0] != "iteration":
+        raise RuntimeError(
+            f"run_fn returned metrics of shape {metrics.shape} with the columns {columns}, "
+            f"expected ({steps}, {len(columns)}) with 'iteration' first"
+        )
+    return metrics, columns
+
+
+def _stored_state(st: Any, steps: int, seed: int) -> SwarmState:
+    """The final state ``st`` of a run as the :class:`SwarmState` a run directory stores."""
+    return SwarmState(
+        positions=np.asarray(st.positions, dtype=np.float64),
+        velocities=np.asarray(st.velocities, dtype=np.float64),
+        species=np.asarray(st.species, dtype=np.int32),
+        bonds=np.asarray(st.bonds, dtype=np.int32),
+        bond_counts=np.asarray(st.bond_counts, dtype=np.int32),
+        bounded=np.asarray(st.bounded, dtype=bool),
+        anchor=np.asarray(getattr(st, "anchor", np.zeros(len(st.species), bool)), dtype=bool),
+        step=int(getattr(st, "step", steps)),
+        seed=int(getattr(st, "seed", seed)),
+        # differential-drive robots' headings (zeros for holonomic swarms), so that a stored
+        # bridge run resumes exactly (`swarm-chem simulate --load-state`)
+        heading=None if getattr(st, "heading", None) is None
+        else np.asarray(st.heading, dtype=np.float64),
+    )
+
+
+def _drawing_metadata(cfg: Any) -> dict[str, np.ndarray]:
+    """Drawing metadata stored with the state, so that the snapshot figure needs no config."""
+    return {
+        "radii": np.array(cfg.radii, dtype=np.float64),
+        "half_width": np.float64(cfg.world.half_width),
+        "species_names": np.array(list(cfg.species_names), dtype=str),
+    }
+
+
 def execute_run(
     experiment: str,
     config: Any,
@@ -198,13 +238,7 @@ def execute_run(
     res = run_fn(cfg, int(seed), int(steps))
     wall = time.perf_counter() - t0
 
-    metrics = np.asarray(res.metrics, dtype=np.float64)
-    columns = tuple(getattr(res, "columns", None) or METRICS.names)
-    if metrics.shape != (int(steps), len(columns)) or columns[0] != "iteration":
-        raise RuntimeError(
-            f"run_fn returned metrics of shape {metrics.shape} with the columns {columns}, "
-            f"expected ({steps}, {len(columns)}) with 'iteration' first"
-        )
+    metrics, columns = _checked_metrics(res, steps)
     final = {name: _final_value(name, v) for name, v in zip(columns, metrics[-1].tolist(),
                                                               strict=True)}
     summary = {
@@ -217,27 +251,8 @@ def execute_run(
         "census": {str(k): int(v) for k, v in dict(res.census).items()},
         "version": package_version(),
     }
-    st = res.state
-    state = SwarmState(
-        positions=np.asarray(st.positions, dtype=np.float64),
-        velocities=np.asarray(st.velocities, dtype=np.float64),
-        species=np.asarray(st.species, dtype=np.int32),
-        bonds=np.asarray(st.bonds, dtype=np.int32),
-        bond_counts=np.asarray(st.bond_counts, dtype=np.int32),
-        bounded=np.asarray(st.bounded, dtype=bool),
-        anchor=np.asarray(getattr(st, "anchor", np.zeros(len(st.species), bool)), dtype=bool),
-        step=int(getattr(st, "step", steps)),
-        seed=int(getattr(st, "seed", seed)),
-        # differential-drive robots' headings (zeros for holonomic swarms), so that a stored
-        # bridge run resumes exactly (`swarm-chem simulate --load-state`)
-        heading=None if getattr(st, "heading", None) is None
-        else np.asarray(st.heading, dtype=np.float64),
-    )
-    drawing = {  # drawing metadata, so the snapshot figure needs no config
-        "radii": np.array(cfg.radii, dtype=np.float64),
-        "half_width": np.float64(cfg.world.half_width),
-        "species_names": np.array(list(cfg.species_names), dtype=str),
-    }
+    state = _stored_state(res.state, steps, seed)
+    drawing = _drawing_metadata(cfg)
     timing = {
         "wall_time_s": wall,
         "sim_wall_time_s": float(getattr(res, "wall_time", wall)),
