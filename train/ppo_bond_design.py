@@ -345,134 +345,120 @@ def most_frequent(episodes: list[dict]) -> dict:
 
 # ---- the training callback -----------------------------------------------------------------------
 
+class _DesignProgress:
+    """The body of :func:`_design_callback_cls`'s ``DesignCallback`` (mixed in before SB3's
+    ``BaseCallback``, which is imported only when training)."""
+
+    def __init__(self, progress_path: Path, n_robots: int, window: int, multi: bool, t0: float):
+        super().__init__(verbose=0)
+        self.progress_path = progress_path
+        self.n_robots = n_robots
+        self.multi = multi
+        self.t0 = t0
+        self.recent = deque(maxlen=window)
+        self.episodes = 0
+        self.iterations = 0
+        self.best: dict | None = None
+        self._last_row_t = -1
+        self._file = None
+        self._writer = None
+
+    def _on_training_start(self) -> None:
+        self._file = open(self.progress_path, "w", newline="")  # noqa: SIM115
+        self._writer = csv.writer(self._file)
+        self._writer.writerow(["timesteps", "episodes", "iterations", "mean_graded",
+                               "mean_exact", "best_graded", "best_exact", "wall_time_s"])
+
+    def _on_step(self) -> bool:
+        for info, done in zip(self.locals["infos"], self.locals["dones"], strict=True):
+            self.iterations += int(info.get("iterations", 0))
+            if done:
+                self._episode(info)
+        return True
+
+    def _episode(self, info: dict) -> None:
+        self.episodes += 1
+        g, x = float(info["graded"]), float(info["exact"])
+        self.recent.append((g, x))
+        rec = self.logger.record_mean
+        rec("design/graded", g)
+        rec("design/exact", x)
+        for k, v in census_features(info["census"], self.n_robots).items():
+            rec(f"design/{k}", v)
+        if self.multi:
+            rec(f"design/graded/{info['target']}", g)
+        if self.best is None or (g, x) > (self.best["graded"], self.best["exact"]):
+            self.best = {"bound": info.get("bound"), "orbitals": info.get("orbitals"),
+                         "class_id": info.get("class_id"), "graded": g, "exact": x,
+                         "target": info["target"], "census": dict(info["census"]),
+                         "timesteps": int(self.num_timesteps)}
+
+    def _row(self) -> None:
+        if self.num_timesteps == self._last_row_t:
+            return
+        self._last_row_t = self.num_timesteps
+        mg = sum(g for g, _ in self.recent) / len(self.recent) if self.recent else 0.0
+        mx = sum(x for _, x in self.recent) / len(self.recent) if self.recent else 0.0
+        bg = self.best["graded"] if self.best else 0.0
+        bx = self.best["exact"] if self.best else 0.0
+        wall = time.perf_counter() - self.t0
+        self._writer.writerow([self.num_timesteps, self.episodes, self.iterations,
+                               f"{mg:.6g}", f"{mx:.6g}", f"{bg:.6g}", f"{bx:.6g}",
+                               f"{wall:.3f}"])
+        self._file.flush()
+        self.logger.record("design/best_graded", bg)
+        self.logger.record("design/best_exact", bx)
+        self.logger.record("design/iterations_total", self.iterations)
+        self.logger.record("design/episodes", self.episodes)
+        print(f"timesteps {self.num_timesteps}  episodes {self.episodes}  iterations "
+              f"{self.iterations}  mean graded {mg:.3f}  best {bg:.3f}  ({wall:.0f} s)",
+              flush=True)
+
+    def _on_rollout_end(self) -> None:
+        self._row()
+
+    def _on_training_end(self) -> None:
+        self._row()
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
 def _design_callback_cls():
     from stable_baselines3.common.callbacks import BaseCallback
 
-    class DesignCallback(BaseCallback):
+    class DesignCallback(_DesignProgress, BaseCallback):
         """Episode scores, census features and the best episode, to TensorBoard and
         ``progress.csv`` (one row per rollout)."""
-
-        def __init__(self, progress_path: Path, n_robots: int, window: int, multi: bool,
-                     t0: float):
-            super().__init__(verbose=0)
-            self.progress_path = progress_path
-            self.n_robots = n_robots
-            self.multi = multi
-            self.t0 = t0
-            self.recent = deque(maxlen=window)
-            self.episodes = 0
-            self.iterations = 0
-            self.best: dict | None = None
-            self._last_row_t = -1
-            self._file = None
-            self._writer = None
-
-        def _on_training_start(self) -> None:
-            self._file = open(self.progress_path, "w", newline="")  # noqa: SIM115
-            self._writer = csv.writer(self._file)
-            self._writer.writerow(["timesteps", "episodes", "iterations", "mean_graded",
-                                   "mean_exact", "best_graded", "best_exact", "wall_time_s"])
-
-        def _on_step(self) -> bool:
-            for info, done in zip(self.locals["infos"], self.locals["dones"], strict=True):
-                self.iterations += int(info.get("iterations", 0))
-                if done:
-                    self._episode(info)
-            return True
-
-        def _episode(self, info: dict) -> None:
-            self.episodes += 1
-            g, x = float(info["graded"]), float(info["exact"])
-            self.recent.append((g, x))
-            rec = self.logger.record_mean
-            rec("design/graded", g)
-            rec("design/exact", x)
-            for k, v in census_features(info["census"], self.n_robots).items():
-                rec(f"design/{k}", v)
-            if self.multi:
-                rec(f"design/graded/{info['target']}", g)
-            if self.best is None or (g, x) > (self.best["graded"], self.best["exact"]):
-                self.best = {"bound": info.get("bound"), "orbitals": info.get("orbitals"),
-                             "class_id": info.get("class_id"), "graded": g, "exact": x,
-                             "target": info["target"], "census": dict(info["census"]),
-                             "timesteps": int(self.num_timesteps)}
-
-        def _row(self) -> None:
-            if self.num_timesteps == self._last_row_t:
-                return
-            self._last_row_t = self.num_timesteps
-            mg = sum(g for g, _ in self.recent) / len(self.recent) if self.recent else 0.0
-            mx = sum(x for _, x in self.recent) / len(self.recent) if self.recent else 0.0
-            bg = self.best["graded"] if self.best else 0.0
-            bx = self.best["exact"] if self.best else 0.0
-            wall = time.perf_counter() - self.t0
-            self._writer.writerow([self.num_timesteps, self.episodes, self.iterations,
-                                   f"{mg:.6g}", f"{mx:.6g}", f"{bg:.6g}", f"{bx:.6g}",
-                                   f"{wall:.3f}"])
-            self._file.flush()
-            self.logger.record("design/best_graded", bg)
-            self.logger.record("design/best_exact", bx)
-            self.logger.record("design/iterations_total", self.iterations)
-            self.logger.record("design/episodes", self.episodes)
-            print(f"timesteps {self.num_timesteps}  episodes {self.episodes}  iterations "
-                  f"{self.iterations}  mean graded {mg:.3f}  best {bg:.3f}  ({wall:.0f} s)",
-                  flush=True)
-
-        def _on_rollout_end(self) -> None:
-            self._row()
-
-        def _on_training_end(self) -> None:
-            self._row()
-            if self._file is not None:
-                self._file.close()
-                self._file = None
 
     return DesignCallback
 
 
 # ---- main ----------------------------------------------------------------------------------------
 
-def main(argv=None) -> dict:
-    """Train; returns the summary (also printed as the last stdout line, JSON)."""
-    args, parser = parse_args(Args, argv, description=__doc__.split("\n\n")[0],
-                              prog="ppo_bond_design.py")
-    t0 = time.perf_counter()
-    try:
-        kwargs = env_kwargs(args)
-        probe = _build_env(kwargs, None)  # checks every option in this process, clear errors
-    except ValueError as exc:
-        parser.error(str(exc))
-    try:
-        import torch
-        from stable_baselines3 import PPO
-        from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
-        from stable_baselines3.common.logger import configure
-        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
-    except ImportError as exc:  # pragma: no cover - the rl extra is missing
-        parser.error(f"{exc}; install the rl extra: pip install 'swarm_chem_env[rl]'")
-
-    u = probe.unwrapped
-    config = u.config
-    species = {s.name: int(s.count) for s in config.species}
-    targets = [t.spec for t in u.targets]
-    probe.close()
-    torch.set_num_threads(args.torch_threads)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "checkpoints").mkdir(exist_ok=True)
-
-    gamma = args.gamma if args.gamma is not None else (0.0 if args.decisions == 1 else 0.99)
-    batch = min(args.batch_size, args.n_steps * args.n_envs)
-    if batch < 2:
-        parser.error("--n-steps * --n-envs: expected at least 2 (one PPO mini-batch needs two "
-                     "samples)")
+def _make_venv(args, kwargs: dict):
+    """The training VecEnv of ``args.n_envs`` envs (``--vec``), under ``VecMonitor`` by the
+    caller."""
     if args.vec == "batched":
         from swarm_chem_env.design.sb3 import BondDesignVecEnv
 
-        venv = BondDesignVecEnv(args.n_envs, **kwargs)
-    else:
-        thunks = [make_env(kwargs, r, args.seed) for r in range(args.n_envs)]
-        venv = DummyVecEnv(thunks) if args.n_envs == 1 else SubprocVecEnv(thunks)
+        return BondDesignVecEnv(args.n_envs, **kwargs)
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    thunks = [make_env(kwargs, r, args.seed) for r in range(args.n_envs)]
+    return DummyVecEnv(thunks) if args.n_envs == 1 else SubprocVecEnv(thunks)
+
+
+def _train(args, kwargs: dict, config, targets: list, species: dict, out: Path, gamma: float,
+           batch: int, t0: float):
+    """Train PPO and save ``model.zip`` (and checkpoints) in ``out``; returns (model, the
+    design callback)."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    venv = _make_venv(args, kwargs)
     try:
         venv = VecMonitor(venv)
         model = PPO("MlpPolicy", venv, learning_rate=args.learning_rate, n_steps=args.n_steps,
@@ -497,10 +483,14 @@ def main(argv=None) -> dict:
         model.save(str(out / "model.zip"))
     finally:
         venv.close()
+    return model, design_cb
 
-    # the final deterministic policy, per target
-    env = _build_env(kwargs, args.seed)
-    seeds = [args.seed + EVAL_SEED_OFFSET + k for k in range(args.eval_episodes)]
+
+def _final_policy(model, kwargs: dict, targets: list, seed: int, n_episodes: int) -> dict:
+    """The final deterministic policy on ``n_episodes`` seeds per target: its most frequent
+    setting and mean scores, overall and per target."""
+    env = _build_env(kwargs, seed)
+    seeds = [seed + EVAL_SEED_OFFSET + k for k in range(n_episodes)]
     per_target, all_eps = {}, []
     try:
         for t in targets:
@@ -512,9 +502,44 @@ def main(argv=None) -> dict:
     finally:
         env.close()
     top = {k: v for k, v in most_frequent(all_eps).items() if k != "count"}
-    final_policy = {**top, "mean_graded": sum(e["graded"] for e in all_eps) / len(all_eps),
-                    "mean_exact": sum(e["exact"] for e in all_eps) / len(all_eps),
-                    "eval_seeds": seeds, "per_target": per_target}
+    return {**top, "mean_graded": sum(e["graded"] for e in all_eps) / len(all_eps),
+            "mean_exact": sum(e["exact"] for e in all_eps) / len(all_eps),
+            "eval_seeds": seeds, "per_target": per_target}
+
+
+def main(argv=None) -> dict:
+    """Train; returns the summary (also printed as the last stdout line, JSON)."""
+    args, parser = parse_args(Args, argv, description=__doc__.split("\n\n")[0],
+                              prog="ppo_bond_design.py")
+    t0 = time.perf_counter()
+    try:
+        kwargs = env_kwargs(args)
+        probe = _build_env(kwargs, None)  # checks every option in this process, clear errors
+    except ValueError as exc:
+        parser.error(str(exc))
+    try:
+        import stable_baselines3  # noqa: F401
+        import torch
+    except ImportError as exc:  # pragma: no cover - the rl extra is missing
+        parser.error(f"{exc}; install the rl extra: pip install 'swarm_chem_env[rl]'")
+
+    u = probe.unwrapped
+    config = u.config
+    species = {s.name: int(s.count) for s in config.species}
+    targets = [t.spec for t in u.targets]
+    probe.close()
+    torch.set_num_threads(args.torch_threads)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "checkpoints").mkdir(exist_ok=True)
+
+    gamma = args.gamma if args.gamma is not None else (0.0 if args.decisions == 1 else 0.99)
+    batch = min(args.batch_size, args.n_steps * args.n_envs)
+    if batch < 2:
+        parser.error("--n-steps * --n-envs: expected at least 2 (one PPO mini-batch needs two "
+                     "samples)")
+    model, design_cb = _train(args, kwargs, config, targets, species, out, gamma, batch, t0)
+    final_policy = _final_policy(model, kwargs, targets, args.seed, args.eval_episodes)
     summary = _jsonable({
         "target": targets[0], "targets": targets, "species": species,
         "iterations_per_decision": args.iterations, "decisions": args.decisions,
