@@ -99,7 +99,7 @@ def _tpe_episodes_to_match(history, iterations, value) -> int | None:
     return None
 
 
-def main(argv=None) -> dict:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--budget", type=int, default=448,
@@ -114,63 +114,61 @@ def main(argv=None) -> dict:
     ap.add_argument("--skip-full-size", action="store_true")
     ap.add_argument("--replot", action="store_true",
                     help="only redraw curves.png from the histories stored under --out/runs")
-    args = ap.parse_args(argv)
-    if args.replot:
-        return _replot(args.out, args.iterations)
-    targets = TARGETS
-    if args.tiny:
-        args.budget, args.iterations, args.eval_seeds, args.eval_iterations = 32, 60, 1, 150
-        args.goal_budget, args.workers = 64, 1
-        args.skip_full_size = True
-        targets = [("H2O", "H2O", "hydrogen=8,oxygen=4", TARGETS[0][3]),
-                   ("C2H8N2", "C2H8N2", "hydrogen=8,nitrogen=2,carbon=2", TARGETS[4][3])]
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    eval_seeds = [10_000 + k for k in range(args.eval_seeds)]
-    t_all = time.perf_counter()
-    rows, curves, results = [], {}, {"targets": {}}
-    for name, target, species, paper in targets:
-        cfg = design_swarm(target, species)
-        S = cfg.n_species
-        tdir = out / "runs" / name.replace(" ", "_").replace(":", "")
-        entry = {"target": target, "species": species, "methods": {}}
-        curves[name] = {}
-        common = dict(species=species, seeds=[args.seed], iterations=args.iterations,
-                      workers=args.workers, progress=False)
-        methods = []
-        if S == 2:
-            ex = search(target, method="exhaustive", out=tdir / "exhaustive", **common)
-            methods.append(("exhaustive optimum", ex.best_bound, ex.best_orbitals, ex.episodes,
-                            ex.simulated_iterations))
-            curves[name]["exhaustive"] = [(u * args.iterations, b) for u, b in ex.history]
-        for method in ("random", "tpe"):
-            r = search(target, method=method, budget=args.budget, out=tdir / method,
-                       seed=args.seed, **common)
-            methods.append((method, r.best_bound, r.best_orbitals, r.episodes,
-                            r.simulated_iterations))
-            curves[name][method] = [(u * args.iterations, b) for u, b in r.history]
-        summary = _ppo(target, species, args.budget, args.iterations, args.seed,
-                       tdir / "ppo", args.workers)
-        fp = summary["final_policy"]
-        methods.append(("PPO", fp["bound"], fp["orbitals"], summary["episodes"],
-                        summary["iterations"]))
-        curves[name]["PPO"] = _ppo_curve(tdir / "ppo")
-        if paper is not None:
-            methods.append(("paper", paper[0], paper[1], 0, 0))
-        for method, bound, orb, eps, its in methods:
-            ev = _evaluate(cfg, target, bound, orb, eval_seeds, args.eval_iterations)
-            entry["methods"][method] = {**ev, "episodes": eps, "iterations": its}
-            rows.append({"target": name, "swarm": species, "method": method,
-                         "search episodes": eps, "search iterations": its,
-                         "constraints": _fmt_setting(cfg, ev["bound"], ev["orbitals"]),
-                         "graded": ev["graded"], "exact": ev["exact"],
-                         "census": ", ".join(f"{k}×{v}" for k, v in ev["census"].items())})
-            print(f"{name:18s} {method:18s} episodes {eps:5d}  graded {ev['graded']:.3f}  "
-                  f"exact {ev['exact']:.3f}  {rows[-1]['constraints']}", flush=True)
-        results["targets"][name] = entry
+    return ap
 
-    # goal-conditioned PPO: train on GOAL_TRAIN, evaluate zero-shot on GOAL_TEST
-    gdir = out / "runs" / "goal_conditioned"
+
+def _search_methods(target, species, S, tdir, args) -> tuple[list, dict]:
+    """Run every searcher on one target: ([(method, bound, orbitals, episodes, iterations)],
+    {method: best-so-far curve})."""
+    common = dict(species=species, seeds=[args.seed], iterations=args.iterations,
+                  workers=args.workers, progress=False)
+    methods, curves = [], {}
+    if S == 2:
+        ex = search(target, method="exhaustive", out=tdir / "exhaustive", **common)
+        methods.append(("exhaustive optimum", ex.best_bound, ex.best_orbitals, ex.episodes,
+                        ex.simulated_iterations))
+        curves["exhaustive"] = [(u * args.iterations, b) for u, b in ex.history]
+    for method in ("random", "tpe"):
+        r = search(target, method=method, budget=args.budget, out=tdir / method,
+                   seed=args.seed, **common)
+        methods.append((method, r.best_bound, r.best_orbitals, r.episodes,
+                        r.simulated_iterations))
+        curves[method] = [(u * args.iterations, b) for u, b in r.history]
+    summary = _ppo(target, species, args.budget, args.iterations, args.seed,
+                   tdir / "ppo", args.workers)
+    fp = summary["final_policy"]
+    methods.append(("PPO", fp["bound"], fp["orbitals"], summary["episodes"],
+                    summary["iterations"]))
+    curves["PPO"] = _ppo_curve(tdir / "ppo")
+    return methods, curves
+
+
+def _one_target(name, target, species, paper, args, eval_seeds, rows) -> tuple[dict, dict]:
+    """Search and evaluate one target; appends its table rows to ``rows``; returns (its
+    results entry, its curves)."""
+    cfg = design_swarm(target, species)
+    tdir = args.out / "runs" / name.replace(" ", "_").replace(":", "")
+    entry = {"target": target, "species": species, "methods": {}}
+    methods, curves = _search_methods(target, species, cfg.n_species, tdir, args)
+    if paper is not None:
+        methods.append(("paper", paper[0], paper[1], 0, 0))
+    for method, bound, orb, eps, its in methods:
+        ev = _evaluate(cfg, target, bound, orb, eval_seeds, args.eval_iterations)
+        entry["methods"][method] = {**ev, "episodes": eps, "iterations": its}
+        rows.append({"target": name, "swarm": species, "method": method,
+                     "search episodes": eps, "search iterations": its,
+                     "constraints": _fmt_setting(cfg, ev["bound"], ev["orbitals"]),
+                     "graded": ev["graded"], "exact": ev["exact"],
+                     "census": ", ".join(f"{k}×{v}" for k, v in ev["census"].items())})
+        print(f"{name:18s} {method:18s} episodes {eps:5d}  graded {ev['graded']:.3f}  "
+              f"exact {ev['exact']:.3f}  {rows[-1]['constraints']}", flush=True)
+    return entry, curves
+
+
+def _goal_conditioned(args) -> dict:
+    """Goal-conditioned PPO: train on GOAL_TRAIN, evaluate zero-shot on GOAL_TEST (and how
+    many TPE episodes match the policy there)."""
+    gdir = args.out / "runs" / "goal_conditioned"
     species = GOAL_SPECIES if not args.tiny else "hydrogen=8,oxygen=4"
     summary = _ppo(None, species, args.goal_budget, args.iterations, args.seed, gdir,
                    args.workers, targets=GOAL_TRAIN)
@@ -198,23 +196,48 @@ def main(argv=None) -> dict:
                                 "tpe_episodes_to_match": need, "tpe_budget": args.budget}
         print(f"zero-shot {t}: policy graded {ev['mean_graded']:.3f}; TPE needs {need} episodes "
               f"to match (budget {args.budget}, best {tpe.best_score:.3f})", flush=True)
-    results["goal_conditioned"] = goal
+    return goal
 
-    # the polyamine unit at the paper's full size: the best found vs the paper's constraints
+
+def _polyamine_full_size(methods: dict, eval_seeds) -> dict:
+    """The polyamine unit at the paper's full size: the best found vs the paper's
+    constraints."""
+    full = "hydrogen=120,nitrogen=30,carbon=30"
+    cfg_full = design_swarm("C2H8N2", full)
+    best = max(((m, v) for m, v in methods.items() if m != "paper"),
+               key=lambda mv: mv[1]["graded"])
+    fs = {}
+    for label, v in (("paper", methods["paper"]), (f"best ({best[0]})", best[1])):
+        ev = _evaluate(cfg_full, "C2H8N2", v["bound"], v["orbitals"], eval_seeds, 20000)
+        fs[label] = {**ev, "units": ev["exact"] * cfg_full.n_robots / 12}
+        print(f"full size {label}: {fs[label]['units']:.2f} of 15 units "
+              f"(graded {ev['graded']:.3f})", flush=True)
+    return fs
+
+
+def main(argv=None) -> dict:
+    args = _parser().parse_args(argv)
+    if args.replot:
+        return _replot(args.out, args.iterations)
+    targets = TARGETS
+    if args.tiny:
+        args.budget, args.iterations, args.eval_seeds, args.eval_iterations = 32, 60, 1, 150
+        args.goal_budget, args.workers = 64, 1
+        args.skip_full_size = True
+        targets = [("H2O", "H2O", "hydrogen=8,oxygen=4", TARGETS[0][3]),
+                   ("C2H8N2", "C2H8N2", "hydrogen=8,nitrogen=2,carbon=2", TARGETS[4][3])]
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    eval_seeds = [10_000 + k for k in range(args.eval_seeds)]
+    t_all = time.perf_counter()
+    rows, curves, results = [], {}, {"targets": {}}
+    for name, target, species, paper in targets:
+        results["targets"][name], curves[name] = _one_target(name, target, species, paper, args,
+                                                             eval_seeds, rows)
+    results["goal_conditioned"] = _goal_conditioned(args)
     if not args.skip_full_size and "C2H8N2" in results["targets"]:
-        full = "hydrogen=120,nitrogen=30,carbon=30"
-        cfg_full = design_swarm("C2H8N2", full)
-        best = max(((m, v) for m, v in results["targets"]["C2H8N2"]["methods"].items()
-                    if m != "paper"), key=lambda mv: mv[1]["graded"])
-        paper = results["targets"]["C2H8N2"]["methods"]["paper"]
-        fs = {}
-        for label, v in (("paper", paper), (f"best ({best[0]})", best[1])):
-            ev = _evaluate(cfg_full, "C2H8N2", v["bound"], v["orbitals"], eval_seeds, 20000)
-            fs[label] = {**ev, "units": ev["exact"] * cfg_full.n_robots / 12}
-            print(f"full size {label}: {fs[label]['units']:.2f} of 15 units "
-                  f"(graded {ev['graded']:.3f})", flush=True)
-        results["polyamine_full_size"] = fs
-
+        results["polyamine_full_size"] = _polyamine_full_size(
+            results["targets"]["C2H8N2"]["methods"], eval_seeds)
     results["wall_time_s"] = time.perf_counter() - t_all
     results["settings"] = {k: (str(v) if isinstance(v, Path) else v)
                            for k, v in vars(args).items()}
@@ -282,10 +305,10 @@ def _plot(out: Path, curves) -> None:
                                                                       3.2 * math.ceil(n / cols_n)),
                              squeeze=False)
     colors = {"exhaustive": "C0", "random": "C1", "tpe": "C2", "PPO": "C3"}
-    for ax, (name, cs) in zip(axes.ravel(), curves.items()):
+    for ax, (name, cs) in zip(axes.ravel(), curves.items(), strict=False):
         for method, pts in cs.items():
             if pts:
-                x, y = zip(*pts)
+                x, y = zip(*pts, strict=True)
                 ax.step(np.array(x) / 1e6, y, where="post", label=method,
                         color=colors.get(method))
         ax.legend(fontsize=7, loc="lower right")

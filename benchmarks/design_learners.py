@@ -108,7 +108,7 @@ def _evaluate(job: dict) -> dict:
             "exact": sc["exact"], "exact_ci": sc["exact_ci95"], "census": rows[0][3]}
 
 
-def main(argv=None) -> dict:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--budget", type=int, default=448, help="episodes per run")
@@ -127,7 +127,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--rspg-args", default="",
                     help="extra options for train/rspg_bond_design.py, e.g. '--rescore 4'")
     ap.add_argument("--tiny", action="store_true", help="CI smoke: small swarms and budgets")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _targets(args, ap) -> list:
+    """The targets to run (``--tiny`` shrinks the sizes of ``args`` too)."""
     targets = TARGETS
     if args.tiny:
         args.budget, args.iterations, args.seeds = 16, 60, 1
@@ -141,6 +145,65 @@ def main(argv=None) -> dict:
             ap.error(f"--targets: unknown {sorted(unknown)}; expected some of "
                      f"{[t[0] for t in targets]}")
         targets = [t for t in targets if t[0] in keep]
+    return targets
+
+
+def _jobs(args, targets, methods, marl, early, n_seeds) -> list[dict]:
+    """One training job per (target, method, seed)."""
+    out = args.out
+    return [{"name": name, "target": t, "species": sp, "method": m, "seed": s,
+             "budget": args.budget, "iterations": args.iterations, "early": early,
+             "dir": str(out / "runs" / _slug(name) / f"{m}_seed{s}")}
+            | ({"extra": args.rspg_args.split()} if m == "rspg" and args.rspg_args else {})
+            for name, t, sp, _ in targets for m in methods + (["marl"] if name in marl else [])
+            for s in range(1, (n_seeds[name] if m != "marl" else args.seeds) + 1)]
+
+
+def _evaluations(runs, targets, args) -> dict[tuple[str, str], dict]:
+    """Fresh-seed evaluations, one per distinct (target, constraints), of every run's
+    proposals and of the paper's setting."""
+    evals: dict[tuple[str, str], dict] = {}
+    want = []
+    for name, t, sp, paper in targets:
+        props = [r[k] for r in runs if r["name"] == name for k in ("full", "early_prop")
+                 if r[k]]
+        if paper is not None:
+            props.append({"bound": paper[0], "orbitals": paper[1], "class_id": "paper"})
+        for p in props:
+            key = (name, json.dumps([p["bound"], p["orbitals"]]))
+            if key not in evals:
+                evals[key] = {}
+                want.append({"name": name, "target": t, "species": sp, "bound": p["bound"],
+                             "orbitals": p["orbitals"], "n": args.eval_seeds,
+                             "iterations": args.eval_iterations, "key": key[1]})
+    for e in _map(_evaluate, want, args.workers):
+        evals[(e["name"], e["key"])] = e
+    return evals
+
+
+def _rows(runs, evals, early) -> list[dict]:
+    """One table row per run and stage (full budget, early) with its evaluation."""
+    rows = []
+    for r in runs:
+        for stage, k in (("full", "full"), ("early", "early_prop")):
+            p = r[k]
+            if not p:
+                continue
+            e = evals[(r["name"], json.dumps([p["bound"], p["orbitals"]]))]
+            rows.append({"target": r["name"], "method": r["method"], "seed": r["seed"],
+                         "stage": stage, "episodes": r["budget"] if stage == "full" else early,
+                         "constraints": _fmt(r["target"], r["species"], p),
+                         "train_graded": p["graded"], "graded": e["graded"],
+                         "graded_ci95": e["graded_ci"], "exact": e["exact"],
+                         "exact_ci95": e["exact_ci"],
+                         "census": ", ".join(f"{f}×{c}" for f, c in e["census"].items())})
+    return rows
+
+
+def main(argv=None) -> dict:
+    ap = _parser()
+    args = ap.parse_args(argv)
+    targets = _targets(args, ap)
     methods = [m.strip() for m in args.methods.split(",")]
     if set(methods) - set(METHODS):
         ap.error(f"--methods: expected some of {list(METHODS)}, found {methods}")
@@ -157,47 +220,12 @@ def main(argv=None) -> dict:
     except ValueError:
         ap.error(f"--seeds-per-target: expected NAME=INT,..., found {args.seeds_per_target!r}")
     n_seeds = {name: per.get(name, args.seeds) for name, *_ in targets}
-    jobs = [{"name": name, "target": t, "species": sp, "method": m, "seed": s,
-             "budget": args.budget, "iterations": args.iterations, "early": early,
-             "dir": str(out / "runs" / _slug(name) / f"{m}_seed{s}")}
-            | ({"extra": args.rspg_args.split()} if m == "rspg" and args.rspg_args else {})
-            for name, t, sp, _ in targets for m in methods + (["marl"] if name in marl else [])
-            for s in range(1, (n_seeds[name] if m != "marl" else args.seeds) + 1)]
-    runs = _map(_run, jobs, args.workers)
+    runs = _map(_run, _jobs(args, targets, methods, marl, early, n_seeds), args.workers)
     for r in runs:
         print(f"{r['name']:16s} {r['method']:7s} seed {r['seed']}  train best "
               f"{r['full']['graded']:.3f}  ({r['episodes']} episodes)", flush=True)
-    # fresh-seed evaluations, one per distinct (target, class)
-    evals: dict[tuple[str, int], dict] = {}
-    want = []
-    for name, t, sp, paper in targets:
-        props = [r[k] for r in runs if r["name"] == name for k in ("full", "early_prop")
-                 if r[k]]
-        if paper is not None:
-            props.append({"bound": paper[0], "orbitals": paper[1], "class_id": "paper"})
-        for p in props:
-            key = (name, json.dumps([p["bound"], p["orbitals"]]))
-            if key not in evals:
-                evals[key] = {}
-                want.append({"name": name, "target": t, "species": sp, "bound": p["bound"],
-                             "orbitals": p["orbitals"], "n": args.eval_seeds,
-                             "iterations": args.eval_iterations, "key": key[1]})
-    for e in _map(_evaluate, want, args.workers):
-        evals[(e["name"], e["key"])] = e
-    rows = []
-    for r in runs:
-        for stage, k in (("full", "full"), ("early", "early_prop")):
-            p = r[k]
-            if not p:
-                continue
-            e = evals[(r["name"], json.dumps([p["bound"], p["orbitals"]]))]
-            rows.append({"target": r["name"], "method": r["method"], "seed": r["seed"],
-                         "stage": stage, "episodes": r["budget"] if stage == "full" else early,
-                         "constraints": _fmt(r["target"], r["species"], p),
-                         "train_graded": p["graded"], "graded": e["graded"],
-                         "graded_ci95": e["graded_ci"], "exact": e["exact"],
-                         "exact_ci95": e["exact_ci"],
-                         "census": ", ".join(f"{f}×{c}" for f, c in e["census"].items())})
+    evals = _evaluations(runs, targets, args)
+    rows = _rows(runs, evals, early)
     paper_rows = {}
     for name, _, _, paper in targets:
         if paper is not None:
