@@ -38,9 +38,34 @@ import numpy as np
 
 from .arena import SQUARE_FEATURES, wall_features, wall_range
 
-__all__ = ["ObsLayout", "build_observations", "wall_range"]
+__all__ = ["ObsLayout", "build_observations", "wall_range", "own_size", "nbr_stride",
+           "row_size"]
 
+# ---- the row's offsets, declared once: ObsLayout, build_observations, the sampler and
+# step.advance read them (S species types; a neighbour slot's fields from its base b) -----------
+OWN_TYPE = 2  # row[0:2] own velocity, row[OWN_TYPE:OWN_TYPE + S] own type one-hot
+NBR_MASK, NBR_DX, NBR_DY, NBR_DVX, NBR_DVY, NBR_TYPE = range(6)  # b + these; the type one-hot
+# is b + NBR_TYPE .. + S, then b + NBR_TYPE + S "in my partition", b + NBR_TYPE + S + 1 saturated
 NBR_FEATURES_BASE = 7  # mask, dx, dy, dvx, dvy, in_partition, saturated (+ S one-hot)
+
+
+@numba.njit(cache=True, inline="always")
+def own_size(S):
+    """Length of the own block (velocity, type, bonds used, bonds free, saturated), which is
+    also the base of the wall features; the saturated flag is its last entry."""
+    return 3 + 3 * S
+
+
+@numba.njit(cache=True, inline="always")
+def nbr_stride(S):
+    """Length of one neighbour slot."""
+    return NBR_FEATURES_BASE + S
+
+
+@numba.njit(cache=True, inline="always")
+def row_size(S, n_wall, k_slots):
+    """Length of a row with ``n_wall`` wall features and ``k_slots`` neighbour slots."""
+    return own_size(S) + n_wall + k_slots * nbr_stride(S)
 
 
 @dataclass(frozen=True)
@@ -53,7 +78,7 @@ class ObsLayout:
 
     @property
     def own_size(self) -> int:
-        return 3 + 3 * self.n_species
+        return own_size.py_func(self.n_species)
 
     @property
     def wall_base(self) -> int:
@@ -65,7 +90,7 @@ class ObsLayout:
 
     @property
     def nbr_stride(self) -> int:
-        return NBR_FEATURES_BASE + self.n_species
+        return nbr_stride.py_func(self.n_species)
 
     @property
     def size(self) -> int:
@@ -97,34 +122,34 @@ def build_observations(pos, vel, species, orbitals, bonds, counts, bounded_new, 
     """Fill ``out`` (n, layout.size) float32 with every robot's observation row."""
     n = pos.shape[0]
     S = orbitals.shape[0]
-    nb = 3 + 3 * S + n_wall
-    stride = 7 + S
+    nb = own_size(S) + n_wall
+    stride = nbr_stride(S)
     out[:, :] = 0.0
     for i in range(n):
         ti = species[i]
         out[i, 0] = vel[i, 0]
         out[i, 1] = vel[i, 1]
-        out[i, 2 + ti] = 1.0
+        out[i, OWN_TYPE + ti] = 1.0
         for k in range(S):
             out[i, 2 + S + k] = counts[i, k]
             out[i, 2 + 2 * S + k] = orbitals[ti, k] - counts[i, k]
-        out[i, 2 + 3 * S] = 1.0 if bounded_new[i] else 0.0
-        wall_features(arena_kind, arena_params, pos[i, 0], pos[i, 1], out[i], 3 + 3 * S)
+        out[i, own_size(S) - 1] = 1.0 if bounded_new[i] else 0.0
+        wall_features(arena_kind, arena_params, pos[i, 0], pos[i, 1], out[i], own_size(S))
         m = min(nbr_start[i + 1] - nbr_start[i], k_slots)
         for s in range(m):
             j = nbr_index[nbr_start[i] + s]
             tj = species[j]
             b = nb + s * stride
-            out[i, b] = 1.0
-            out[i, b + 1] = pos[j, 0] - pos[i, 0]
-            out[i, b + 2] = pos[j, 1] - pos[i, 1]
-            out[i, b + 3] = vel[j, 0] - vel[i, 0]
-            out[i, b + 4] = vel[j, 1] - vel[i, 1]
-            out[i, b + 5 + tj] = 1.0
+            out[i, b + NBR_MASK] = 1.0
+            out[i, b + NBR_DX] = pos[j, 0] - pos[i, 0]
+            out[i, b + NBR_DY] = pos[j, 1] - pos[i, 1]
+            out[i, b + NBR_DVX] = vel[j, 0] - vel[i, 0]
+            out[i, b + NBR_DVY] = vel[j, 1] - vel[i, 1]
+            out[i, b + NBR_TYPE + tj] = 1.0
             inpart = 0.0
             for y in range(counts[i, tj]):
                 if bonds[i, tj, y] == j:
                     inpart = 1.0
-            out[i, b + 5 + S] = inpart
-            out[i, b + 6 + S] = 1.0 if bounded_prev[j] else 0.0
+            out[i, b + NBR_TYPE + S] = inpart
+            out[i, b + NBR_TYPE + S + 1] = 1.0 if bounded_prev[j] else 0.0
     return out

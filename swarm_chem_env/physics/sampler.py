@@ -34,6 +34,17 @@ import numpy as np
 
 from .arena import arena_for, wall_energy
 from .kinematics import saturate
+from .observation import (
+    NBR_DVX,
+    NBR_DVY,
+    NBR_DX,
+    NBR_DY,
+    NBR_MASK,
+    NBR_TYPE,
+    OWN_TYPE,
+    nbr_stride,
+    own_size,
+)
 from .potential import (
     P_I_BONDED_DIFF,
     P_I_BONDED_SAME,
@@ -300,7 +311,7 @@ def _finish(row, s, c, mass, arena_params, ti, consensus, penalised, n1):
             elif s.pen[k] > 0.0:
                 E[k] = c.penalty
     # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
-    wall_energy(c.arena, arena_params, row, 3 + 3 * S, s.ux, s.uy, c.dt, c.wall_r, c.wall_step,
+    wall_energy(c.arena, arena_params, row, own_size(S), s.ux, s.uy, c.dt, c.wall_r, c.wall_step,
                 c.A, c.B, c.C, c.wall_q * c.K, c.wall_scale, E)
 
 
@@ -315,14 +326,14 @@ def _energies(row, s, c, mass, pair, arena_params):
     (see :func:`_pair_terms`): in helpers of their own it measured 5-15 % slower.
     """
     S = mass.shape[0]
-    nb = 3 + 3 * S + c.n_wall
-    stride = 7 + S
+    nb = own_size(S) + c.n_wall
+    stride = nbr_stride(S)
     k_slots = (row.shape[0] - nb) // stride
     n1 = s.ux.shape[0]
     vx = np.float64(row[0])
     vy = np.float64(row[1])
-    ti = _one_hot_type(row, 2, S)
-    sat_i = row[2 + 3 * S] > 0.5
+    ti = _one_hot_type(row, OWN_TYPE, S)
+    sat_i = row[own_size(S) - 1] > 0.5
     band_possible = c.safezone < c.lam
     _start(s, c, n1, mass[ti])
     f = np.float32
@@ -332,18 +343,18 @@ def _energies(row, s, c, mass, pair, arena_params):
     penalised = False
     for sl in range(k_slots):
         b = nb + sl * stride
-        if row[b] < 0.5:
+        if row[b + NBR_MASK] < 0.5:
             break
-        tj = _one_hot_type(row, b + 5, S)
-        bonded = row[b + 5 + S] > 0.5
-        I = _interaction(pair, ti, tj, bonded, sat_i, row[b + 6 + S] > 0.5)
+        tj = _one_hot_type(row, b + NBR_TYPE, S)
+        bonded = row[b + NBR_TYPE + S] > 0.5
+        I = _interaction(pair, ti, tj, bonded, sat_i, row[b + NBR_TYPE + S + 1] > 0.5)
         pscale = pair[P_SCALE_BONDED if bonded else P_SCALE_NONBONDED, ti, tj]
         code = pair[P_PENALTY_CODE, ti, tj]
         # p − p_j = (q_i − q_j) + (u − v_j)·dt, with q_j − q_i and v_j − v_i observed
-        vjx = vx + np.float64(row[b + 3])
-        vjy = vy + np.float64(row[b + 4])
-        cx = -np.float64(row[b + 1]) - vjx * c.dt
-        cy = -np.float64(row[b + 2]) - vjy * c.dt
+        vjx = vx + np.float64(row[b + NBR_DVX])
+        vjy = vy + np.float64(row[b + NBR_DVY])
+        cx = -np.float64(row[b + NBR_DX]) - vjx * c.dt
+        cy = -np.float64(row[b + NBR_DY]) - vjy * c.dt
         attracting = I > 0.0  # then also flag candidates that would leave it beyond λ
         if c.single:  # float32 pair terms, twice the SIMD lanes: _pair_terms written out, the
             # faster form (measured: see _pair_terms); two loops, neither tests `attracting`

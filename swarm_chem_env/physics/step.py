@@ -17,7 +17,7 @@ from .arena import visible_neighbours
 from .bonds import bond_partition_kernel
 from .kinematics import move
 from .neighbours import neighbour_lists
-from .observation import build_observations
+from .observation import build_observations, row_size
 from .sampler import controller_record, gibbs_velocities
 
 __all__ = ["advance", "advance_many", "advance_batch", "integrate"]
@@ -39,7 +39,7 @@ def advance(pos, vel, heading, species, bonds, counts, bounded, anchor, bound_r,
     kmax = 0
     for i in range(n):
         kmax = max(kmax, start[i + 1] - start[i])
-    obs = np.empty((n, 3 + 3 * S + c.n_wall + kmax * (7 + S)), np.float32)
+    obs = np.empty((n, row_size(S, c.n_wall, kmax)), np.float32)
     build_observations(pos, vel, species, orbitals, nb, nc, nbd, bounded, start, index, kmax,
                        c.arena, arena_params, c.n_wall, obs)
     v = gibbs_velocities(obs, ids, step, seed, fparams, iparams, mass, pair, arena_params)
