@@ -382,17 +382,15 @@ def _fig5(path: Path, preset: str, variants: dict, seed: int, steps: int) -> Non
 
     from swarm_chem_env.design.bridge import bridge_probe
     from swarm_chem_env.design.swarm import design_swarm
-    from swarm_chem_env.render import plot_snapshot
-    from swarm_chem_env.render.figures import new_figure
+    from swarm_chem_env.render import Scene
+    from swarm_chem_env.render.figures import new_figure, plot_scene
     from swarm_chem_env.reproduce.bridge import bridge_colors, bridge_events
 
     cfg = design_swarm(f"{preset}:moves")
     events = bridge_events(cfg, steps)
     w = cfg.world
-    walls = ([list(p) for p in w.walls] if w.walls else
-             [[(-w.half_width, -w.half_width), (w.half_width, -w.half_width),
-               (w.half_width, w.half_width), (-w.half_width, w.half_width)]])
     colors = bridge_colors(cfg)
+    scene = Scene.from_config(cfg, colors=colors, legend=False)  # the legend goes below
     fig = new_figure((3.1 * len(events), 3.5 * len(variants) + 0.4))
     axes = fig.subplots(len(variants), len(events), squeeze=False)
     for i, (name, (phases, dis)) in enumerate(variants.items()):
@@ -401,12 +399,11 @@ def _fig5(path: Path, preset: str, variants: dict, seed: int, steps: int) -> Non
             a = np.flatnonzero(st.anchor)[:2]
             connected = bridge_probe(st.bonds, st.bond_counts, st.positions, a[0], a[1])[0]
             when = "before the next move" if j + 1 < len(events) else "at the end"
-            plot_snapshot(axes[i, j], st.positions, st.species, st.bonds, st.bond_counts,
-                          half_width=w.half_width, radii=cfg.radii, colors=colors,
-                          bounded=None, walls=walls, flags=st.anchor,
-                          title=f"{e.label if e.is_move else 'connect'}\n{when} "
-                                f"(t = {e.end * w.dt:.0f} s): "
-                                f"{'bridged' if connected else 'not bridged'}")
+            plot_scene(axes[i, j], scene, st.positions, st.species, st.bonds, st.bond_counts,
+                       flags=st.anchor,
+                       title=f"{e.label if e.is_move else 'connect'}\n{when} "
+                             f"(t = {e.end * w.dt:.0f} s): "
+                             f"{'bridged' if connected else 'not bridged'}")
             axes[i, j].title.set_fontsize("x-small")
         axes[i, 0].set_ylabel(name)
     rgb = colors.astype(float) / 255.0

@@ -100,7 +100,8 @@ def _schedule_of(results: Path, row: dict, decisions: int) -> list[dict]:
 
 
 def _plot(path: Path, runs: dict, cfg, per: int, s: dict) -> None:
-    from swarm_chem_env.render.figures import new_figure, plot_snapshot
+    from swarm_chem_env.render import Scene
+    from swarm_chem_env.render.figures import new_figure, plot_scene
 
     n_snap = max(len(v[2]) for v in runs.values())
     fig = new_figure((3.2 * max(n_snap, 2), 3.0 + 3.0 * len(runs)))
@@ -117,14 +118,13 @@ def _plot(path: Path, runs: dict, cfg, per: int, s: dict) -> None:
     ax.set_title(f"{s['target']} on {s['species']}: mean over {len(next(iter(runs.values()))[1])}"
                  " fresh swarms, band = min–max;\ndashed: the constraints change", fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
-    radii = cfg.radii
+    scenes = Scene.from_config(cfg), Scene.from_config(cfg, legend=False)  # legend: first only
     for row, (name, (_, _, snaps, _)) in enumerate(runs.items(), start=1):
         short = "static" if name.startswith("static") else "learned"
         for j, (it, pos, spc, bnd, cnt, sat) in enumerate(snaps):
             a = fig.add_subplot(grid[row, j])
-            plot_snapshot(a, pos, spc, bnd, cnt, half_width=cfg.world.half_width, radii=radii,
-                          bounded=sat, species_names=cfg.species_names if j == 0 else None,
-                          title=f"{short}, iteration {it}")
+            plot_scene(a, scenes[j > 0], pos, spc, bnd, cnt, bounded=sat,
+                       title=f"{short}, iteration {it}")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
 

@@ -609,13 +609,11 @@ class SwarmChemParallelEnv(ParallelEnv):
         if self._metrics is None:
             raise RuntimeError("render(): call reset() first")
         if self._viewer is None:
-            from ..render import Viewer
+            from ..render import Scene, Viewer
 
-            c = self.config
-            self._viewer = Viewer(c.world.half_width, c.radii,
-                                  c.species_names, size=self.render_size,
-                                  fps=self.metadata["render_fps"], title=str(self),
-                                  walls=_drawn_walls(c), flag_anchors=True)
+            self._viewer = Viewer.from_scene(Scene.from_config(self.config), self.render_size,
+                                             fps=self.metadata["render_fps"], title=str(self),
+                                             flag_anchors=True)
         m = self._metrics
         return self._viewer.frame_from_state(
             self.sim.state, text=f"molecules {m.molecules}  remaining {m.remaining_bonds}")
@@ -641,12 +639,6 @@ class SwarmChemParallelEnv(ParallelEnv):
         return (f"SwarmChemParallelEnv(config={self.config.name!r}, n_robots={self._n}, "
                 f"k_neighbours={self.k_neighbours}, max_cycles={self.max_cycles}, "
                 f"reward_fn={self.reward_fn!r}, render_mode={self.render_mode!r}{mode})")
-
-
-def _drawn_walls(config):
-    """The polygons a frame draws as walls (a polygon arena's), or None for the square."""
-    w = config.world
-    return w.walls if w.arena == "polygon" and w.walls else None
 
 
 def _census_formulas(config: SwarmConfig, formulas) -> tuple[str, ...]:
@@ -721,7 +713,7 @@ def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
     (so a GibbsPolicy replays the built-in controller). Frames are drawn like ``render()``
     (``render_size``, "molecules / remaining" text) and streamed to the file one at a time.
     """
-    from ..render import Snapshot, animate, snapshot_frames
+    from ..render import Scene, Snapshot, animate, snapshot_frames
 
     base = env.unwrapped
     if not isinstance(base, SwarmChemParallelEnv):
@@ -748,8 +740,6 @@ def record_episode(env, policy, path, steps: int = 1000, *, every: int = 10,
             if not env.agents:
                 break
 
-    c = base.config
-    frames = snapshot_frames(snapshots(), half_width=c.world.half_width,
-                             radii=c.radii, species_names=c.species_names,
-                             size=base.render_size, walls=_drawn_walls(c))
+    frames = snapshot_frames(snapshots(), scene=Scene.from_config(base.config),
+                             size=base.render_size)
     return animate(frames, path, fps=fps or base.metadata["render_fps"])

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..render.font import blit_text
 from ..render.raster import FrameLayout
+from ..render.scene import Scene
 from ..render.window import PYGAME_HINT
 from ..simulator import Simulator
 from .bindings import DISPATCH, help_rows, key_id, mouse_id
@@ -101,7 +102,10 @@ class App:
                                speed=speed, policy=policy, search_fn=search_fn,
                                search_options=search_options, background=background,
                                record_fps=record_fps, record_scale=record_scale)
-        self.session.on_new_swarm = self._relayout
+        self.session.on_new_swarm = self._new_swarm
+        #: the fixed drawing parameters of the swarm played (rebuilt when its config changes)
+        self.scene = Scene.from_config(self.session.sim.config)
+        self._arena = ArenaRenderer.from_scene(self.scene)
         self.commands = Commands(self)
         self.out_dir = Path(out_dir)
         self.running = True
@@ -153,15 +157,17 @@ class App:
         self._drawn = False
         self._relayout()
 
+    def _new_swarm(self) -> None:
+        """The swarm was replaced by one of another config (a robot added or removed): its
+        :class:`~swarm_chem_env.render.scene.Scene`, renderer and layout anew."""
+        self.scene = Scene.from_config(self.sim.config)
+        self._arena = ArenaRenderer.from_scene(self.scene)
+        self._relayout()
+
     def _relayout(self) -> None:
-        c = self.sim.config
-        self._layout = FrameLayout(c.world.half_width, (self.arena_w, self.size[1]))
-        self._radii = np.array(c.radii, np.float64)
-        self._radius_px = np.maximum(self._radii * self._layout.scale, 1.5)
-        arena = getattr(self, "_arena", None)
-        if arena is None or arena.names != list(c.species_names) or arena.walls != c.world.walls:
-            self._arena = ArenaRenderer(c.world.half_width, self._radii, c.species_names,
-                                        c.world.walls)
+        """The layout of the arena's part of the frame and the robots' radii in its pixels."""
+        self._layout = self.scene.layout((self.arena_w, self.size[1]))
+        self._radius_px = self.scene.radius_px(self._layout)
 
     def world_to_screen(self, xy) -> tuple[int, int]:
         """The window pixel (x, y) a world point (metres) falls in."""

@@ -406,14 +406,6 @@ def _captures_wanted(b: BridgeExperiment, k: int = 0) -> dict[int, str]:
     return want
 
 
-def _walls(config) -> list:
-    w = config.world
-    if w.arena == "polygon" and w.walls:
-        return [list(p) for p in w.walls]
-    hw = w.half_width
-    return [[(-hw, -hw), (hw, -hw), (hw, hw), (-hw, hw)]]
-
-
 def bridge_colors(config) -> np.ndarray:
     """The paper's colours by species symbol (C red, O blue; anchors black), else the palette."""
     from ..render import species_colors
@@ -465,8 +457,8 @@ def plot_bridge(panels: Sequence[tuple[BridgeExperiment, dict[int, Capture]]], p
     """Fig. 5 analogue: one row of snapshots per experiment (its run 0)."""
     from matplotlib.lines import Line2D
 
-    from ..render import plot_snapshot
-    from ..render.figures import new_figure
+    from ..render import Scene
+    from ..render.figures import new_figure, plot_scene
 
     ncols = max(len(c) for _, c in panels)
     fig = new_figure((3.3 * ncols, 3.7 * len(panels) + 0.4))
@@ -475,7 +467,7 @@ def plot_bridge(panels: Sequence[tuple[BridgeExperiment, dict[int, Capture]]], p
         cfg = b.config
         colors = bridge_colors(cfg)
         dt = cfg.world.dt
-        walls = _walls(cfg)
+        scene = Scene.from_config(cfg, colors=colors, legend=False)  # the legend goes below
         for j in range(ncols):
             ax = axes[i, j]
             if j >= len(caps):
@@ -485,10 +477,9 @@ def plot_bridge(panels: Sequence[tuple[BridgeExperiment, dict[int, Capture]]], p
             st = c.state
             t = (c.iteration + 1) * dt
             chain = f", chain {c.chain_length}" if c.connected else ""
-            plot_snapshot(ax, st.positions, st.species, st.bonds, st.bond_counts,
-                          half_width=cfg.world.half_width, radii=cfg.radii,
-                          colors=colors, bounded=None, walls=walls, flags=st.anchor,
-                          title=f"({chr(97 + j)}) {c.caption}\nt = {t:.1f} s{chain}")
+            plot_scene(ax, scene, st.positions, st.species, st.bonds, st.bond_counts,
+                       flags=st.anchor,
+                       title=f"({chr(97 + j)}) {c.caption}\nt = {t:.1f} s{chain}")
             ax.title.set_fontsize("small")
             for sp in ax.spines.values():
                 sp.set_visible(False)
@@ -544,7 +535,7 @@ def write_bridge_gif(b: BridgeExperiment, path, *, frames: int = 250, fps: float
     """Re-simulate run 0 of ``b`` (checked against its stored ``connected`` column) into a gif
     of about ``frames`` frames, walls drawn and anchors flagged; returns the path and the states
     captured on the way (``capture``, as :func:`resimulate`)."""
-    from ..render import Snapshot, animate, snapshot_frames
+    from ..render import Scene, Snapshot, animate, snapshot_frames
 
     cfg = b.config
     steps = b.runs.steps
@@ -565,9 +556,8 @@ def write_bridge_gif(b: BridgeExperiment, path, *, frames: int = 250, fps: float
                     f"connected, chain {m.extra['chain_length']}" if con else "not connected")
                 yield Snapshot.from_state(sim.state, text=txt, flag_anchors=True)
 
-    vf = snapshot_frames(snapshots(), half_width=cfg.world.half_width,
-                         radii=cfg.radii, species_names=cfg.species_names,
-                         colors=bridge_colors(cfg), size=size, walls=_walls(cfg))
+    vf = snapshot_frames(snapshots(), scene=Scene.from_config(cfg, colors=bridge_colors(cfg)),
+                         size=size)
     return animate(vf, path, fps=fps), got
 
 

@@ -14,7 +14,7 @@ The metrics are the paper's three (``METRICS.paper`` of :mod:`swarm_chem_env.met
 other column the runs stored (one added with ``register_metric``), each with the label and
 format of its declaration; the paper reports values for its three only.
 - ``fig_snapshots.png`` (like Fig. 3): the final state of the lowest-numbered run of each
-  experiment, bonds drawn, via :func:`swarm_chem_env.render.plot_snapshot`.
+  experiment, bonds drawn, via :func:`swarm_chem_env.render.figures.plot_scene`.
 
 Bridge experiments (two-anchor swarms, whose runs store ``connected``) are left out of that table
 and those figures: they get the bridge report of :mod:`.bridge` instead (connection and
@@ -365,7 +365,8 @@ def plot_snapshots(exps: Sequence[ExperimentRuns], path: str | Path, *, dpi: int
     """Fig. 3 analogue: final state of the lowest-numbered stored run of each experiment."""
     from matplotlib.lines import Line2D
 
-    from ..render import plot_snapshot
+    from ..render import Scene
+    from ..render.figures import plot_scene
 
     if not exps:
         raise ReproduceError("plot_snapshots: no experiments to plot")
@@ -380,9 +381,10 @@ def plot_snapshots(exps: Sequence[ExperimentRuns], path: str | Path, *, dpi: int
         st = store.read_state(e.paths[0])
         f = e.finals[0]["final"]
         view = _present_types(st)
-        plot_snapshot(
-            ax, st["positions"], view["species"], view["bonds"], view["bond_counts"],
-            half_width=float(st["half_width"]), radii=view["radii"], colors=view["colors"],
+        # no names: the legend goes under the arena, below
+        scene = Scene.from_arrays(float(st["half_width"]), view["radii"], colors=view["colors"])
+        plot_scene(
+            ax, scene, st["positions"], view["species"], view["bonds"], view["bond_counts"],
             bounded=st["bounded"],
             title=f"{e.experiment}: run {e.runs[0]} (seed {e.seeds[0]}), iteration "
                   f"{f['iteration']}\n{f['molecules']} molecules, {f['remaining_bonds']} "
@@ -419,7 +421,7 @@ def write_run_video(
     (``pip install 'swarm_chem_env[media]'``).
     """
     from ..configs import load_config
-    from ..render import Snapshot, animate, snapshot_frames
+    from ..render import Scene, Snapshot, animate, snapshot_frames
     from ..simulator import Simulator
 
     cfg = load_config(config)
@@ -435,9 +437,7 @@ def write_run_video(
                     sim.state,
                     text=f"molecules {int(m.molecules)}  remaining {int(m.remaining_bonds)}")
 
-    video_frames = snapshot_frames(snapshots(), half_width=cfg.world.half_width,
-                                   radii=cfg.radii,
-                                   species_names=cfg.species_names, size=size)
+    video_frames = snapshot_frames(snapshots(), scene=Scene.from_config(cfg), size=size)
     return animate(video_frames, path, fps=fps)
 
 
