@@ -68,14 +68,12 @@ last decision's too.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import json
 import os
 import sys
 import time
-import types
 import typing
 from collections import Counter, deque
 from dataclasses import dataclass, field
@@ -84,7 +82,7 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a file: make the repository root importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-__all__ = ["Args", "DesignEnvArgs", "main", "build_parser", "parse_args", "make_env", "env_kwargs",
+__all__ = ["Args", "DesignEnvArgs", "main", "ArgErrors", "parse_args", "make_env", "env_kwargs",
            "split_targets", "constraints_text", "census_text", "census_features"]
 
 ENV_ID = "swarm_chem_env/BondDesign-v0"
@@ -152,64 +150,45 @@ class Args(DesignEnvArgs):
     device: str = field(default="cpu", metadata={"help": "torch device of the policy"})
 
 
-# ---- a tiny dataclass -> argparse parser (tyro is not a dependency) -----------------------------
+# ---- the command line: tyro reads the dataclass --------------------------------------------------
 
-def _arg_type(hint, meta):
-    """(argparse type, nullable) of a field's type hint."""
-    nullable = False
-    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
-        members = [a for a in typing.get_args(hint) if a is not type(None)]
-        nullable = len(members) < len(typing.get_args(hint))
-        hint = members[0]
-    if hint is int:
-        from swarm_chem_env._checks import int_arg
+class ArgErrors:
+    """What a script reports a bad combination of options through after parsing (the checks
+    tyro cannot express): argparse's form, ``usage`` then ``PROG: error: MESSAGE``, exit 2."""
 
-        conv = int_arg(min=meta.get("min"))
-    elif hint is float:
-        conv = float
-    else:
-        conv = str
-    if not nullable:
-        return conv, False
+    def __init__(self, prog: str):
+        self.prog = prog
 
-    def maybe(text: str):
-        return None if text.lower() == "none" else conv(text)
-
-    maybe.__name__ = getattr(conv, "__name__", "value")
-    return maybe, True
+    def error(self, message: str) -> typing.NoReturn:
+        sys.stderr.write(f"usage: {self.prog} [-h] [OPTIONS]\n{self.prog}: error: {message}\n")
+        raise SystemExit(2)
 
 
-def build_parser(cls, description: str | None = None, prog: str | None = None
-                 ) -> argparse.ArgumentParser:
-    """An ``argparse`` parser with one ``--kebab-case`` option per dataclass field."""
-    parser = argparse.ArgumentParser(prog=prog, description=description,
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        hint, meta = hints[f.name], dict(f.metadata)
-        flag = "--" + f.name.replace("_", "-")
-        default = f.default if f.default is not dataclasses.MISSING else None
-        if hint is bool:
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=default,
-                                help=meta.get("help"))
+def _check_field_values(args, errors: ArgErrors) -> None:
+    """The ``min`` and ``choices`` of each field's metadata, one error line per bad value."""
+    for f in dataclasses.fields(args):
+        v, meta, flag = getattr(args, f.name), f.metadata, "--" + f.name.replace("_", "-")
+        if v is None:
             continue
-        conv, _ = _arg_type(hint, meta)
-        kw = {"type": conv, "default": default, "help": meta.get("help"),
-              "metavar": f.name.upper()}
-        if "choices" in meta:
-            kw["choices"] = meta["choices"]
-            kw.pop("metavar")
-        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-            kw["required"] = True
-        parser.add_argument(flag, **kw)
-    return parser
+        if "choices" in meta and v not in meta["choices"]:
+            errors.error(f"{flag}: expected one of {', '.join(meta['choices'])}, found {v!r}")
+        if meta.get("min") is not None and v < meta["min"]:
+            errors.error(f"{flag}: expected an integer >= {meta['min']}, found {v!r}")
 
 
 def parse_args(cls, argv=None, description: str | None = None, prog: str | None = None):
-    """``(cls instance, parser)`` from ``argv`` (default: ``sys.argv[1:]``)."""
-    parser = build_parser(cls, description, prog)
-    ns = parser.parse_args(argv)
-    return cls(**vars(ns)), parser
+    """``(cls instance, errors)`` from ``argv`` (default: ``sys.argv[1:]``): one
+    ``--kebab-case`` option per dataclass field, parsed by `tyro <https://brentyi.github.io/tyro/>`_
+    (help from each field's ``help`` metadata; ``--flag/--no-flag`` for booleans; ``None`` for an
+    optional value), then each field's ``min`` and ``choices`` checked. ``errors.error(msg)``
+    reports what the script checks itself, as argparse would."""
+    import tyro
+
+    prog = prog or Path(sys.argv[0]).name
+    args = tyro.cli(cls, args=argv, prog=prog, description=description)
+    errors = ArgErrors(prog)
+    _check_field_values(args, errors)
+    return args, errors
 
 
 # ---- env construction ----------------------------------------------------------------------------
