@@ -58,12 +58,9 @@ GOAL_SPECIES = "hydrogen=24,oxygen=12"
 
 
 def _fmt_setting(config, bound, orbitals) -> str:
-    sym = config.symbols
-    parts = []
-    for i, s in enumerate(sym):
-        caps = " ".join(f"{sym[k]}{orbitals[i][k]}" for k in range(len(sym)))
-        parts.append(f"{s}:{bound[i]}[{caps}]")
-    return " ".join(parts)
+    from swarm_chem_env import Constraints
+
+    return Constraints(bound, orbitals).text(config.symbols)
 
 
 def _evaluate(config, target, bound, orbitals, seeds, iterations) -> dict:

@@ -273,8 +273,9 @@ def constraints_text(bound, orbitals, symbols) -> str:
     """``H:1[H1 O1] O:2[H2 O0]`` (per species: bound[capacities])."""
     if bound is None:
         return "-"
-    return " ".join(f"{s}:{b}[" + " ".join(f"{t}{o}" for t, o in zip(symbols, row, strict=True))
-                    + "]" for s, b, row in zip(symbols, bound, orbitals, strict=True))
+    from swarm_chem_env import Constraints
+
+    return Constraints(bound, orbitals).text(symbols)
 
 
 def census_text(census: dict) -> str:
