@@ -54,7 +54,7 @@ from .._checks import check_int
 from ..physics.constraints import Constraints
 from .bridge import CHECK, _check, max_distance, probe_details, run_bridge, score_checks
 from .canonical import action_constraints, action_id, action_nvec, canonical
-from .env import check_action
+from .env import ConstraintActions, check_action
 from .swarm import design_swarm
 from .targets import BRIDGE_RE, BRIDGE_SYMBOLS, BridgeTarget, parse_target
 from .vector import SequentialDesignVectorEnv
@@ -84,7 +84,7 @@ def _bridge_targets(target) -> list[BridgeTarget]:
     return out
 
 
-class BridgeDesignEnv(gym.Env):
+class BridgeDesignEnv(ConstraintActions, gym.Env):
     """Inverse design of bond constraints for a bridge (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -134,19 +134,6 @@ class BridgeDesignEnv(gym.Env):
         return canonical(action_constraints(action, self.S, self.max_bond, checked=checked),
                          self.counts)
 
-    @property
-    def applied(self) -> Constraints | None:
-        """The canonical constraints the last decision applied (None before the first)."""
-        return self._applied
-
-    def canonical(self, action) -> tuple[np.ndarray, np.ndarray]:
-        """``(bound (S,), orbitals (S, S))``: the canonical setting an action applies (new
-        arrays; :meth:`constraints_of` gives it as one value)."""
-        c = self.constraints_of(action)
-        return c.bound.copy(), c.orbitals.copy()
-
-    def class_id(self, action) -> int:
-        return action_id(self.constraints_of(action), self.max_bond)
 
     # ---- Gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

@@ -130,7 +130,27 @@ def composition_counts(weights, budget: int) -> tuple[int, ...]:
     return tuple(int(1 + b) for b in base)
 
 
-class BondDesignEnv(gym.Env):
+class ConstraintActions:
+    """What both design envs (``BondDesign-v0``, ``BridgeDesign-v0``) say about their actions,
+    given their ``constraints_of(action)`` and the ``_applied`` setting of the last decision."""
+
+    @property
+    def applied(self) -> Constraints | None:
+        """The canonical constraints the last decision applied (None before the first)."""
+        return self._applied
+
+    def canonical(self, action) -> tuple[np.ndarray, np.ndarray]:
+        """``(bound (S,), orbitals (S, S))``: the canonical setting an action applies (new
+        arrays; :meth:`constraints_of` gives it as one value)."""
+        c = self.constraints_of(action)
+        return c.bound.copy(), c.orbitals.copy()
+
+    def class_id(self, action) -> int:
+        """The class id (:func:`.canonical.class_id`) of an action's canonical setting."""
+        return action_id(self.constraints_of(action), self.max_bond)
+
+
+class BondDesignEnv(ConstraintActions, gym.Env):
     """Inverse design of bond constraints (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -203,20 +223,6 @@ class BondDesignEnv(gym.Env):
                                checked=checked)
         return canonical(c, self.counts)
 
-    @property
-    def applied(self) -> Constraints | None:
-        """The canonical constraints the last decision applied (None before the first)."""
-        return self._applied
-
-    def canonical(self, action) -> tuple[np.ndarray, np.ndarray]:
-        """``(bound (S,), orbitals (S, S))``: the canonical setting an action applies (new
-        arrays; :meth:`constraints_of` gives it as one value)."""
-        c = self.constraints_of(action)
-        return c.bound.copy(), c.orbitals.copy()
-
-    def class_id(self, action) -> int:
-        """The class id (:func:`.canonical.class_id`) of an action's canonical setting."""
-        return action_id(self.constraints_of(action), self.max_bond)
 
     def _compose(self, weights) -> None:
         """Build (or take from the cache) the swarm of the composition ``weights`` chose, from
