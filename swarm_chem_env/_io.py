@@ -13,12 +13,30 @@ import contextlib
 import os
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 __all__ = ["OutputPathError", "check_writable_file", "check_writable_dir", "atomic_open",
-           "atomic_write", "show_progress"]
+           "atomic_write", "json_ready", "show_progress"]
+
+
+def json_ready(obj: Any) -> Any:
+    """JSON-ready plain data, the one numpy -> JSON rule: mappings -> dicts with str keys,
+    tuples -> lists, numpy arrays and scalars -> Python values, paths -> str."""
+    import numpy as np
+
+    if isinstance(obj, Mapping):
+        return {str(k): json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_ready(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
 
 
 def show_progress(progress: bool | None = None) -> bool:

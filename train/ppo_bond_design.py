@@ -283,19 +283,10 @@ def census_text(census: dict) -> str:
 
 
 def _jsonable(x):
-    import numpy as np
+    """JSON-ready plain data (:func:`swarm_chem_env._io.json_ready`)."""
+    from swarm_chem_env._io import json_ready
 
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.floating):
-        return float(x)
-    return x
+    return json_ready(x)
 
 
 def rollout(model, env, *, seed: int, target: str | None = None, deterministic: bool = True

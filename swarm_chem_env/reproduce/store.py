@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from .._io import atomic_write
+from .._io import atomic_write, json_ready
 from ..metrics import METRICS, metrics_csv
 from ..state import SwarmState, save_state
 
@@ -89,22 +89,7 @@ class RunsFailedError(ReproduceError):
     """Some runs of a sweep raised; every other run is stored."""
 
 
-# ---- serialisation helpers ---------------------------------------------------------------
-def _plain(obj: Any) -> Any:
-    """JSON-ready plain data: tuples -> lists, numpy scalars/arrays -> Python values."""
-    if isinstance(obj, Mapping):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _plain(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
-
-
+# ---- serialisation helpers (numpy -> JSON: swarm_chem_env._io.json_ready) -----------------
 def config_to_dict(config: Any) -> dict[str, Any]:
     """The config as JSON plain data (``config.to_dict()`` if it has one, else ``asdict``)."""
     if hasattr(config, "to_dict"):
@@ -116,11 +101,11 @@ def config_to_dict(config: Any) -> dict[str, Any]:
     else:
         raise TypeError(f"cannot turn a {type(config).__name__} into a config dict")
     # A JSON round trip makes the stored form and a freshly computed one compare equal.
-    return json.loads(json.dumps(_plain(d), sort_keys=True))
+    return json.loads(json.dumps(json_ready(d), sort_keys=True))
 
 
 def _dumps(obj: Any) -> str:
-    return json.dumps(_plain(obj), sort_keys=True, indent=2, allow_nan=True) + "\n"
+    return json.dumps(json_ready(obj), sort_keys=True, indent=2, allow_nan=True) + "\n"
 
 
 def _write_text(path: Path, text: str) -> None:
