@@ -727,10 +727,10 @@ def test_a_design_schedules_job_file_is_read_in_the_design_order(tmp_path):
     sim = Simulator(small_oxocarbon(), seed=1)
     base = sim.constraints
     d.start(sim)
-    k, orb, bound = d.update(0)
+    k, cons = d.update(0)
     want = mapped_phase(base, job["proposal"]["schedule"][0])
-    np.testing.assert_array_equal(orb, want[0])
-    np.testing.assert_array_equal(bound, want[1])
+    np.testing.assert_array_equal(cons.orbitals, want[0])
+    np.testing.assert_array_equal(cons.bound, want[1])
     assert d.update(9) is None and d.update(10)[0] == 1 and d.update(500) is None
 
 

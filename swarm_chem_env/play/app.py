@@ -268,9 +268,11 @@ class App:
         self.tick()
         return self.frame()
 
-    def set_constraints(self, orbitals=None, bound=None) -> bool:
-        """Apply constraints; False (and the reason on the panel) if the simulator refuses."""
-        return self.session.set_constraints(orbitals, bound)
+    def set_constraints(self, constraints=None, *, orbitals=None, bound=None) -> bool:
+        """Apply a :class:`~swarm_chem_env.Constraints` (or ``orbitals=``/``bound=`` arrays);
+        False (and the reason on the panel) if the simulator refuses:
+        :meth:`.Session.set_constraints`."""
+        return self.session.set_constraints(constraints, orbitals=orbitals, bound=bound)
 
     def request_target(self, text: str) -> bool:
         """Ask for the constraints of target ``text``: :meth:`.Session.request_target`."""

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..design.bridge import DESIGNED_RULES, bridge_probe, designed_rules
 from ..design.targets import BridgeTarget
+from ..physics.constraints import Constraints
 
 __all__ = ["BridgeDemand", "BridgeScore", "is_bridge_request"]
 
@@ -60,16 +61,15 @@ class BridgeDemand:
         """The bridge target of the rules in force (after the first :meth:`update`)."""
         return BridgeTarget(self.preset, self.applied)
 
-    def update(self, sim) -> tuple[float, np.ndarray, np.ndarray] | None:
-        """``(designed distance, orbitals, bound)`` to apply when the anchors' distance now has
+    def update(self, sim) -> tuple[float, Constraints] | None:
+        """``(designed distance, constraints)`` to apply when the anchors' distance now has
         another nearest designed distance than the rules in force (None: keep them)."""
         d = self.distance(sim)
         near = min(DESIGNED_RULES[self.preset], key=lambda x: (abs(x - d), x))
         if near == self.applied:
             return None
         self.applied = near
-        bound, orbitals = designed_rules(self.preset, d)
-        return near, orbitals, bound
+        return near, Constraints(*designed_rules(self.preset, d))
 
     def score(self, sim) -> BridgeScore:
         st = sim.state

@@ -16,9 +16,9 @@ calling thread, ``background=False``, as headless runs do), and reports its prog
   screen (its first decision, deterministic), canonicalised.
 
 The result is mapped back to the swarm's own species table by name (:meth:`DesignJob.result`):
-``(orbitals (S, S), bound (S,))`` for ``Simulator.set_constraints``, with the rows and columns
-of species absent from the design swarm kept as they were (:func:`map_by_name`, which the
-learned schedules of :mod:`.schedule_demand` are mapped with too).
+one :class:`~swarm_chem_env.Constraints` for ``Simulator.set_constraints``, with the rows and
+columns of species absent from the design swarm kept as they were (:func:`map_by_name`, which
+the learned schedules of :mod:`.schedule_demand` are mapped with too).
 """
 
 from __future__ import annotations
@@ -33,6 +33,8 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
+
+from ..physics.constraints import Constraints
 
 __all__ = ["DesignJob", "SearchOptions", "load_policy", "map_by_name", "swarm_misfit"]
 
@@ -119,16 +121,33 @@ def swarm_misfit(tgt, config) -> str | None:
     return None
 
 
-def map_by_name(screen_names, constraints, names, bound, orbitals
-                ) -> tuple[np.ndarray, np.ndarray]:
+def map_by_name(screen_names, constraints: Constraints, names, bound, orbitals, *,
+                max_bond: int | None = None) -> Constraints:
     """Constraints given for the species ``names`` (``bound`` (K,), ``orbitals`` (K, K) in that
-    order) put onto a swarm whose species table is ``screen_names``: ``(orbitals (S, S),
-    bound (S,))``, a copy of ``constraints`` (the ``(orbitals, bound)`` in force) with the rows
-    and columns of ``names`` replaced; those of the other species are kept as they were. Every
-    name must be in ``screen_names``."""
+    order) put onto a swarm whose species table is ``screen_names``.
+
+    Parameters
+    ----------
+    screen_names : sequence of str
+        The swarm's species names, in its table order (S of them).
+    constraints : Constraints
+        The constraints in force (kept for the species not in ``names``).
+    names : sequence of str
+        The K species ``bound`` and ``orbitals`` are given for; each one in ``screen_names``.
+    bound, orbitals : (K,), (K, K) int array_like
+        Their bounds and capacities, in the order of ``names``.
+    max_bond : int, optional
+        When given, the capacities are checked against it too (``Constraints.of``).
+
+    Returns
+    -------
+    Constraints
+        ``constraints`` with the rows and columns of ``names`` replaced; one ``ValueError``
+        line if the result is not valid.
+    """
     all_names = list(screen_names)
-    orb = np.array(constraints[0], np.int64)
-    bnd = np.array(constraints[1], np.int64)
+    orb = np.array(constraints.orbitals, np.int64)
+    bnd = np.array(constraints.bound, np.int64)
     idx = [all_names.index(n) for n in names]
     b = np.asarray(bound, np.int64)
     o = np.asarray(orbitals, np.int64)
@@ -136,16 +155,17 @@ def map_by_name(screen_names, constraints, names, bound, orbitals
         bnd[la] = b[a]
         for k, lk in enumerate(idx):
             orb[la, lk] = o[a, k]
-    return orb, bnd
+    return Constraints.of(bnd, orb, n_species=len(all_names), max_bond=max_bond)
 
 
 class DesignJob:
     """One request for the constraints of ``target`` (a spec string) on ``config``'s swarm.
 
-    ``constraints`` is the ``(orbitals, bound)`` in force (kept where the design swarm has no
-    say). ``search_fn`` replaces :func:`~swarm_chem_env.design.search.search` (same keyword
-    arguments; it must return an object with ``species`` (name -> count, in the order of
-    ``best_bound``), ``best_bound``, ``best_orbitals``, ``best_score``, ``best_exact``).
+    ``constraints`` is the :class:`~swarm_chem_env.Constraints` in force
+    (``sim.bond_constraints``; kept where the design swarm has no say). ``search_fn`` replaces
+    :func:`~swarm_chem_env.design.search.search` (same keyword arguments; it must return an
+    object with ``species`` (name -> count, in the order of ``best_bound``), ``best_bound``,
+    ``best_orbitals``, ``best_score``, ``best_exact``).
     ``policy`` is a loaded SB3 model or a path to one (then no search runs).
 
     Read while it runs: ``state`` ("running", "done", "failed", "cancelled"), ``done``/
@@ -153,13 +173,16 @@ class DesignJob:
     the design swarm's species order), ``error``, ``method``, ``wall_time``.
     """
 
-    def __init__(self, target: str, config, constraints, *, options: SearchOptions | None = None,
+    def __init__(self, target: str, config, constraints: Constraints, *,
+                 options: SearchOptions | None = None,
                  search_fn: Callable[..., Any] | None = None, policy=None,
                  background: bool = True):
         self.target = str(target)
         self.config = config
-        self.orbitals0 = np.array(constraints[0], np.int64)
-        self.bound0 = np.array(constraints[1], np.int64)
+        if not isinstance(constraints, Constraints):
+            raise TypeError(f"DesignJob: expected the Constraints in force "
+                            f"(sim.bond_constraints), found {type(constraints).__name__}")
+        self.constraints0 = constraints
         self.options = options or SearchOptions()
         self.search_fn = search_fn
         self.policy = policy
@@ -317,12 +340,12 @@ class DesignJob:
                                best_exact=math.nan)
 
     # ---- the result -------------------------------------------------------------------------
-    def _full(self, names, bound, orbitals) -> tuple[np.ndarray, np.ndarray]:
-        return map_by_name(self.config.species_names, (self.orbitals0, self.bound0), names,
-                           bound, orbitals)
+    def _full(self, names, bound, orbitals) -> Constraints:
+        return map_by_name(self.config.species_names, self.constraints0, names, bound, orbitals)
 
-    def result(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """``(orbitals (S, S), bound (S,))`` in the swarm's species order, once done."""
+    def result(self) -> Constraints | None:
+        """The result's :class:`~swarm_chem_env.Constraints` in the swarm's species order, once
+        done (None before)."""
         with self._lock:
             res = self._result
             names = self.names
@@ -330,7 +353,7 @@ class DesignJob:
             return None
         return self._full(names, res.best_bound, res.best_orbitals)
 
-    def best_so_far(self) -> tuple[np.ndarray, np.ndarray] | None:
+    def best_so_far(self) -> Constraints | None:
         """The best episode's constraints so far, in the swarm's species order."""
         with self._lock:
             best, names = self.best, self.names

@@ -93,7 +93,8 @@ def rules_lines(session) -> list[Line]:
     """The bond-rule matrix (capacities row > column, then the bound), the selected row and the
     partner's cell marked."""
     c = session.sim.config
-    orb, bound = session.sim.constraints
+    cons = session.sim.bond_constraints
+    orb, bound = cons.orbitals, cons.bound
     syms = c.symbols
     S = c.n_species
     out = [Line("    " + "".join(f"{s[:2]:>3}" for s in syms) + " | B", DIM)]

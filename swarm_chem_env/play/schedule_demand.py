@@ -47,6 +47,7 @@ from typing import NoReturn
 
 import numpy as np
 
+from ..physics.constraints import Constraints
 from .ondemand import map_by_name, swarm_misfit
 
 __all__ = ["Phase", "ScheduleDemand", "schedule_request"]
@@ -183,7 +184,7 @@ class ScheduleDemand:
         self.target = None  # parsed for the swarm on screen by start()
         self.start_step = 0
         self.applied: int | None = None  # the phase in force (None: none yet)
-        self._mapped: list[tuple[np.ndarray, np.ndarray]] = []
+        self._mapped: list[Constraints] = []
         self._starts = np.cumsum([0] + [p.iterations for p in self.phases[:-1]])
 
     @classmethod
@@ -244,13 +245,12 @@ class ScheduleDemand:
                              "larger swarm")
         self._mapped = []
         for k, p in enumerate(self.phases):
-            orb, bound = map_by_name(c.species_names, sim.constraints, self.species, p.bound,
-                                     p.orbitals)
-            try:
-                sim.tables.with_constraints(orb, bound)  # checked, nothing applied
+            try:  # checked against the swarm, nothing applied
+                mapped = map_by_name(c.species_names, sim.bond_constraints, self.species,
+                                     p.bound, p.orbitals, max_bond=c.max_bond)
             except ValueError as exc:
                 raise ValueError(f"{src} phase {k}: {str(exc).splitlines()[0]}") from None
-            self._mapped.append((orb, bound))
+            self._mapped.append(mapped)
         self.restart(sim.state.step)
         return self
 
@@ -264,15 +264,15 @@ class ScheduleDemand:
         t = int(step) - self.start_step
         return max(0, int(np.searchsorted(self._starts, t, side="right")) - 1)
 
-    def update(self, step: int) -> tuple[int, np.ndarray, np.ndarray] | None:
-        """``(phase, orbitals, bound)`` to apply when another phase is due at iteration
-        ``step`` than the one in force (None: keep it)."""
+    def update(self, step: int) -> tuple[int, Constraints] | None:
+        """``(phase, constraints)`` to apply when another phase is due at iteration ``step``
+        than the one in force (None: keep it); the phase's
+        :class:`~swarm_chem_env.Constraints` on the swarm's species table."""
         k = self.due(step)
         if k == self.applied:
             return None
         self.applied = k
-        orb, bound = self._mapped[k]
-        return k, orb.copy(), bound.copy()
+        return k, self._mapped[k]
 
     def status(self, step: int) -> str:
         """``"phase k/K, next change in N it"`` (or ``"phase K/K, last phase"``)."""

@@ -21,6 +21,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..configs import ConfigError
+from ..physics.constraints import Constraints
 from ..simulator import Simulator
 from .bridge_demand import BridgeDemand, is_bridge_request
 from .draw import FG, GOOD, WARN
@@ -288,10 +289,10 @@ class Session:
     # ---- the swarm ----------------------------------------------------------------------------
     def replace_swarm(self, state, config) -> None:
         """Play ``state`` of ``config`` (a robot added or removed), the constraints kept."""
-        orb, bound = self.sim.constraints
+        cons = self.sim.bond_constraints
         sim = Simulator(config, seed=state.seed)
         sim.set_state(state)
-        sim.set_constraints(orb, bound)
+        sim.set_constraints(cons)
         self.sim = sim
         self.last_metrics = sim.metrics()
         self.drag = None
@@ -306,9 +307,9 @@ class Session:
     def reset(self) -> None:
         """Start the swarm again with a new seed, the constraints in force kept."""
         seed = int(self._rng.integers(0, 2**31 - 1))
-        orb, bound = self.sim.constraints
+        cons = self.sim.bond_constraints
         sim = Simulator(self.sim.config, seed)
-        sim.set_constraints(orb, bound)
+        sim.set_constraints(cons)
         self.sim = sim
         self.last_metrics = sim.metrics()
         self.drag = None
@@ -320,17 +321,27 @@ class Session:
             self.say(f"reset, seed {seed}; schedule restarted at phase 1")
 
     # ---- the bond rules -----------------------------------------------------------------------
-    def set_constraints(self, orbitals=None, bound=None) -> bool:
-        """Apply constraints; False (and the reason on the panel) if the simulator refuses. An
-        edit that applies stops a running schedule."""
-        if not self._apply(orbitals, bound):
+    def set_constraints(self, constraints: Constraints | None = None, *, orbitals=None,
+                        bound=None) -> bool:
+        """Apply ``constraints`` (a :class:`~swarm_chem_env.Constraints`), or ``orbitals`` and/or
+        ``bound`` arrays (either omitted: kept as in force); False (and the reason on the panel)
+        if the simulator refuses. An edit that applies stops a running schedule."""
+        if not self._apply(constraints, orbitals=orbitals, bound=bound):
             return False
         self.cancel_schedule("bond rules edited")
         return True
 
-    def _apply(self, orbitals=None, bound=None) -> bool:
+    def _apply(self, constraints: Constraints | None = None, *, orbitals=None,
+               bound=None) -> bool:
+        """``Simulator.set_constraints``; False (and the reason on the panel) if it refuses."""
+        if constraints is not None and (orbitals is not None or bound is not None):
+            raise TypeError("set_constraints: pass a Constraints alone, or orbitals=/bound= "
+                            "arrays, not both")
         try:
-            self.sim.set_constraints(orbitals, bound)
+            if constraints is None:
+                self.sim.set_constraints(orbitals, bound)
+            else:
+                self.sim.set_constraints(constraints)
         except ValueError as exc:
             self.say(first_line(exc), WARN)
             return False
@@ -347,8 +358,7 @@ class Session:
 
     def bump_bound(self, delta: int) -> None:
         """Change the selected species' bound by ``delta`` (kept in 1..max_bond)."""
-        orb, bound = self.sim.constraints
-        b = np.array(bound)
+        b = np.array(self.sim.bond_constraints.bound)
         new = int(np.clip(b[self.selected] + delta, 1, self.sim.config.max_bond))
         if new == b[self.selected]:
             self.say(f"bound stays {new} (1..{self.sim.config.max_bond})", WARN, 60)
@@ -358,8 +368,7 @@ class Session:
 
     def bump_capacity(self, delta: int) -> None:
         """Change the selected species' capacity towards the partner by ``delta``."""
-        orb, _ = self.sim.constraints
-        o = np.array(orb)
+        o = np.array(self.sim.bond_constraints.orbitals)
         i, k = self.selected, self.partner
         new = int(np.clip(o[i, k] + delta, 0, self.sim.config.max_bond))
         if new == o[i, k]:
@@ -371,7 +380,8 @@ class Session:
     def restore(self) -> None:
         """Put back the config's own bond rules."""
         c = self.sim.config
-        if self.set_constraints([s.orbitals for s in c.species], [s.bound for s in c.species]):
+        if self.set_constraints(Constraints([s.bound for s in c.species],
+                                            [s.orbitals for s in c.species])):
             self.say("the config's bond rules restored")
 
     # ---- saving -------------------------------------------------------------------------------
@@ -384,7 +394,8 @@ class Session:
         stem.parent.mkdir(parents=True, exist_ok=True)
         sim = self.sim
         cfg = sim.config
-        orb, bound = sim.constraints
+        cons = sim.bond_constraints
+        orb, bound = cons.orbitals, cons.bound
         try:
             species = tuple(dataclasses.replace(s, orbitals=tuple(int(x) for x in orb[i]),
                                                 bound=int(bound[i]))
@@ -430,7 +441,7 @@ class Session:
         self.target = tgt
         self.bridge = None
         self.target_score = None
-        self.job = DesignJob(tgt.spec, self.sim.config, self.sim.constraints,
+        self.job = DesignJob(tgt.spec, self.sim.config, self.sim.bond_constraints,
                              options=self.search_options, search_fn=self.search_fn,
                              policy=self.policy, background=self.background)
         self._job_seen = False
@@ -504,8 +515,8 @@ class Session:
         change = sch.update(self.sim.state.step)
         if change is None:
             return
-        k, orbitals, bound = change
-        if not self._apply(orbitals, bound):
+        k, cons = change
+        if not self._apply(cons):
             self.schedule = None
             return
         self.say(f"{sch.source}: phase {k + 1}/{len(sch.phases)} at it {self.sim.state.step}",
@@ -527,9 +538,9 @@ class Session:
         change = self.bridge.update(self.sim)
         if change is None:
             return
-        near, orbitals, bound = change
+        near, cons = change
         self.target = self.bridge.target
-        if self.set_constraints(orbitals, bound):
+        if self.set_constraints(cons):
             self.say(f"bridge: rules designed for {near:g} m applied "
                      f"(anchors {self.bridge.distance(self.sim):.2f} m apart)", GOOD, 180)
         self.score_due = True
@@ -544,7 +555,7 @@ class Session:
             self.policy = job.policy  # keep the loaded model
         if job.state == "done":
             res = job.result()
-            if res is not None and self.set_constraints(*res):
+            if res is not None and self.set_constraints(res):
                 self.say(f"{job.target}: constraints applied", GOOD, 180)
                 self.score_due = True  # scored after this tick's steps
         elif job.state == "failed":
