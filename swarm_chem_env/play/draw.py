@@ -20,11 +20,11 @@ import numpy as np
 
 from .._io import atomic_write
 from ..render.font import FONT_SCALE, GLYPH_ADVANCE, GLYPH_H, TEXT_DESCENT, blit_text
-from ..render.raster import FrameLayout, disc_pixels, draw_polygons, stamp
+from ..render.raster import FrameLayout, disc_pixels, stamp
 from ..render.scene import Scene, SwarmArrays
 
 __all__ = ["LINE_H", "ArenaRenderer", "Line", "Panel", "draw_help", "draw_rings",
-           "draw_polylines", "write_png", "CHAR_W"]
+           "write_png", "CHAR_W"]
 
 CHAR_W = GLYPH_ADVANCE  # pixels per character
 TEXT_H = GLYPH_H * FONT_SCALE  # 14
@@ -204,12 +204,6 @@ def draw_rings(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, inner: np.nd
         rr, cc, d2 = disc_pixels(np.array([r]), np.array([c]), float(rad) + width)
         ring = d2 > (float(rad) + 0.5) ** 2
         stamp(img, rr[ring], cc[ring], colour)
-
-
-def draw_polylines(img: np.ndarray, layout, polygons, colour, width: int = 2) -> None:
-    """Closed polygons (world metres) as line segments, e.g. a polygon arena's walls (the
-    renderer's :func:`~swarm_chem_env.render.raster.draw_polygons`)."""
-    draw_polygons(img, layout, polygons, colour, width)
 
 
 def write_png(img: np.ndarray, path: str | Path) -> Path:
