@@ -18,10 +18,14 @@ and ``bridge-real`` presets); the designers choose only the bond constraints
    ``--fresh`` fresh seeds (2·10⁶ + k) under the paper's constraints; the learner's proposals
    switched at each move to those for the distance nearest the anchors' new distance
    (``switch``); the same with 2 s of no bonds at each move first (``switch+dissolve``: frees
-   the robots that closed rings hold); and a TPE search on ``bridge:moves`` itself (static,
-   ``--moves-budget`` episodes). Reconnected within 60 s after each move, as the bridge report
-   counts it (:func:`swarm_chem_env.reproduce.bridge.analyse_run`, at the checks' 0.1 s
-   resolution).
+   the robots that closed rings hold); a TPE search on ``bridge:moves`` itself (static,
+   ``--moves-budget`` episodes); and a **learned per-move schedule**: the risk-seeking learner
+   on ``BridgeDesign-v0`` with ``decisions="moves"`` (one decision at the start and one at each
+   move, each running to the next; closed loop: it sees the swarm's bridge state when it
+   decides), rewarded by the mean of the windows' graded scores, ``--schedule-budget`` whole
+   runs (the last 2 generations re-run its 8 best schedules); its best schedule is applied
+   window by window. Reconnected within 60 s after each move, as the bridge report counts it
+   (:func:`swarm_chem_env.reproduce.bridge.analyse_run`, at the checks' 0.1 s resolution).
 
     python benchmarks/bridge_design.py --out docs/results/bridge_design          # full
     python benchmarks/bridge_design.py --tiny --out runs/bridge_design_tiny      # CI
@@ -84,6 +88,20 @@ def _design_rspg(job: dict) -> dict:
     return {"per_target": per,
             "episodes": s["episodes"], "iterations_used": s["iterations"],
             "wall_time_s": s["wall_time_s"]}
+
+
+def _design_schedule(job: dict) -> dict:
+    """The learned per-move schedule: one setting per window of ``<preset>:moves``."""
+    from train.rspg_bond_design import main as learn
+
+    s = learn(["--target", job["target"], "--decide-at-moves", "--episode-reward", "mean",
+               "--budget", str(job["budget"]), "--batch", str(job["batch"]),
+               "--rescore", str(job["rescore"]), "--seed", str(job["seed"]),
+               "--checkpoints", "", "--out", job["dir"]])
+    p = s["proposal"]
+    return {"schedule": [{"bound": x["bound"], "orbitals": x["orbitals"]} for x in p["schedule"]],
+            "graded": p["graded"], "exact": p["exact"], "episodes": s["episodes"],
+            "iterations_used": s["iterations"], "wall_time_s": s["wall_time_s"]}
 
 
 def _one_shot(policy_path: Path, target: str) -> dict:
@@ -182,7 +200,7 @@ def _moves_run(job: dict) -> dict:
 def _run_job(item) -> dict:
     path, job = item
     fn = {"rspg": _design_rspg, "tpe": _design_tpe, "eval": _distance_eval,
-          "moves": _moves_run}[job["kind"]]
+          "moves": _moves_run, "schedule": _design_schedule}[job["kind"]]
     return _cached(Path(path), job, fn)
 
 
@@ -207,6 +225,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--presets", default="bridge,bridge-real")
     ap.add_argument("--budget", type=int, default=384, help="design episodes per preset")
     ap.add_argument("--moves-budget", type=int, default=64)
+    ap.add_argument("--schedule-budget", type=int, default=192,
+                    help="whole moves runs for the learned per-move schedule (0: none)")
     ap.add_argument("--fresh", type=int, default=20)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
@@ -219,6 +239,9 @@ def main(argv=None) -> dict:
     dists = {p: DISTANCES[p][:2] if args.tiny else DISTANCES[p] for p in presets}
     budget, mbudget, fresh = ((24, 4, 2) if args.tiny else
                               (args.budget, args.moves_budget, args.fresh))
+    # tiny: one generation of 2 whole real-robot runs (a moves run is never shortened)
+    sbudget = {p: (2 if p == "bridge-real" else 0) if args.tiny else args.schedule_budget
+               for p in presets}
     t0 = time.perf_counter()
 
     def job(name, **kw):
@@ -236,6 +259,11 @@ def main(argv=None) -> dict:
         design.append(job(f"tpe_{p}:moves", kind="tpe", target=f"{p}:moves", budget=mbudget,
                           iterations=_moves_iterations(p, args.tiny), seed=args.seed,
                           dir=str(out / "search" / f"{p}:moves")))
+        if sbudget[p]:
+            design.append(job(f"schedule_{p}:moves", kind="schedule", target=f"{p}:moves",
+                              budget=sbudget[p], batch=2 if args.tiny else 8,
+                              rescore=0 if args.tiny else 2, seed=args.seed,
+                              dir=str(out / "schedule" / p)))
     done = dict(zip([j[0] for j in design], _map(_run_job, design, args.workers), strict=True))
     print(f"designs done ({time.perf_counter() - t0:.0f} s)", flush=True)
 
@@ -260,7 +288,11 @@ def main(argv=None) -> dict:
         variants = {"paper": ([PAPER] * len(windows), 0.0), "switch": (switch, 0.0),
                     "switch+dissolve": (switch, DISSOLVE_S),
                     "tpe (static, on the moves)": ([tpe_m] * len(windows), 0.0)}
-        fig_variants[p] = {k: variants[k] for k in ("paper", "switch+dissolve")}
+        if sbudget[p]:
+            learned_s = done[str(out / "jobs" / f"schedule_{p}:moves.json")]["schedule"]
+            variants["learned schedule"] = (learned_s[:len(windows)], 0.0)
+        fig_variants[p] = {k: variants[k] for k in ("paper", "switch+dissolve",
+                                                    "learned schedule") if k in variants}
         for name, (phases, dis) in variants.items():
             for k in range(0, fresh, max(1, fresh // 4)):  # 4 jobs per variant: both cores busy
                 seeds = moves_seeds[k:k + max(1, fresh // 4)]
@@ -343,6 +375,11 @@ def _summarise(presets, dists, done, res, evals, moves, out) -> dict:
                    "tpe_iterations": sum(x["iterations_used"] for x in tp),
                    "rspg_wall_s": r["wall_time_s"],
                    "tpe_wall_s": round(sum(x["wall_time_s"] for x in tp), 1)}
+        sj = done.get(str(out / "jobs" / f"schedule_{p}:moves.json"))
+        if sj:  # the learned per-move schedule: its cost and its settings, window by window
+            cost[p].update(schedule_iterations=sj["iterations_used"],
+                           schedule_episodes=sj["episodes"], schedule_wall_s=sj["wall_time_s"],
+                           schedule=[_fmt(BRIDGE_SYMBOLS, x) for x in sj["schedule"]])
     return {"distance": rows, "moves": mrows, "goal_moves": goal, "cost": cost,
             "anchor_distances": {p: _anchor_distances(p) for p in presets}}
 

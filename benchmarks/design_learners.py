@@ -9,6 +9,12 @@ best class) is then scored on ``--eval-seeds`` fresh seeds (10 000 + k, never us
 ``--eval-iterations`` iterations, with a 95 % t-interval; so is the proposal each run had after
 ``--early`` episodes (a prefix of the same run: a quarter of the budget by default).
 
+``--rspg-iterations N`` gives the learners shorter (or longer) episodes at the same simulated
+cost: a learner run gets ``budget × iterations / N`` episodes of N iterations, and its early
+proposal is the one it had after the same simulated iterations as the searches' early one
+(``early × iterations / N`` episodes). Every method is still charged for every iteration; the
+fresh-seed scoring is the same for all.
+
     python benchmarks/design_learners.py --out docs/results/design_learners      # full
     python benchmarks/design_learners.py --tiny --out runs/design_learners_tiny  # CI smoke
 
@@ -124,6 +130,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--methods", default="random,tpe,rspg")
     ap.add_argument("--marl-targets", default="C2H8N2,H2O+CH4 mixture",
                     help="targets that also get the per-species learners (marl)")
+    ap.add_argument("--rspg-iterations", type=int, default=None,
+                    help="episode length of the learners (rspg, marl), their budget in "
+                         "episodes scaled to the same simulated iterations (default: "
+                         "--iterations)")
     ap.add_argument("--rspg-args", default="",
                     help="extra options for train/rspg_bond_design.py, e.g. '--rescore 4'")
     ap.add_argument("--tiny", action="store_true", help="CI smoke: small swarms and budgets")
@@ -148,11 +158,25 @@ def _targets(args, ap) -> list:
     return targets
 
 
+def _learner_budget(args, early: int) -> tuple[int, int, int]:
+    """The learners' (episodes, iterations per episode, early episodes): with
+    ``--rspg-iterations N`` the searches' simulated iterations in episodes of N."""
+    n = args.rspg_iterations or args.iterations
+    return args.budget * args.iterations // n, n, early * args.iterations // n
+
+
 def _jobs(args, targets, methods, marl, early, n_seeds) -> list[dict]:
-    """One training job per (target, method, seed)."""
+    """One training job per (target, method, seed); the learners' at the same simulated
+    iterations as the searches' (:func:`_learner_budget`)."""
     out = args.out
-    return [{"name": name, "target": t, "species": sp, "method": m, "seed": s,
-             "budget": args.budget, "iterations": args.iterations, "early": early,
+    lb = _learner_budget(args, early)
+
+    def sizes(m):
+        if m in ("rspg", "marl"):
+            return dict(zip(("budget", "iterations", "early"), lb, strict=True))
+        return {"budget": args.budget, "iterations": args.iterations, "early": early}
+
+    return [{"name": name, "target": t, "species": sp, "method": m, "seed": s, **sizes(m),
              "dir": str(out / "runs" / _slug(name) / f"{m}_seed{s}")}
             | ({"extra": args.rspg_args.split()} if m == "rspg" and args.rspg_args else {})
             for name, t, sp, _ in targets for m in methods + (["marl"] if name in marl else [])
@@ -191,7 +215,9 @@ def _rows(runs, evals, early) -> list[dict]:
                 continue
             e = evals[(r["name"], json.dumps([p["bound"], p["orbitals"]]))]
             rows.append({"target": r["name"], "method": r["method"], "seed": r["seed"],
-                         "stage": stage, "episodes": r["budget"] if stage == "full" else early,
+                         "stage": stage,
+                         "episodes": r["budget"] if stage == "full" else r["early"],
+                         "iterations_per_episode": r["iterations"],
                          "constraints": _fmt(r["target"], r["species"], p),
                          "train_graded": p["graded"], "graded": e["graded"],
                          "graded_ci95": e["graded_ci"], "exact": e["exact"],
@@ -211,6 +237,12 @@ def main(argv=None) -> dict:
     if "marl" in methods:
         marl = set()
     early = args.early if args.early is not None else max(1, args.budget // 4)
+    n = args.rspg_iterations
+    if n is not None and (n < 1 or (args.budget * args.iterations) % n
+                          or (early * args.iterations) % n):
+        ap.error(f"--rspg-iterations: expected a positive divisor of the budget's and the "
+                 f"early stage's iterations ({args.budget} x {args.iterations} and {early} x "
+                 f"{args.iterations}), found {n}")
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -272,6 +304,10 @@ def _write(out, rows, paper_rows, results, names, methods, args, early) -> None:
             f"{', '.join(f'{k} {v}' for k, v in results['n_seeds'].items())}) [min, max]; "
             f"budget {args.budget} episodes x {args.iterations} iterations, early = after "
             f"{early} episodes.")
+    if args.rspg_iterations and args.rspg_iterations != args.iterations:
+        lb = _learner_budget(args, early)
+        head += (f" The learners spend the same simulated iterations in episodes of "
+                 f"{lb[1]} iterations: {lb[0]} episodes, early = after {lb[2]}.")
     lines = [head, "", "| target | method | graded @ full | exact @ full | graded @ early | "
              "exact @ early |", "|---|---|---|---|---|---|"]
 

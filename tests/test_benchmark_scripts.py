@@ -38,8 +38,9 @@ def test_design_benchmark_tiny_writes_its_tables_and_curves(tmp_path):
 
 @pytest.mark.heavy
 def test_bench_design_quick_prints_its_figures():
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "bench_design.py"), "--quick",
-                           "--workers", "1", "--json"], capture_output=True, text=True, timeout=600, cwd=REPO)
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "bench_design.py"),
+                           "--quick", "--workers", "1", "--json"], capture_output=True,
+                          text=True, timeout=600, cwd=REPO)
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["exhaustive"]["episodes"] > 0
@@ -48,8 +49,8 @@ def test_bench_design_quick_prints_its_figures():
 @pytest.mark.heavy
 def test_design_learners_tiny_writes_its_tables_and_curves(tmp_path):
     proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_learners.py"),
-                           "--tiny", "--out", str(tmp_path)], capture_output=True, text=True,
-                          timeout=900, cwd=REPO)
+                           "--tiny", "--rspg-iterations", "30", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=900, cwd=REPO)
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["targets"] == 2 and last["runs"] == 7  # + the per-species learners on C2H8N2
@@ -61,6 +62,11 @@ def test_design_learners_tiny_writes_its_tables_and_curves(tmp_path):
     assert ("rspg", "full") in methods and ("tpe", "full") in methods
     for r in res["rows"]:  # every proposal is scored on fresh seeds, within [0, 1]
         assert 0.0 <= r["graded"] <= 1.0 and r["graded_ci95"] >= 0.0
+        # the learners: twice the episodes of half the length (tiny: 16 x 60 iterations)
+        learner = r["method"] in ("rspg", "marl")
+        assert r["iterations_per_episode"] == (30 if learner else 60)
+        if r["stage"] == "full":
+            assert r["episodes"] == (32 if learner else 16)
 
 
 def test_design_full_size_scores_the_paper_water_rules():
@@ -198,5 +204,12 @@ def test_bridge_design_tiny_writes_the_distance_and_moves_tables(tmp_path):
         assert r["runs"] == 2 and 0 <= r["connected"] <= 2
         assert r["rate_lo95"] <= r["rate"] <= r["rate_hi95"]
     variants = {(r["preset"], r["variant"]) for r in res["moves"]}
-    assert len(variants) == 8 and all(r["event"] == "connect" for r in res["moves"])
+    # 4 per preset, and the learned per-move schedule on the real robots (tiny: 2 whole runs)
+    assert len(variants) == 9 and all(r["event"] == "connect" for r in res["moves"])
+    assert ("bridge-real", "learned schedule") in variants
+    sched = res["cost"]["bridge-real"]
+    assert sched["schedule_episodes"] == 2 and len(sched["schedule"]) == 3  # start + 2 moves
+    from swarm_chem_env.reproduce.bridge import default_steps
+
+    assert sched["schedule_iterations"] == 2 * default_steps("bridge-real")  # whole runs
     assert (tmp_path / "distance.md").read_text().count("\n") == 2 + len(res["distance"])

@@ -173,7 +173,42 @@ def test_decisions_change_the_rules_during_the_run_and_score_each_phase():
         env.step(none)
 
 
+def test_decisions_at_the_moves_run_the_bridge_report_windows():
+    # one decision at the start and one at each anchor move, each to the next move: the
+    # windows of the bridge report, and the same run as a simulator switched by hand
+    from swarm_chem_env.design.bridge import CHECK, run_bridge
+    from swarm_chem_env.reproduce.bridge import bridge_events, default_steps
+
+    env = gym.make("swarm_chem_env/BridgeDesign-v0", target="bridge-real:moves",
+                   decisions="moves").unwrapped
+    cfg = env.config
+    events = bridge_events(cfg, default_steps(cfg))
+    dt = cfg.world.dt
+    moves = [round(m.t / dt) for m in cfg.anchor_schedule]
+    assert [e.start for e in events] == [0, *moves]
+    assert env.decisions == len(moves) + 1
+    windows = [env.decision_iterations(t) for t in range(env.decisions)]
+    assert windows == [e.end - e.start for e in events]
+    assert sum(windows) == default_steps(cfg)
+    none = ((1, 1, 1), ((0, 0, 0),) * 3)
+    plan = [PAPER, none, PAPER][:env.decisions]
+    env.reset(seed=5)
+    seed = env.sim.state.seed
+    infos = [env.step(encode_action(*p, 4))[4] for p in plan]
+    assert [i["iterations"] for i in infos] == windows
+    sim, probe = Simulator(cfg, seed=seed), None
+    for (b, o), n in zip(plan, windows, strict=True):
+        sim.set_constraints(o, b)
+        probe = run_bridge(sim, n, CHECK, probe)
+    assert infos[-1]["run_exact"] == score_checks(probe)[0]
+    assert np.array_equal(env.sim.state.positions, sim.state.positions)
+    assert infos[1]["exact"] == 0.0  # nothing bonds after the first move
+
+
 @pytest.mark.parametrize("kwargs, needle", [
+    (dict(target="bridge:1", decisions="moves"), "anchors move"),
+    (dict(target="bridge:moves", decisions="moves", iterations=500), "leave iterations unset"),
+    (dict(target="bridge:moves", decisions="often"), "or 'moves'"),
     (dict(target="H2O"), "bridge targets"),
     (dict(target=["bridge:1", "bridge-real:1"]), "one preset"),
     (dict(target="bridge:1", early_stop=50), "every iteration"),

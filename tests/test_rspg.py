@@ -88,6 +88,7 @@ def test_update_reinforces_the_top_quantile_and_nothing_on_a_flat_batch():
     (["--risk", "0"], "--risk: expected a quantile in (0, 1]"),
     (["--checkpoints", "x"], "--checkpoints: expected comma-separated integers"),
     (["--batch", "1"], "--batch"),
+    (["--decide-at-moves", "--decisions", "2"], "--decide-at-moves sets the decisions"),
 ])
 def test_bad_arguments_one_clear_line(tmp_path, capsys, argv, needle):
     with pytest.raises(SystemExit):
@@ -188,6 +189,40 @@ def test_schedules_charge_every_decision_and_propose_the_best_schedule(tmp_path)
     assert all(isinstance(cid, tuple) and len(cid) == 2 for _, cid in learner.classes)
     best = learner.proposals()["H2O"]  # ranked by the reward's score: exact first
     assert best["exact"] == max(c[2] / c[0] for c in learner.classes.values())
+
+
+def test_mean_episode_reward_scores_and_tallies_every_decision_alike():
+    args = rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=40, batch=4,
+                     decisions=2, episode_reward="mean")
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    seen = []
+    decide = learner.env.decide
+
+    def spy(actions):  # every decision's infos, as the learner gets them
+        res = decide(actions)
+        seen.append([r[4] for r in res])
+        return res
+
+    learner.env.decide = spy
+    rewards = {}
+    learner.update = lambda xs, zs, r, t: rewards.setdefault("r", r)
+    learner.generation(0)
+    want = [(a["graded"] + b["graded"]) / 2 for a, b in zip(*seen, strict=True)]
+    assert rewards["r"].tolist() == pytest.approx(want)
+    by_class: dict = {}
+    for a, b in zip(*seen, strict=True):
+        by_class.setdefault((a["class_id"], b["class_id"]), []).append(
+            ((a["graded"] + b["graded"]) / 2, (a["exact"] + b["exact"]) / 2))
+    for (_, cid), (n, sg, sx, *_) in learner.classes.items():
+        got = by_class[cid]
+        assert n == len(got)
+        assert sg == pytest.approx(sum(g for g, _ in got))
+        assert sx == pytest.approx(sum(x for _, x in got))
+    # the default: the last decision's score alone
+    last = rspg.Learner(rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=40,
+                                  batch=4, decisions=2), rspg.env_kwargs(args))
+    assert last._score(({"graded": 0.2}, {"graded": 0.6})) == 0.6
+    assert learner._score(({"graded": 0.2}, {"graded": 0.6})) == pytest.approx(0.4)
 
 
 def test_open_loop_inputs_see_only_the_decision_index():

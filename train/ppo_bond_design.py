@@ -102,6 +102,10 @@ class DesignEnvArgs:
     iterations: int = field(default=1000, metadata={
         "help": "simulated iterations per decision", "min": 1})
     decisions: int = field(default=1, metadata={"help": "decisions per episode", "min": 1})
+    decide_at_moves: bool = field(default=False, metadata={
+        "help": "bridge ':moves' targets: one decision at the start and one at each anchor "
+                "move, each running to the next move (BridgeDesign-v0 decisions='moves'; "
+                "replaces --decisions and --iterations)"})
     max_bond: int = field(default=4, metadata={"help": "largest bound and capacity", "min": 1})
     reward: str = field(default="graded", metadata={
         "help": "graded or exact", "choices": ("graded", "exact")})
@@ -209,8 +213,14 @@ def env_kwargs(args) -> dict:
         targets = [args.target]
     else:
         raise ValueError("pass --target T (or --targets T1,T2,... with --species)")
+    decisions, iterations = args.decisions, args.iterations
+    if getattr(args, "decide_at_moves", False):
+        if decisions != 1:
+            raise ValueError(f"--decide-at-moves sets the decisions (one per anchor move); drop "
+                             f"--decisions {decisions}")
+        decisions, iterations = "moves", None
     return {"target": targets if len(targets) > 1 else targets[0], "species": args.species,
-            "iterations": args.iterations, "decisions": args.decisions,
+            "iterations": iterations, "decisions": decisions,
             "max_bond": args.max_bond, "reward": args.reward, "early_stop": args.early_stop,
             **({"composition": args.composition} if getattr(args, "composition", None)
                else {})}

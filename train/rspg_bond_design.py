@@ -122,6 +122,11 @@ class Args(DesignEnvArgs):
         "help": "what the policy sees at each decision: closed: the env's observation (target, "
                 "census, setting in force, scores, time); open: only which decision it is (a "
                 "time-only schedule)", "choices": ("closed", "open")})
+    episode_reward: str = field(default="last", metadata={
+        "help": "with several decisions, an episode's reward (and its tally): last: the score "
+                "after the last decision (a shape at the end); mean: the mean of the decisions' "
+                "scores (every window counts alike: a bridge after each anchor move)",
+        "choices": ("last", "mean")})
     rescore: int = field(default=0, metadata={
         "help": "after training, this many more generations (charged, within the budget) each "
                 "re-run the current best --batch classes of each target on one new swarm, so "
@@ -475,8 +480,9 @@ class Learner:
             xs.append(x)
             zs.append(z)
             steps.append([r[4] for r in res])
-        rewards = self.torch.tensor([r[1] for r in res], dtype=self.torch.float32)
         keys = self._record(steps)
+        rewards = self.torch.tensor([self._score(s) for s in zip(*steps, strict=True)],
+                                    dtype=self.torch.float32)
         self.update(xs, zs, rewards, [i["target"] for i in steps[-1]])
         distinct = len(set(keys))
         self._converged = self._converged + 1 if distinct <= 2 else 0
@@ -522,13 +528,29 @@ class Learner:
             z[:n] = (u * hi).long().clamp(max=hi - 1)
         return z
 
+    def _score(self, sched: tuple[dict, ...]) -> float:
+        """An episode's reward from its decisions' infos: the last decision's score, or with
+        ``--episode-reward mean`` the mean of them all."""
+        key = self.args.reward
+        if self.args.episode_reward == "mean":
+            return float(np.mean([i[key] for i in sched]))
+        return float(sched[-1][key])
+
+    def _tallied(self, sched: list[dict]) -> dict:
+        """The info an episode is tallied by: its last decision's, with ``--episode-reward
+        mean`` its scores replaced by the decisions' means."""
+        if self.args.episode_reward != "mean":
+            return sched[-1]
+        return {**sched[-1], "graded": float(np.mean([i["graded"] for i in sched])),
+                "exact": float(np.mean([i["exact"] for i in sched]))}
+
     def _record(self, steps: list[list[dict]]) -> list:
         """Tally every episode of a batch (``steps[d][k]``: episode k's info after decision d)
         and charge its iterations; returns each episode's class (D = 1) or schedule."""
         keys = []
         for k in range(len(steps[0])):
             sched = [s[k] for s in steps]
-            record(self.classes, sched[-1], sched if self.decisions > 1 else None)
+            record(self.classes, self._tallied(sched), sched if self.decisions > 1 else None)
             self.iterations += sum(int(i["iterations"]) for i in sched)
             keys.append(tuple(int(i["class_id"]) for i in sched))
         self.episodes += len(steps[0])

@@ -18,7 +18,10 @@ Option               Meaning
                      over distances); ``reset(options={"target": T})`` picks one
 ``iterations``       simulated iterations per decision (default 20000: 200 s at dt = 0.01 s)
 ``decisions``        decisions per episode (default 1; > 1: the constraints change during the
-                     run, from the state the previous ones left)
+                     run, from the state the previous ones left); ``"moves"`` (``*:moves``
+                     targets): one decision at the start and one at each anchor move, each
+                     running to the next move (the last to the run's end, 100 s after the last
+                     move) — a per-move schedule; leave ``iterations`` unset then
 ``max_bond``         largest capacity and bound (default 4)
 ``reward``           ``"graded"`` (default) or ``"exact"`` (:func:`.bridge.score_checks` over the
                      decision's checks)
@@ -84,13 +87,35 @@ def _bridge_targets(target) -> list[BridgeTarget]:
     return out
 
 
+def _move_windows(targets: list[BridgeTarget], iterations) -> list[int]:
+    """``decisions="moves"``: the iterations from the start to the first anchor move, from
+    each move to the next, and from the last to the end of the preset's run (the bridge
+    report's windows, :func:`~swarm_chem_env.reproduce.bridge.bridge_events`)."""
+    from ..reproduce.bridge import bridge_events, default_steps
+
+    if iterations is not None:
+        raise ValueError(f"iterations: with decisions='moves' each decision runs to the next "
+                         f"anchor move (the last to the run's end); leave iterations unset, "
+                         f"found {iterations!r}")
+    fixed = [t.spec for t in targets if not t.moves]
+    if fixed:
+        raise ValueError(f"decisions='moves' needs targets whose anchors move ('bridge:moves', "
+                         f"'bridge-real:moves'), found {fixed}; fix: give an integer decisions")
+    cfg = design_swarm(targets[0])
+    windows = [e.end - e.start for e in bridge_events(cfg, default_steps(cfg))]
+    if len(windows) < 2 or min(windows) < CHECK:
+        raise ValueError(f"decisions='moves': the preset {targets[0].preset!r} has no anchor "
+                         f"move to decide at; fix: give an integer decisions")
+    return windows
+
+
 class BridgeDesignEnv(ConstraintActions, gym.Env):
     """Inverse design of bond constraints for a bridge (see the module docstring)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
-    def __init__(self, target="bridge:1.0", *, iterations: int = BRIDGE_ITERATIONS,
-                 decisions: int = 1, max_bond: int = 4, reward: str = "graded",
+    def __init__(self, target="bridge:1.0", *, iterations: int | None = None,
+                 decisions: int | str = 1, max_bond: int = 4, reward: str = "graded",
                  early_stop: int | None = None, species=None, preset=None,
                  render_mode: str | None = None):
         self.targets = _bridge_targets(target)
@@ -100,8 +125,18 @@ class BridgeDesignEnv(ConstraintActions, gym.Env):
         if species is not None or preset is not None:
             raise ValueError("species/preset: a bridge target fixes its swarm (the bridge preset "
                              "its spec names); drop them")
-        self.iterations = check_int("iterations", iterations, min=CHECK)
-        self.decisions = check_int("decisions", decisions, min=1)
+        self._windows = None  # decisions="moves": the iterations of each decision
+        if decisions == "moves":
+            self._windows = _move_windows(self.targets, iterations)
+            self.iterations = None  # per decision: decision_iterations(t)
+            self.decisions = len(self._windows)
+        else:
+            self.iterations = check_int("iterations", BRIDGE_ITERATIONS if iterations is None
+                                        else iterations, min=CHECK)
+            if isinstance(decisions, str):
+                raise ValueError(f"decisions: expected an integer >= 1 or 'moves', found "
+                                 f"{decisions!r}")
+            self.decisions = check_int("decisions", decisions, min=1)
         self.max_bond = check_int("max_bond", max_bond, min=2)
         if reward not in ("graded", "exact"):
             raise ValueError(f"reward: expected 'graded' or 'exact', found {reward!r}")
@@ -178,7 +213,8 @@ class BridgeDesignEnv(ConstraintActions, gym.Env):
         self._applied = c
         self._applied_id = action_id(c, self.max_bond)
         before = 0 if self._probe is None else self._probe.connected.size
-        self._probe = run_bridge(self.sim, self.iterations, CHECK, self._probe)
+        its = self.decision_iterations(self._t)
+        self._probe = run_bridge(self.sim, its, CHECK, self._probe)
         mine = type(self._probe)(self._probe.connected[before:], self._probe.reach[before:],
                                  self._probe.dt, CHECK, self._probe.chain_end)
         self._scores = score_checks(mine)
@@ -186,7 +222,12 @@ class BridgeDesignEnv(ConstraintActions, gym.Env):
         exact, graded = self._scores
         reward = graded if self.reward_kind == "graded" else exact
         return self._obs(), float(reward), self._t >= self.decisions, False, \
-            self._info(self.iterations)
+            self._info(its)
+
+    def decision_iterations(self, t: int) -> int:
+        """Simulated iterations of decision ``t`` (0-based): ``iterations``, or with
+        ``decisions="moves"`` the iterations to the next anchor move (the last: to the end)."""
+        return self.iterations if self._windows is None else self._windows[t]
 
     def render(self):
         if self.render_mode != "rgb_array" or self.sim is None:
