@@ -134,6 +134,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="episode length of the learners (rspg, marl), their budget in "
                          "episodes scaled to the same simulated iterations (default: "
                          "--iterations)")
+    ap.add_argument("--baseline", default=None,
+                    help="an earlier design_learners.py output folder: the rows and curves of "
+                         "its methods not run here are added to the table and the figure (the "
+                         "same protocol is checked)")
     ap.add_argument("--rspg-args", default="",
                     help="extra options for train/rspg_bond_design.py, e.g. '--rescore 4'")
     ap.add_argument("--tiny", action="store_true", help="CI smoke: small swarms and budgets")
@@ -243,6 +247,7 @@ def main(argv=None) -> dict:
         ap.error(f"--rspg-iterations: expected a positive divisor of the budget's and the "
                  f"early stage's iterations ({args.budget} x {args.iterations} and {early} x "
                  f"{args.iterations}), found {n}")
+    base = _load_baseline(args, ap, early)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -269,12 +274,52 @@ def main(argv=None) -> dict:
                "rows": rows, "paper": paper_rows, "n_seeds": n_seeds,
                "curves": {f"{r['name']}|{r['method']}|{r['seed']}": r["curve"] for r in runs},
                "wall_time_s": time.perf_counter() - t0}
-    _write(out, rows, paper_rows, results, [t[0] for t in targets],
-           [m for m in METHODS if any(r["method"] == m for r in runs)], args, early)
+    names = [t[0] for t in targets]
+    if base is not None:
+        _with_baseline(results, base, names, methods)
+    _write(out, results["rows"], paper_rows, results, names,
+           [m for m in METHODS if any(r["method"] == m for r in results["rows"])], args, early)
     last = {"targets": len(targets), "runs": len(runs), "out": str(out),
             "wall_time_s": round(results["wall_time_s"], 1)}
     print(json.dumps(last))
     return results
+
+
+def _load_baseline(args, ap, early: int) -> dict | None:
+    """``--baseline``'s results, checked (before anything runs) to share this run's protocol:
+    the budget in simulated iterations, the early stage's, the fresh seeds."""
+    if not args.baseline:
+        return None
+    path = Path(args.baseline) / "results.json"
+    if not path.is_file():
+        ap.error(f"--baseline: expected a design_learners.py output folder with results.json, "
+                 f"found {args.baseline!r}")
+    base = json.loads(path.read_text())
+    b = base["settings"]
+    mine = (args.budget * args.iterations, early * args.iterations, args.eval_seeds,
+            args.eval_iterations)
+    theirs = (b["budget"] * b["iterations"], b["early"] * b["iterations"], b["eval_seeds"],
+              b["eval_iterations"])
+    if mine != theirs:
+        ap.error(f"--baseline: expected the same protocol (simulated iterations of the budget "
+                 f"and of the early stage, fresh seeds, their iterations) {mine}, found "
+                 f"{theirs} in {path}")
+    return base
+
+
+def _with_baseline(results: dict, base: dict, names: list, methods: list) -> None:
+    """Add to ``results`` the rows and curves of the methods run in the baseline (an earlier
+    ``design_learners.py`` output, :func:`_load_baseline`) and not here, on this run's
+    targets."""
+    b = base["settings"]
+    keep = [m for m in METHODS if m not in methods]
+    rows = [{"iterations_per_episode": b["iterations"], **r} for r in base["rows"]
+            if r["method"] in keep and r["target"] in names]
+    results["rows"] = results["rows"] + rows
+    results["curves"].update({k: v for k, v in base["curves"].items()
+                              if k.split("|")[1] in keep and k.split("|")[0] in names})
+    results["baseline"] = {"from": b["out"], "methods": [m for m in keep if any(
+        r["method"] == m for r in rows)]}
 
 
 def _map(fn, jobs, workers):
@@ -304,6 +349,10 @@ def _write(out, rows, paper_rows, results, names, methods, args, early) -> None:
             f"{', '.join(f'{k} {v}' for k, v in results['n_seeds'].items())}) [min, max]; "
             f"budget {args.budget} episodes x {args.iterations} iterations, early = after "
             f"{early} episodes.")
+    if results.get("baseline"):
+        head += (f" The {', '.join(LABELS[m] for m in results['baseline']['methods'])} rows "
+                 f"and curves are those of `{results['baseline']['from']}` (the same protocol "
+                 f"and fresh seeds).")
     if args.rspg_iterations and args.rspg_iterations != args.iterations:
         lb = _learner_budget(args, early)
         head += (f" The learners spend the same simulated iterations in episodes of "

@@ -67,6 +67,23 @@ def test_design_learners_tiny_writes_its_tables_and_curves(tmp_path):
         assert r["iterations_per_episode"] == (30 if learner else 60)
         if r["stage"] == "full":
             assert r["episodes"] == (32 if learner else 16)
+    # the learner alone, its searches read from the run above (the same protocol)
+    again = tmp_path / "again"
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_learners.py"),
+                           "--tiny", "--methods", "rspg", "--marl-targets", "", "--targets",
+                           "H2O", "--baseline", str(tmp_path), "--out", str(again)],
+                          capture_output=True, text=True, timeout=900, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    both = json.loads((again / "results.json").read_text())
+    base = [r for r in res["rows"] if r["method"] in ("random", "tpe") and r["target"] == "H2O"]
+    assert [r for r in both["rows"] if r["method"] != "rspg"] == base
+    assert {k for k in both["curves"] if "|rspg|" not in k} == {
+        k for k in res["curves"] if k.startswith("H2O|") and "|rspg|" not in k}
+    assert "TPE" in (again / "table.md").read_text()
+    bad = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_learners.py"),
+                          "--tiny", "--early", "2", "--baseline", str(tmp_path), "--out",
+                          str(tmp_path / "bad")], capture_output=True, text=True, cwd=REPO)
+    assert bad.returncode == 2 and "--baseline: expected the same protocol" in bad.stderr
 
 
 def test_design_full_size_scores_the_paper_water_rules():
