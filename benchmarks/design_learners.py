@@ -127,6 +127,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--eval-iterations", type=int, default=2000)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--targets", default=None, help="comma-separated target names (default all)")
+    ap.add_argument("--custom", default=None,
+                    help="targets instead of the benchmark's: 'TARGET|SPECIES;...', e.g. "
+                         "'NH3|hydrogen=24,nitrogen=8;C2H6|hydrogen=24,carbon=8' (no "
+                         "hand-set rules to compare with)")
     ap.add_argument("--methods", default="random,tpe,rspg")
     ap.add_argument("--marl-targets", default="C2H8N2,H2O+CH4 mixture",
                     help="targets that also get the per-species learners (marl)")
@@ -152,6 +156,14 @@ def _targets(args, ap) -> list:
         args.eval_seeds, args.eval_iterations, args.workers = 2, 100, 1
         targets = [("H2O", "H2O", "hydrogen=8,oxygen=4", TARGETS[0][3]),
                    ("C2H8N2", "C2H8N2", "hydrogen=8,nitrogen=2,carbon=2", TARGETS[4][3])]
+    if args.custom:
+        targets = []
+        for item in (x.strip() for x in args.custom.split(";")):
+            target, _, species = item.partition("|")
+            if not (target.strip() and species.strip()):
+                ap.error(f"--custom: expected 'TARGET|SPECIES;...' (e.g. 'NH3|hydrogen=24,"
+                         f"nitrogen=8'), found {item!r}")
+            targets.append((target.strip(), target.strip(), species.strip(), None))
     if args.targets:
         keep = {t.strip() for t in args.targets.split(",")}
         unknown = keep - {t[0] for t in targets}
