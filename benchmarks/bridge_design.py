@@ -291,6 +291,7 @@ def main(argv=None) -> dict:
         if sbudget[p]:
             learned_s = done[str(out / "jobs" / f"schedule_{p}:moves.json")]["schedule"]
             variants["learned schedule"] = (learned_s[:len(windows)], 0.0)
+            _write_schedule(out / f"schedule_{p}.json", p, learned_s)
         fig_variants[p] = {k: variants[k] for k in ("paper", "switch+dissolve",
                                                     "learned schedule") if k in variants}
         for name, (phases, dis) in variants.items():
@@ -313,6 +314,21 @@ def main(argv=None) -> dict:
                   _moves_iterations(p, False))
     print(json.dumps({k: results[k] for k in ("wall_time_s", "goal_moves", "budget")}))
     return results
+
+
+def _write_schedule(path: Path, preset: str, schedule: list[dict]) -> None:
+    """The learned per-move schedule as a plain schedule file that ``swarm-chem play PRESET
+    --schedule FILE`` replays live (:mod:`swarm_chem_env.play.schedule_demand`): one phase
+    per window of the preset's moves run."""
+    from swarm_chem_env.design.swarm import design_swarm
+    from swarm_chem_env.reproduce.bridge import bridge_events, default_steps
+
+    cfg = design_swarm(f"{preset}:moves")
+    events = bridge_events(cfg, default_steps(cfg))
+    phases = [{"iterations": e.end - e.start, "bound": x["bound"], "orbitals": x["orbitals"]}
+              for e, x in zip(events, schedule, strict=True)]
+    path.write_text(json.dumps({"target": f"{preset}:moves", "species": cfg.species_names,
+                                "phases": phases}, indent=1) + "\n")
 
 
 def _moves_iterations(preset: str, tiny: bool) -> int:

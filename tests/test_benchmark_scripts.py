@@ -229,4 +229,9 @@ def test_bridge_design_tiny_writes_the_distance_and_moves_tables(tmp_path):
     from swarm_chem_env.reproduce.bridge import default_steps
 
     assert sched["schedule_iterations"] == 2 * default_steps("bridge-real")  # whole runs
+    from swarm_chem_env.play.schedule_demand import ScheduleDemand
+
+    live = ScheduleDemand.load(tmp_path / "schedule_bridge-real.json")  # play replays it
+    assert live.target_spec == "bridge-real:moves" and len(live.phases) == 3
+    assert sum(ph.iterations for ph in live.phases) == default_steps("bridge-real")
     assert (tmp_path / "distance.md").read_text().count("\n") == 2 + len(res["distance"])

@@ -712,6 +712,39 @@ def panel_of(session):
     return panel_lines(session)
 
 
+def test_a_bridge_schedule_runs_on_the_bridge_swarm_and_scores_the_bridge(tmp_path):
+    # a learned per-move schedule (benchmarks/bridge_design.py's schedule_<preset>.json form)
+    from swarm_chem_env.play import Session
+    from swarm_chem_env.play.bridge_demand import BridgeScore, bridge_score
+
+    paper = {"bound": [2, 2, 1], "orbitals": [[2, 1, 0], [2, 0, 1], [1, 1, 0]]}
+    none = {"bound": [1, 1, 1], "orbitals": [[0, 0, 0]] * 3}
+    data = {"target": "bridge-real:moves", "species": ["o_like", "c_like", "anchor"],
+            "phases": [{"iterations": 6, **paper}, {"iterations": 4, **none},
+                       {"iterations": 5, **paper}]}
+    path = write_schedule(tmp_path, data, "bridge.json")
+    s = Session(Simulator(load_config("bridge-real"), seed=2), speed=1, background=False)
+    assert s.request_schedule(path), s.message
+    assert s.target.spec == "bridge-real:moves"
+    ref = Simulator(load_config("bridge-real"), seed=2)  # switched by hand
+    for step, phase in ((0, paper), (6, none), (10, paper)):
+        assert s.sim.state.step == step
+        ref.set_constraints(phase["orbitals"], phase["bound"])
+        np.testing.assert_array_equal(s.sim.constraints[1], ref.constraints[1])
+        n = 6 if step == 0 else 4 if step == 6 else 3
+        for _ in range(n):
+            s.step()
+            ref.step()
+    np.testing.assert_array_equal(s.sim.state.positions, ref.state.positions)
+    s.update_score()
+    assert isinstance(s.target_score, BridgeScore)
+    assert s.target_score.graded == bridge_score(ref).graded
+    # a bridge schedule needs the two anchors
+    water = Session(Simulator(small_oxocarbon(), seed=1), background=False)
+    assert not water.request_schedule(path)
+    assert "robots of its species" in water.message
+
+
 def test_a_design_schedules_job_file_is_read_in_the_design_order(tmp_path):
     from swarm_chem_env.play.schedule_demand import ScheduleDemand
 

@@ -14,7 +14,7 @@ from ..design.bridge import DESIGNED_RULES, bridge_probe, designed_rules
 from ..design.targets import BridgeTarget
 from ..physics.constraints import Constraints
 
-__all__ = ["BridgeDemand", "BridgeScore", "is_bridge_request"]
+__all__ = ["BridgeDemand", "BridgeScore", "bridge_score", "is_bridge_request"]
 
 #: the species the designed rules are for, in type order (the bridge presets')
 _SPECIES = ("o_like", "c_like", "anchor")
@@ -34,6 +34,20 @@ class BridgeScore:
         self.graded = float(reach)
         self.chain = int(chain)
         self.connected = bool(connected)
+
+
+def bridge_score(sim) -> BridgeScore:
+    """The bridge figures of ``sim``'s swarm now: its first two anchors connected through
+    mutual bonds, the arms' reach, the robots on the anchor path."""
+    from ..metrics import anchor_path_kernel
+
+    st = sim.state
+    a, b = (int(x) for x in sim.anchor_ids[:2])
+    connected, gap = bridge_probe(st.bonds, st.bond_counts, st.positions, a, b)
+    d = float(np.hypot(*(st.positions[a] - st.positions[b])))
+    reach = 1.0 if connected else (max(0.0, 1.0 - gap / d) if d > 0 else 0.0)
+    chain = max(0, int(anchor_path_kernel(st.bonds, st.bond_counts, a, b)))
+    return BridgeScore(bool(connected), reach, chain)
 
 
 class BridgeDemand:
@@ -72,12 +86,4 @@ class BridgeDemand:
         return near, Constraints(*designed_rules(self.preset, d))
 
     def score(self, sim) -> BridgeScore:
-        st = sim.state
-        a, b = (int(x) for x in sim.anchor_ids[:2])
-        connected, gap = bridge_probe(st.bonds, st.bond_counts, st.positions, a, b)
-        d = self.distance(sim)
-        reach = 1.0 if connected else (max(0.0, 1.0 - gap / d) if d > 0 else 0.0)
-        from ..metrics import anchor_path_kernel
-
-        chain = max(0, int(anchor_path_kernel(st.bonds, st.bond_counts, a, b)))
-        return BridgeScore(bool(connected), reach, chain)
+        return bridge_score(sim)

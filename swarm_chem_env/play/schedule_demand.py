@@ -30,7 +30,9 @@ Two file formats are read:
                   {"iterations": 1000, "bound": [2, 2], "orbitals": [[2, 2], [2, 2]]}]}
 
   ``species`` names (K of them, distinct) give the order of each phase's ``bound`` (K
-  integers) and ``orbitals`` (K rows of K integers).
+  integers) and ``orbitals`` (K rows of K integers). A bridge target (``"bridge-real:moves"``,
+  the learned per-move schedules ``benchmarks/bridge_design.py`` writes as
+  ``docs/results/bridge_design/schedule_<preset>.json``) scores the bridge live instead.
 
 The phases are mapped onto the swarm on screen by species name, as a typed target's design
 result is (:func:`~.ondemand.map_by_name`): the rows and columns of species the schedule does
@@ -222,7 +224,7 @@ class ScheduleDemand:
     def start(self, sim) -> ScheduleDemand:
         """Check the schedule against ``sim``'s swarm, map its phases onto it (the constraints
         in force kept for the other species) and start it at ``sim``'s iteration now."""
-        from ..design.targets import parse_target
+        from ..design.targets import BridgeTarget, parse_target
 
         c = sim.config
         src = f"schedule {self.source}"
@@ -238,7 +240,11 @@ class ScheduleDemand:
             self.target = parse_target(self.target_spec, c.symbols)
         except ValueError as exc:
             raise ValueError(f"{src} target: {str(exc).splitlines()[0]}") from None
-        misfit = swarm_misfit(self.target, c)
+        if isinstance(self.target, BridgeTarget):  # a bridge schedule: its two anchors
+            misfit = (None if sim.anchor_ids.size == 2 else
+                      f"{sim.anchor_ids.size} anchors on screen where a bridge has 2")
+        else:
+            misfit = swarm_misfit(self.target, c)
         if misfit is not None:
             raise ValueError(f"{src} target: expected one this swarm can make, found {misfit}; "
                              "fix: add robots (a species' digit, then right-click) or play a "

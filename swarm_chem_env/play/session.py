@@ -272,12 +272,13 @@ class Session:
 
     def update_score(self) -> None:
         """Score the swarm against the target now."""
-        from ..design.targets import score
+        from ..design.targets import BridgeTarget, score
+        from .bridge_demand import bridge_score
 
         self.score_due = False
         st = self.sim.state
-        if self.bridge is not None:
-            self.target_score = self.bridge.score(self.sim)
+        if self.bridge is not None or isinstance(self.target, BridgeTarget):
+            self.target_score = bridge_score(self.sim)  # a bridge request or schedule
             return
         try:
             self.target_score = score(self.target, st.species, st.bonds, st.bond_counts,
