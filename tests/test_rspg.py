@@ -289,6 +289,36 @@ def test_rescore_reruns_the_best_classes_within_the_budget(tmp_path):
     assert sum(v[0] for v in learner.classes.values()) == 16
 
 
+def test_longer_rescoring_episodes_are_charged_in_full_and_decide_the_proposal(tmp_path):
+    # train on 40-iteration episodes, re-score on 80: each re-scoring episode costs two
+    # training episodes of the budget (48 x 40 = 16 x 40 + 2 x 8 x 80 iterations)
+    s = _run(tmp_path, "--budget", "48", "--batch", "8", "--iterations", "40", "--rescore", "2",
+             "--rescore-iterations", "80")
+    assert s["iterations"] == 48 * 40 and s["episodes"] == 16 + 16
+    args = rspg.Args(target="H2O", species="hydrogen=8,oxygen=4", iterations=40, batch=8,
+                     rescore=1, rescore_iterations=80)
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    learner.generation(0)
+    trained = {k: list(v) for k, v in learner.classes.items()}
+    learner.rescore(1)
+    assert learner.classes == trained  # the long episodes are tallied apart
+    assert learner.iterations == 8 * 40 + 8 * 80
+    assert sum(v[0] for v in learner.rescored.values()) == 8
+    best = max(learner.rescored.items(), key=lambda kv: (rspg.rank_key(kv[1]), -kv[0][1]))
+    prop = learner.proposals()["H2O"]
+    assert prop["class_id"] == best[0][1] and prop["episodes"] == best[1][0]
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--rescore", "1", "--rescore-iterations", "100"], "expected a multiple of --iterations"),
+    (["--rescore-iterations", "160"], "there is no re-scoring stage"),
+])
+def test_bad_rescore_iterations_one_clear_line(tmp_path, capsys, argv, needle):
+    with pytest.raises(SystemExit):
+        rspg.main([*SMALL, "--budget", "16", "--batch", "8", "--out", str(tmp_path), *argv])
+    assert needle in capsys.readouterr().err
+
+
 def test_rescore_schedules(tmp_path):
     s = _run(tmp_path, "--budget", "16", "--batch", "8", "--decisions", "2", "--iterations",
              "30", "--rescore", "1")

@@ -24,7 +24,10 @@ policy gradient** (Petersen et al., ICLR 2021), built for exactly this best-of o
   its budget on a new basin instead of re-running its proposal;
 * with ``--rescore N`` its last N generations (within the budget) re-run its current best
   ``--batch`` classes on new swarms instead of sampling, so that a class scored once by luck
-  does not become the proposal;
+  does not become the proposal; with ``--rescore-iterations M`` (a multiple of
+  ``--iterations``) they run M iterations each and the proposal is ranked by them alone —
+  search with short, cheap episodes, decide at full length (each counts M / iterations
+  episodes of the budget);
 * the **proposal** is the best class it has sampled, by mean graded score over every episode it
   ran in that class (then mean exact, then episodes) — the same rule the searches use. The
   sampler re-draws its good classes, so a proposal is usually averaged over several seeds.
@@ -131,6 +134,10 @@ class Args(DesignEnvArgs):
         "help": "after training, this many more generations (charged, within the budget) each "
                 "re-run the current best --batch classes of each target on one new swarm, so "
                 "that a proposal is not a single lucky episode (0: off)", "min": 0})
+    rescore_iterations: int | None = field(default=None, metadata={
+        "help": "iterations of each re-scoring episode (default: --iterations); a multiple of "
+                "--iterations, each counting that many episodes of the budget; when longer, "
+                "the proposal is ranked by the re-scoring episodes alone", "min": 1})
     restart_patience: int = field(default=3, metadata={
         "help": "restart from the uniform policy after this many generations in a row with "
                 "at most 2 distinct classes in the batch (0: never)", "min": 0})
@@ -463,6 +470,12 @@ class Learner:
         self.config, self.targets = first.config, first.targets
         self._converged = 0
         self.restarts = 0
+        # re-scoring at another length: its own env, its own tallies (the proposal's ranking)
+        self.rescore_env, self.rescored = self.env, None
+        longer = args.rescore_iterations
+        if args.rescore and longer is not None and longer != kwargs.get("iterations"):
+            self.rescore_env = design_vector_env(args.batch, **{**kwargs, "iterations": longer})
+            self.rescored = {}
 
     def state_dict(self) -> dict:
         return self.policy.net.state_dict()
@@ -544,13 +557,15 @@ class Learner:
         return {**sched[-1], "graded": float(np.mean([i["graded"] for i in sched])),
                 "exact": float(np.mean([i["exact"] for i in sched]))}
 
-    def _record(self, steps: list[list[dict]]) -> list:
+    def _record(self, steps: list[list[dict]], into: dict | None = None) -> list:
         """Tally every episode of a batch (``steps[d][k]``: episode k's info after decision d)
-        and charge its iterations; returns each episode's class (D = 1) or schedule."""
+        into ``into`` (default: the training tallies) and charge its iterations; returns each
+        episode's class (D = 1) or schedule."""
         keys = []
+        tally = self.classes if into is None else into
         for k in range(len(steps[0])):
             sched = [s[k] for s in steps]
-            record(self.classes, self._tallied(sched), sched if self.decisions > 1 else None)
+            record(tally, self._tallied(sched), sched if self.decisions > 1 else None)
             self.iterations += sum(int(i["iterations"]) for i in sched)
             keys.append(tuple(int(i["class_id"]) for i in sched))
         self.episodes += len(steps[0])
@@ -563,11 +578,13 @@ class Learner:
     def rescore(self, g: int) -> None:
         """One re-scoring generation per target: the ``batch`` best classes (schedules) so far,
         in :func:`best_classes`' order, each run once more on one new common swarm; charged and
-        tallied like any episode. Where fewer than ``batch`` classes were seen, the last one
-        fills the batch."""
+        tallied like any episode (with ``--rescore-iterations`` longer than the training
+        episodes: run that long, tallied apart). Where fewer than ``batch`` classes were seen,
+        the last one fills the batch."""
         from swarm_chem_env.design.canonical import encode_action
 
         a = self.args
+        env = self.rescore_env
         for t in dict.fromkeys(x.spec for x in self.targets):
             keys = sorted((k for k in self.classes if k[0] == t),
                           key=lambda k: (rank_key(self.classes[k], a.reward), _neg(k[1])),
@@ -576,7 +593,7 @@ class Learner:
                 continue
             keys += [keys[-1]] * (a.batch - len(keys))
             base = TRAIN_SEED_BASE * (a.seed + 1) + g * a.batch
-            self.env.reset(seed=[base] * a.batch, options={"target": t})
+            env.reset(seed=[base] * a.batch, options={"target": t})
             steps = []
             for d in range(self.decisions):
                 acts = []
@@ -586,15 +603,19 @@ class Learner:
                         acts.append(np.array(extra[0]["action"], np.int64))
                         continue
                     bd, od = (b, o) if self.decisions == 1 else (b[d], o[d])
-                    acts.append(encode_action(bd, od, self.env.envs[0].max_bond))
-                res = self.env.decide(np.array(acts))
+                    acts.append(encode_action(bd, od, env.envs[0].max_bond))
+                res = env.decide(np.array(acts))
                 steps.append([r[4] for r in res])
-            self._record(steps)
+            self._record(steps, self.rescored)
 
     def proposals(self) -> dict[str, dict]:
         """Per target: the best class (or schedule) sampled so far, ranked by the reward's
-        score first (:func:`best_classes`)."""
-        return best_classes(self.classes, self.args.reward)
+        score first (:func:`best_classes`); where longer re-scoring episodes ran, the best of
+        those by their scores alone."""
+        best = best_classes(self.classes, self.args.reward)
+        if self.rescored:
+            best.update(best_classes(self.rescored, self.args.reward))
+        return best
 
 
 def load_policy(path, obs_size: int, S: int, max_bond: int):
@@ -611,6 +632,23 @@ def load_policy(path, obs_size: int, S: int, max_bond: int):
     return policy
 
 
+def _rescore_factor(args, parser) -> int:
+    """Training episodes' worth of one re-scoring episode (``--rescore-iterations`` /
+    ``--iterations``), checked."""
+    m = getattr(args, "rescore_iterations", None)
+    if m is not None and not getattr(args, "rescore", 0):
+        parser.error(f"--rescore-iterations {m}: there is no re-scoring stage; add --rescore N")
+    if m is None or m == args.iterations:
+        return 1
+    if getattr(args, "decide_at_moves", False):
+        parser.error("--rescore-iterations: with --decide-at-moves every episode is a whole "
+                     "moves run; drop --rescore-iterations")
+    if m % args.iterations:
+        parser.error(f"--rescore-iterations: expected a multiple of --iterations "
+                     f"({args.iterations}), found {m}")
+    return m // args.iterations
+
+
 def main(argv=None) -> dict:
     """Train; returns the summary (also printed as the last stdout line, JSON)."""
     return run(Learner, "rspg_bond_design.py", argv)
@@ -622,6 +660,7 @@ def run(make_learner, prog: str, argv=None) -> dict:
     args, parser = parse_args(Args, argv, description=__doc__.split("\n\n")[0], prog=prog)
     if not 0.0 < args.risk <= 1.0:
         parser.error(f"--risk: expected a quantile in (0, 1], found {args.risk}")
+    factor = _rescore_factor(args, parser)
     try:
         marks = sorted({int(x) for x in args.checkpoints.split(",") if x.strip()})
     except ValueError:
@@ -649,6 +688,7 @@ def run(make_learner, prog: str, argv=None) -> dict:
                     "batch_max_graded", "best_graded", "best_exact", "wall_time_s"])
         g = 0
         spare = args.rescore * args.batch * len(dict.fromkeys(t.spec for t in learner.targets))
+        spare *= factor
         if spare and not hasattr(learner, "rescore"):
             parser.error("--rescore: this learner has no re-scoring stage; leave it 0")
         if learner.episodes + args.batch + spare > args.budget:
