@@ -23,8 +23,13 @@ and ``bridge-real`` presets); the designers choose only the bond constraints
    on ``BridgeDesign-v0`` with ``decisions="moves"`` (one decision at the start and one at each
    move, each running to the next; closed loop: it sees the swarm's bridge state when it
    decides), rewarded by the mean of the windows' graded scores, ``--schedule-budget`` whole
-   runs (the last 2 generations re-run its 8 best schedules); its best schedule is applied
-   window by window. Reconnected within 60 s after each move, as the bridge report counts it
+   runs (the last 2 generations re-run its 8 best schedules; ``--schedule-presets``); its best
+   schedule is applied window by window; and **rules designed per move from the states the
+   moves leave** (``designed per move``, :func:`_design_permove`): after the connect window
+   under the ``switch`` rules, for each move a TPE search (``--permove-budget`` trials) whose
+   episodes start from ``--permove-seeds`` snapshots of the swarm at that move and last the 60
+   s reconnection window, then the best run through the window for the next move's snapshots.
+   Reconnected within 60 s after each move, as the bridge report counts it
    (:func:`swarm_chem_env.reproduce.bridge.analyse_run`, at the checks' 0.1 s resolution).
 
     python benchmarks/bridge_design.py --out docs/results/bridge_design          # full
@@ -68,6 +73,7 @@ NONE = {"bound": [1, 1, 1], "orbitals": [[0, 0, 0]] * 3}  # nothing bonds
 DISTANCES = {"bridge": (0.5, 1.0, 1.5, 2.0, 2.5, 3.0), "bridge-real": (0.5, 0.75, 1.0, 1.25)}
 FRESH_SEED0 = 1_000_000
 MOVES_SEED0 = 2_000_000
+PERMOVE_SEED0 = 3_000_000  # the swarms the per-move design runs from
 DISSOLVE_S = 2.0
 ITERATIONS = 20000  # 200 s: the paper's connection window
 
@@ -102,6 +108,80 @@ def _design_schedule(job: dict) -> dict:
     return {"schedule": [{"bound": x["bound"], "orbitals": x["orbitals"]} for x in p["schedule"]],
             "graded": p["graded"], "exact": p["exact"], "episodes": s["episodes"],
             "iterations_used": s["iterations"], "wall_time_s": s["wall_time_s"]}
+
+
+def _design_permove(job: dict) -> dict:
+    """Rules designed for each move from the states the moves leave: window by window (after
+    the connect window under ``job["phase0"]``), a TPE search (Optuna) over the constraints
+    whose episodes start at the move from ``job["seeds"]``' snapshots and last the reconnection
+    window (``react_s``: 60 s), scored by the graded bridge score of that window (connected, or
+    half the reach); the best is then run through the whole window from every snapshot, which
+    gives the next move's snapshots. Greedy: each move's rules are chosen for that move alone.
+    Every iteration simulated is charged (snapshots included); a class TPE proposes again is
+    read back, not re-run. ``job["enqueue"]``: settings tried first, per move."""
+    import optuna
+
+    from swarm_chem_env import Constraints, Simulator
+    from swarm_chem_env.design.bridge import CHECK, run_bridge, score_checks
+    from swarm_chem_env.design.canonical import (
+        action_constraints,
+        action_id,
+        action_nvec,
+        canonical,
+        encode_action,
+    )
+    from swarm_chem_env.design.swarm import design_swarm
+    from swarm_chem_env.reproduce.bridge import bridge_events, default_steps
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    cfg = design_swarm(f"{job['preset']}:moves")
+    events = bridge_events(cfg, default_steps(cfg))
+    S, mb, counts = cfg.n_species, 4, [sp.count for sp in cfg.species]
+    nvec = action_nvec(S, mb)
+    sims = [Simulator(cfg, seed=s) for s in job["seeds"]]
+    used = {"iterations": 0}
+
+    def run_from(snaps, c, n):
+        out = []
+        for sim, st in zip(sims, snaps, strict=True):
+            if st is not None:
+                sim.set_state(st.copy())
+            sim.set_constraints(c)
+            out.append(run_bridge(sim, n, CHECK))
+            used["iterations"] += n
+        return out
+
+    c0 = Constraints(*canonical(job["phase0"]["bound"], job["phase0"]["orbitals"], counts))
+    run_from([None] * len(sims), c0, events[0].end - events[0].start)
+    snaps = [sim.state.copy() for sim in sims]
+    phases, found = [job["phase0"]], []
+    react = round(job["react_s"] / cfg.world.dt)
+    for k, e in enumerate(events[1:], start=1):
+        n = e.end - e.start
+        seen: dict[int, float] = {}
+
+        def objective(trial, snaps=snaps, n=n, seen=seen):
+            a = np.array([trial.suggest_int(f"a{j}", 0, int(v) - 1) for j, v in enumerate(nvec)])
+            c = canonical(action_constraints(a, S, mb), counts)
+            cid = action_id(c, mb)
+            if cid not in seen:
+                seen[cid] = float(np.mean([score_checks(p)[1]
+                                           for p in run_from(snaps, c, min(n, react))]))
+            return seen[cid]
+
+        study = optuna.create_study(direction="maximize",
+                                    sampler=optuna.samplers.TPESampler(seed=job["seed"] + k))
+        for q in job["enqueue"][k - 1]:
+            a = encode_action(q["bound"], q["orbitals"], mb)
+            study.enqueue_trial({f"a{j}": int(x) for j, x in enumerate(a)})
+        study.optimize(objective, n_trials=job["budget"])
+        a = np.array([study.best_params[f"a{j}"] for j in range(len(nvec))])
+        best = canonical(action_constraints(a, S, mb), counts)
+        phases.append({"bound": best.bound.tolist(), "orbitals": best.orbitals.tolist()})
+        found.append({"move": k, "score": study.best_value, "classes": len(seen)})
+        run_from(snaps, best, n)
+        snaps = [sim.state.copy() for sim in sims]
+    return {"schedule": phases, "moves": found, "iterations_used": used["iterations"]}
 
 
 def _one_shot(policy_path: Path, target: str) -> dict:
@@ -200,7 +280,8 @@ def _moves_run(job: dict) -> dict:
 def _run_job(item) -> dict:
     path, job = item
     fn = {"rspg": _design_rspg, "tpe": _design_tpe, "eval": _distance_eval,
-          "moves": _moves_run, "schedule": _design_schedule}[job["kind"]]
+          "moves": _moves_run, "schedule": _design_schedule,
+          "permove": _design_permove}[job["kind"]]
     return _cached(Path(path), job, fn)
 
 
@@ -219,7 +300,7 @@ def _nearest(ds, d: float) -> float:
     return min(ds, key=lambda x: (abs(x - d), x))
 
 
-def main(argv=None) -> dict:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="docs/results/bridge_design")
     ap.add_argument("--presets", default="bridge,bridge-real")
@@ -227,11 +308,21 @@ def main(argv=None) -> dict:
     ap.add_argument("--moves-budget", type=int, default=64)
     ap.add_argument("--schedule-budget", type=int, default=192,
                     help="whole moves runs for the learned per-move schedule (0: none)")
+    ap.add_argument("--schedule-presets", default="bridge-real",
+                    help="the presets that get the learned per-move schedule")
+    ap.add_argument("--permove-budget", type=int, default=40,
+                    help="TPE trials per move for the rules designed from the move states")
+    ap.add_argument("--permove-seeds", type=int, default=8,
+                    help="swarms (snapshots) each per-move trial runs from")
     ap.add_argument("--fresh", type=int, default=20)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--tiny", action="store_true", help="CI size: 2 distances, 200 iterations")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None) -> dict:
+    args = _parser().parse_args(argv)
     out = Path(args.out)
     (out / "jobs").mkdir(parents=True, exist_ok=True)
     presets = [p for p in args.presets.split(",") if p]
@@ -239,69 +330,40 @@ def main(argv=None) -> dict:
     dists = {p: DISTANCES[p][:2] if args.tiny else DISTANCES[p] for p in presets}
     budget, mbudget, fresh = ((24, 4, 2) if args.tiny else
                               (args.budget, args.moves_budget, args.fresh))
-    # tiny: one generation of 2 whole real-robot runs (a moves run is never shortened)
-    sbudget = {p: (2 if p == "bridge-real" else 0) if args.tiny else args.schedule_budget
-               for p in presets}
     t0 = time.perf_counter()
 
     def job(name, **kw):
         return (str(out / "jobs" / f"{name}.json"), kw)
 
-    design = []
-    for p in presets:
-        targets = [f"{p}:{d:g}" for d in dists[p]]
-        design.append(job(f"rspg_{p}", kind="rspg", targets=targets, budget=budget,
-                          iterations=its, batch=8, rescore=1, seed=args.seed,
-                          dir=str(out / "train" / p)))
-        per = budget // len(targets)
-        design += [job(f"tpe_{t}", kind="tpe", target=t, budget=per, iterations=its,
-                       seed=args.seed, dir=str(out / "search" / t)) for t in targets]
-        design.append(job(f"tpe_{p}:moves", kind="tpe", target=f"{p}:moves", budget=mbudget,
-                          iterations=_moves_iterations(p, args.tiny), seed=args.seed,
-                          dir=str(out / "search" / f"{p}:moves")))
-        if sbudget[p]:
-            design.append(job(f"schedule_{p}:moves", kind="schedule", target=f"{p}:moves",
-                              budget=sbudget[p], batch=2 if args.tiny else 8,
-                              rescore=0 if args.tiny else 2, seed=args.seed,
-                              dir=str(out / "schedule" / p)))
+    design = _design_jobs(args, presets, dists, its, budget, mbudget, out, job)
     done = dict(zip([j[0] for j in design], _map(_run_job, design, args.workers), strict=True))
+    learned = {p: done[str(out / "jobs" / f"rspg_{p}.json")]["per_target"] for p in presets}
+    switch = {p: [learned[p][f"{p}:{_nearest(dists[p], d):g}"] for d in _anchor_distances(p)]
+              for p in presets}
+    permove = [job(f"permove_{p}", kind="permove", preset=p, phase0=_rules(switch[p][0]),
+                   enqueue=[[_rules(x), PAPER] for x in switch[p][1:]],
+                   seeds=[PERMOVE_SEED0 + k for k in range(1 if args.tiny else
+                                                           args.permove_seeds)],
+                   budget=2 if args.tiny else args.permove_budget,
+                   react_s=1.0 if args.tiny else 60.0, seed=args.seed) for p in presets]
+    done.update(zip([j[0] for j in permove], _map(_run_job, permove, args.workers),
+                    strict=True))
     print(f"designs done ({time.perf_counter() - t0:.0f} s)", flush=True)
 
     evals, moves, fig_variants = [], [], {}
     fresh_seeds = [FRESH_SEED0 + k for k in range(fresh)]
-    moves_seeds = [MOVES_SEED0 + k for k in range(fresh)]
     for p in presets:
-        learned = done[str(out / "jobs" / f"rspg_{p}.json")]["per_target"]
         for d in dists[p]:
             t = f"{p}:{d:g}"
             tpe = done[str(out / "jobs" / f"tpe_{t}.json")]
-            for rules, s in (("paper", PAPER), ("rspg", learned[t]), ("tpe", tpe)):
+            for rules, s in (("paper", PAPER), ("rspg", learned[p][t]), ("tpe", tpe)):
                 evals.append(job(f"eval_{t}_{rules}", kind="eval", target=t, rules=rules,
                                  bound=s["bound"], orbitals=s["orbitals"], seeds=fresh_seeds,
                                  iterations=its))
-        windows = _anchor_distances(p)
-        moves_steps = _moves_iterations(p, args.tiny)
-        if args.tiny:
-            windows = windows[:1]  # 200 iterations: the connect window only
-        switch = [learned[f"{p}:{_nearest(dists[p], d):g}"] for d in windows]
-        tpe_m = done[str(out / "jobs" / f"tpe_{p}:moves.json")]
-        variants = {"paper": ([PAPER] * len(windows), 0.0), "switch": (switch, 0.0),
-                    "switch+dissolve": (switch, DISSOLVE_S),
-                    "tpe (static, on the moves)": ([tpe_m] * len(windows), 0.0)}
-        if sbudget[p]:
-            learned_s = done[str(out / "jobs" / f"schedule_{p}:moves.json")]["schedule"]
-            variants["learned schedule"] = (learned_s[:len(windows)], 0.0)
-            _write_schedule(out / f"schedule_{p}.json", p, learned_s)
+        variants = _variants(p, switch[p], done, out, args.tiny)
         fig_variants[p] = {k: variants[k] for k in ("paper", "switch+dissolve",
-                                                    "learned schedule") if k in variants}
-        for name, (phases, dis) in variants.items():
-            for k in range(0, fresh, max(1, fresh // 4)):  # 4 jobs per variant: both cores busy
-                seeds = moves_seeds[k:k + max(1, fresh // 4)]
-                moves.append(job(f"moves_{p}_{name.split()[0]}_{k}", kind="moves", preset=p,
-                                 analysis=2,
-                                 variant=name, windows=windows, steps=moves_steps,
-                                 phases=[{"bound": s["bound"], "orbitals": s["orbitals"]}
-                                         for s in phases], dissolve_s=dis, seeds=seeds))
+                                                    "designed per move") if k in variants}
+        moves += _moves_jobs(p, variants, fresh, args.tiny, job)
     later = evals + moves
     res = dict(zip([j[0] for j in later], _map(_run_job, later, args.workers), strict=True))
     results = _summarise(presets, dists, done, res, evals, moves, out)
@@ -314,6 +376,68 @@ def main(argv=None) -> dict:
                   _moves_iterations(p, False))
     print(json.dumps({k: results[k] for k in ("wall_time_s", "goal_moves", "budget")}))
     return results
+
+
+def _rules(s: dict) -> dict:
+    return {"bound": list(s["bound"]), "orbitals": [list(r) for r in s["orbitals"]]}
+
+
+def _design_jobs(args, presets, dists, its, budget, mbudget, out, job) -> list:
+    """Stage 1: the learner over the distances and a TPE search per distance, a TPE search on
+    the moves, and the learned per-move schedule, per preset."""
+    # tiny: one generation of 2 whole real-robot runs (a moves run is never shortened)
+    scheduled = {p for p in args.schedule_presets.split(",") if p}
+    design = []
+    for p in presets:
+        targets = [f"{p}:{d:g}" for d in dists[p]]
+        design.append(job(f"rspg_{p}", kind="rspg", targets=targets, budget=budget,
+                          iterations=its, batch=8, rescore=1, seed=args.seed,
+                          dir=str(out / "train" / p)))
+        per = budget // len(targets)
+        design += [job(f"tpe_{t}", kind="tpe", target=t, budget=per, iterations=its,
+                       seed=args.seed, dir=str(out / "search" / t)) for t in targets]
+        design.append(job(f"tpe_{p}:moves", kind="tpe", target=f"{p}:moves", budget=mbudget,
+                          iterations=_moves_iterations(p, args.tiny), seed=args.seed,
+                          dir=str(out / "search" / f"{p}:moves")))
+        if p in scheduled and args.schedule_budget:
+            design.append(job(f"schedule_{p}:moves", kind="schedule", target=f"{p}:moves",
+                              budget=2 if args.tiny else args.schedule_budget,
+                              batch=2 if args.tiny else 8, rescore=0 if args.tiny else 2,
+                              seed=args.seed, dir=str(out / "schedule" / p)))
+    return design
+
+
+def _variants(p, switch, done, out, tiny) -> dict:
+    """The rule sets of the moves runs: name -> (one setting per window, dissolve seconds)."""
+    windows = switch[:1] if tiny else switch  # tiny: 200 iterations, the connect window only
+    w = len(windows)
+    tpe_m = done[str(out / "jobs" / f"tpe_{p}:moves.json")]
+    variants = {"paper": ([PAPER] * w, 0.0), "switch": (windows, 0.0),
+                "switch+dissolve": (windows, DISSOLVE_S),
+                "tpe (static, on the moves)": ([tpe_m] * w, 0.0)}
+    sched = done.get(str(out / "jobs" / f"schedule_{p}:moves.json"))
+    if sched is not None:
+        variants["learned schedule"] = (sched["schedule"][:w], 0.0)
+        _write_schedule(out / f"schedule_{p}.json", p, sched["schedule"])
+    per = done[str(out / "jobs" / f"permove_{p}.json")]["schedule"]
+    variants["designed per move"] = (per[:w], 0.0)
+    _write_schedule(out / f"permove_{p}.json", p, per)
+    return variants
+
+
+def _moves_jobs(p, variants, fresh, tiny, job) -> list:
+    """One job per variant and quarter of the fresh moves seeds (both cores busy)."""
+    moves_seeds = [MOVES_SEED0 + k for k in range(fresh)]
+    windows = _anchor_distances(p)[:1] if tiny else _anchor_distances(p)
+    out = []
+    for name, (phases, dis) in variants.items():
+        for k in range(0, fresh, max(1, fresh // 4)):
+            seeds = moves_seeds[k:k + max(1, fresh // 4)]
+            out.append(job(f"moves_{p}_{name.split()[0]}_{k}", kind="moves", preset=p,
+                           analysis=2, variant=name, windows=windows,
+                           steps=_moves_iterations(p, tiny),
+                           phases=[_rules(s) for s in phases], dissolve_s=dis, seeds=seeds))
+    return out
 
 
 def _write_schedule(path: Path, preset: str, schedule: list[dict]) -> None:
@@ -391,6 +515,11 @@ def _summarise(presets, dists, done, res, evals, moves, out) -> dict:
                    "tpe_iterations": sum(x["iterations_used"] for x in tp),
                    "rspg_wall_s": r["wall_time_s"],
                    "tpe_wall_s": round(sum(x["wall_time_s"] for x in tp), 1)}
+        pm = done.get(str(out / "jobs" / f"permove_{p}.json"))
+        if pm:  # the rules designed per move from the move states: cost, settings, scores
+            cost[p].update(permove_iterations=pm["iterations_used"],
+                           permove=[_fmt(BRIDGE_SYMBOLS, x) for x in pm["schedule"]],
+                           permove_search=pm["moves"])
         sj = done.get(str(out / "jobs" / f"schedule_{p}:moves.json"))
         if sj:  # the learned per-move schedule: its cost and its settings, window by window
             cost[p].update(schedule_iterations=sj["iterations_used"],

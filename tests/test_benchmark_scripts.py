@@ -221,9 +221,15 @@ def test_bridge_design_tiny_writes_the_distance_and_moves_tables(tmp_path):
         assert r["runs"] == 2 and 0 <= r["connected"] <= 2
         assert r["rate_lo95"] <= r["rate"] <= r["rate_hi95"]
     variants = {(r["preset"], r["variant"]) for r in res["moves"]}
-    # 4 per preset, and the learned per-move schedule on the real robots (tiny: 2 whole runs)
-    assert len(variants) == 9 and all(r["event"] == "connect" for r in res["moves"])
+    # 4 per preset and the rules designed per move, and the learned per-move schedule on the
+    # real robots (tiny: 2 whole runs)
+    assert len(variants) == 11 and all(r["event"] == "connect" for r in res["moves"])
     assert ("bridge-real", "learned schedule") in variants
+    for p, moves in (("bridge", 3), ("bridge-real", 2)):
+        assert (p, "designed per move") in variants
+        pm = res["cost"][p]
+        assert len(pm["permove"]) == moves + 1 and len(pm["permove_search"]) == moves
+        assert (tmp_path / f"permove_{p}.json").is_file()
     sched = res["cost"]["bridge-real"]
     assert sched["schedule_episodes"] == 2 and len(sched["schedule"]) == 3  # start + 2 moves
     from swarm_chem_env.reproduce.bridge import default_steps
