@@ -216,7 +216,20 @@ def _evaluations(runs, targets, args) -> dict[tuple[str, str], dict]:
                 want.append({"name": name, "target": t, "species": sp, "bound": p["bound"],
                              "orbitals": p["orbitals"], "n": args.eval_seeds,
                              "iterations": args.eval_iterations, "key": key[1]})
-    for e in _map(_evaluate, want, args.workers):
+    # evaluations are deterministic: the ones an earlier run of this folder made are read back
+    store = Path(args.out) / "runs" / "evaluations.jsonl"
+    known = {}
+    if store.is_file():
+        for line in store.read_text().splitlines():
+            e = json.loads(line)
+            known[json.dumps({k: e[k] for k in want[0]} if want else {})] = e
+    todo = [j for j in want if json.dumps(j) not in known]
+    fresh = _map(_evaluate, todo, args.workers)
+    if fresh:
+        store.parent.mkdir(parents=True, exist_ok=True)
+        with open(store, "a") as fh:
+            fh.writelines(json.dumps(e) + "\n" for e in fresh)
+    for e in fresh + [known[json.dumps(j)] for j in want if json.dumps(j) in known]:
         evals[(e["name"], e["key"])] = e
     return evals
 
