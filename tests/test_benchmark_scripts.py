@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import subprocess
@@ -237,6 +238,16 @@ def test_bridge_design_tiny_writes_the_distance_and_moves_tables(tmp_path):
     assert sched["schedule_iterations"] == 2 * default_steps("bridge-real")  # whole runs
     from swarm_chem_env.play.schedule_demand import ScheduleDemand
 
+    # reconnection against the distance anchor 1 is moved to, from the rules designed above
+    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "bridge_reconnect.py"),
+                           "--tiny", "--out", str(tmp_path)], capture_output=True, text=True,
+                          timeout=900, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rows = list(csv.DictReader(open(tmp_path / "reconnect.csv")))
+    assert {(r["distance_m"], r["rules"]) for r in rows} == {
+        (d, k) for d in ("0.8", "0.9") for k in ("switch", "paper")}
+    for r in rows:
+        assert int(r["runs"]) == 2 and 0 <= int(r["reconnected"]) <= 2
     live = ScheduleDemand.load(tmp_path / "schedule_bridge-real.json")  # play replays it
     assert live.target_spec == "bridge-real:moves" and len(live.phases) == 3
     assert sum(ph.iterations for ph in live.phases) == default_steps("bridge-real")
