@@ -385,7 +385,6 @@ def _rules(s: dict) -> dict:
 def _design_jobs(args, presets, dists, its, budget, mbudget, out, job) -> list:
     """Stage 1: the learner over the distances and a TPE search per distance, a TPE search on
     the moves, and the learned per-move schedule, per preset."""
-    # tiny: one generation of 2 whole real-robot runs (a moves run is never shortened)
     scheduled = {p for p in args.schedule_presets.split(",") if p}
     design = []
     for p in presets:
@@ -400,6 +399,7 @@ def _design_jobs(args, presets, dists, its, budget, mbudget, out, job) -> list:
                           iterations=_moves_iterations(p, args.tiny), seed=args.seed,
                           dir=str(out / "search" / f"{p}:moves")))
         if p in scheduled and args.schedule_budget:
+            # tiny: one generation of 2 whole runs (a moves run is never shortened)
             design.append(job(f"schedule_{p}:moves", kind="schedule", target=f"{p}:moves",
                               budget=2 if args.tiny else args.schedule_budget,
                               batch=2 if args.tiny else 8, rescore=0 if args.tiny else 2,
