@@ -36,7 +36,7 @@ for p in (REPO, REPO / "benchmarks"):
     if str(p) not in sys.path:
         sys.path.insert(0, str(p))
 
-from bridge_design import DISTANCES, PAPER, _ci_rate, _nearest  # noqa: E402
+from bridge_design import DISTANCES, PAPER, _ci_rate, _moves_sim, _nearest  # noqa: E402
 from design_amortised import write_csv  # noqa: E402
 from design_learners import _map  # noqa: E402
 
@@ -62,23 +62,16 @@ def moved_config(preset: str, distance: float, settle_s: float):
 
 def _run(job: dict) -> dict:
     """One (distance, rules) cell: every seed's connect and reconnection outcome."""
-    from swarm_chem_env import Constraints, Simulator
-    from swarm_chem_env.design.bridge import CHECK, run_bridge
-    from swarm_chem_env.design.canonical import canonical
+    from swarm_chem_env.design.bridge import CHECK
     from swarm_chem_env.reproduce.bridge import analyse_run, bridge_events
 
     cfg, end_s = moved_config(job["preset"], job["distance"], job["react_s"])
     dt = cfg.world.dt
     steps = round(end_s / dt)
     events = bridge_events(cfg, steps)
-    counts = [s.count for s in cfg.species]
     out = []
     for seed in job["seeds"]:
-        sim, probe = Simulator(cfg, seed=seed), None
-        for e, phase in zip(events, job["phases"], strict=True):
-            sim.set_constraints(Constraints(*canonical(phase["bound"], phase["orbitals"],
-                                                       counts)))
-            probe = run_bridge(sim, e.end - e.start, CHECK, probe)
+        probe, _ = _moves_sim(cfg, seed, events, job["phases"], 0.0)
         c = np.repeat(probe.connected, CHECK)[:steps]
         chain = np.zeros(steps, np.int64)
         evs = analyse_run(c, chain, events, dt, seed=seed)

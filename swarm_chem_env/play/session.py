@@ -277,8 +277,8 @@ class Session:
 
         self.score_due = False
         st = self.sim.state
-        if self.bridge is not None or isinstance(self.target, BridgeTarget):
-            self.target_score = bridge_score(self.sim)  # a bridge request or schedule
+        if isinstance(self.target, BridgeTarget):  # a bridge request or schedule
+            self.target_score = bridge_score(self.sim)
             return
         try:
             self.target_score = score(self.target, st.species, st.bonds, st.bond_counts,
