@@ -84,6 +84,3 @@ class BridgeDemand:
             return None
         self.applied = near
         return near, Constraints(*designed_rules(self.preset, d))
-
-    def score(self, sim) -> BridgeScore:
-        return bridge_score(sim)
