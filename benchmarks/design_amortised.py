@@ -8,12 +8,19 @@ two-formula mixtures); a seeded, per-kind split holds ``--holdout`` of them out.
 risk-seeking policy-gradient learner (``train/rspg_bond_design.py``) with a tanh-MLP policy over
 the env's observation (which carries the target's descriptor: composition, kind, size) is
 trained once on the training targets for ``--budget`` episodes (no restarts: a restart would
-reset every target's policy). Then, per held-out target:
+reset every target's policy), with hindsight relabeling (``--relabel``): every episode's end
+state is scored against every training target, tallied and reinforced for each, and kept (the
+learner's memory, ``train/outcomes.npz``). Then, per held-out target, with no held-out score
+ever seen in training:
 
-* **one-shot**: the policy's most likely setting for that target's observation, no simulation;
-* **fine-tuned**: ``--finetune`` episodes on one training swarm: the policy's ``--finetune``
-  most probable distinct classes (the first is the one-shot setting), the best by graded
-  score;
+* **one-shot**: the goal-conditioned value of the memory — its end states scored against the
+  held-out target (:func:`train.rspg_bond_design.relabeled_classes`) — and the best class by
+  the searches' rule (mean graded, then mean exact, then episodes); no simulation;
+* **one-shot (policy)**: the policy's most likely setting for that target's observation (the
+  descriptor alone; no simulation);
+* **fine-tuned**: ``--finetune`` episodes on one new swarm: the memory's ``--finetune`` best
+  classes for the target (topped up with the policy's most probable ones if it holds fewer),
+  their episodes added to the memory's tallies, the best by the same rule;
 * **TPE**: ``swarm-chem design search --method tpe`` with ``--tpe-budget`` episodes.
 
 Every proposal is scored on ``--eval-seeds`` fresh seeds (10 000 + k) at ``--eval-iterations``
@@ -114,7 +121,8 @@ def _train(job: dict) -> dict:
                "--budget", str(job["budget"]), "--iterations", str(job["iterations"]),
                "--hidden", str(job["hidden"]), "--restart-patience", "0",
                "--learning-rate", str(job["lr"]), "--seed", str(job["seed"]),
-               "--checkpoints", "", "--out", job["dir"]])
+               "--checkpoints", "", "--out", job["dir"]] + (["--relabel"] if job["relabel"]
+                                                             else []))
     return {"episodes": s["episodes"], "iterations_used": s["iterations"],
             "wall_time_s": s["wall_time_s"]}
 
@@ -140,39 +148,68 @@ def _target_obs(target: str, species: str):
 
 
 def _amortised(job: dict) -> dict:
-    """One-shot and fine-tuned proposals of the trained policy for one held-out target."""
+    """The trained learner's proposals for one held-out target: its memory's (one-shot), its
+    policy's (one-shot (policy)) and after ``finetune`` episodes (fine-tuned)."""
     import torch
 
     from swarm_chem_env.design.vector import BondDesignVectorEnv
-    from train.rspg_bond_design import best_classes, load_policy, record
+    from train.rspg_bond_design import (
+        best_classes,
+        load_outcomes,
+        load_policy,
+        rank_key,
+        record,
+        relabeled_classes,
+    )
 
     torch.set_num_threads(1)
     env, obs = _target_obs(job["target"], job["species"])
+    spec = job["target_spec"]
     policy = load_policy(job["policy"], obs.shape[0], env.S, env.max_bond)
     o = torch.as_tensor(obs[None])
     one = policy.actions(policy.mode(o))[0]
     b, orb = env.canonical(one)
-    out = {"oneshot": {"bound": b.tolist(), "orbitals": orb.tolist(),
-                       "class_id": env.class_id(one)}}
+    out = {"policy": {"bound": b.tolist(), "orbitals": orb.tolist(),
+                      "class_id": env.class_id(one)}}
+    memory = relabeled_classes(load_outcomes(job["outcomes"]), job["target"], env.symbols,
+                               iterations=job["iterations"])
+    out["oneshot"] = _proposal(best_classes(memory)[spec])
+    out["memory_classes"] = len(memory)
     n = job["finetune"]
     if n:
-        acts = _likeliest_classes(env, policy, o, n)
-        vec = BondDesignVectorEnv(n, target=job["target"], species=job["species"],
+        ranked = sorted(memory, key=lambda k: (rank_key(memory[k]), -k[1]), reverse=True)
+        acts = [_encode(env, memory[k]) for k in ranked[:n]]
+        seen = {k[1] for k in ranked[:n]}
+        for a in _likeliest_classes(env, policy, o, 2 * n):  # top up a small memory
+            if len(acts) == n:
+                break
+            if env.class_id(a) not in seen:
+                seen.add(env.class_id(a))
+                acts.append(a)
+        vec = BondDesignVectorEnv(len(acts), target=job["target"], species=job["species"],
                                   iterations=job["iterations"])
-        vec.reset(seed=[FINETUNE_SEED0 + job["seed"]] * n)
-        classes: dict = {}
-        for r in vec.decide(acts):
-            record(classes, r[4])
-        best = best_classes(classes)[job["target_spec"]]
-        out["finetuned"] = {"bound": best["bound"], "orbitals": best["orbitals"],
-                            "class_id": best["class_id"]}
-        out["finetune_iterations"] = n * job["iterations"]
+        vec.reset(seed=[FINETUNE_SEED0 + job["seed"]] * len(acts))
+        for r in vec.decide(np.array(acts)):
+            record(memory, r[4])
+        out["finetuned"] = _proposal(best_classes(memory)[spec])
+        out["finetune_iterations"] = len(acts) * job["iterations"]
     return out
+
+
+def _proposal(best: dict) -> dict:
+    return {"bound": best["bound"], "orbitals": best["orbitals"], "class_id": best["class_id"]}
+
+
+def _encode(env, entry: list) -> np.ndarray:
+    """The action of a tally entry's class (its canonical bound and orbitals)."""
+    from swarm_chem_env.design.canonical import encode_action
+
+    return encode_action(entry[3], entry[4], env.max_bond)
 
 
 def _likeliest_classes(env, policy, obs, n: int) -> np.ndarray:
     """The actions of the policy's ``n`` most probable distinct canonical classes for ``obs``
-    (the first is the one-shot proposal's class)."""
+    (the first is the policy's one-shot class)."""
     acts, seen = [], set()
     for a in policy.actions(policy.most_likely(obs, 16 * n)):
         cid = env.class_id(a)
@@ -205,7 +242,12 @@ def main(argv=None) -> dict:
     ap.add_argument("--iterations", type=int, default=1000)
     ap.add_argument("--eval-seeds", type=int, default=20)
     ap.add_argument("--eval-iterations", type=int, default=2000)
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seed", type=int, default=1, help="the learner's seed")
+    ap.add_argument("--tpe-seed", type=int, default=None,
+                    help="the TPE searches' seed (default: --seed)")
+    ap.add_argument("--tpe-from", type=Path, default=None,
+                    help="read the TPE searches from this earlier run's --out (another "
+                         "learner seed against the same searches)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tiny", action="store_true",
                     help="CI smoke size: 4 targets, 2 held out, tiny budgets")
@@ -229,18 +271,32 @@ def main(argv=None) -> dict:
     spec = {t: parse_target(t, syms).spec for t in train + held}
     tjob = {"targets": train, "species": args.species, "budget": args.budget,
             "iterations": args.iterations, "hidden": args.hidden, "lr": args.lr,
-            "seed": args.seed, "dir": str(out / "train")}
+            "seed": args.seed, "relabel": True, "dir": str(out / "train")}
+    tpe_root = out if args.tpe_from is None else args.tpe_from
+    tpe_seed = args.seed if args.tpe_seed is None else args.tpe_seed
     tpe_jobs = [{"target": t, "species": args.species, "budget": args.tpe_budget,
-                 "iterations": args.iterations, "seed": args.seed,
-                 "dir": str(out / "tpe" / _slug(t))} for t in held]
+                 "iterations": args.iterations, "seed": tpe_seed,
+                 "dir": str(tpe_root / "tpe" / _slug(t))} for t in held]
+    if args.tpe_from is not None:  # another run's searches, read back, never re-run there
+        for j in tpe_jobs:
+            path = tpe_root / "tpe" / f"{_slug(j['target'])}.json"
+            old = json.loads(path.read_text()).get("job") if path.is_file() else None
+            if old != j:
+                ap.error(f"--tpe-from {tpe_root}: expected a finished TPE search of "
+                         f"{j['target']!r} with {j}, found {old}; fix: pass the --out of a run "
+                         f"with the same --species, --holdout, --split-seed, --tpe-budget, "
+                         f"--iterations and --tpe-seed")
     jobs = [("train", tjob)] + [("tpe", j) for j in tpe_jobs]
-    done = _map(_run_job, [(kind, j, str(out)) for kind, j in jobs], args.workers)
+    done = _map(_run_job, [(kind, j, str(out if kind == "train" else tpe_root))
+                           for kind, j in jobs], args.workers)
     trained, tpe = done[0], dict(zip(held, done[1:], strict=True))
     ajobs = [{"target": t, "target_spec": spec[t], "species": args.species,
-              "policy": str(out / "train" / "policy.pt"), "finetune": args.finetune,
+              "policy": str(out / "train" / "policy.pt"),
+              "outcomes": str(out / "train" / "outcomes.npz"), "finetune": args.finetune,
               "iterations": args.iterations, "seed": args.seed} for t in held]
     amort = dict(zip(held, [_amortised(j) for j in ajobs], strict=True))
     props = [(t, m, p) for t in held for m, p in (("one-shot", amort[t]["oneshot"]),
+                                                   ("one-shot (policy)", amort[t]["policy"]),
                                                    ("fine-tuned", amort[t].get("finetuned")),
                                                    ("TPE", tpe[t])) if p is not None]
     ejobs = [{"target": t, "species": args.species, "bound": p["bound"],
@@ -249,7 +305,8 @@ def main(argv=None) -> dict:
     evals = _map(_evaluate, ejobs, args.workers)
     rows = []
     for (t, m, p), ev in zip(props, evals, strict=True):
-        cost = {"one-shot": 0, "fine-tuned": amort[t].get("finetune_iterations", 0),
+        cost = {"one-shot": 0, "one-shot (policy)": 0,
+                "fine-tuned": amort[t].get("finetune_iterations", 0),
                 "TPE": tpe[t]["iterations_used"]}[m]
         rows.append({"target": t, "method": m, "setting": _fmt(syms, p), "graded": ev["graded"],
                      "graded_ci95": ev["graded_ci95"], "exact": ev["exact"],
@@ -288,7 +345,7 @@ def _summarise(rows: list[dict], held: list[str]) -> dict:
     targets it is within 0.02 of TPE (or above)."""
     by = {(r["target"], r["method"]): r for r in rows}
     out = {}
-    for m in ("one-shot", "fine-tuned"):
+    for m in ("one-shot", "one-shot (policy)", "fine-tuned"):
         ratios, equal = [], 0
         for t in held:
             if (t, m) not in by:
@@ -313,7 +370,8 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 def _write(out: Path, rows: list[dict], results: dict, args) -> None:
     write_csv(out / "table.csv", rows)
     tr = results["training"]
-    lines = [f"Held-out targets on {args.species}: proposals of one learner trained once on "
+    lines = [f"Held-out targets on {args.species}: proposals of one learner trained once, with "
+             f"hindsight relabeling, on "
              f"{len(results['train_targets'])} other targets ({tr['episodes']} episodes, "
              f"{tr['iterations_used']:,} simulated iterations in all) against a TPE search of "
              f"{args.tpe_budget} episodes per target. Scores on {args.eval_seeds} fresh seeds x "

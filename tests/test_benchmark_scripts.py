@@ -129,7 +129,8 @@ def test_design_amortised_tiny_scores_one_shot_fine_tuned_and_tpe(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["held_out"] == 2 and last["train_targets"] == 2
-    for name in ("table.md", "table.csv", "results.json", "train/policy.pt"):
+    for name in ("table.md", "table.csv", "results.json", "train/policy.pt",
+                 "train/outcomes.npz"):
         assert (tmp_path / name).stat().st_size > 0
     res = json.loads((tmp_path / "results.json").read_text())
     assert not set(res["held_out"]) & set(res["train_targets"])
@@ -137,10 +138,11 @@ def test_design_amortised_tiny_scores_one_shot_fine_tuned_and_tpe(tmp_path):
     for r in res["rows"]:
         methods.setdefault(r["target"], {})[r["method"]] = r
         assert 0.0 <= r["exact"] <= r["graded"] <= 1.0
-    for t in res["held_out"]:  # the three proposals, each charged what it simulated
+    for t in res["held_out"]:  # the four proposals, each charged what it simulated
         m = methods[t]
-        assert set(m) == {"one-shot", "fine-tuned", "TPE"}
+        assert set(m) == {"one-shot", "one-shot (policy)", "fine-tuned", "TPE"}
         assert m["one-shot"]["iterations_per_target"] == 0
+        assert m["one-shot (policy)"]["iterations_per_target"] == 0
         assert m["fine-tuned"]["iterations_per_target"] == 2 * 60
         assert m["TPE"]["iterations_per_target"] == 4 * 60
     assert res["training"]["iterations_used"] == 16 * 60

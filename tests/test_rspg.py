@@ -141,14 +141,14 @@ def test_explore_draws_part_of_each_batch_uniformly(tmp_path):
     assert s["episodes"] == 16
 
 
-@pytest.mark.parametrize("extra", [["--policy", "paired"], ["--decisions", "2"],
+@pytest.mark.parametrize("extra", [["--policy", "paired"], ["--decisions", "2"], ["--relabel"],
                                    ["--inputs", "open"]])
 def test_independent_learners_refuse_the_single_agent_options(tmp_path, capsys, extra):
     from train import marl_bond_design
 
     with pytest.raises(SystemExit):
         marl_bond_design.main([*SMALL, "--out", str(tmp_path), *extra])
-    assert "--explore, --decisions and --inputs belong to" in capsys.readouterr().err
+    assert "--explore, --decisions, --relabel and --inputs belong to" in capsys.readouterr().err
 
 
 def test_saved_policy_loads_back_and_its_mode_is_the_argmax(tmp_path):
@@ -334,3 +334,86 @@ def test_composition_design_proposes_counts_and_constraints(tmp_path):
     assert sum(p["composition"].values()) == 8 and min(p["composition"].values()) >= 1
     assert len(p["action"]) == 2 + 2 * 3 and s["episodes"] == 24
     assert 0.0 <= p["exact"] <= p["graded"] <= 1.0
+
+
+RELABEL = ["--targets", "H2O;ring:4;H2:0.5,O2:0.5", "--species", "hydrogen=8,oxygen=4",
+           "--iterations", "60"]
+
+
+def test_relabeling_tallies_every_episode_under_every_target_and_remembers_it(tmp_path):
+    from swarm_chem_env.design.targets import score, score_many
+
+    args = rspg.Args(targets="H2O;ring:4;H2:0.5,O2:0.5", species="hydrogen=8,oxygen=4",
+                     iterations=60, batch=8, relabel=True)
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    for g in range(3):
+        learner.generation(g)
+    specs = learner.relabel
+    assert len(specs) == 3 and learner.episodes == 24 and learner.iterations == 24 * 60
+    for t in specs:  # every episode counts for every target; relabeling simulates nothing
+        assert sum(c[0] for k, c in learner.classes.items() if k[0] == t) == 24
+    assert len(learner.outcomes) == 24
+    # one molecule search for all targets scores each as score() does
+    last = learner.outcomes[-1]
+    syms = learner.config.symbols
+    state = (last["species"], last["bonds"], last["bond_counts"], last["bounded"])
+    for t, sc in zip(specs + ["chain:3", "star:4"],
+                     score_many(specs + ["chain:3", "star:4"], *state, syms), strict=True):
+        assert sc == score(t, *state, syms)
+    with pytest.raises(ValueError, match="bridge"):
+        score_many(["H2O", "bridge:4"], *state, syms)
+    # the saved memory, relabeled afterwards, gives back the learner's own tallies
+    rspg.save_outcomes(tmp_path / "outcomes.npz", learner.outcomes)
+    memory = rspg.load_outcomes(tmp_path / "outcomes.npz")
+    for t in specs:
+        again = rspg.relabeled_classes(memory, t, syms)
+        mine = {k: v for k, v in learner.classes.items() if k[0] == t}
+        assert again.keys() == mine.keys()
+        for k in mine:
+            assert again[k][0] == mine[k][0]
+            assert again[k][1] == pytest.approx(mine[k][1])
+            assert again[k][2] == pytest.approx(mine[k][2])
+    # ... and scores it against a target the learner never saw
+    other = rspg.relabeled_classes(memory, "chain:3", syms)
+    assert sum(c[0] for c in other.values()) == 24
+    assert rspg.relabeled_classes(memory, "H2O", syms, iterations=61) == {}
+
+
+def test_relabeling_reinforces_each_target_with_its_own_observation():
+    args = rspg.Args(targets="H2O;ring:4", species="hydrogen=8,oxygen=4", iterations=60,
+                     batch=8, relabel=True, hidden=8)
+    learner = rspg.Learner(args, rspg.env_kwargs(args))
+    seen = []
+    learner.update = lambda obs, acts, rewards, targets: seen.append((obs, acts, rewards,
+                                                                        targets))
+    learner.generation(0)
+    (obs,), (acts,), rewards, targets = seen[0]
+    assert targets == ["H2O"] * 8 + ["ring:4"] * 8
+    assert obs.shape[0] == acts.shape[0] == rewards.shape[0] == 16
+    assert torch.equal(acts[:8], acts[8:])  # the same episodes, relabeled
+    for k, t in enumerate(targets):
+        assert np.array_equal(obs[k].numpy(), learner.target_obs[t])
+    mine = [i for i in range(16) if targets[i] == learner.outcomes[i % 8]["target"]]
+    assert len(mine) == 8  # each episode once under its own target
+
+
+def test_relabel_run_writes_its_memory(tmp_path):
+    s = _run_relabel(tmp_path, "--budget", "16", "--batch", "8")
+    memory = rspg.load_outcomes(tmp_path / "outcomes.npz")
+    assert len(memory["class_id"]) == s["episodes"] == 16
+    assert set(memory["target"]) <= set(s["targets"])
+
+
+def _run_relabel(tmp_path, *extra) -> dict:
+    with contextlib.redirect_stdout(io.StringIO()):
+        return rspg.main([*RELABEL, "--relabel", "--out", str(tmp_path), *extra])
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--decisions", "2"], "relabel: expected one decision per episode"),
+    (["--inputs", "open"], "relabel: the policy must see the target"),
+])
+def test_bad_relabel_arguments_one_clear_line(tmp_path, capsys, argv, needle):
+    with pytest.raises(SystemExit):
+        rspg.main([*RELABEL, "--out", str(tmp_path), "--relabel", "--budget", "16", *argv])
+    assert needle in capsys.readouterr().err

@@ -53,9 +53,9 @@ class IndependentLearners:
         from swarm_chem_env.design.parallel import BondDesignParallelEnv
 
         if args.policy != "flat" or args.credit != "raw" or args.explore or \
-                args.decisions != 1 or args.inputs != "closed":
-            raise ValueError("--policy paired, --credit class, --explore, --decisions and "
-                             "--inputs belong to the single-agent learner "
+                args.decisions != 1 or args.inputs != "closed" or args.relabel:
+            raise ValueError("--policy paired, --credit class, --explore, --decisions, "
+                             "--relabel and --inputs belong to the single-agent learner "
                              "(train/rspg_bond_design.py); each independent learner draws its "
                              "own row once per episode: leave them unset")
         self.args, self.torch = args, torch

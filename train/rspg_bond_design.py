@@ -32,6 +32,15 @@ policy gradient** (Petersen et al., ICLR 2021), built for exactly this best-of o
   ran in that class (then mean exact, then episodes) — the same rule the searches use. The
   sampler re-draws its good classes, so a proposal is usually averaged over several seeds.
 
+**Hindsight relabeling** (``--relabel``, a list of targets, one decision): a swarm's end state
+can be scored against any target, so every episode is an episode of every target (Andrychowicz et
+al., *Hindsight Experience Replay*, NeurIPS 2017): it is tallied under each training target and
+reinforced for each, with that target's observation and relabeled reward (the quantile per
+target over the whole batch). The end states go to ``outcomes.npz``
+(:func:`load_outcomes`), the learner's memory: :func:`relabeled_classes` scores them against a
+target it never trained on — a goal-conditioned value per class, with no new simulation
+(``benchmarks/design_amortised.py``).
+
 **Changes during the run** (``--decisions D``, the paper's future work): an episode is D
 decisions of ``--iterations`` iterations each on one swarm, and its reward is the score after
 the last one. The policy draws every decision; ``--inputs closed`` (the default) feeds it the
@@ -138,6 +147,11 @@ class Args(DesignEnvArgs):
         "help": "iterations of each re-scoring episode (default: --iterations); a multiple of "
                 "--iterations, each counting that many episodes of the budget; when longer, "
                 "the proposal is ranked by the re-scoring episodes alone", "min": 1})
+    relabel: bool = field(default=False, metadata={
+        "help": "hindsight relabeling (one decision, several targets): every episode's end "
+                "state is scored against every target, tallied under each and reinforced for "
+                "each (its observation, its relabeled reward); the end states are kept in "
+                "outcomes.npz, so a target not trained on can be scored on them later"})
     restart_patience: int = field(default=3, metadata={
         "help": "restart from the uniform policy after this many generations in a row with "
                 "at most 2 distinct classes in the batch (0: never)", "min": 0})
@@ -476,6 +490,31 @@ class Learner:
         if args.rescore and longer is not None and longer != kwargs.get("iterations"):
             self.rescore_env = design_vector_env(args.batch, **{**kwargs, "iterations": longer})
             self.rescored = {}
+        self.relabel: list[str] | None = None  # the targets every episode is scored against
+        self.outcomes: list[dict] | None = None
+        if args.relabel:
+            self._init_relabel(first, prefix)
+
+    def _init_relabel(self, first, prefix) -> None:
+        """Check that hindsight relabeling applies; each target's decision observation."""
+        from swarm_chem_env.design.targets import BridgeTarget
+
+        if self.decisions != 1 or prefix or any(isinstance(t, BridgeTarget)
+                                                for t in self.targets):
+            raise ValueError(
+                f"relabel: expected one decision per episode, molecule targets and no "
+                f"composition part, found decisions={self.decisions}, targets "
+                f"{[t.spec for t in self.targets]}{', a composition' if prefix else ''}; fix: "
+                f"drop --relabel (or --decisions/--composition)")
+        if self.args.inputs != "closed":
+            raise ValueError("relabel: the policy must see the target (--inputs closed); "
+                             "fix: drop --inputs open")
+        self.relabel = list(dict.fromkeys(t.spec for t in self.targets))
+        # one decision: the observation is the target's descriptor and the swarm's counts
+        # before any bond, the same for every swarm (checked at each generation)
+        self.target_obs = {t: first.reset(seed=0, options={"target": t})[0]
+                           for t in self.relabel}
+        self.outcomes = []
 
     def state_dict(self) -> dict:
         return self.policy.net.state_dict()
@@ -496,7 +535,17 @@ class Learner:
         keys = self._record(steps)
         rewards = self.torch.tensor([self._score(s) for s in zip(*steps, strict=True)],
                                     dtype=self.torch.float32)
-        self.update(xs, zs, rewards, [i["target"] for i in steps[-1]])
+        if self.relabel is None:
+            self.update(xs, zs, rewards, [i["target"] for i in steps[-1]])
+        else:
+            self._check_obs(xs[0], steps[-1])
+            R = self._hindsight(self.env, steps[-1], self.classes)
+            torch, B = self.torch, len(keys)
+            x = torch.cat([torch.as_tensor(np.repeat(self.target_obs[t][None], B, 0))
+                           for t in self.relabel])
+            self.update([x], [zs[0].repeat(len(self.relabel), 1)],
+                        torch.as_tensor(R.ravel(), dtype=torch.float32),
+                        [t for t in self.relabel for _ in range(B)])
         distinct = len(set(keys))
         self._converged = self._converged + 1 if distinct <= 2 else 0
         restart = bool(self.args.restart_patience) and \
@@ -571,6 +620,39 @@ class Learner:
         self.episodes += len(steps[0])
         return keys
 
+    def _check_obs(self, x, infos) -> None:
+        """Relabeling assumes each episode's observation is its target's (see
+        :meth:`_init_relabel`); say so if the env ever breaks that."""
+        for k, info in enumerate(infos):
+            if not np.array_equal(x[k].numpy(), self.target_obs[info["target"]]):
+                raise RuntimeError(f"relabel: episode {k}'s observation is not its target "
+                                   f"{info['target']!r}'s decision observation")
+
+    def _hindsight(self, env, infos: list[dict], into: dict) -> np.ndarray:
+        """Score every episode's end state (``env``'s sub-envs, infos ``infos``) against every
+        training target: tallied into ``into`` under the targets other than its own (its own
+        was tallied from the env), kept in :attr:`outcomes`. Returns the (targets, episodes)
+        rewards."""
+        from swarm_chem_env.design.targets import score_many
+
+        syms, key = self.config.symbols, self.args.reward
+        R = np.zeros((len(self.relabel), len(infos)))
+        for k, info in enumerate(infos):
+            st = env.envs[k].sim.state
+            scs = score_many(self.relabel, st.species, st.bonds, st.bond_counts, st.bounded,
+                             syms)
+            for j, (t, sc) in enumerate(zip(self.relabel, scs, strict=True)):
+                R[j, k] = sc.graded if key == "graded" else sc.exact
+                if t != info["target"]:
+                    record(into, {**info, "target": t, "graded": sc.graded, "exact": sc.exact})
+            self.outcomes.append({
+                "class_id": int(info["class_id"]), "bound": list(info["bound"]),
+                "orbitals": [list(r) for r in info["orbitals"]],
+                "iterations": int(info["iterations"]), "target": info["target"],
+                "species": st.species.copy(), "bonds": st.bonds.copy(),
+                "bond_counts": st.bond_counts.copy(), "bounded": st.bounded.copy()})
+        return R
+
     def update(self, obs, acts, rewards, targets) -> None:
         risk_seeking_update(self.policy, self.opt, obs, acts, rewards, targets, self.args,
                             entropy_coef(self.args, self.episodes))
@@ -606,7 +688,10 @@ class Learner:
                     acts.append(encode_action(bd, od, env.envs[0].max_bond))
                 res = env.decide(np.array(acts))
                 steps.append([r[4] for r in res])
+            into = self.classes if self.rescored is None else self.rescored
             self._record(steps, self.rescored)
+            if self.relabel is not None:
+                self._hindsight(env, steps[-1], into)
 
     def proposals(self) -> dict[str, dict]:
         """Per target: the best class (or schedule) sampled so far, ranked by the reward's
@@ -616,6 +701,51 @@ class Learner:
         if self.rescored:
             best.update(best_classes(self.rescored, self.args.reward))
         return best
+
+
+def save_outcomes(path, outcomes: list[dict]) -> None:
+    """The relabeling learner's memory (:attr:`Learner.outcomes`, one entry per episode) as a
+    compressed ``.npz``: ``class_id``, ``bound``, ``orbitals``, ``iterations``, ``target``
+    per episode and the end states ``species``, ``bonds``, ``bond_counts``, ``bounded``
+    stacked (episodes first)."""
+    def stack(key, dtype=None):
+        return np.stack([np.asarray(o[key], dtype) for o in outcomes])
+
+    np.savez_compressed(path, class_id=stack("class_id", np.int64), bound=stack("bound", np.int16),
+                        orbitals=stack("orbitals", np.int16),
+                        iterations=stack("iterations", np.int64),
+                        target=np.array([o["target"] for o in outcomes]),
+                        species=stack("species", np.int16), bonds=stack("bonds", np.int32),
+                        bond_counts=stack("bond_counts", np.int16),
+                        bounded=stack("bounded", bool))
+
+
+def load_outcomes(path) -> dict[str, np.ndarray]:
+    """The arrays :func:`save_outcomes` wrote."""
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}
+
+
+def relabeled_classes(outcomes: dict, target: str, symbols, iterations: int | None = None
+                      ) -> dict:
+    """Hindsight: the remembered end states scored against ``target`` (any molecule target,
+    trained on or not), tallied per class as :func:`record` does — ``{(target spec, class id):
+    [n, Σ graded, Σ exact, bound, orbitals]}``, ready for :func:`best_classes`. With
+    ``iterations``, only the episodes of that length."""
+    from swarm_chem_env.design.targets import parse_target, score_many
+
+    spec = parse_target(target, tuple(symbols)).spec
+    classes: dict = {}
+    for e in range(len(outcomes["class_id"])):
+        if iterations is not None and int(outcomes["iterations"][e]) != iterations:
+            continue
+        sc = score_many([spec], outcomes["species"][e], outcomes["bonds"][e],
+                        outcomes["bond_counts"][e], outcomes["bounded"][e], symbols)[0]
+        record(classes, {"target": spec, "class_id": int(outcomes["class_id"][e]),
+                         "bound": outcomes["bound"][e].tolist(),
+                         "orbitals": outcomes["orbitals"][e].tolist(),
+                         "graded": sc.graded, "exact": sc.exact})
+    return classes
 
 
 def load_policy(path, obs_size: int, S: int, max_bond: int):
@@ -726,6 +856,8 @@ def run(make_learner, prog: str, argv=None) -> dict:
     props = learner.proposals()
     torch.save({"state_dict": learner.state_dict(), "args": vars(args), "species": species,
                 "targets": targets}, out / "policy.pt")
+    if getattr(learner, "outcomes", None):
+        save_outcomes(out / "outcomes.npz", learner.outcomes)
     summary = {"target": targets[0], "targets": targets, "species": species,
                "budget": args.budget, "episodes": learner.episodes,
                "iterations": learner.iterations, "seed": args.seed,

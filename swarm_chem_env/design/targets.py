@@ -782,6 +782,13 @@ def score(target: TargetLike, species, bonds, bond_counts, bounded, symbols: Seq
             f"score: expected at least one counted robot, found n = {n_all} robots with "
             f"{int(ex.sum())} excluded; fix: exclude fewer robots (or score a non-empty swarm)."
         )
+    return _score_molecules(tgt, mols, ex, n, syms)
+
+
+def _score_molecules(tgt: Target, mols: Sequence[Molecule], ex: np.ndarray, n: int,
+                     syms: tuple[str, ...]) -> TargetScore:
+    """:func:`score`'s figures for a parsed (non-bridge) target from the state's molecules,
+    ``ex`` the excluded robots' mask and ``n`` the robots counted."""
     comps = tgt.components if isinstance(tgt, MixtureTarget) else (tgt,)
     x = [0] * len(comps)
     g = [0.0] * len(comps)
@@ -807,6 +814,25 @@ def score(target: TargetLike, species, bonds, bond_counts, bounded, symbols: Seq
     return TargetScore(exact=min(1.0, max(0.0, exact)), graded=min(1.0, max(0.0, graded)),
                        n_molecules=len(mols), census=census, n_robots=n,
                        exact_by_component=xs, graded_by_component=gs)
+
+
+def score_many(targets: Sequence[TargetLike], species, bonds, bond_counts, bounded,
+               symbols: Sequence[str]) -> list[TargetScore]:
+    """One swarm state scored against several targets (its molecules found once): the
+    :func:`score` of each, in order — what hindsight relabeling needs, every episode's end
+    state scored against every target of a goal-conditioned learner."""
+    mols = molecules(species, bonds, bond_counts, bounded)
+    n_all, n_types = np.asarray(bonds).shape[:2]
+    syms = _check_symbols(symbols, n_types)
+    ex = np.zeros(n_all, dtype=bool)
+    out = []
+    for target in targets:
+        tgt = parse_target(target, syms)
+        if isinstance(tgt, BridgeTarget):
+            raise ValueError(f"score_many: target {tgt.spec!r} is a bridge, scored over a run, "
+                             f"not on one state; fix: leave bridge targets out")
+        out.append(_score_molecules(tgt, mols, ex, n_all, syms))
+    return out
 
 
 # --------------------------------------------------------------------------------------------
