@@ -121,8 +121,9 @@ def _train(job: dict) -> dict:
                "--budget", str(job["budget"]), "--iterations", str(job["iterations"]),
                "--hidden", str(job["hidden"]), "--restart-patience", "0",
                "--learning-rate", str(job["lr"]), "--seed", str(job["seed"]),
-               "--checkpoints", "", "--out", job["dir"]] + (["--relabel"] if job["relabel"]
-                                                             else []))
+               "--checkpoints", "", "--out", job["dir"]]
+              + (["--relabel"] if job["relabel"] else [])
+              + (["--explore", str(job["explore"])] if job.get("explore") else []))
     return {"episodes": s["episodes"], "iterations_used": s["iterations"],
             "wall_time_s": s["wall_time_s"]}
 
@@ -242,6 +243,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--iterations", type=int, default=1000)
     ap.add_argument("--eval-seeds", type=int, default=20)
     ap.add_argument("--eval-iterations", type=int, default=2000)
+    ap.add_argument("--explore", type=float, default=0.0,
+                    help="fraction of each training batch drawn uniformly (1: the ablation "
+                         "without the policy, a random search's memory relabeled)")
     ap.add_argument("--seed", type=int, default=1, help="the learner's seed")
     ap.add_argument("--tpe-seed", type=int, default=None,
                     help="the TPE searches' seed (default: --seed)")
@@ -272,6 +276,8 @@ def main(argv=None) -> dict:
     tjob = {"targets": train, "species": args.species, "budget": args.budget,
             "iterations": args.iterations, "hidden": args.hidden, "lr": args.lr,
             "seed": args.seed, "relabel": True, "dir": str(out / "train")}
+    if args.explore:  # (absent at 0, so that earlier runs' training jobs are read back)
+        tjob["explore"] = args.explore
     tpe_root = out if args.tpe_from is None else args.tpe_from
     tpe_seed = args.seed if args.tpe_seed is None else args.tpe_seed
     tpe_jobs = [{"target": t, "species": args.species, "budget": args.tpe_budget,
@@ -371,7 +377,7 @@ def _write(out: Path, rows: list[dict], results: dict, args) -> None:
     write_csv(out / "table.csv", rows)
     tr = results["training"]
     lines = [f"Held-out targets on {args.species}: proposals of one learner trained once, with "
-             f"hindsight relabeling, on "
+             f"hindsight relabeling{f', --explore {args.explore:g}' if args.explore else ''}, on "
              f"{len(results['train_targets'])} other targets ({tr['episodes']} episodes, "
              f"{tr['iterations_used']:,} simulated iterations in all) against a TPE search of "
              f"{args.tpe_budget} episodes per target. Scores on {args.eval_seeds} fresh seeds x "
