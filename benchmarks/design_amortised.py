@@ -268,7 +268,7 @@ def main(argv=None) -> dict:
             "H2O:0.5,O2:0.5"]}
     train, held = split(targets, args.holdout, args.split_seed)
     out = args.out
-    (out / "tpe").mkdir(parents=True, exist_ok=True)
+    (out / "tpe" if args.tpe_from is None else out).mkdir(parents=True, exist_ok=True)
     from swarm_chem_env.design.swarm import design_swarm
 
     syms = design_swarm(None, args.species).symbols

@@ -148,6 +148,27 @@ def test_design_amortised_tiny_scores_one_shot_fine_tuned_and_tpe(tmp_path):
     assert res["training"]["iterations_used"] == 16 * 60
 
 
+@pytest.mark.heavy
+def test_design_amortised_reads_another_runs_searches_and_refuses_a_mismatch(tmp_path):
+    script = str(REPO / "benchmarks" / "design_amortised.py")
+
+    def run(out, *extra):
+        return subprocess.run([sys.executable, script, "--tiny", "--out", str(out), *extra],
+                              capture_output=True, text=True, timeout=900, cwd=REPO)
+
+    assert run(tmp_path / "a").returncode == 0
+    b = run(tmp_path / "b", "--seed", "2", "--tpe-seed", "1", "--tpe-from", str(tmp_path / "a"))
+    assert b.returncode == 0, b.stderr[-2000:]
+    assert not (tmp_path / "b" / "tpe").exists()  # nothing searched, nothing written there
+    ra, rb = (json.loads((tmp_path / x / "results.json").read_text()) for x in "ab")
+    tpe = [[r for r in res["rows"] if r["method"] == "TPE"] for res in (ra, rb)]
+    assert tpe[0] == tpe[1]  # the same searches, scored on the same fresh seeds
+    assert rb["training"]["job"]["seed"] == 2
+    bad = run(tmp_path / "c", "--tpe-from", str(tmp_path / "a"), "--tpe-seed", "7")
+    assert bad.returncode == 2
+    assert "--tpe-from" in bad.stderr and "expected a finished TPE search" in bad.stderr
+
+
 def test_profile_step_prints_every_stage_and_the_pair_loop_alone():
     proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "profile_step.py"),
                            "--warmup", "30", "--reps", "3", "--json"], capture_output=True,
