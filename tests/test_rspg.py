@@ -397,11 +397,14 @@ def test_relabeling_reinforces_each_target_with_its_own_observation():
     assert len(mine) == 8  # each episode once under its own target
 
 
-def test_relabel_run_writes_its_memory(tmp_path):
-    s = _run_relabel(tmp_path, "--budget", "16", "--batch", "8")
+def test_relabel_run_writes_its_memory_rescoring_included(tmp_path):
+    s = _run_relabel(tmp_path, "--budget", "40", "--batch", "8", "--rescore", "1")
     memory = rspg.load_outcomes(tmp_path / "outcomes.npz")
-    assert len(memory["class_id"]) == s["episodes"] == 16
+    assert len(memory["class_id"]) == s["episodes"] == 40  # 16 sampled + 3 x 8 re-scored
     assert set(memory["target"]) <= set(s["targets"])
+    for t, prop in s["per_target"].items():  # the memory relabeled is the run's own tally
+        best = rspg.best_classes(rspg.relabeled_classes(memory, t, ("H", "O")))[t]
+        assert best == prop
 
 
 def _run_relabel(tmp_path, *extra) -> dict:
