@@ -158,7 +158,7 @@ def _amortised(job: dict) -> dict:
         best_classes,
         load_outcomes,
         load_policy,
-        rank_key,
+        ranked_keys,
         record,
         relabeled_classes,
     )
@@ -175,10 +175,9 @@ def _amortised(job: dict) -> dict:
     memory = relabeled_classes(load_outcomes(job["outcomes"]), job["target"], env.symbols,
                                iterations=job["iterations"])
     out["oneshot"] = _proposal(best_classes(memory)[spec])
-    out["memory_classes"] = len(memory)
     n = job["finetune"]
     if n:
-        ranked = sorted(memory, key=lambda k: (rank_key(memory[k]), -k[1]), reverse=True)
+        ranked = ranked_keys(memory, spec)
         acts = [_encode(env, memory[k]) for k in ranked[:n]]
         seen = {k[1] for k in ranked[:n]}
         for a in _likeliest_classes(env, policy, o, 2 * n):  # top up a small memory

@@ -356,6 +356,13 @@ def rank_key(entry: list, by: str = "graded") -> tuple:
     return (sx / n, sg / n, n) if by == "exact" else (sg / n, sx / n, n)
 
 
+def ranked_keys(classes: dict, target: str, by: str = "graded") -> list:
+    """The tally keys of ``target`` in ``classes``, best first, in :func:`best_classes`' order
+    (ties to the smaller class id)."""
+    return sorted((k for k in classes if k[0] == target),
+                  key=lambda k: (rank_key(classes[k], by), _neg(k[1])), reverse=True)
+
+
 def best_classes(classes: dict, by: str = "graded") -> dict[str, dict]:
     """Per target, the best of ``{(target, class id): [n, Σ graded, Σ exact, bound, orbitals]}``
     by mean graded (``by="exact"``: mean exact first), then the other mean, then episodes (then
@@ -668,9 +675,7 @@ class Learner:
         a = self.args
         env = self.rescore_env
         for t in dict.fromkeys(x.spec for x in self.targets):
-            keys = sorted((k for k in self.classes if k[0] == t),
-                          key=lambda k: (rank_key(self.classes[k], a.reward), _neg(k[1])),
-                          reverse=True)[:a.batch]
+            keys = ranked_keys(self.classes, t, a.reward)[:a.batch]
             if not keys:
                 continue
             keys += [keys[-1]] * (a.batch - len(keys))
@@ -689,7 +694,7 @@ class Learner:
                 res = env.decide(np.array(acts))
                 steps.append([r[4] for r in res])
             into = self.classes if self.rescored is None else self.rescored
-            self._record(steps, self.rescored)
+            self._record(steps, into)
             if self.relabel is not None:
                 self._hindsight(env, steps[-1], into)
 
