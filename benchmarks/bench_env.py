@@ -6,7 +6,11 @@ Three measurements on the same preset (default: water, 180 robots):
     action dicts are pre-generated (one fresh dict per timed step, so robots do not drift);
 (b) ``env.step(GibbsPolicy(obs))`` — the paper's controller as a policy through the env;
 (c) ``Simulator.step()`` — the core's built-in controller (one fused compiled call), the
-    reference for (b).
+    reference for (b);
+(d) the parallel API's dicts of one step alone, no physics: the observation dict and the
+    policy's action dict (``BatchedDict``: one numpy row view per agent each), the rewards,
+    terminations, truncations and infos dicts — what (b) pays on top of (c) whatever the
+    simulator does, so (c) / ((c) + (d)) bounds (b) / (c).
 
 (b) and (c) start from the same seed and warm up equally, so — with K at least the largest
 neighbourhood — they time the very same trajectory. Each figure is the best of ``--repeats``
@@ -33,8 +37,9 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # agents/ from a plain checkout
 
-from swarm_chem_env.agents import GibbsPolicy  # noqa: E402
 from swarm_chem_env import Simulator, load_config  # noqa: E402
+from swarm_chem_env.agents import GibbsPolicy  # noqa: E402
+from swarm_chem_env.batch import BatchedDict  # noqa: E402
 from swarm_chem_env.envs.parallel import parallel_env  # noqa: E402
 
 
@@ -108,6 +113,33 @@ def bench_gibbs_vs_core(config, seed: int, k: int, steps: int, warmup: int,
     return b, c
 
 
+def bench_dicts(config, seed: int, k: int, steps: int, repeats: int) -> _Best:
+    """(d): the dicts env.step and GibbsPolicy build per step, built alone from arrays of the
+    env's shapes (the same constructors env.step uses; no simulation)."""
+    env = parallel_env(config, k_neighbours=k, max_cycles=10**9)
+    obs, infos = env.reset(seed=seed)
+    agents = env.agents
+    rows = np.array(obs.array)  # an (n, obs_size) float32 array like the env's
+    act = np.zeros((len(agents), 2))
+    info = infos[agents[0]]
+    all_false = dict.fromkeys(agents, False)
+
+    def block(m):
+        for _ in range(m):
+            BatchedDict(agents, act)  # the policy's actions
+            BatchedDict(agents, rows)  # the observations
+            dict.fromkeys(all_false, 0.0)  # rewards
+            all_false.copy()  # terminations
+            all_false.copy()  # truncations
+            dict.fromkeys(all_false, info)  # infos
+
+    block(steps)
+    best = _Best()
+    for _ in range(repeats):
+        best.time(block, steps, steps)
+    return best
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--preset", default="water", help="preset or YAML (default water)")
@@ -128,8 +160,9 @@ def main(argv=None) -> int:
 
     a = bench_random(config, args.seed, args.k, args.steps, args.warmup, args.repeats)
     b, c = bench_gibbs_vs_core(config, args.seed, args.k, gsteps, args.warmup, args.repeats)
+    d = bench_dicts(config, args.seed, args.k, args.steps, args.repeats)
     rows = [("(a) env.step, random actions", a), ("(b) env.step + GibbsPolicy", b),
-            ("(c) Simulator.step (built-in)", c)]
+            ("(c) Simulator.step (built-in)", c), ("(d) the dicts of a step alone", d)]
     print(f"{config.name}: {n} robots, K = {args.k}, NUMBA_NUM_THREADS = 1, best of "
           f"{args.repeats} blocks of {args.steps} (a) / {gsteps} (b, c) steps")
     print(f"{'':31s}{'env-steps/s':>12s}{'agent-steps/s':>14s}{'us/step':>9s}"
@@ -139,6 +172,9 @@ def main(argv=None) -> int:
               f"{r.cpu:12.0f}{1e6 / r.cpu:9.1f}")
     print(f"(b) / (c): {b.wall / c.wall:.3f} wall, {b.cpu / c.cpu:.3f} CPU time "
           f"(targets: (a) >= 5000 env-steps/s, (b) >= 0.7 of (c))")
+    bound = (1 / c.wall) / (1 / c.wall + 1 / d.wall)
+    print(f"(d) the dicts: {1e6 / d.wall:.1f} us per step, so (b) / (c) <= {bound:.3f} with "
+          f"everything else free")
     if args.json:
         print(json.dumps({
             "preset": config.name, "n_robots": n, "k_neighbours": args.k,
@@ -147,6 +183,7 @@ def main(argv=None) -> int:
             "random_env_steps_per_s": a.wall, "random_agent_steps_per_s": a.wall * n,
             "gibbs_env_steps_per_s": b.wall, "gibbs_agent_steps_per_s": b.wall * n,
             "core_steps_per_s": c.wall, "gibbs_over_core": b.wall / c.wall,
+            "dicts_us_per_step": 1e6 / d.wall, "gibbs_over_core_bound_from_dicts": bound,
             "cpu_time": {"random_env_steps_per_s": a.cpu, "gibbs_env_steps_per_s": b.cpu,
                          "core_steps_per_s": c.cpu, "gibbs_over_core": b.cpu / c.cpu},
         }))

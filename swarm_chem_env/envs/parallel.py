@@ -536,7 +536,8 @@ class SwarmChemParallelEnv(ParallelEnv):
             if not math.isfinite(r):
                 raise ValueError(f"reward_fn {self.reward_fn!r} returned {r}; expected a finite "
                                  "number")
-            rewards = dict.fromkeys(agents, r)
+            # fromkeys of a dict reuses its stored hashes: ~2x faster than from the list
+            rewards = dict.fromkeys(self._all_false, r)
         else:
             r = np.asarray(r, dtype=np.float64)
             if r.shape != (self._n,) or not np.isfinite(r).all():
@@ -553,7 +554,7 @@ class SwarmChemParallelEnv(ParallelEnv):
             self.agents = []
         else:
             truncations = self._all_false.copy()
-            infos = dict.fromkeys(agents, info)
+            infos = dict.fromkeys(self._all_false, info)
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
