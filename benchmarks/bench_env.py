@@ -1,6 +1,6 @@
 """Throughput of the ``swarm_chem_v0`` ParallelEnv against the core simulator, one thread.
 
-Three measurements on the same preset (default: water, 180 robots):
+Four measurements on the same preset (default: water, 180 robots):
 
 (a) ``env.step`` with random actions — the env's own overhead plus sensing/observations; the
     action dicts are pre-generated (one fresh dict per timed step, so robots do not drift);
