@@ -1,12 +1,12 @@
 """Before/after speed of two checkouts of this project, alternated on one machine.
 
 Each measurement runs in a fresh single-threaded process with one checkout first on the path
-(its own ``swarm_chem_env`` and its own ``benchmarks/bench_design.py``), and the two checkouts
-take turns, so both see the same load on a shared machine. Per run it prints: design episodes
-per second (``episode_rate`` of ``bench_design.py``: 16 sampled classes of H2O on 24 H + 12 O,
-1000 iterations; and the water class alone), the best of 4 × 250 water steady-state steps after
-3000, and a hash of the water state after those 4000 steps (equal hashes: the same
-trajectory bits).
+(its own ``swarm_chem_env``, ``benchmarks/bench_design.py`` and ``benchmarks/bench_step.py``),
+and the two checkouts take turns, so both see the same load on a shared machine. Per run it
+prints: design episodes per second (``episode_rate`` of ``bench_design.py``: 16 sampled classes
+of H2O on 24 H + 12 O, 1000 iterations; and the water class alone), the best of 4 × 250 water
+steady-state steps after 3000, and a hash of the water state after those 4000 steps (equal
+hashes: the same trajectory bits).
 
     git worktree add /tmp/before 401163b          # the code the speed issue was filed against
     python benchmarks/bench_before_after.py /tmp/before . --pairs 3
@@ -25,25 +25,20 @@ import sys
 from pathlib import Path
 
 _ONE = r"""
-import hashlib, json, sys, time
+import hashlib, json, sys
 tree = sys.argv[1]
 import swarm_chem_env
 if not swarm_chem_env.__file__.startswith(tree):
     sys.exit(f"expected swarm_chem_env from {tree}, found {swarm_chem_env.__file__}")
 from bench_design import episode_rate
+from bench_step import timed
 from swarm_chem_env import Simulator
 r = episode_rate("hydrogen=24,oxygen=12", 1000, 16, 4)
 sim = Simulator("water", seed=1)
 sim.step()
 sim.reset(1)
-for _ in range(3000):
-    sim.step()
-best = 1e9
-for _ in range(4):
-    t0 = time.perf_counter()
-    for _ in range(250):
-        sim.step()
-    best = min(best, (time.perf_counter() - t0) / 250)
+timed(sim, 3000)
+best = min(timed(sim, 250) for _ in range(4)) / 250
 print(json.dumps({"episodes_per_s": r["episodes_per_s_per_core"],
                   "water_class_episodes_per_s": r["water_class_episodes_per_s"],
                   "water_steady_ms": 1e3 * best,
@@ -70,9 +65,11 @@ def main(argv=None) -> int:
     trees = [args.before.resolve(), args.after.resolve()]
     for t in trees:
         if not (t / "swarm_chem_env" / "__init__.py").is_file() or \
-                not (t / "benchmarks" / "bench_design.py").is_file():
-            ap.error(f"{t}: expected a checkout of this project (swarm_chem_env/ and "
-                     "benchmarks/bench_design.py); make one with `git worktree add DIR COMMIT`")
+                not (t / "benchmarks" / "bench_design.py").is_file() or \
+                not (t / "benchmarks" / "bench_step.py").is_file():
+            ap.error(f"{t}: expected a checkout of this project (swarm_chem_env/, "
+                     "benchmarks/bench_design.py and bench_step.py); make one with "
+                     "`git worktree add DIR COMMIT`")
     if args.pairs < 1:
         ap.error(f"--pairs: expected >= 1, found {args.pairs}")
     runs: dict[str, list] = {"before": [], "after": []}
