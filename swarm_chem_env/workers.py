@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import ProcessPoolExecutor
 
 __all__ = ["SINGLE_THREAD_ENV", "available_cpus", "env_vars", "init_worker", "process_pool",
-           "terminate_pool"]
+           "start_pool", "terminate_pool"]
 
 #: the environment of a worker: one thread for numba and the BLAS libraries (the parallelism is
 #: the processes')
@@ -63,16 +63,24 @@ def process_pool(workers: int, initializer: Callable[..., None] = init_worker,
     (the processes start at the first submit and inherit it); ``initializer`` must call
     :func:`init_worker`. On an exception the pool is stopped at once
     (:func:`terminate_pool`), else shut down after its work."""
-    ctx = multiprocessing.get_context("spawn")
     with env_vars(SINGLE_THREAD_ENV):
-        ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=initializer,
-                                 initargs=initargs)
+        ex = start_pool(workers, initializer, initargs)
         try:
             yield ex
         except BaseException:
             terminate_pool(ex)
             raise
         ex.shutdown(wait=True)
+
+
+def start_pool(workers: int, initializer: Callable[..., None] = init_worker,
+               initargs: tuple = ()) -> ProcessPoolExecutor:
+    """A pool of ``workers`` spawned processes (not started yet: they start at the submits,
+    which must run under ``env_vars(SINGLE_THREAD_ENV)``); ``initializer`` must call
+    :func:`init_worker`. The caller shuts it down, or stops it with :func:`terminate_pool`."""
+    ctx = multiprocessing.get_context("spawn")
+    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=initializer,
+                               initargs=initargs)
 
 
 def terminate_pool(ex: ProcessPoolExecutor) -> None:
