@@ -1,4 +1,4 @@
-"""``swarm-chem``: simulate one swarm, reproduce the paper's experiments, summarize stored runs.
+"""``swarm-chem``: simulate, reproduce, summarize, design, play.
 
     swarm-chem simulate water --steps 5000 --seed 3 --csv water.csv
     swarm-chem reproduce water methane --runs 4 --steps 3000
@@ -26,14 +26,16 @@ class CLIError(Exception):
 
 
 def _add_simulate(sub) -> None:
+    from .configs import PRESETS
+
     p = sub.add_parser(
         "simulate", help="run one swarm with the built-in GRF controller",
         description="Run one seeded swarm with the paper's Gibbs/Metropolis–Hastings controller "
                     "and print its final metrics (every column of the metrics table, "
                     "swarm_chem_env.metrics.METRICS) and molecule census as one JSON object.")
     p.add_argument("config", metavar="PRESET_OR_YAML",
-                   help="preset (water, methane, polyamines, oxocarbon, bridge) or a YAML file "
-                        "(ours, or the authors' robots: format)")
+                   help=f"preset ({', '.join(PRESETS)}) or a YAML file (ours, or the "
+                        "authors' robots: format)")
     p.add_argument("--steps", type=int_arg(min=0), default=PAPER_ITERATIONS,
                    help="iterations in total; a run resumed with --load-state continues until "
                         "its state has done this many (default %(default)s, the paper's "
@@ -131,7 +133,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(
         prog="swarm-chem", description="Chemistry-inspired pattern formation with robotic swarms "
-                                       "(Rezeck & Chaimowicz): simulate and reproduce.")
+                                       "(Rezeck & Chaimowicz): simulate one swarm, reproduce "
+                                       "and summarize the paper's experiments, search bond "
+                                       "constraints for a target (design), explore a swarm "
+                                       "live (play).")
     parser.add_argument("--version", action="version", version=f"swarm-chem {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     _add_simulate(sub)

@@ -41,8 +41,8 @@ def add_parsers(subparsers) -> None:
 
     d = subparsers.add_parser(
         "design", help="inverse design: search the bond constraints that make a target",
-        description="Inverse design of bond constraints (canonical classes, :mod:"
-                    "swarm_chem_env.design).")
+        description="Inverse design of bond constraints: search the canonical classes "
+                    "(swarm_chem_env.design) for the constraints that make a target.")
     dsub = d.add_subparsers(dest="design_command", required=True, parser_class=_OneLineParser)
     p = dsub.add_parser(
         "search", help="exhaustive, random or TPE search over the canonical classes, cached",

@@ -39,6 +39,8 @@ def _size(text: str) -> tuple[int, int]:
 
 def add_parser(subparsers) -> None:
     """Register ``play`` on an argparse subparsers."""
+    from ..configs import PRESETS
+
     p = subparsers.add_parser(
         "play", help="a live window: explore bond rules, drag anchors, ask for a molecule",
         description="Open a pygame window on a live swarm: drag robots and anchors, add (right "
@@ -47,8 +49,7 @@ def add_parser(subparsers) -> None:
                     "constraints for it, save, screenshot and record. Press ? for the keys. "
                     "With --headless-frames no window opens (for docs and tests).")
     p.add_argument("config", nargs="?", default="water", metavar="PRESET_OR_YAML",
-                   help="preset (water, methane, polyamines, oxocarbon, bridge, "
-                        "bridge-numerical, ...) or a YAML file (default: water)")
+                   help=f"preset ({', '.join(PRESETS)}) or a YAML file (default: water)")
     p.add_argument("--seed", type=int_arg(min=0), default=None,
                    help="run seed (default: the config's)")
     p.add_argument("--speed", type=int_arg(min=1), default=10,
