@@ -173,6 +173,17 @@ def test_workers_do_not_change_exhaustive_or_random():
         [(e.class_id, e.graded) for e in r2.evaluations]
 
 
+@pytest.mark.heavy
+def test_ray_backend_gives_the_same_search():
+    pytest.importorskip("ray")
+    kw = dict(seeds=1, iterations=40, max_bond=2, progress=False, method="random", budget=10,
+              seed=1)
+    one = search("H2O", TINY, workers=1, **kw)
+    ray = search("H2O", TINY, workers=2, backend="ray", **kw)
+    assert [(e.class_id, e.graded) for e in one.evaluations] == \
+        [(e.class_id, e.graded) for e in ray.evaluations]
+
+
 def test_early_stop_keeps_the_ranking():
     cfg = design_swarm("H2O", TINY)
     classes = [*PAPER, ((1, 2), ((0, 1), (2, 1))), ((1, 1), ((0, 1), (1, 0))),

@@ -45,26 +45,23 @@ per-seed scores, the counts, and every evaluated class ranked) and ``history.csv
 evaluated class: ``episode`` (budget used so far), ``class_id``, ``score``, ``exact``,
 ``best_score``, ``best_class_id``) for learning curves.
 
-Episodes run in the calling process (``workers=1``), on a spawn process pool of
-single-threaded workers (``workers > 1``, as :mod:`swarm_chem_env.reproduce.runner`) or as Ray
-tasks (``backend="ray"``). Every bad argument raises one :class:`SearchError` (a
-``ValueError``; an unwritable ``out``: :class:`~swarm_chem_env._io.OutputPathError`, also a
-``ValueError``) before any episode runs.
+Episodes run, in batches of up to :data:`BATCH`, on one
+:class:`~swarm_chem_env.executor.Executor`: in the calling process (``workers=1``), on a spawn
+process pool of single-threaded workers (``workers > 1``) or as Ray tasks (``backend="ray"``).
+Every bad argument raises one :class:`SearchError` (a ``ValueError``; an unwritable ``out``:
+:class:`~swarm_chem_env._io.OutputPathError`, also a ``ValueError``) before any episode runs.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
 import math
-import multiprocessing
 import os
 import sys
 import time
 import warnings
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -73,8 +70,8 @@ import numpy as np
 
 from .._checks import check_int
 from .._io import atomic_write, check_writable_dir, show_progress
+from ..executor import RAY_HINT, Executor, ray_available
 from ..physics.constraints import Constraints
-from ..workers import SINGLE_THREAD_ENV, env_vars, init_worker, terminate_pool
 from .canonical import (
     action_constraints,
     action_id,
@@ -102,6 +99,7 @@ __all__ = [
     "SearchError",
     "SearchResult",
     "evaluate",
+    "executor_kind",
     "search",
 ]
 
@@ -354,40 +352,29 @@ class _Task:
 BATCH = 16
 
 
-def _episode_batch(config, target_spec: str, tasks: Sequence[_Task], iterations: int,
-                   early_stop: int | None) -> list[EpisodeResult]:
+def _episode_batch(config, target_spec: str, iterations: int, early_stop: int | None,
+                   tasks: Sequence[_Task]) -> list[EpisodeResult]:
     """A batch of episodes in a worker (module level, so that it pickles)."""
     return run_episodes(config, target_spec, [(t.constraints, t.seed) for t in tasks],
                         iterations=iterations, early_stop=early_stop, check_every=CHECK_EVERY)
 
 
-class _Executor:
-    """Runs episode tasks; results come back in task order, ``on_done`` fires on completion."""
+def executor_kind(backend: str, workers: int) -> str:
+    """The :class:`~swarm_chem_env.executor.Executor` kind of a search's ``backend`` and
+    ``workers``: Ray tasks, else a process pool (``workers > 1``) or this process."""
+    if backend == "ray":
+        return "ray"
+    return "process" if workers > 1 else "inline"
 
-    def __init__(self, config, target_spec: str, iterations: int, early_stop: int | None,
-                 workers: int, backend: str, ray_address: str | None):
-        self.args = (config, target_spec)
-        self.iterations, self.early_stop = iterations, early_stop
-        self.workers, self.backend, self.ray_address = workers, backend, ray_address
-        self._pool = None
-        self._ray_started = False
-        self._remote = None
 
-    def __enter__(self) -> _Executor:
-        return self
+class _EpisodeBatches:
+    """Runs episode tasks on an executor, in batches; results come back in task order,
+    ``on_done`` fires on completion."""
 
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if self._pool is not None:
-            if exc_type is None:
-                self._pool.shutdown(wait=True)
-            else:
-                terminate_pool(self._pool)
-            self._pool = None
-        if self._ray_started:
-            import ray
-
-            ray.shutdown()
-            self._ray_started = False
+    def __init__(self, executor: Executor, config, target_spec: str, iterations: int,
+                 early_stop: int | None):
+        self.executor = executor
+        self.shared = (config, target_spec, iterations, early_stop)
 
     def run(self, tasks: Sequence[_Task],
             on_done: Callable[[int, EpisodeResult], None]) -> list[EpisodeResult]:
@@ -395,7 +382,8 @@ class _Executor:
         :data:`BATCH` (fewer where that leaves a worker idle), one batch per worker call."""
         if not tasks:
             return []
-        size = max(1, min(BATCH, -(-len(tasks) // max(1, self.workers))))
+        workers = self.executor.workers if self.executor.kind != "inline" else 1
+        size = max(1, min(BATCH, -(-len(tasks) // workers)))
         batches = [list(range(i, min(i + size, len(tasks)))) for i in range(0, len(tasks), size)]
         out: list[EpisodeResult | None] = [None] * len(tasks)
 
@@ -404,62 +392,9 @@ class _Executor:
                 out[i] = r
                 on_done(i, r)
 
-        jobs = [[tasks[i] for i in idx] for idx in batches]
-        if self.backend == "ray":
-            self._run_ray(jobs, batch_done)
-        elif self.workers == 1:
-            for k, job in enumerate(jobs):
-                batch_done(k, _episode_batch(*self.args, job, self.iterations, self.early_stop))
-        else:
-            self._run_pool(jobs, batch_done)
+        self.executor.map(_episode_batch, [[tasks[i] for i in idx] for idx in batches],
+                          shared=self.shared, on_done=batch_done)
         return out  # type: ignore[return-value]
-
-    def _run_pool(self, jobs, batch_done) -> None:
-        if self._pool is None:
-            ctx = multiprocessing.get_context("spawn")
-            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                             initializer=init_worker)
-        with env_vars(SINGLE_THREAD_ENV):  # the processes start at the first submit
-            pending = {self._pool.submit(_episode_batch, *self.args, job, self.iterations,
-                                         self.early_stop): k for k, job in enumerate(jobs)}
-        while pending:
-            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
-            for fut in sorted(done, key=pending.__getitem__):
-                k = pending.pop(fut)
-                batch_done(k, fut.result())  # a worker's exception propagates (pool stopped)
-
-    def _run_ray(self, jobs, batch_done) -> None:
-        import ray
-
-
-        runtime_env = {"env_vars": dict(SINGLE_THREAD_ENV)}
-        if self._remote is None:
-            if not ray.is_initialized():
-                kwargs: dict[str, Any] = {"runtime_env": runtime_env,
-                                          "include_dashboard": False,
-                                          "logging_level": "WARNING"}
-                if self.ray_address:
-                    kwargs["address"] = self.ray_address
-                else:
-                    kwargs["num_cpus"] = self.workers
-                ray.init(**kwargs)
-                self._ray_started = True
-            self._remote = ray.remote(num_cpus=1, max_retries=0)(_episode_batch)
-            self._cfg_ref = ray.put(self.args[0])
-        refs = {self._remote.options(runtime_env=runtime_env).remote(
-            self._cfg_ref, self.args[1], job, self.iterations, self.early_stop): k
-            for k, job in enumerate(jobs)}  # each node gets whole batches
-        try:
-            while refs:
-                done, _ = ray.wait(list(refs), num_returns=1)
-                for ref in done:
-                    k = refs.pop(ref)
-                    batch_done(k, ray.get(ref))
-        except BaseException:
-            for ref in refs:
-                with contextlib.suppress(Exception):
-                    ray.cancel(ref, force=True)
-            raise
 
 
 # --------------------------------------------------------------------------------------------
@@ -524,7 +459,8 @@ class _Search:
     """State shared by the methods: the swarm, the cache, the executor and the counters."""
 
     def __init__(self, config, spec: str, seeds: tuple[int, ...], iterations: int,
-                 early_stop: int | None, cache: EpisodeCache, executor: _Executor, bar):
+                 early_stop: int | None, cache: EpisodeCache, executor: _EpisodeBatches,
+                 bar):
         self.config, self.spec, self.seeds = config, spec, seeds
         self.iterations, self.early_stop = iterations, early_stop
         self.cache, self.executor, self.bar = cache, executor, bar
@@ -800,10 +736,12 @@ def _execute(plan: _Plan, cache: EpisodeCache | None, progress) -> tuple[_Search
         bar = tqdm(total=bar_total, desc=f"design {plan.method}", unit="ep", file=sys.stderr,
                    dynamic_ncols=True, smoothing=0.05)
     try:
-        with _Executor(plan.config, plan.spec, plan.iterations, plan.early_stop, plan.workers,
-                       plan.backend, plan.ray_address) as ex:
+        with Executor(executor_kind(plan.backend, plan.workers), plan.workers,
+                      ray_address=plan.ray_address) as ex:
+            batches = _EpisodeBatches(ex, plan.config, plan.spec, plan.iterations,
+                                      plan.early_stop)
             st = _Search(plan.config, plan.spec, plan.seeds, plan.iterations, plan.early_stop,
-                         cache, ex, bar)
+                         cache, batches, bar)
             note = _run_method(st, plan.method, plan.config, plan.n_classes, total, plan.seed,
                                plan.batch, plan.workers)
     finally:
@@ -901,12 +839,8 @@ def _check_optional_deps(method: str, backend: str) -> None:
         except ImportError:
             raise SearchError("method tpe needs Optuna, which is not installed: "
                               "pip install optuna") from None
-    if backend == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            raise SearchError("backend ray needs Ray, which is not installed: "
-                              "pip install 'swarm_chem_env[ray]'") from None
+    if backend == "ray" and not ray_available():
+        raise SearchError(f"backend ray needs Ray, which is not installed: {RAY_HINT}")
 
 
 def _run_method(st, method, config, n_classes, total, seed, batch, workers):
