@@ -12,14 +12,15 @@ two).
 ==============  ===============================================================================
 Module          What it holds
 ==============  ===============================================================================
-``raster``      :func:`render_frame` (one snapshot to an ``(H, W, 3)`` uint8 RGB frame, pure
-                numpy), its helpers (discs, line segments, walls, legend, input checks), the
-                colours (:data:`SPECIES_COLORS`, :func:`species_colors`, ``*_COLOR``) and
-                :func:`world_to_pixel`
-``scene``       :class:`Scene`: the fixed drawing parameters of one swarm (radii, colours,
-                names, symbols, walls), built once from a config (:meth:`Scene.from_config`)
-                or checked arrays; draws frames (:meth:`Scene.frame`) and holds the one wall
-                rule and pixel-radius rule every renderer uses
+``raster``      the numpy drawing primitives of a frame (discs, line segments, walls,
+                legend, input checks), the colours (:data:`SPECIES_COLORS`,
+                :func:`species_colors`, ``*_COLOR``) and :func:`world_to_pixel`
+``scene``       :func:`render_frame` (one snapshot to an ``(H, W, 3)`` uint8 RGB frame, pure
+                numpy) and :class:`Scene`: the fixed drawing parameters of one swarm (radii,
+                colours, names, symbols, walls), built once from a config
+                (:meth:`Scene.from_config`) or checked arrays; draws frames
+                (:meth:`Scene.frame`) and holds the one wall rule and pixel-radius rule every
+                renderer uses
 ``font``        text: DejaVu Sans Mono (matplotlib's copy, rendered by Pillow, anti-aliased) on
                 a 12-pixel character grid, or the built-in 5x7 bitmap font as the fallback
 ``window``      :class:`Viewer`: fixed drawing parameters of one swarm and, for
@@ -55,11 +56,10 @@ from .raster import (
     TEXT_COLOR,
     VELOCITY_COLOR,
     WALL_COLOR,
-    render_frame,
     species_colors,
     world_to_pixel,
 )
-from .scene import Scene
+from .scene import Scene, render_frame
 from .video import write_video
 from .window import Viewer
 

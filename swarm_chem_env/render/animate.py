@@ -3,7 +3,7 @@
 :func:`animate` writes any iterable of RGB frames to a ``.gif``/``.mp4`` file, pulling one frame
 at a time (a generator of frames is never stacked).  A simulation is turned into such frames by
 :func:`snapshot_frames`, which renders each :class:`Snapshot` (positions, species, bonds, ...)
-with :func:`~swarm_chem_env.render.raster.render_frame` when the writer asks for it::
+with :func:`~swarm_chem_env.render.scene.render_frame` when the writer asks for it::
 
     def snapshots():
         yield Snapshot.from_state(sim.state, text="start")
@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .raster import _check_size
+from .raster import check_size
 from .scene import Scene
 from .video import write_video
 
@@ -130,7 +130,7 @@ def snapshot_frames(
     elif any(v is not None for v in (half_width, radii, species_names, colors, walls)):
         raise ValueError("snapshot_frames takes either scene or half_width/radii/species_names/"
                          "colors/walls, found both; fix: pass only scene=")
-    wh = _check_size(size)
+    wh = check_size(size)
 
     def frames() -> Iterator[np.ndarray]:
         for k, item in enumerate(snapshots):

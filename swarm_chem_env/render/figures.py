@@ -1,7 +1,7 @@
 """Matplotlib figures of a swarm: :func:`plot_snapshot`, and :func:`new_figure`, the blank
 figure every report figure starts from.
 
-The same picture as :func:`~swarm_chem_env.render.raster.render_frame`, drawn into a matplotlib
+The same picture as :func:`~swarm_chem_env.render.scene.render_frame`, drawn into a matplotlib
 ``Axes`` with the robots' true radii in data units, for publication figures (the paper's Fig. 3
 panels).  matplotlib is imported when a figure is drawn, and only through its object API.
 """
@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .raster import BOND_COLOR, FLAG_COLOR, WALL_COLOR, _bond_pairs, _luminance, _present_species
+from .raster import BOND_COLOR, FLAG_COLOR, WALL_COLOR, bond_pairs, luminance, present_species
 from .scene import Scene
 
 __all__ = ["plot_snapshot", "plot_scene", "new_figure"]
@@ -104,7 +104,7 @@ def _plot_bonds(ax, s) -> None:
     """Grey lines, each unordered bonded pair once."""
     from matplotlib.collections import LineCollection
 
-    pairs = _bond_pairs(s.bonds, s.bond_counts)
+    pairs = bond_pairs(s.bonds, s.bond_counts)
     if pairs.size:
         segs = np.stack([s.positions[pairs[:, 0]], s.positions[pairs[:, 1]]], axis=1)
         ax.add_collection(
@@ -130,7 +130,7 @@ def _plot_robots(ax, scene: Scene, s, finite: np.ndarray) -> None:
         sidx = idx[sat[idx]]
         dots = [Circle((pos[i, 0], pos[i, 1]), 0.35 * r[spc[i]]) for i in sidx]
         dot_col = [
-            (0.16, 0.16, 0.16) if _luminance(col[spc[i]]) > 140 else (1.0, 1.0, 1.0)
+            (0.16, 0.16, 0.16) if luminance(col[spc[i]]) > 140 else (1.0, 1.0, 1.0)
             for i in sidx
         ]
         ax.add_collection(PatchCollection(dots, facecolors=dot_col, edgecolors="none", zorder=3))
@@ -158,6 +158,6 @@ def _plot_legend(ax, scene: Scene, species: np.ndarray) -> None:
     handles = [
         Line2D([], [], marker="o", linestyle="", markerfacecolor=rgb[k],
                markeredgecolor=rgb[k] * 0.6, label=scene.names[k])
-        for k in _present_species(species)
+        for k in present_species(species)
     ]
     ax.legend(handles=handles, loc="upper right", fontsize="small", frameon=False)

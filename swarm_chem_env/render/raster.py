@@ -1,12 +1,12 @@
-"""The numpy rasteriser: one swarm snapshot to an ``(H, W, 3)`` uint8 RGB frame.
+"""The numpy drawing primitives of a frame: one swarm snapshot to an ``(H, W, 3)`` uint8 RGB frame.
 
-:func:`render_frame` draws in numpy (disc stamping, sampled line segments, the text of
-:mod:`.font`), so ``render_mode="rgb_array"`` works headless and costs a few milliseconds for the
-paper's 180 robots; it checks its inputs, builds a :class:`~swarm_chem_env.render.scene.Scene`
-and draws with it (build the scene once to draw many frames).  Also here: the colours
+:func:`~swarm_chem_env.render.scene.render_frame` (which checks its inputs, builds a
+:class:`~swarm_chem_env.render.scene.Scene` and draws with it) draws with what is here, in numpy
+(disc stamping, sampled line segments, the text of :mod:`.font`), so ``render_mode="rgb_array"``
+works headless and costs a few milliseconds for the paper's 180 robots.  Here: the colours
 (:data:`SPECIES_COLORS`, :func:`species_colors`), :func:`world_to_pixel`, the drawing primitives
-the scene and the live window draw with, and the input checks shared by the window, the video
-writer and the matplotlib figures.
+the scene and the live window draw with, and the input checks shared by the scene, the window,
+the video writer and the matplotlib figures.  Nothing here imports the scene: it sits below it.
 
 Layout of a frame: a text band on top ("step N" and optional text), the arena ``[-W, W]^2`` as a
 square in the middle (world +y points up), and a band of the same height at the bottom that holds
@@ -35,11 +35,13 @@ __all__ = [
     "FLAG_COLOR",
     "species_colors",
     "world_to_pixel",
-    "render_frame",
     # the drawing primitives the live window (swarm_chem_env.play) draws with
     "FrameLayout", "TEXT_BAND", "TEXT_BAND_PAD", "SIDE_MARGIN", "MIN_RADIUS_PX", "WALL_WIDTH",
     "check_colors", "disc_pixels", "draw_legend", "draw_polygons", "draw_segments",
     "draw_swarm", "draw_walls", "stamp",
+    # the input checks and helpers the scene, the window, the video writer and the figures share
+    "check_size", "check_half_width", "check_radii", "check_walls", "check_frame",
+    "validate_swarm", "present_species", "bond_pairs", "luminance", "draw_flags",
 ]
 
 # Default palette, indexed by species TYPE (RGB, 0-255).  The first four follow the chemistry
@@ -99,7 +101,7 @@ def species_colors(n_species: int) -> list[tuple[int, int, int]]:
 # ---------------------------------------------------------------------------------------------
 
 
-def _check_size(size) -> tuple[int, int]:
+def check_size(size) -> tuple[int, int]:
     try:
         width, height = (int(s) for s in size)
         ok = all(float(s) == int(s) for s in size)
@@ -113,7 +115,7 @@ def _check_size(size) -> tuple[int, int]:
     return width, height
 
 
-def _check_half_width(half_width) -> float:
+def check_half_width(half_width) -> float:
     try:
         hw = float(half_width)
     except (TypeError, ValueError):
@@ -145,9 +147,10 @@ def world_to_pixel(points, *, half_width: float, size: tuple[int, int] = (600, 6
     """Integer ``(row, col)`` of the pixel each world point ``(x, y)`` (metres) falls in.
 
     ``points`` has shape (..., 2); the result has the same shape, dtype int64.  Uses the same
-    layout as :func:`render_frame` with the same ``half_width`` and ``size`` (width, height).
+    layout as :func:`~swarm_chem_env.render.scene.render_frame` with the same ``half_width``
+    and ``size`` (width, height).
     """
-    layout = FrameLayout(_check_half_width(half_width), _check_size(size))
+    layout = FrameLayout(check_half_width(half_width), check_size(size))
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim < 1 or pts.shape[-1] != 2:
         raise ValueError(f"points must have shape (..., 2), found {pts.shape}")
@@ -160,7 +163,7 @@ def world_to_pixel(points, *, half_width: float, size: tuple[int, int] = (600, 6
 # ---------------------------------------------------------------------------------------------
 
 
-def _check_radii(radii) -> np.ndarray:
+def check_radii(radii) -> np.ndarray:
     r = np.asarray(radii, dtype=np.float64)
     if r.ndim != 1 or r.size == 0:
         raise ValueError(
@@ -200,7 +203,7 @@ def _as_int_array(a, name: str, ndim: int) -> np.ndarray:
     return arr.astype(np.int64, copy=False)
 
 
-def _validate_swarm(positions, species, bonds, bond_counts, n_types: int, bounded, velocities):
+def validate_swarm(positions, species, bonds, bond_counts, n_types: int, bounded, velocities):
     """Checked arrays of one snapshot of a swarm with ``n_types`` species types:
     ``(positions, species, bonds, bond_counts, bounded or None, velocities or None)``."""
     pos = np.asarray(positions, dtype=np.float64)
@@ -246,12 +249,12 @@ def _validate_swarm(positions, species, bonds, bond_counts, n_types: int, bounde
     return pos, spc, bnd, cnt, sat, vel
 
 
-def _present_species(species: np.ndarray) -> np.ndarray:
+def present_species(species: np.ndarray) -> np.ndarray:
     """Sorted type indices that at least one robot has (the legend lists only these)."""
     return np.unique(species)
 
 
-def _bond_pairs(bonds: np.ndarray, bond_counts: np.ndarray) -> np.ndarray:
+def bond_pairs(bonds: np.ndarray, bond_counts: np.ndarray) -> np.ndarray:
     """Unique unordered pairs (i, j), i < j, from the directed bond lists; shape (p, 2)."""
     n, _, m = bonds.shape
     if n == 0 or m == 0:
@@ -324,7 +327,7 @@ def stamp(img, rr, cc, color) -> None:
     img[rr[ok], cc[ok]] = color
 
 
-def _luminance(rgb) -> float:
+def luminance(rgb) -> float:
     r, g, b = (float(v) for v in rgb)
     return 0.299 * r + 0.587 * g + 0.114 * b
 
@@ -347,7 +350,7 @@ def _draw_robots(img, rows, cols, species, radius_px, colors, bounded) -> None:
         if bounded is not None:
             sat = bounded[sel]
             if np.any(sat):
-                dot = (40, 40, 40) if _luminance(fill) > 140 else (255, 255, 255)
+                dot = (40, 40, 40) if luminance(fill) > 140 else (255, 255, 255)
                 dr, dc, _ = disc_pixels(rows[sel][sat], cols[sel][sat], max(0.75, 0.35 * rad))
                 stamp(img, dr, dc, dot)
 
@@ -375,7 +378,7 @@ def draw_walls(img, layout: FrameLayout) -> None:
         img[r_lo : r_hi + 1, a : b + 1] = WALL_COLOR
 
 
-def _check_walls(walls) -> list[np.ndarray]:
+def check_walls(walls) -> list[np.ndarray]:
     """Closed polygons (each a sequence of >= 2 (x, y) vertices, metres), as float arrays."""
     try:
         polys = [np.asarray(p, dtype=np.float64) for p in walls]
@@ -403,7 +406,7 @@ def draw_polygons(img, layout: FrameLayout, polygons, color, width: int = WALL_W
         draw_segments(img, r0, c0, r1, c1, color, width)
 
 
-def _draw_flags(img, rows, cols, radius_px) -> None:
+def draw_flags(img, rows, cols, radius_px) -> None:
     """A red pennant on a pole above each given robot (rows, cols: its centre in pixels)."""
     pole = np.maximum(3.0 * radius_px, 9.0)
     top = rows - pole
@@ -439,7 +442,7 @@ def draw_swarm(img, layout, pos, spc, bnd, cnt, vel, radii, colors, sat):
     """Bonds, velocity ticks (``vel`` or None) and robots into ``img``; the frame, the window
     and the play view all draw the swarm with this. Returns (rows, cols, radius_px)."""
     rows, cols = layout.rows_cols(pos)
-    pairs = _bond_pairs(bnd, cnt)
+    pairs = bond_pairs(bnd, cnt)
     if pairs.size:
         i, j = pairs[:, 0], pairs[:, 1]
         draw_segments(img, rows[i], cols[i], rows[j], cols[j], BOND_COLOR, _BOND_WIDTH)
@@ -451,66 +454,12 @@ def draw_swarm(img, layout, pos, spc, bnd, cnt, vel, radii, colors, sat):
     return rows, cols, radius_px
 
 
-def render_frame(
-    positions,
-    species,
-    bonds,
-    bond_counts,
-    *,
-    half_width: float,
-    radii,
-    colors=None,
-    bounded=None,
-    step: int | None = None,
-    text: str | None = None,
-    size: tuple[int, int] = (600, 600),
-    velocities=None,
-    species_names: Sequence[str] | None = None,
-    walls=None,
-    flags=None,
-) -> np.ndarray:
-    """Rasterise one swarm snapshot into an RGB image.
-
-    Args:
-        positions: (n, 2) float metres.
-        species: (n,) int type index per robot (0..S-1).
-        bonds: (n, S, M) int directed bond lists, padded with -1.
-        bond_counts: (n, S) int number of valid entries of ``bonds[i, k]``.
-        half_width: W, the arena is [-W, W]^2 metres (``config.world.half_width``).
-        radii: (S,) float robot radius per species TYPE in metres; drawn at
-            ``max(radius * pixels_per_metre, 1.5)`` pixels.
-        colors: (S, 3) RGB 0-255 per type; default :func:`species_colors`.
-        bounded: (n,) bool saturated robots, marked with a small inner dot.
-        step: iteration shown as "step N" in the top band.
-        text: extra text after the step (e.g. "molecules 58  remaining 2").
-        size: (width, height) of the image in pixels.
-        velocities: (n, 2) m/s; if given, each robot gets a line showing its displacement
-            over 0.5 s.
-        species_names: one name per species TYPE; if given, the bottom band holds a legend of
-            coloured squares and names for the types present in ``species`` (a type no robot
-            has, such as carbon in the water preset, is left out).
-        walls: closed polygons (each a sequence of (x, y) vertices, metres; e.g.
-            ``config.world.walls`` of a polygon arena) drawn instead of the square of
-            ``half_width`` (which still sets the scale: keep the polygons within it).
-        flags: (n,) bool robots marked with a red pennant (the paper's flagged anchors).
-
-    Returns:
-        (height, width, 3) uint8 RGB array.  White background; arena walls, bonds (grey, each
-        unordered pair once), robots as filled discs, then the text band.
-    """
-    from .scene import Scene  # the scene draws with the primitives above
-
-    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls)
-    return scene.frame(positions, species, bonds, bond_counts, bounded, step=step, text=text,
-                       size=size, velocities=velocities, flags=flags)
-
-
 # ---------------------------------------------------------------------------------------------
 # Frame checks (shared by the window and the video writer)
 # ---------------------------------------------------------------------------------------------
 
 
-def _check_frame(frame, expected: tuple[int, int] | None, index: int | None) -> np.ndarray:
+def check_frame(frame, expected: tuple[int, int] | None, index: int | None) -> np.ndarray:
     where = "frame" if index is None else f"frame {index}"
     arr = np.asarray(frame)
     if arr.ndim != 3 or arr.shape[2] != 3 or arr.dtype != np.uint8:

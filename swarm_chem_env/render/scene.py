@@ -5,10 +5,10 @@ half width, one radius, colour, name and symbol per species TYPE, and the walls 
 arena's polygons, or None for the square of ``half_width``).  It is built once per figure,
 window or video, from a config (:meth:`Scene.from_config`, also given a ``Simulator``) or from
 plain arrays (:meth:`Scene.from_arrays`, which runs the input checks), and then draws any number
-of frames: :meth:`Scene.frame` is :func:`~swarm_chem_env.render.raster.render_frame` without
-re-checking or rebuilding the fixed parts.  The one wall rule lives here
-(:meth:`Scene.draw_walls`: the polygons when given, else the square), and so does the one
-pixel radius rule (:meth:`Scene.radius_px`).
+of frames: :meth:`Scene.frame` is :func:`render_frame` (also here: one frame from plain
+arrays, checked, through a scene built for it) without re-checking or rebuilding the fixed
+parts.  The one wall rule lives here (:meth:`Scene.draw_walls`: the polygons when given, else
+the square), and so does the one pixel radius rule (:meth:`Scene.radius_px`).
 
 A frame is drawn in two layers: :meth:`Scene.background` (the background colour, the walls,
 the cleared text band and, with a legend, the legend band), which a live window can keep from
@@ -35,21 +35,21 @@ from .raster import (
     WALL_COLOR,
     WALL_WIDTH,
     FrameLayout,
-    _check_half_width,
-    _check_radii,
-    _check_size,
-    _check_walls,
-    _draw_flags,
-    _present_species,
-    _validate_swarm,
     check_colors,
+    check_half_width,
+    check_radii,
+    check_size,
+    check_walls,
+    draw_flags,
     draw_legend,
     draw_polygons,
     draw_swarm,
     draw_walls,
+    present_species,
+    validate_swarm,
 )
 
-__all__ = ["Scene", "SwarmArrays"]
+__all__ = ["Scene", "SwarmArrays", "render_frame"]
 
 
 class SwarmArrays(NamedTuple):
@@ -110,10 +110,10 @@ class Scene:
         """Checked scene from plain values (what :func:`render_frame` takes): ``radii`` one per
         species type (metres), ``colors`` (S, 3) RGB 0-255 or None for the default palette,
         ``walls`` closed polygons or None for the square. ValueError on bad input."""
-        hw = _check_half_width(half_width)
-        r = _check_radii(radii)
+        hw = check_half_width(half_width)
+        r = check_radii(radii)
         col = check_colors(colors, r.shape[0])
-        polys = None if walls is None else tuple(_frozen(p) for p in _check_walls(walls))
+        polys = None if walls is None else tuple(_frozen(p) for p in check_walls(walls))
         return cls(hw, _frozen(r), _frozen(col), _names(species_names, r.shape[0]),
                    _names(symbols, r.shape[0], "symbols"), polys)
 
@@ -159,7 +159,7 @@ class Scene:
     def check(self, positions, species, bonds, bond_counts, bounded=None, velocities=None,
               flags=None) -> SwarmArrays:
         """Checked arrays of one snapshot (shapes as :func:`render_frame` documents them)."""
-        pos, spc, bnd, cnt, sat, vel = _validate_swarm(
+        pos, spc, bnd, cnt, sat, vel = validate_swarm(
             positions, species, bonds, bond_counts, self.n_types, bounded, velocities)
         if flags is not None:
             flags = np.asarray(flags)
@@ -198,7 +198,7 @@ class Scene:
                                            self.colors, s.bounded)
         if s.flags is not None and np.any(s.flags):
             ok = s.flags & np.isfinite(rows) & np.isfinite(cols)
-            _draw_flags(out, rows[ok], cols[ok], radius_px[s.species[ok]])
+            draw_flags(out, rows[ok], cols[ok], radius_px[s.species[ok]])
         out[:TEXT_BAND] = bg[:TEXT_BAND]
         if line:
             blit_text(out, line, TEXT_BAND_PAD, SIDE_MARGIN, TEXT_COLOR)
@@ -212,10 +212,10 @@ class Scene:
               flags=None) -> np.ndarray:
         """:func:`render_frame` of this scene: a new (H, W, 3) uint8 frame; the legend (when
         the scene has names and ``legend``) lists the species types present."""
-        wh = _check_size(size)
+        wh = check_size(size)
         s = self.check(positions, species, bonds, bond_counts, bounded, velocities, flags)
         legend = legend and self.names is not None
-        present = _present_species(s.species) if legend else None
+        present = present_species(s.species) if legend else None
         out = np.empty((wh[1], wh[0], 3), np.uint8)
         self.draw(out, self.background(wh, present), s, line=_top_line(step, text),
                   legend=legend)
@@ -228,3 +228,55 @@ def _top_line(step: int | None, text: str | None) -> str:
     if text:
         line = f"{line}  {text}" if line else str(text)
     return line
+
+
+def render_frame(
+    positions,
+    species,
+    bonds,
+    bond_counts,
+    *,
+    half_width: float,
+    radii,
+    colors=None,
+    bounded=None,
+    step: int | None = None,
+    text: str | None = None,
+    size: tuple[int, int] = (600, 600),
+    velocities=None,
+    species_names: Sequence[str] | None = None,
+    walls=None,
+    flags=None,
+) -> np.ndarray:
+    """Rasterise one swarm snapshot into an RGB image.
+
+    Args:
+        positions: (n, 2) float metres.
+        species: (n,) int type index per robot (0..S-1).
+        bonds: (n, S, M) int directed bond lists, padded with -1.
+        bond_counts: (n, S) int number of valid entries of ``bonds[i, k]``.
+        half_width: W, the arena is [-W, W]^2 metres (``config.world.half_width``).
+        radii: (S,) float robot radius per species TYPE in metres; drawn at
+            ``max(radius * pixels_per_metre, 1.5)`` pixels.
+        colors: (S, 3) RGB 0-255 per type; default :func:`species_colors`.
+        bounded: (n,) bool saturated robots, marked with a small inner dot.
+        step: iteration shown as "step N" in the top band.
+        text: extra text after the step (e.g. "molecules 58  remaining 2").
+        size: (width, height) of the image in pixels.
+        velocities: (n, 2) m/s; if given, each robot gets a line showing its displacement
+            over 0.5 s.
+        species_names: one name per species TYPE; if given, the bottom band holds a legend of
+            coloured squares and names for the types present in ``species`` (a type no robot
+            has, such as carbon in the water preset, is left out).
+        walls: closed polygons (each a sequence of (x, y) vertices, metres; e.g.
+            ``config.world.walls`` of a polygon arena) drawn instead of the square of
+            ``half_width`` (which still sets the scale: keep the polygons within it).
+        flags: (n,) bool robots marked with a red pennant (the paper's flagged anchors).
+
+    Returns:
+        (height, width, 3) uint8 RGB array.  White background; arena walls, bonds (grey, each
+        unordered pair once), robots as filled discs, then the text band.
+    """
+    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls)
+    return scene.frame(positions, species, bonds, bond_counts, bounded, step=step, text=text,
+                       size=size, velocities=velocities, flags=flags)

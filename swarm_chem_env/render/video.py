@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .raster import _check_frame
+from .raster import check_frame
 
 __all__ = ["write_video"]
 
@@ -63,13 +63,13 @@ def write_video(frames: Iterable[np.ndarray], path, fps: float = 30) -> Path:
         first = next(iterator)
     except StopIteration:
         raise ValueError("write_video got no frames; pass at least one (H, W, 3) frame") from None
-    first = _check_frame(first, expected=None, index=0)
+    first = check_frame(first, expected=None, index=0)
     shape = first.shape[:2]
 
     def checked():
         yield first
         for k, f in enumerate(iterator, start=1):
-            yield _check_frame(f, expected=shape, index=k)
+            yield check_frame(f, expected=shape, index=k)
 
     try:
         if suffix == ".gif":

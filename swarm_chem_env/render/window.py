@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .raster import _check_frame, _check_size
+from .raster import check_frame, check_size
 from .scene import Scene
 
 __all__ = ["Viewer", "PYGAME_HINT"]
@@ -55,7 +55,7 @@ class Viewer:
         self.species_names = self.scene.names
         self.colors = self.scene.colors
         self.walls = None if self.scene.walls is None else list(self.scene.walls)
-        self.size = _check_size(size)
+        self.size = check_size(size)
         if fps is not None and not (np.isfinite(fps) and fps > 0):
             raise ValueError(f"fps must be None or a number > 0, found {fps!r}")
         self.fps = fps
@@ -134,7 +134,7 @@ class Viewer:
         """Display ``frame`` (H, W, 3) uint8 in the window; False if the user closed it."""
         if self.user_closed:
             return False
-        img = _check_frame(frame, expected=(self.size[1], self.size[0]), index=None)
+        img = check_frame(frame, expected=(self.size[1], self.size[0]), index=None)
         if self._screen is None:
             self._open()
         pg = self._pygame
