@@ -20,9 +20,9 @@ from .schema import (
     Species,
     SwarmConfig,
     WorldConfig,
-    _check_keys,
-    _fail,
-    _number,
+    check_keys,
+    fail,
+    number,
 )
 
 __all__ = ["from_reference_yaml", "from_reference_dicts", "read_yaml"]
@@ -39,7 +39,7 @@ def from_reference_dicts(species_doc: Mapping, sim_doc: Mapping | None, name: st
     where = "robots"
     robots = species_doc.get("robots")
     if not isinstance(robots, Mapping) or not robots:
-        raise _fail(where, "a non-empty mapping of species name -> parameters", robots)
+        raise fail(where, "a non-empty mapping of species name -> parameters", robots)
     extra = [k for k in species_doc if k != "robots"]
     sim = dict(sim_doc or {})
     if sim_doc is None and extra:  # a single file holding both tables
@@ -48,27 +48,27 @@ def from_reference_dicts(species_doc: Mapping, sim_doc: Mapping | None, name: st
     for sname, params in robots.items():
         w = f"robots.{sname}"
         if not isinstance(params, Mapping):
-            raise _fail(w, "a mapping of type, mass, radius, charge, amount, bound, orbitals",
+            raise fail(w, "a mapping of type, mass, radius, charge, amount, bound, orbitals",
                         params)
-        _check_keys(w, params, _REF_ROBOT_KEYS + ("anchor",))
+        check_keys(w, params, _REF_ROBOT_KEYS + ("anchor",))
         missing = [k for k in _REF_ROBOT_KEYS if k not in params]
         if missing:
             raise ConfigError(f"{w}: expected keys {list(_REF_ROBOT_KEYS)}, missing {missing}")
-        t = _number(f"{w}.type", params["type"], integer=True)
+        t = number(f"{w}.type", params["type"], integer=True)
         entries.append((t, str(sname), params))
     types = sorted(t for t, _, _ in entries)
     if types != list(range(len(entries))):
-        raise _fail("robots.*.type", f"type indices 0..{len(entries) - 1}, each once", types)
+        raise fail("robots.*.type", f"type indices 0..{len(entries) - 1}, each once", types)
     species = []
     for _t, sname, p in sorted(entries, key=lambda e: e[0]):
         species.append(Species(
             name=sname, mass=p["mass"], charge=p["charge"], count=p["amount"], bound=p["bound"],
             orbitals=tuple(p["orbitals"]) if isinstance(p["orbitals"], list) else p["orbitals"],
-            radius=_number(f"robots.{sname}.radius", p["radius"], positive=True)
+            radius=number(f"robots.{sname}.radius", p["radius"], positive=True)
             * AUTHORS_RADIUS_TO_METRES,
             anchor=bool(p.get("anchor", False)),
         ))
-    _check_keys("sim.yaml", sim, tuple(_REF_SIM_MAP) + _REF_SIM_IGNORED + ("seed",))
+    check_keys("sim.yaml", sim, tuple(_REF_SIM_MAP) + _REF_SIM_IGNORED + ("seed",))
     world = {_REF_SIM_MAP[k]: v for k, v in sim.items() if k in _REF_SIM_MAP}
     seed = sim.get("seed", 1)
     return SwarmConfig(species=tuple(species), world=WorldConfig(**world), seed=seed, name=name)

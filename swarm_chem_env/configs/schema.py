@@ -45,6 +45,8 @@ __all__ = [
     "SwarmConfig",
     "AUTHORS_RADIUS_TO_METRES",
     "AnchorMove",
+    # the checks the authors' YAML reader (configs.authors) shares
+    "fail", "number", "check_keys",
 ]
 
 # Chemical symbols for the species names the paper uses; others default to a capitalised prefix.
@@ -61,33 +63,33 @@ class ConfigError(ValueError):
     """A configuration value is invalid; the message names the field, expectation and finding."""
 
 
-def _fail(where: str, expected: str, found: Any, fix: str | None = None) -> ConfigError:
+def fail(where: str, expected: str, found: Any, fix: str | None = None) -> ConfigError:
     msg = f"{where}: expected {expected}, found {found!r}"
     if fix:
         msg += f"; {fix}"
     return ConfigError(msg)
 
 
-def _number(where: str, value: Any, *, positive=False, nonneg=False, integer=False) -> Any:
+def number(where: str, value: Any, *, positive=False, nonneg=False, integer=False) -> Any:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         kind = "an integer" if integer else "a number"
-        raise _fail(where, kind, value, "write a plain numeric value")
+        raise fail(where, kind, value, "write a plain numeric value")
     if integer:
         if isinstance(value, float) and not value.is_integer():
-            raise _fail(where, "an integer", value)
+            raise fail(where, "an integer", value)
         value = int(value)
     else:
         value = float(value)
         if not math.isfinite(value):
-            raise _fail(where, "a finite number", value)
+            raise fail(where, "a finite number", value)
     if positive and not value > 0:
-        raise _fail(where, "a value > 0", value)
+        raise fail(where, "a value > 0", value)
     if nonneg and value < 0:
-        raise _fail(where, "a value >= 0", value)
+        raise fail(where, "a value >= 0", value)
     return value
 
 
-def _check_keys(where: str, given: Mapping, allowed: Sequence[str]) -> None:
+def check_keys(where: str, given: Mapping, allowed: Sequence[str]) -> None:
     unknown = [k for k in given if k not in allowed]
     if unknown:
         raise ConfigError(
@@ -118,24 +120,24 @@ class Species:
     def __post_init__(self) -> None:
         where = f"species {self.name!r}"
         if not isinstance(self.name, str) or not self.name:
-            raise _fail("species name", "a non-empty string", self.name)
+            raise fail("species name", "a non-empty string", self.name)
         set_ = object.__setattr__
-        set_(self, "mass", _number(f"{where}: mass", self.mass, positive=True))
-        set_(self, "charge", _number(f"{where}: charge", self.charge))
-        set_(self, "radius", _number(f"{where}: radius", self.radius, positive=True))
-        set_(self, "count", _number(f"{where}: count", self.count, integer=True))
+        set_(self, "mass", number(f"{where}: mass", self.mass, positive=True))
+        set_(self, "charge", number(f"{where}: charge", self.charge))
+        set_(self, "radius", number(f"{where}: radius", self.radius, positive=True))
+        set_(self, "count", number(f"{where}: count", self.count, integer=True))
         if self.count < 0:
-            raise _fail(f"{where}: count", "a count >= 0", self.count, "use 0 for an unused type")
-        set_(self, "bound", _number(f"{where}: bound", self.bound, integer=True))
+            raise fail(f"{where}: count", "a count >= 0", self.count, "use 0 for an unused type")
+        set_(self, "bound", number(f"{where}: bound", self.bound, integer=True))
         if self.bound < 1:
-            raise _fail(f"{where}: bound", "a total bond capacity >= 1", self.bound)
+            raise fail(f"{where}: bound", "a total bond capacity >= 1", self.bound)
         if isinstance(self.orbitals, (str, bytes)) or not isinstance(self.orbitals, Sequence):
-            raise _fail(f"{where}: orbitals", "a list of integers", self.orbitals)
+            raise fail(f"{where}: orbitals", "a list of integers", self.orbitals)
         orbs = tuple(
-            _number(f"{where}: orbitals[{k}]", o, integer=True) for k, o in enumerate(self.orbitals)
+            number(f"{where}: orbitals[{k}]", o, integer=True) for k, o in enumerate(self.orbitals)
         )
         if any(o < 0 for o in orbs):
-            raise _fail(f"{where}: orbitals", "non-negative capacities", list(orbs))
+            raise fail(f"{where}: orbitals", "non-negative capacities", list(orbs))
         set_(self, "orbitals", orbs)
         if self.bound > sum(orbs):
             raise ConfigError(
@@ -143,10 +145,10 @@ class Species:
                 "lower bound or raise an orbital"
             )
         if self.kinematics is not None and self.kinematics not in KINEMATICS_NAMES:
-            raise _fail(f"{where}: kinematics", f"one of {list(KINEMATICS_NAMES)} or null",
+            raise fail(f"{where}: kinematics", f"one of {list(KINEMATICS_NAMES)} or null",
                         self.kinematics)
         if not isinstance(self.anchor, bool):
-            raise _fail(f"{where}: anchor", "true or false", self.anchor)
+            raise fail(f"{where}: anchor", "true or false", self.anchor)
         if not self.symbol:
             set_(self, "symbol", _KNOWN_SYMBOLS.get(self.name.lower(), self.name[:2].capitalize()))
 
@@ -184,43 +186,43 @@ class WorldConfig:
 
     def __post_init__(self) -> None:
         if self.arena not in ("square", "polygon"):
-            raise _fail("world.arena", "'square' or 'polygon'", self.arena)
+            raise fail("world.arena", "'square' or 'polygon'", self.arena)
         if self.kinematics not in KINEMATICS_NAMES:
-            raise _fail("world.kinematics", f"one of {list(KINEMATICS_NAMES)}", self.kinematics)
+            raise fail("world.kinematics", f"one of {list(KINEMATICS_NAMES)}", self.kinematics)
         polys = []
         for i, poly in enumerate(self.walls):
             if isinstance(poly, (str, bytes)) or not isinstance(poly, Sequence) or len(poly) < 2:
-                raise _fail(f"world.walls[{i}]", "a polygon: a list of >= 2 (x, y) vertices",
+                raise fail(f"world.walls[{i}]", "a polygon: a list of >= 2 (x, y) vertices",
                             poly)
             pts = []
             for j, p in enumerate(poly):
                 if isinstance(p, (str, bytes)) or not isinstance(p, Sequence) or len(p) != 2:
-                    raise _fail(f"world.walls[{i}][{j}]", "an (x, y) pair", p)
-                pts.append(tuple(_number(f"world.walls[{i}][{j}]", c) for c in p))
+                    raise fail(f"world.walls[{i}][{j}]", "an (x, y) pair", p)
+                pts.append(tuple(number(f"world.walls[{i}][{j}]", c) for c in p))
             polys.append(tuple(pts))
         object.__setattr__(self, "walls", tuple(polys))
         if polys and self.arena != "polygon":
-            raise _fail("world.walls", "no walls for arena 'square'", "polygons",
+            raise fail("world.walls", "no walls for arena 'square'", "polygons",
                         "set arena: polygon to use them")
-        object.__setattr__(self, "n_rays", _number("world.n_rays", self.n_rays, integer=True))
+        object.__setattr__(self, "n_rays", number("world.n_rays", self.n_rays, integer=True))
         if self.n_rays < 1:
-            raise _fail("world.n_rays", "an integer >= 1", self.n_rays)
-        object.__setattr__(self, "ray_step", _number("world.ray_step", self.ray_step,
+            raise fail("world.n_rays", "an integer >= 1", self.n_rays)
+        object.__setattr__(self, "ray_step", number("world.ray_step", self.ray_step,
                                                      positive=True))
         for f in ("ray_range", "wall_cutoff"):
             if getattr(self, f) is not None:
-                object.__setattr__(self, f, _number(f"world.{f}", getattr(self, f),
+                object.__setattr__(self, f, number(f"world.{f}", getattr(self, f),
                                                     positive=True))
         if not isinstance(self.line_of_sight, bool):
-            raise _fail("world.line_of_sight", "true or false", self.line_of_sight)
+            raise fail("world.line_of_sight", "true or false", self.line_of_sight)
         for f in ("half_width", "sensing", "safezone", "v_max", "dt", "init_spread"):
-            object.__setattr__(self, f, _number(f"world.{f}", getattr(self, f), positive=True))
+            object.__setattr__(self, f, number(f"world.{f}", getattr(self, f), positive=True))
         if self.init_velocity_spread is not None:
-            object.__setattr__(self, "init_velocity_spread", _number(
+            object.__setattr__(self, "init_velocity_spread", number(
                 "world.init_velocity_spread", self.init_velocity_spread, nonneg=True))
-        object.__setattr__(self, "dim", _number("world.dim", self.dim, integer=True))
+        object.__setattr__(self, "dim", number("world.dim", self.dim, integer=True))
         if self.dim != 2:
-            raise _fail("world.dim", "2 (the simulator is planar)", self.dim)
+            raise fail("world.dim", "2 (the simulator is planar)", self.dim)
 
     @property
     def velocity_spread(self) -> float:
@@ -276,35 +278,35 @@ class ControllerConfig:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "mh_iterations", _number("controller.mh_iterations", self.mh_iterations,
+        set_(self, "mh_iterations", number("controller.mh_iterations", self.mh_iterations,
                                             integer=True))
         if self.mh_iterations < 1:
-            raise _fail("controller.mh_iterations", "an integer >= 1", self.mh_iterations)
-        b = _number("controller.burn_in", self.burn_in, nonneg=True)
+            raise fail("controller.mh_iterations", "an integer >= 1", self.mh_iterations)
+        b = number("controller.burn_in", self.burn_in, nonneg=True)
         if not b < 1.0:
-            raise _fail("controller.burn_in", "a fraction in [0, 1)", b)
+            raise fail("controller.burn_in", "a fraction in [0, 1)", b)
         set_(self, "burn_in", b)
         for f in ("proposal_sigma", "temperature", "epsilon0", "r0", "pair_scale", "wall_scale",
                   "wall_radius_factor", "wall_step"):
-            set_(self, f, _number(f"controller.{f}", getattr(self, f), positive=True))
+            set_(self, f, number(f"controller.{f}", getattr(self, f), positive=True))
         for f in ("epsilon", "alpha", "wall_charge", "nonbonded_strength", "hydrogen_strength",
                   "bonded_factor", "out_of_range_penalty"):
-            set_(self, f, _number(f"controller.{f}", getattr(self, f)))
-        set_(self, "phi_scale", _number("controller.phi_scale", self.phi_scale, positive=True))
+            set_(self, f, number(f"controller.{f}", getattr(self, f)))
+        set_(self, "phi_scale", number("controller.phi_scale", self.phi_scale, positive=True))
         for f in ("pair_scale_bonded", "pair_scale_anchor", "anchor_penalty"):
             if getattr(self, f) is not None:
-                set_(self, f, _number(f"controller.{f}", getattr(self, f), positive=True))
+                set_(self, f, number(f"controller.{f}", getattr(self, f), positive=True))
         if self.anchor_bonded_factor is not None:
-            set_(self, "anchor_bonded_factor", _number("controller.anchor_bonded_factor",
+            set_(self, "anchor_bonded_factor", number("controller.anchor_bonded_factor",
                                                        self.anchor_bonded_factor))
         if self.alpha == 6.0:
-            raise _fail("controller.alpha", "a value other than 6 (Φ divides by α − 6)", 6.0)
+            raise fail("controller.alpha", "a value other than 6 (Φ divides by α − 6)", 6.0)
         if self.hydrogen_type is not None:
-            set_(self, "hydrogen_type", _number("controller.hydrogen_type", self.hydrogen_type,
+            set_(self, "hydrogen_type", number("controller.hydrogen_type", self.hydrogen_type,
                                                 integer=True))
         for f, choices in self._CHOICES.items():
             if getattr(self, f) not in choices:
-                raise _fail(f"controller.{f}", f"one of {list(choices)}", getattr(self, f))
+                raise fail(f"controller.{f}", f"one of {list(choices)}", getattr(self, f))
 
     @property
     def burn_in_index(self) -> int:
@@ -332,27 +334,27 @@ class AnchorMove:
     def __post_init__(self) -> None:
         w = "anchor_schedule"
         set_ = object.__setattr__
-        set_(self, "t", _number(f"{w}: t", self.t, nonneg=True))
-        set_(self, "anchor", _number(f"{w}: anchor", self.anchor, integer=True))
+        set_(self, "t", number(f"{w}: t", self.t, nonneg=True))
+        set_(self, "anchor", number(f"{w}: anchor", self.anchor, integer=True))
         if self.anchor < 0:
-            raise _fail(f"{w}: anchor", "an anchor index >= 0", self.anchor)
+            raise fail(f"{w}: anchor", "an anchor index >= 0", self.anchor)
         if (self.position is None) == (self.velocity is None):
-            raise _fail(w, "each move with either position: [x, y] or velocity: [vx, vy] and "
+            raise fail(w, "each move with either position: [x, y] or velocity: [vx, vy] and "
                            "until", {"position": self.position, "velocity": self.velocity})
         for f in ("position", "velocity"):
             v = getattr(self, f)
             if v is not None:
                 if isinstance(v, (str, bytes)) or not isinstance(v, Sequence) or len(v) != 2:
-                    raise _fail(f"{w}: {f}", "an (x, y) pair", v)
-                set_(self, f, tuple(_number(f"{w}: {f}", c) for c in v))
+                    raise fail(f"{w}: {f}", "an (x, y) pair", v)
+                set_(self, f, tuple(number(f"{w}: {f}", c) for c in v))
         if self.velocity is not None:
             if self.until is None:
-                raise _fail(f"{w}: until", "the end time of a velocity move", None)
-            set_(self, "until", _number(f"{w}: until", self.until))
+                raise fail(f"{w}: until", "the end time of a velocity move", None)
+            set_(self, "until", number(f"{w}: until", self.until))
             if not self.until > self.t:
-                raise _fail(f"{w}: until", f"a time after t = {self.t}", self.until)
+                raise fail(f"{w}: until", f"a time after t = {self.t}", self.until)
         elif self.until is not None:
-            raise _fail(f"{w}: until", "no end time for a position move", self.until)
+            raise fail(f"{w}: until", "no end time for a position move", self.until)
 
 
 _SWARM_KEYS = ("name", "species", "world", "controller", "seed", "spawn_order", "max_bond",
@@ -383,26 +385,26 @@ class SwarmConfig:
 
     def __post_init__(self) -> None:
         if isinstance(self.species, Mapping) or not isinstance(self.species, Sequence):
-            raise _fail("species", "a sequence of Species", type(self.species).__name__)
+            raise fail("species", "a sequence of Species", type(self.species).__name__)
         sp = tuple(self.species)
         if not sp:
-            raise _fail("species", "at least one species", [], "add a species with count > 0")
+            raise fail("species", "at least one species", [], "add a species with count > 0")
         for s in sp:
             if not isinstance(s, Species):
-                raise _fail("species", "Species instances", type(s).__name__)
+                raise fail("species", "Species instances", type(s).__name__)
         object.__setattr__(self, "species", sp)
         names = [s.name for s in sp]
         if len(set(names)) != len(names):
-            raise _fail("species", "unique names", names)
+            raise fail("species", "unique names", names)
         if not isinstance(self.world, WorldConfig):
-            raise _fail("world", "a WorldConfig", type(self.world).__name__)
+            raise fail("world", "a WorldConfig", type(self.world).__name__)
         if not isinstance(self.controller, ControllerConfig):
-            raise _fail("controller", "a ControllerConfig", type(self.controller).__name__)
-        object.__setattr__(self, "seed", _number("seed", self.seed, integer=True))
+            raise fail("controller", "a ControllerConfig", type(self.controller).__name__)
+        object.__setattr__(self, "seed", number("seed", self.seed, integer=True))
         if not 0 <= self.seed < 2**63:
-            raise _fail("seed", "an integer in [0, 2**63)", self.seed)
+            raise fail("seed", "an integer in [0, 2**63)", self.seed)
         if self.spawn_order not in ("name", "index"):
-            raise _fail("spawn_order", "'name' or 'index'", self.spawn_order)
+            raise fail("spawn_order", "'name' or 'index'", self.spawn_order)
         S = len(sp)
         for s in sp:
             if len(s.orbitals) != S:
@@ -411,7 +413,7 @@ class SwarmConfig:
                     f"(one capacity per species type, in the order {names})"
                 )
         if sum(s.count for s in sp) == 0:
-            raise _fail("species", "a swarm with at least one robot", "all counts 0",
+            raise fail("species", "a swarm with at least one robot", "all counts 0",
                         "set count > 0 for some species")
         for i, s in enumerate(sp):
             if s.count == 0:
@@ -428,21 +430,21 @@ class SwarmConfig:
                     "give it an orbital towards a present species that has one back"
                 )
         n_anchor = sum(s.count for s in sp if s.anchor)
-        ap = tuple(tuple(_number(f"anchor_positions[{i}]", c) for c in p)
+        ap = tuple(tuple(number(f"anchor_positions[{i}]", c) for c in p)
                    for i, p in enumerate(self.anchor_positions))
         if ap and (len(ap) != n_anchor or any(len(p) != 2 for p in ap)):
-            raise _fail("anchor_positions", f"{n_anchor} (x, y) pairs, one per anchor robot",
+            raise fail("anchor_positions", f"{n_anchor} (x, y) pairs, one per anchor robot",
                         self.anchor_positions, "or leave it empty for random anchor positions")
         object.__setattr__(self, "anchor_positions", ap)
         moves = []
         for i, m in enumerate(self.anchor_schedule):
             if isinstance(m, Mapping):
-                _check_keys(f"anchor_schedule[{i}]", m, [f.name for f in fields(AnchorMove)])
+                check_keys(f"anchor_schedule[{i}]", m, [f.name for f in fields(AnchorMove)])
                 m = AnchorMove(**m)
             if not isinstance(m, AnchorMove):
-                raise _fail(f"anchor_schedule[{i}]", "an AnchorMove or a mapping", m)
+                raise fail(f"anchor_schedule[{i}]", "an AnchorMove or a mapping", m)
             if m.anchor >= n_anchor:
-                raise _fail(f"anchor_schedule[{i}]: anchor", f"an index below {n_anchor} (the "
+                raise fail(f"anchor_schedule[{i}]: anchor", f"an index below {n_anchor} (the "
                             "number of anchor robots)", m.anchor)
             moves.append(m)
         object.__setattr__(self, "anchor_schedule", tuple(sorted(moves, key=lambda m: m.t)))
@@ -450,14 +452,14 @@ class SwarmConfig:
         if self.max_bond is None:
             object.__setattr__(self, "max_bond", max(DEFAULT_MAX_BOND, largest))
         else:
-            mb = _number("max_bond", self.max_bond, integer=True)
+            mb = number("max_bond", self.max_bond, integer=True)
             if mb < max(1, largest):
-                raise _fail("max_bond", f"an integer >= {max(1, largest)} (the largest orbital)",
+                raise fail("max_bond", f"an integer >= {max(1, largest)} (the largest orbital)",
                             self.max_bond, "raise max_bond or lower the orbitals")
             object.__setattr__(self, "max_bond", mb)
         h = self.controller.hydrogen_type
         if h is not None and not 0 <= h < S:
-            raise _fail("controller.hydrogen_type", f"a type index in [0, {S}) or null", h)
+            raise fail("controller.hydrogen_type", f"a type index in [0, {S}) or null", h)
 
     # ---- derived values -------------------------------------------------------------------
     @property
@@ -564,32 +566,32 @@ class SwarmConfig:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, where: str = "config") -> SwarmConfig:
         if not isinstance(data, Mapping):
-            raise _fail(where, "a mapping", type(data).__name__)
+            raise fail(where, "a mapping", type(data).__name__)
         if "robots" in data:
             raise ConfigError(
                 f"{where}: this is the authors' format (a 'robots' table); load it with "
                 "load_config(...) or configs.from_reference_yaml(...)")
-        _check_keys(where, data, _SWARM_KEYS)
+        check_keys(where, data, _SWARM_KEYS)
         if "species" not in data:
-            raise _fail(where, "a 'species' list", "no 'species' key")
+            raise fail(where, "a 'species' list", "no 'species' key")
         raw_species = data["species"]
         if isinstance(raw_species, Mapping):  # {name: {...}} is accepted too
             raw_species = [{"name": k, **v} for k, v in raw_species.items()]
         if isinstance(raw_species, (str, bytes)) or not isinstance(raw_species, Sequence):
-            raise _fail(f"{where}.species", "a list of species mappings", raw_species)
+            raise fail(f"{where}.species", "a list of species mappings", raw_species)
         sf = [f.name for f in fields(Species)]
         species = []
         for i, s in enumerate(raw_species):
             if not isinstance(s, Mapping):
-                raise _fail(f"{where}.species[{i}]", "a mapping", s)
-            _check_keys(f"{where}.species[{i}]", s, sf)
+                raise fail(f"{where}.species[{i}]", "a mapping", s)
+            check_keys(f"{where}.species[{i}]", s, sf)
             species.append(Species(**s))
         kw: dict[str, Any] = {"species": tuple(species)}
         for part, klass in (("world", WorldConfig), ("controller", ControllerConfig)):
             sub = data.get(part, {}) or {}
             if not isinstance(sub, Mapping):
-                raise _fail(f"{where}.{part}", "a mapping", sub)
-            _check_keys(f"{where}.{part}", sub, [f.name for f in fields(klass)])
+                raise fail(f"{where}.{part}", "a mapping", sub)
+            check_keys(f"{where}.{part}", sub, [f.name for f in fields(klass)])
             kw[part] = klass(**sub)
         for k in ("seed", "name", "spawn_order", "max_bond"):
             if k in data:
