@@ -7,9 +7,10 @@ experiment uses seed S + r** (S = ``--seed``, default 1), so any single run can 
 own: ``swarm-chem simulate water --seed S+r --steps T`` gives the numbers stored in
 ``DIR/water/run_<r>/``. The ``seed`` field inside a config is ignored by a sweep.
 
-Every run goes through one pure function, :func:`execute_run`, whatever the backend:
+Every run goes through one pure function, :func:`execute_run`, whatever the backend, on one
+:class:`swarm_chem_env.executor.Executor`:
 
-- ``backend="local"``: a :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn``
+- ``backend="local"``: a process pool (kind ``"process"``) with the ``spawn``
   context and ``workers`` processes (default ``os.cpu_count()``); each worker is single-threaded
   (``NUMBA_NUM_THREADS=1``, ``OMP_NUM_THREADS=1``, set before numba is imported), so W workers use
   W cores. ``workers=0`` runs every run inline, one after the other, in the calling process
@@ -28,16 +29,13 @@ module-level function, for the local pool; Ray's cloudpickle also takes lambdas)
 
 from __future__ import annotations
 
-import contextlib
 import pickle
 import re
 import shutil
 import sys
 import time
-import traceback
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -46,10 +44,11 @@ import numpy as np
 
 from .._checks import check_int
 from .._io import check_writable_dir, show_progress
+from ..executor import RAY_HINT, Executor, JobFailed, ray_available
 from ..metrics import METRICS, MetricColumn
 from ..protocol import DEFAULT_SEED, PAPER_EXPERIMENTS, PAPER_ITERATIONS, PAPER_RUNS
 from ..state import SwarmState
-from ..workers import SINGLE_THREAD_ENV, available_cpus, init_worker, process_pool
+from ..workers import SINGLE_THREAD_ENV, available_cpus
 from . import store
 from .store import ReproduceError, RunsFailedError
 
@@ -75,7 +74,6 @@ DEFAULT_OUT = "runs/reproduce"
 # One thread per worker: the workers already use every core, and a run's result must not depend
 # on a thread count. Set before numba is imported (numba reads NUMBA_NUM_THREADS at import).
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
-_RAY_HINT = "pip install 'swarm_chem_env[ray]'"
 
 
 def package_version() -> str:
@@ -318,94 +316,33 @@ def _register_extra(extra: Sequence[MetricColumn]) -> None:
             METRICS.register(c)
 
 
-def _init_worker(extra: Sequence[MetricColumn] = ()) -> None:
-    init_worker()
+def _execute_task(extra: Sequence[MetricColumn], run_fn, t: RunTask) -> dict[str, Any]:
+    """:func:`execute_run` of one task, in a worker or inline, after registering the parent's
+    added metrics (a no-op where they are registered already)."""
     _register_extra(extra)
+    return execute_run(t.experiment, t.config, t.seed, t.steps, t.out_dir, run_fn=run_fn)
 
 
-def _execute_with_metrics(extra: Sequence[MetricColumn], *args, **kwargs) -> dict[str, Any]:
-    """:func:`execute_run` in a Ray task, after registering the parent's added metrics."""
-    _register_extra(extra)
-    return execute_run(*args, **kwargs)
+def _run_tasks(tasks, workers, backend, address, run_fn, on_done, extra=()) -> None:
+    """Every task on one :class:`~swarm_chem_env.executor.Executor`: inline (``workers=0``),
+    a process pool (``backend="local"``) or Ray tasks; a task that raises is one failed run
+    (``on_done(task, None, error text)``), the others go on."""
+    if backend == "ray":
+        kind = "ray"  # the nodes write to the absolute run directories
+        tasks = [replace(t, out_dir=t.out_dir.absolute()) for t in tasks]
+    else:
+        kind = "process" if workers else "inline"
+        workers = min(workers, len(tasks)) if workers else 1
 
-
-def _run_inline(tasks, run_fn, on_done) -> None:
-    """``workers=0``: every run in this process, in order (an exception is one failed run)."""
-    for t in tasks:
-        try:
-            summary = execute_run(t.experiment, t.config, t.seed, t.steps, t.out_dir,
-                                  run_fn=run_fn)
-        except Exception as exc:  # noqa: BLE001 - reported like a worker's failure
-            on_done(t, None, _format_exc(exc))
+    def done(i: int, result) -> None:
+        if isinstance(result, JobFailed):
+            on_done(tasks[i], None, result.message)
         else:
-            on_done(t, summary, None)
+            on_done(tasks[i], result, None)
 
-
-def _run_local(tasks, workers, run_fn, on_done, extra=()) -> None:
-    with process_pool(workers, _init_worker, (tuple(extra),)) as ex:
-        pending = {}
-        for t in tasks:
-            fut = ex.submit(execute_run, t.experiment, t.config, t.seed, t.steps, t.out_dir,
-                            run_fn=run_fn)
-            pending[fut] = t
-        while pending:
-            done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
-            for fut in done:
-                t = pending.pop(fut)
-                exc = fut.exception()
-                if exc is None:
-                    on_done(t, fut.result(), None)
-                else:
-                    on_done(t, None, _format_exc(exc))
-
-
-def _format_exc(exc: BaseException) -> str:
-    return "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)).rstrip()
-
-
-def _run_ray(tasks, workers, address, run_fn, on_done, extra=()) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise ReproduceError(f"--backend ray needs Ray, which is not installed: {_RAY_HINT}") \
-            from None
-    runtime_env = {"env_vars": dict(SINGLE_THREAD_ENV)}
-    started = False
-    if not ray.is_initialized():
-        kwargs: dict[str, Any] = {"runtime_env": runtime_env, "include_dashboard": False,
-                                  "logging_level": "WARNING"}
-        if address:
-            kwargs["address"] = address
-        else:
-            kwargs["num_cpus"] = workers
-        ray.init(**kwargs)
-        started = True
-    try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(_execute_with_metrics)
-        pending = {}
-        for t in tasks:
-            ref = remote.options(runtime_env=runtime_env).remote(
-                tuple(extra), t.experiment, t.config, t.seed, t.steps,
-                str(t.out_dir.absolute()), run_fn=run_fn
-            )
-            pending[ref] = t
-        try:
-            while pending:
-                done, _ = ray.wait(list(pending), num_returns=1)
-                for ref in done:
-                    t = pending.pop(ref)
-                    try:
-                        on_done(t, ray.get(ref), None)
-                    except ray.exceptions.RayError as exc:
-                        on_done(t, None, str(exc))
-        except BaseException:
-            for ref in pending:
-                with contextlib.suppress(Exception):
-                    ray.cancel(ref, force=True)
-            raise
-    finally:
-        if started:
-            ray.shutdown()
+    with Executor(kind, workers, ray_address=address or None) as ex:
+        ex.map(_execute_task, tasks, shared=(tuple(extra), run_fn), on_done=done,
+               errors="return")
 
 
 def _steps_text(steps) -> str:
@@ -462,12 +399,7 @@ def run_sweep(
     status = "interrupted"
     try:
         if tasks:
-            if workers == 0:
-                _run_inline(tasks, run_fn, tracker.done)
-            elif backend == "local":
-                _run_local(tasks, min(workers, len(tasks)), run_fn, tracker.done, extra)
-            else:
-                _run_ray(tasks, workers, ray_address, run_fn, tracker.done, extra)
+            _run_tasks(tasks, workers, backend, ray_address, run_fn, tracker.done, extra)
         status = "failed" if tracker.failed else "complete"
     finally:
         tracker.close()
@@ -506,13 +438,8 @@ def _check_sweep_args(runs, steps, seed, workers, backend, ray_address):
                              "least one worker")
     if ray_address and backend != "ray":
         raise ReproduceError("--ray-address needs --backend ray")
-    if backend == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            raise ReproduceError(
-                f"--backend ray needs Ray, which is not installed: {_RAY_HINT}"
-            ) from None
+    if backend == "ray" and not ray_available():
+        raise ReproduceError(f"--backend ray needs Ray, which is not installed: {RAY_HINT}")
     return runs, steps, seed, workers
 
 
