@@ -1,9 +1,11 @@
 """Before/after speed of two checkouts of this project, alternated on one machine.
 
 Each measurement runs in a fresh single-threaded process with one checkout first on the path
-(its own ``swarm_chem_env``, ``benchmarks/bench_design.py`` and ``benchmarks/bench_step.py``),
+(its own ``swarm_chem_env`` and its ``episode_rate`` and ``timed``: from
+:mod:`swarm_chem_env.experiments.timing`, or in a checkout older than that module from its
+``benchmarks/bench_design.py`` and ``benchmarks/bench_step.py``),
 and the two checkouts take turns, so both see the same load on a shared machine. Per run it
-prints: design episodes per second (``episode_rate`` of ``bench_design.py``: 16 sampled classes
+prints: design episodes per second (``episode_rate``: 16 sampled classes
 of H2O on 24 H + 12 O, 1000 iterations; and the water class alone), the best of 4 × 250 water
 steady-state steps after 3000, and a hash of the water state after those 4000 steps (equal
 hashes: the same trajectory bits).
@@ -30,8 +32,11 @@ tree = sys.argv[1]
 import swarm_chem_env
 if not swarm_chem_env.__file__.startswith(tree):
     sys.exit(f"expected swarm_chem_env from {tree}, found {swarm_chem_env.__file__}")
-from bench_design import episode_rate
-from bench_step import timed
+try:  # this project's checkouts from issue 31 on: the package's timing
+    from swarm_chem_env.experiments.timing import episode_rate, timed
+except ImportError:  # an older checkout: the same functions, then in its benchmark scripts
+    from bench_design import episode_rate
+    from bench_step import timed
 from swarm_chem_env import Simulator
 r = episode_rate("hydrogen=24,oxygen=12", 1000, 16, 4)
 sim = Simulator("water", seed=1)
@@ -54,6 +59,16 @@ def measure(tree: Path) -> dict:
     if proc.returncode != 0:
         raise SystemExit(f"measurement in {tree} failed:\n{proc.stderr.strip()[-2000:]}")
     return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _commit(tree: Path) -> str:
+    """The checkout's commit (short), ``+changes`` when its tracked files differ from it."""
+    def git(*a):
+        return subprocess.run(["git", "-C", str(tree), *a], capture_output=True,
+                              text=True).stdout.strip()
+
+    head = git("rev-parse", "--short", "HEAD") or "unknown"
+    return head + ("+changes" if git("status", "--porcelain", "--untracked-files=no") else "")
 
 
 def main(argv=None) -> int:
@@ -88,7 +103,8 @@ def main(argv=None) -> int:
         print(f"{key:28s} before {lo[0]:.3f}-{hi[0]:.3f}  after {lo[1]:.3f}-{hi[1]:.3f} {unit}")
     same = len({r["state_hash"] for n in runs for r in runs[n]}) == 1
     print(f"same water state bits in every run: {same}")
-    print(json.dumps({"before": str(trees[0]), "after": str(trees[1]), "runs": runs,
+    # the checkouts by commit, not by folder (a result file holds no machine path)
+    print(json.dumps({"before": _commit(trees[0]), "after": _commit(trees[1]), "runs": runs,
                       "same_state_bits": same}))
     return 0
 

@@ -31,11 +31,8 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # agents/ from a plain checkout
 
 from swarm_chem_env import Simulator, load_config  # noqa: E402
 from swarm_chem_env.agents import GibbsPolicy  # noqa: E402

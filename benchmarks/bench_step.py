@@ -26,18 +26,11 @@ import math  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
-import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 from swarm_chem_env import Simulator, load_config  # noqa: E402
-
-
-def timed(sim: Simulator, steps: int) -> float:
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        sim.step()
-    return time.perf_counter() - t0
+from swarm_chem_env.experiments.timing import timed  # noqa: E402
 
 
 def scaled_water(n: int):

@@ -25,22 +25,22 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import dataclasses  # noqa: E402
 import json  # noqa: E402
-import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-for p in (REPO, REPO / "benchmarks"):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
+from swarm_chem_env.experiments import map_jobs, write_csv  # noqa: E402
+from swarm_chem_env.experiments.bridge import (  # noqa: E402
+    DISTANCES,
+    PAPER,
+    moves_sim,
+    nearest,
+    rate_interval,
+)
+from swarm_chem_env.experiments.seeds import BRIDGE_RECONNECT  # noqa: E402
 
-from bridge_design import DISTANCES, PAPER, _ci_rate, _moves_sim, _nearest  # noqa: E402
-from design_amortised import write_csv  # noqa: E402
-from design_learners import _map  # noqa: E402
-
-SEED0 = 4_000_000
+SEED0 = BRIDGE_RECONNECT.start  # 4·10⁶
 REACT_S = 60.0
 
 
@@ -71,7 +71,7 @@ def _run(job: dict) -> dict:
     events = bridge_events(cfg, steps)
     out = []
     for seed in job["seeds"]:
-        probe, _ = _moves_sim(cfg, seed, events, job["phases"], 0.0)
+        probe, _ = moves_sim(cfg, seed, events, job["phases"], 0.0)
         c = np.repeat(probe.connected, CHECK)[:steps]
         chain = np.zeros(steps, np.int64)
         evs = analyse_run(c, chain, events, dt, seed=seed)
@@ -112,7 +112,7 @@ def main(argv=None) -> dict:
     designed = sorted(float(t.split(":")[1]) for t in learned)  # the distances designed for
 
     def rules(d):
-        return learned[f"{args.preset}:{_nearest(designed, d):g}"]
+        return learned[f"{args.preset}:{nearest(designed, d):g}"]
 
     jobs = [{"preset": args.preset, "distance": d, "rules": name, "react_s": react,
              "phases": [{"bound": r["bound"], "orbitals": r["orbitals"]} for r in phases],
@@ -120,12 +120,12 @@ def main(argv=None) -> dict:
             for d in ds for name, phases in (("switch", (rules(launch), rules(d))),
                                              ("paper", (PAPER, PAPER)))]
     t0 = time.perf_counter()
-    res = _map(_run, jobs, 1 if args.tiny else args.workers)
+    res = map_jobs(_run, jobs, 1 if args.tiny else args.workers)
     rows = []
     for r in res:
         n = len(r["runs"])
         k = sum(x["reconnected_s"] is not None for x in r["runs"])
-        lo, hi = _ci_rate(k, n)
+        lo, hi = rate_interval(k, n)
         t = [x["reconnected_s"] for x in r["runs"] if x["reconnected_s"] is not None]
         rows.append({"preset": r["preset"], "distance_m": r["distance"], "rules": r["rules"],
                      "reconnected": k, "runs": n, "rate": k / n, "rate_lo95": lo,

@@ -4,10 +4,11 @@
         --species hydrogen=120,nitrogen=30,carbon=30 --iterations 20000 --seeds 4 \\
         --bound '[1, 3, 4]' --orbitals '[[1, 1, 1], [1, 1, 1], [3, 1, 0]]'
 
-Episode k starts from seed 10 000 + k (the design benchmarks' fresh seeds); the episodes run
-as one compiled batch per worker. Prints one line per seed, then one JSON object: the mean
-graded and exact scores with their 95 % t-intervals, and the target molecules per run
-(``exact`` × robots / target size).
+Episode k starts from seed 10 000 + k (the design benchmarks' fresh seeds,
+:data:`swarm_chem_env.experiments.seeds.DESIGN_EVAL`); the episodes run as one compiled batch
+per worker (:func:`swarm_chem_env.experiments.scoring.fresh_seed_episodes`). Prints one line per
+seed, then one JSON object: the mean graded and exact scores with their 95 % t-intervals, and
+the target molecules per run (``exact`` × robots / target size).
 """
 
 from __future__ import annotations
@@ -18,31 +19,10 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import multiprocessing  # noqa: E402
-from concurrent.futures import ProcessPoolExecutor  # noqa: E402
 
-#: fresh-seed evaluations start here (training and search runs use other seeds)
-EVAL_SEED0 = 10_000
-
-
-def fresh_seed_episodes(target, species, bound, orbitals, seeds, iterations):
-    """``[(seed, graded, exact, census)]`` of the setting on each seed, as one compiled batch."""
-    from swarm_chem_env.design.swarm import design_swarm, run_episodes
-
-    cfg = design_swarm(target, species)
-    res = run_episodes(cfg, target, [(bound, orbitals, s) for s in seeds],
-                       iterations=iterations)
-    return [(r.seed, r.graded, r.exact, r.census) for r in res]
-
-
-def scores(rows) -> dict:
-    """Mean graded and exact scores of :func:`fresh_seed_episodes` rows with their 95 %
-    t-interval half-widths (:func:`swarm_chem_env.reproduce.stats.mean_ci`)."""
-    from swarm_chem_env.reproduce.stats import mean_ci
-
-    g, gh = mean_ci([r[1] for r in rows], 0.95)
-    x, xh = mean_ci([r[2] for r in rows], 0.95)
-    return {"graded": g, "graded_ci95": gh, "exact": x, "exact_ci95": xh}
+from swarm_chem_env.experiments import map_jobs  # noqa: E402
+from swarm_chem_env.experiments.scoring import fresh_seed_episodes, scores  # noqa: E402
+from swarm_chem_env.experiments.seeds import DESIGN_EVAL  # noqa: E402
 
 
 def _episodes(job):
@@ -71,12 +51,11 @@ def main(argv=None) -> dict:
         canonical(bound, orbitals, [sp.count for sp in cfg.species])  # checks the setting
     except (ValueError, json.JSONDecodeError) as exc:
         ap.error(str(exc))
-    seeds = [EVAL_SEED0 + k for k in range(args.seeds)]
+    seeds = DESIGN_EVAL.seeds(args.seeds)
     parts = [seeds[w::args.workers] for w in range(args.workers) if seeds[w::args.workers]]
     jobs = [{"target": args.target, "species": args.species, "bound": bound,
              "orbitals": orbitals, "iterations": args.iterations, "seeds": p} for p in parts]
-    with ProcessPoolExecutor(len(jobs), mp_context=multiprocessing.get_context("spawn")) as ex:
-        rows = sorted(r for part in ex.map(_episodes, jobs) for r in part)
+    rows = sorted(r for part in map_jobs(_episodes, jobs, len(jobs)) for r in part)
     for seed, g, x, census in rows:
         print(f"seed {seed}: graded {g:.3f}  exact {x:.3f}  {census}", flush=True)
     sc = scores(rows)

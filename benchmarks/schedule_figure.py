@@ -20,17 +20,11 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-for p in (REPO, REPO / "benchmarks"):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
-
-from design_full_size import EVAL_SEED0  # noqa: E402
+from swarm_chem_env.experiments.seeds import DESIGN_EVAL  # noqa: E402
 
 
 def trace(target: str, species: str, schedule: list[dict], seed: int, per: int, every: int):
@@ -77,7 +71,7 @@ def main(argv=None) -> dict:
         sched = _schedule_of(args.results, row, s["decisions"])
         curves, first = [], None
         for k in range(args.seeds):
-            t, x, snaps, cfg = trace(s["target"], s["species"], sched, EVAL_SEED0 + k, per,
+            t, x, snaps, cfg = trace(s["target"], s["species"], sched, DESIGN_EVAL.start + k, per,
                                      args.every)
             curves.append(x)
             first = first or snaps

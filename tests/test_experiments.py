@@ -12,6 +12,7 @@ import pytest
 
 from swarm_chem_env import experiments as ex
 from swarm_chem_env.experiments import seeds as sd
+from swarm_chem_env.experiments.intervals import bootstrap_distribution
 
 
 def test_t_interval_by_hand():
@@ -47,11 +48,17 @@ def test_stratified_bootstrap_by_hand():
     # IQM 0 with probability 5/16, 0.5 with 6/16, 1 with 5/16 -> the 95 % interval is [0, 1]
     iv = ex.bootstrap_iqm([[0.0, 1.0], [1.0, 0.0]], reps=2000, seed=3)
     assert (iv.point, iv.low, iv.high) == (0.5, 0.0, 1.0)
-    stats = [ex.stratified_bootstrap([[0.0, 1.0], [1.0, 0.0]], reps=1, seed=s).low
-             for s in range(1600)]
+    stats = list(bootstrap_distribution([[0.0, 1.0], [1.0, 0.0]], reps=4000, seed=3))
     share = {v: stats.count(v) / len(stats) for v in (0.0, 0.5, 1.0)}
-    assert share[0.0] == pytest.approx(5 / 16, abs=0.04)
-    assert share[0.5] == pytest.approx(6 / 16, abs=0.04)
+    assert share[0.0] == pytest.approx(5 / 16, abs=0.03)
+    assert share[0.5] == pytest.approx(6 / 16, abs=0.03)
+    assert share[1.0] == pytest.approx(5 / 16, abs=0.03)
+    # the vectorised IQM of the resamples is the IQM of each resample, and another statistic
+    # gets the same resamples
+    a = np.random.default_rng(1).random((4, 3))
+    fast = bootstrap_distribution(a, ex.iqm, reps=50, seed=2)
+    slow = bootstrap_distribution(a, lambda x: ex.iqm(np.asarray(x)), reps=50, seed=2)
+    assert np.allclose(fast, slow, rtol=0, atol=1e-12)
     # a constant column never moves; only the first one's draws do: IQM 50 or 55
     iv = ex.bootstrap_iqm([[0.0, 100.0], [10.0, 100.0]], reps=400)
     assert (iv.point, iv.low, iv.high) == (55.0, 50.0, 55.0)

@@ -56,7 +56,7 @@ def summary(ys, stat: str = "mean", band: str = "minmax", confidence: float = 0.
     if a.ndim != 2 or a.shape[0] == 0:
         raise ValueError(f"summary: expected (runs, points) values, found shape {a.shape}")
     fn = np.mean if stat == "mean" else iqm
-    centre = np.array([fn(a[:, j]) for j in range(a.shape[1])])
+    centre = a.mean(0) if stat == "mean" else np.array([iqm(a[:, j]) for j in range(a.shape[1])])
     if band == "minmax":
         return centre, a.min(0), a.max(0)
     if band == "none" or a.shape[0] < 2:

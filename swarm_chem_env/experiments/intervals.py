@@ -15,7 +15,7 @@ import numpy as np
 from ..reproduce.stats import mean_ci
 
 __all__ = ["Interval", "mean_ci", "t_interval", "clopper_pearson", "iqm", "bootstrap_iqm",
-           "stratified_bootstrap"]
+           "stratified_bootstrap", "bootstrap_distribution"]
 
 
 @dataclass(frozen=True)
@@ -56,18 +56,18 @@ def t_interval(x, confidence: float = 0.95) -> Interval:
 
 
 def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> Interval:
-    """The rate ``k / n`` with its exact (Clopper–Pearson) two-sided interval:
-    ``[Beta(α/2; k, n-k+1), Beta(1-α/2; k+1, n-k)]``, 0 for ``k = 0`` and 1 for ``k = n``."""
+    """The rate ``k / n`` with its exact (Clopper–Pearson) two-sided interval: the ``p`` where
+    ``P(X >= k | p)`` and ``P(X <= k | p)`` are ``α/2`` (0 for ``k = 0``, 1 for ``k = n``), as
+    ``scipy.stats.binomtest(k, n).proportion_ci(method="exact")`` finds them."""
     c = _check_confidence(confidence, "clopper_pearson")
     ok = all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in (k, n))
     if not (ok and 0 <= k <= n and n >= 1):
         raise ValueError(f"clopper_pearson: expected integer counts 0 <= k <= n, n >= 1, found "
                          f"k={k!r}, n={n!r}; fix: pass the successes and the trials")
-    from scipy.stats import beta
+    from scipy.stats import binomtest
 
-    a = 1.0 - c
-    low = 0.0 if k == 0 else float(beta.ppf(a / 2, k, n - k + 1))
-    high = 1.0 if k == n else float(beta.ppf(1 - a / 2, k + 1, n - k))
+    ci = binomtest(int(k), int(n)).proportion_ci(c, method="exact")
+    low, high = float(ci.low), float(ci.high)
     return Interval(k / n, low, high, c)
 
 
@@ -94,6 +94,28 @@ def _as_runs_by_strata(scores, who: str) -> np.ndarray:
     return a
 
 
+def _iqm_rows(x: np.ndarray) -> np.ndarray:
+    """:func:`iqm` of every row of ``x`` (``(reps, m)``) at once."""
+    m = x.shape[1]
+    cut = int(0.25 * m)
+    return np.sort(x, axis=1)[:, cut:m - cut].mean(axis=1)
+
+
+def bootstrap_distribution(scores, statistic=iqm, reps: int = 2000, seed: int = 0) -> np.ndarray:
+    """The ``reps`` values of ``statistic`` over stratified bootstrap resamples of ``scores``
+    (``(runs, strata)``; see :func:`stratified_bootstrap`)."""
+    a = _as_runs_by_strata(scores, "stratified_bootstrap")
+    if not (isinstance(reps, int) and not isinstance(reps, bool) and reps >= 1):
+        raise ValueError(f"stratified_bootstrap: expected reps >= 1, found {reps!r}")
+    rng = np.random.default_rng(seed)
+    n, s = a.shape
+    rows = rng.integers(0, n, size=(reps, n, s))
+    samples = a[rows, np.arange(s)]  # (reps, n, s): each column draws its own rows
+    if statistic is iqm:
+        return _iqm_rows(samples.reshape(reps, n * s))
+    return np.array([statistic(x) for x in samples])
+
+
 def stratified_bootstrap(scores, statistic=iqm, confidence: float = 0.95, reps: int = 2000,
                          seed: int = 0) -> Interval:
     """``statistic(scores)`` with a percentile interval from ``reps`` stratified bootstrap
@@ -108,15 +130,7 @@ def stratified_bootstrap(scores, statistic=iqm, confidence: float = 0.95, reps: 
     """
     c = _check_confidence(confidence, "stratified_bootstrap")
     a = _as_runs_by_strata(scores, "stratified_bootstrap")
-    if not (isinstance(reps, int) and reps >= 1):
-        raise ValueError(f"stratified_bootstrap: expected reps >= 1, found {reps!r}")
-    rng = np.random.default_rng(seed)
-    n, s = a.shape
-    cols = np.arange(s)
-    stats = np.empty(reps)
-    for r in range(reps):
-        rows = rng.integers(0, n, size=(n, s))
-        stats[r] = statistic(a[rows, cols])
+    stats = bootstrap_distribution(a, statistic, reps, seed)
     lo, hi = np.percentile(stats, [50 * (1 - c), 50 * (1 + c)])
     return Interval(float(statistic(a)), float(lo), float(hi), c)
 

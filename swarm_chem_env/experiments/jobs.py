@@ -1,6 +1,6 @@
-"""The worker map: a list of jobs through one function, in order, inline or on worker
-processes (:func:`swarm_chem_env.workers.process_pool`: spawned, single-threaded, stopped at
-once when a job fails).
+"""The worker map: a list of jobs through one function, in order, inline, on worker processes
+or as Ray tasks (:class:`swarm_chem_env.executor.Executor`: spawned, single-threaded workers,
+stopped at once when a job fails).
 
 ``fn`` must be importable by name (a module-level function of an installed module or of a
 script run as ``__main__``, which spawned workers import again) and the jobs picklable.
@@ -11,22 +11,25 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from typing import Any
 
+from ..executor import KINDS, Executor
+
 __all__ = ["map_jobs"]
 
 
-def map_jobs(fn: Callable[[Any], Any], jobs: Iterable[Any], workers: int = 1) -> list:
-    """``[fn(j) for j in jobs]``, inline for ``workers <= 1`` or a single job, else on
-    ``min(workers, len(jobs))`` spawned worker processes; results in the jobs' order."""
+def map_jobs(fn: Callable[[Any], Any], jobs: Iterable[Any], workers: int = 1,
+             kind: str | None = None, ray_address: str | None = None) -> list:
+    """``[fn(j) for j in jobs]``, results in the jobs' order. ``kind`` (one of
+    :data:`swarm_chem_env.executor.KINDS`) defaults to ``"inline"`` for ``workers <= 1`` or a
+    single job and to ``"process"`` (``min(workers, len(jobs))`` spawned processes) else."""
     jobs = list(jobs)
-    if not (isinstance(workers, int) and not isinstance(workers, bool)):
+    if isinstance(workers, bool) or not isinstance(workers, int):
         raise ValueError(f"map_jobs: expected an integer number of workers, found {workers!r}")
-    if workers <= 1 or len(jobs) <= 1:
+    if kind is not None and kind not in KINDS:
+        raise ValueError(f"map_jobs: expected kind in {KINDS}, found {kind!r}")
+    if kind is None:
+        kind = "inline" if workers <= 1 or len(jobs) <= 1 else "process"
+    if kind == "inline":
         return [fn(j) for j in jobs]
-    return _pool_map(fn, jobs, min(workers, len(jobs)))
-
-
-def _pool_map(fn, jobs: list, workers: int) -> list:
-    from ..workers import process_pool
-
-    with process_pool(workers) as ex:
-        return list(ex.map(fn, jobs))
+    n = max(1, min(workers, len(jobs)))
+    with Executor(kind, n, ray_address=ray_address) as ex:
+        return ex.map(fn, jobs)

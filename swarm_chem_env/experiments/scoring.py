@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from .intervals import mean_ci
 from .seeds import DESIGN_EVAL, SeedRange
 
-__all__ = ["fresh_seed_episodes", "scores", "evaluate_setting"]
+__all__ = ["fresh_seed_episodes", "scores", "evaluate_setting", "setting_text"]
 
 
 def fresh_seed_episodes(target: str, species: str, bound, orbitals, seeds: Sequence[int],
@@ -42,3 +42,13 @@ def evaluate_setting(target: str, species: str, bound, orbitals, n: int, iterati
     episode's census (``"census"``)."""
     rows = fresh_seed_episodes(target, species, bound, orbitals, reserved.seeds(n), iterations)
     return {**scores(rows), "census": rows[0][3]}
+
+
+def setting_text(bound, orbitals, symbols: Sequence[str]) -> str:
+    """A setting as the result tables print it: ``H:1[H1 O1] O:2[H2 O0]`` (per species:
+    bound[capacities]; :meth:`swarm_chem_env.Constraints.text`), ``-`` for none."""
+    if bound is None:
+        return "-"
+    from ..physics.constraints import Constraints
+
+    return Constraints(bound, orbitals).text(symbols)

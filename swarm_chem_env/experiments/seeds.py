@@ -1,20 +1,18 @@
 """The seed ranges reserved for evaluation, in one place.
 
-A result is scored on *fresh* seeds: swarms no training or search run ever started from. Each
-range below is half-open ``[start, stop)``; the training seeds of the learners
-(:data:`TRAIN_SEED_BASE` · (seed + 1) + k, ``train/rspg_bond_design.py`` and
-``train/marl_bond_design.py``) and of the searches (small integers) stay outside the
-evaluation ranges, which :func:`check_disjoint` proves for a given set of training seeds.
+A result is scored on *fresh* seeds: swarms no training or search run started from. Each range
+below is half-open ``[start, stop)``. The learners train on :data:`TRAIN_SEED_BASE` · (seed + 1)
++ k (``train/rspg_bond_design.py``, ``train/marl_bond_design.py``), the searches on small
+integers; :func:`check_disjoint` proves a set of training seeds stays outside a range.
 
 The values are the ones the committed results were made with (``design_full_size.py``'s
-10 000 + k, the bridge benchmarks' 10⁶ + k, 2·10⁶ + k, 3·10⁶ + k, the amortised learner's
-fine-tuning swarms 500 000 + k): changing one would change every committed table.
+10 000 + k; the bridge benchmarks' 10⁶ + k, 2·10⁶ + k, 3·10⁶ + k and 4·10⁶ + k; the amortised
+learner's fine-tuning swarms 500 000 + k): changing one would change every committed table.
 
-One overlap is kept for that reason: the bridge ranges start at 10⁶, 2·10⁶ and 3·10⁶, which are
-also the first training seeds of learner seeds 0, 1 and 2 (``bridge_design.py`` trains with
-seed 1 on the ``bridge:D`` targets, its moves are scored from 2·10⁶ + k on ``bridge:moves``).
-New evaluations use :data:`MARL_EVAL` or :data:`DESIGN_EVAL`, which no learner seed below 1999
-reaches.
+One overlap is kept for that reason: the bridge ranges start at 10⁶ … 4·10⁶, which are also the
+first training seeds of learner seeds 0 … 3 (``bridge_design.py`` trains with seed 1 on the
+``bridge:D`` targets, and scores its moves from 2·10⁶ + k on ``bridge:moves``). New evaluations
+use :data:`MARL_EVAL` or :data:`DESIGN_EVAL`, which no learner seed below 1999 reaches.
 """
 
 from __future__ import annotations
@@ -23,8 +21,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 __all__ = ["SeedRange", "DESIGN_EVAL", "FINETUNE", "BRIDGE_FRESH", "BRIDGE_MOVES",
-           "BRIDGE_PERMOVE", "MARL_EVAL", "EVAL_SEED0", "FINETUNE_SEED0", "TRAIN_SEED_BASE",
-           "eval_seeds", "check_disjoint", "SeedOverlapError"]
+           "BRIDGE_PERMOVE", "BRIDGE_RECONNECT", "MARL_EVAL", "EVAL_SEED0", "FINETUNE_SEED0",
+           "TRAIN_SEED_BASE", "RESERVED", "eval_seeds", "check_disjoint", "SeedOverlapError"]
 
 
 class SeedOverlapError(ValueError):
@@ -65,6 +63,8 @@ FINETUNE = SeedRange("FINETUNE", 500_000, 600_000)
 BRIDGE_FRESH = SeedRange("BRIDGE_FRESH", 1_000_000, 1_100_000)
 BRIDGE_MOVES = SeedRange("BRIDGE_MOVES", 2_000_000, 2_100_000)
 BRIDGE_PERMOVE = SeedRange("BRIDGE_PERMOVE", 3_000_000, 3_100_000)
+#: the reconnection-against-distance runs (``bridge_reconnect.py``)
+BRIDGE_RECONNECT = SeedRange("BRIDGE_RECONNECT", 4_000_000, 4_100_000)
 #: multi-agent evaluation episodes: far above every training seed of the learners (10⁶ ·
 #: (seed + 1) + k stays below it for seed < 1999), below 2³¹ (an int32 seed everywhere)
 MARL_EVAL = SeedRange("MARL_EVAL", 2_000_000_000, 2_100_000_000)
@@ -75,7 +75,8 @@ FINETUNE_SEED0 = FINETUNE.start
 #: the learners' training swarms are seeded ``TRAIN_SEED_BASE * (seed + 1) + k``
 TRAIN_SEED_BASE = 1_000_000
 
-RESERVED = (DESIGN_EVAL, FINETUNE, BRIDGE_FRESH, BRIDGE_MOVES, BRIDGE_PERMOVE, MARL_EVAL)
+RESERVED = (DESIGN_EVAL, FINETUNE, BRIDGE_FRESH, BRIDGE_MOVES, BRIDGE_PERMOVE, BRIDGE_RECONNECT,
+            MARL_EVAL)
 
 
 def eval_seeds(n: int, reserved: SeedRange = DESIGN_EVAL, offset: int = 0) -> list[int]:

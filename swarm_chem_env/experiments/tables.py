@@ -61,7 +61,7 @@ def write_csv(path, rows: Sequence[dict], fieldnames: Sequence[str] | None = Non
         raise ValueError(f"write_csv {path}: expected at least one row or the fieldnames, "
                          "found none")
     with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(fieldnames or rows[0]))
+        w = csv.DictWriter(fh, fieldnames=list(rows[0] if fieldnames is None else fieldnames))
         w.writeheader()
         w.writerows(rows)
 
