@@ -3,15 +3,18 @@
 #   make test   -- builds .venv, installs the project, runs the test suite
 PYTHON ?= python3
 VENV ?= .venv
+TORCH_INDEX ?=
 BIN := $(VENV)/bin
 
-.PHONY: demo test test-dispatch bench install clean clean-cache
+.PHONY: demo test test-dispatch bench install docs clean clean-cache
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	# torch first, pinned: the CPU wheel; an unpinned torch would pull a multi-GB CUDA build
-	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e ".[rl,ray,torchrl,rllib,media,design,dev]"
+	# torch first, pinned. Without an index this is the CPU wheel only where pip finds one locally
+	# (as in CI); on a stock PyPI set-up pass TORCH_INDEX=https://download.pytorch.org/whl/cpu,
+	# or an unpinned/plain torch pulls a multi-GB CUDA build (see README "Install")
+	$(BIN)/python -m pip install --quiet torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
+	$(BIN)/python -m pip install --quiet -e ".[rl,ray,torchrl,rllib,media,design,dev,docs]"
 	touch $@
 
 install: $(VENV)/.installed
@@ -27,6 +30,10 @@ test: $(VENV)/.installed
 test-dispatch: $(VENV)/.installed
 	$(BIN)/python tests/dispatch_knobs.py
 
+# the documentation site, warnings as errors (docs/conf.py; pages generated from the code first)
+docs: $(VENV)/.installed
+	$(BIN)/python -m sphinx -E -W --keep-going -q -b html docs docs/_build/html
+
 bench: $(VENV)/.installed
 	$(BIN)/python benchmarks/bench_step.py
 	$(BIN)/python benchmarks/bench_env.py
@@ -37,4 +44,4 @@ clean-cache:
 	find swarm_chem_env -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-cache
-	rm -rf $(VENV) runs
+	rm -rf $(VENV) runs docs/_build docs/_generated

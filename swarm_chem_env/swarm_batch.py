@@ -50,9 +50,9 @@ class SwarmBatch:
     ----------
     config : SwarmConfig, preset name or YAML path (the same for every swarm).
     seeds : one seed per swarm (B = len(seeds)).
-    constraints : optional, one :class:`~swarm_chem_env.Constraints` or ``(orbitals (S, S),
-        bound (S,))`` per swarm, or ``None`` entries for the config's own; validated as
-        :meth:`Simulator.set_constraints` does.
+    constraints : optional, one :class:`~swarm_chem_env.Constraints` or an
+        ``(orbitals (S, S), bound (S,))`` pair per swarm, or ``None`` entries for the
+        config's own; validated as :meth:`Simulator.set_constraints` does.
     """
 
     def __init__(self, config, seeds: Sequence[int], constraints: Sequence | None = None):

@@ -128,13 +128,17 @@ Usage
 ...     obs, rewards, terminations, truncations, infos = env.step(policy(obs))
 >>> infos["hydrogen_0"]["molecules"], env.census()  # doctest: +SKIP
 
-Arguments
----------
-``parallel_env(config="water", *, k_neighbours=48, max_cycles=20000, reward_fn=None,
-render_mode=None, render_size=(600, 600), initial_state=None, info_census=None,
-action_mode=None, observe_heading=None)``: ``config`` is
-a preset name, a YAML path, a mapping or a :class:`~swarm_chem_env.configs.SwarmConfig`;
-``initial_state`` an optional ``callable(config, seed) -> SwarmState`` for the simulator;
+Construction
+------------
+::
+
+    parallel_env(config="water", *, k_neighbours=48, max_cycles=20000, reward_fn=None,
+                 render_mode=None, render_size=(600, 600), initial_state=None,
+                 info_census=None, action_mode=None, observe_heading=None)
+
+``config`` is a preset name, a YAML path, a mapping or a
+:class:`~swarm_chem_env.configs.SwarmConfig`; ``initial_state`` an optional
+``callable(config, seed) -> SwarmState`` for the simulator;
 ``info_census`` an optional tuple of formulas, written in Hill order over the config's symbols
 (e.g. ``("H2O", "H2")``), whose counts go into every info as ``census_counts``;
 ``action_mode`` ``"native"`` or ``"holonomic"`` (default: native for swarms with
