@@ -79,7 +79,7 @@ ITERATIONS = 20000  # 200 s: the paper's connection window
 
 
 def _design_rspg(job: dict) -> dict:
-    from train.rspg_bond_design import main as learn
+    from swarm_chem_env.design.learners.rspg import main as learn
 
     s = learn(["--targets", ";".join(job["targets"]), "--budget", str(job["budget"]),
                "--iterations", str(job["iterations"]), "--batch", str(job["batch"]),
@@ -98,7 +98,7 @@ def _design_rspg(job: dict) -> dict:
 
 def _design_schedule(job: dict) -> dict:
     """The learned per-move schedule: one setting per window of ``<preset>:moves``."""
-    from train.rspg_bond_design import main as learn
+    from swarm_chem_env.design.learners.rspg import main as learn
 
     s = learn(["--target", job["target"], "--decide-at-moves", "--episode-reward", "mean",
                "--budget", str(job["budget"]), "--batch", str(job["batch"]),
@@ -189,7 +189,7 @@ def _one_shot(policy_path: Path, target: str) -> dict:
     import torch
 
     from swarm_chem_env.design.bridge_env import BridgeDesignEnv
-    from train.rspg_bond_design import load_policy
+    from swarm_chem_env.design.learners.rspg import load_policy
 
     env = BridgeDesignEnv(target)
     obs, _ = env.reset(seed=0)

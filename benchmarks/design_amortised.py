@@ -115,7 +115,7 @@ def _cached(path: Path, job: dict, fn) -> dict:
 
 
 def _train(job: dict) -> dict:
-    from train.rspg_bond_design import main as learn
+    from swarm_chem_env.design.learners.rspg import main as learn
 
     s = learn(["--targets", ";".join(job["targets"]), "--species", job["species"],
                "--budget", str(job["budget"]), "--iterations", str(job["iterations"]),
@@ -153,15 +153,13 @@ def _amortised(job: dict) -> dict:
     policy's (one-shot (policy)) and after ``finetune`` episodes (fine-tuned)."""
     import torch
 
-    from swarm_chem_env.design.vector import BondDesignVectorEnv
-    from train.rspg_bond_design import (
-        best_classes,
+    from swarm_chem_env.design.learners.rspg import (
         load_outcomes,
         load_policy,
-        ranked_keys,
-        record,
         relabeled_classes,
     )
+    from swarm_chem_env.design.tally import best_classes, ranked_keys, record
+    from swarm_chem_env.design.vector import BondDesignVectorEnv
 
     torch.set_num_threads(1)
     env, obs = _target_obs(job["target"], job["species"])
@@ -340,7 +338,7 @@ def _slug(name: str) -> str:
 
 
 def _fmt(syms, p) -> str:
-    from train.ppo_bond_design import constraints_text
+    from swarm_chem_env.design.learners.options import constraints_text
 
     return constraints_text(p["bound"], p["orbitals"], syms)
 

@@ -75,7 +75,7 @@ def _evaluate(config, target, bound, orbitals, seeds, iterations) -> dict:
 
 
 def _ppo(target, species, budget, iterations, seed, out, n_envs, targets=None) -> dict:
-    from train.ppo_bond_design import main as ppo_main
+    from swarm_chem_env.design.learners.ppo import main as ppo_main
 
     argv = ["--species", species, "--total-timesteps", str(budget), "--n-envs", str(n_envs),
             "--seed", str(seed), "--out", str(out), "--iterations", str(iterations),
@@ -169,7 +169,7 @@ def _goal_conditioned(args) -> dict:
     species = GOAL_SPECIES if not args.tiny else "hydrogen=8,oxygen=4"
     summary = _ppo(None, species, args.goal_budget, args.iterations, args.seed, gdir,
                    args.workers, targets=GOAL_TRAIN)
-    from train.evaluate import main as eval_main
+    from swarm_chem_env.design.learners.evaluate import main as eval_main
 
     goal = {"trained_on": GOAL_TRAIN, "species": species, "timesteps": summary["episodes"],
             "zero_shot": {}}

@@ -63,7 +63,7 @@ def _static(job: dict) -> dict:
 
 
 def _learn(job: dict) -> dict:
-    from train.rspg_bond_design import main as learn
+    from swarm_chem_env.design.learners.rspg import main as learn
 
     s = learn(["--target", job["target"], "--species", job["names"], "--composition",
                str(job["budget_robots"]), "--iterations", str(job["iterations"]),

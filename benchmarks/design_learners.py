@@ -78,9 +78,9 @@ def _run_fresh(job: dict, d: Path) -> dict:
 
     if job["method"] in ("rspg", "marl"):
         if job["method"] == "rspg":
-            from train.rspg_bond_design import main as learn
+            from swarm_chem_env.design.learners.rspg import main as learn
         else:
-            from train.marl_bond_design import main as learn
+            from swarm_chem_env.design.learners.per_species import main as learn
 
         s = learn(["--target", job["target"], "--species", job["species"],
                   "--budget", str(job["budget"]), "--iterations", str(job["iterations"]),
@@ -358,7 +358,7 @@ def _map(fn, jobs, workers):
 
 def _fmt(target, species, p) -> str:
     from swarm_chem_env.design.swarm import design_swarm
-    from train.ppo_bond_design import constraints_text
+    from swarm_chem_env.design.learners.options import constraints_text
 
     return constraints_text(p["bound"], p["orbitals"], design_swarm(target, species).symbols)
 

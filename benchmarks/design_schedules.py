@@ -75,8 +75,8 @@ def greedy_policy_episodes(target: str, species: str, policy_path: str, seeds: l
     what it sees then (closed loop)."""
     import torch
 
+    from swarm_chem_env.design.learners.rspg import greedy_episodes, load_policy
     from swarm_chem_env.design.vector import BondDesignVectorEnv
-    from train.rspg_bond_design import greedy_episodes, load_policy
 
     torch.set_num_threads(1)
     env = BondDesignVectorEnv(len(seeds), target=target, species=species,
@@ -111,7 +111,7 @@ def _static(job: dict) -> dict:
 
 
 def _learn(job: dict) -> dict:
-    from train.rspg_bond_design import main as learn
+    from swarm_chem_env.design.learners.rspg import main as learn
 
     s = learn(["--target", job["target"], "--species", job["species"],
                "--decisions", str(job["decisions"]),

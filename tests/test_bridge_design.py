@@ -6,7 +6,6 @@ import contextlib
 import io
 import json
 import math
-import sys
 import warnings
 from pathlib import Path
 
@@ -241,9 +240,7 @@ def test_search_runs_on_a_bridge_target_and_caches_it(tmp_path):
 
 def test_rspg_learner_designs_a_bridge_unchanged(tmp_path):
     pytest.importorskip("torch", reason="torch (the rl extra) is not installed")
-    if str(REPO) not in sys.path:
-        sys.path.insert(0, str(REPO))
-    from train import rspg_bond_design as rspg
+    from swarm_chem_env.design.learners import rspg
 
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):

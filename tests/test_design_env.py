@@ -259,11 +259,8 @@ def test_composition_env_builds_the_chosen_swarm_and_is_deterministic():
 
 
 def test_composition_needs_species_and_a_sequential_vector_env():
-    from swarm_chem_env.design.vector import (
-        BondDesignVectorEnv,
-        SequentialDesignVectorEnv,
-        design_vector_env,
-    )
+    from swarm_chem_env.design.make import design_vector_env
+    from swarm_chem_env.design.vector import BondDesignVectorEnv, SequentialDesignVectorEnv
 
     with pytest.raises(ValueError, match="needs species"):
         BondDesignEnv("ring:6", composition=36)

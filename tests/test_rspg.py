@@ -1,24 +1,21 @@
-"""``train/rspg_bond_design.py``: the risk-seeking policy-gradient designer (in-process)."""
+"""The risk-seeking policy-gradient designer (:mod:`swarm_chem_env.design.learners.rspg`, the
+library of ``train/rspg_bond_design.py``), in-process."""
 
 from __future__ import annotations
 
 import contextlib
+import copy
 import csv
 import io
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 torch = pytest.importorskip("torch", reason="torch (the rl extra) is not installed")
 
-REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:  # ``train`` is a top-level folder of the repository
-    sys.path.insert(0, str(REPO))
-
-from train import rspg_bond_design as rspg  # noqa: E402
+from swarm_chem_env.design.learners import rspg  # noqa: E402
+from swarm_chem_env.design.tally import ranked_keys  # noqa: E402
 
 SMALL = ["--target", "H2O", "--species", "hydrogen=8,oxygen=4", "--iterations", "80"]
 
@@ -98,7 +95,7 @@ def test_bad_arguments_one_clear_line(tmp_path, capsys, argv, needle):
 
 
 def _flat_policy(S=2, mb=4):
-    return rspg._Policy(3, S, mb, 0, "flat", torch)
+    return rspg.Policy(3, S, mb, 0, "flat", torch)
 
 
 def test_class_sets_follow_the_canonical_rules():
@@ -144,7 +141,7 @@ def test_explore_draws_part_of_each_batch_uniformly(tmp_path):
 @pytest.mark.parametrize("extra", [["--policy", "paired"], ["--decisions", "2"], ["--relabel"],
                                    ["--inputs", "open"]])
 def test_independent_learners_refuse_the_single_agent_options(tmp_path, capsys, extra):
-    from train import marl_bond_design
+    from swarm_chem_env.design.learners import per_species as marl_bond_design
 
     with pytest.raises(SystemExit):
         marl_bond_design.main([*SMALL, "--out", str(tmp_path), *extra])
@@ -254,7 +251,7 @@ def test_greedy_closed_loop_episodes_follow_the_mode_at_each_decision(tmp_path):
 def test_most_likely_is_the_exact_top_k_of_the_joint():
     import itertools
 
-    pol = rspg._Policy(3, 2, 2, 0, "flat", torch)  # heads [2, 3, 3] x 2 species
+    pol = rspg.Policy(3, 2, 2, 0, "flat", torch)  # heads [2, 3, 3] x 2 species
     torch.manual_seed(0)
     with torch.no_grad():
         pol.net[-1].weight.normal_()
@@ -279,8 +276,7 @@ def test_rescore_reruns_the_best_classes_within_the_budget(tmp_path):
     learner = rspg.Learner(args, rspg.env_kwargs(args))
     learner.generation(0)
     before = {k: v[0] for k, v in learner.classes.items()}
-    top = sorted(learner.classes, key=lambda k: rspg.rank_key(learner.classes[k]),
-                 reverse=True)[:8]
+    top = ranked_keys(learner.classes, "H2O")[:8]
     learner.rescore(1)
     assert learner.episodes == 16
     for k in set(top):  # each re-run class got one more episode per copy in the batch
@@ -299,12 +295,12 @@ def test_longer_rescoring_episodes_are_charged_in_full_and_decide_the_proposal(t
                      rescore=1, rescore_iterations=80)
     learner = rspg.Learner(args, rspg.env_kwargs(args))
     learner.generation(0)
-    trained = {k: list(v) for k, v in learner.classes.items()}
+    trained = copy.deepcopy(learner.classes)
     learner.rescore(1)
     assert learner.classes == trained  # the long episodes are tallied apart
     assert learner.iterations == 8 * 40 + 8 * 80
     assert sum(v[0] for v in learner.rescored.values()) == 8
-    best = max(learner.rescored.items(), key=lambda kv: (rspg.rank_key(kv[1]), -kv[0][1]))
+    best = min(learner.rescored.items(), key=lambda kv: kv[1].key(kv[0][1]))
     prop = learner.proposals()["H2O"]
     assert prop["class_id"] == best[0][1] and prop["episodes"] == best[1][0]
 

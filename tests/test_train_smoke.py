@@ -19,7 +19,8 @@ REPO = Path(__file__).resolve().parents[1]
 if str(REPO) not in sys.path:  # ``train`` is a top-level folder of the repository
     sys.path.insert(0, str(REPO))
 
-from train import evaluate, ppo_bond_design  # noqa: E402
+from swarm_chem_env.design.learners import evaluate  # noqa: E402
+from swarm_chem_env.design.learners import ppo as ppo_bond_design  # noqa: E402
 
 SMALL = ["--species", "hydrogen=8,oxygen=4", "--iterations", "200"]
 

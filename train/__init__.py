@@ -1,5 +1,6 @@
-"""Training scripts (CleanRL style: one file per algorithm) for the inverse-design env.
+"""Training scripts (CleanRL style: one leaf script per algorithm) for the inverse-design env.
 
-``train/ppo_bond_design.py`` trains SB3 PPO on ``swarm_chem_env/BondDesign-v0``;
-``train/evaluate.py`` evaluates a saved policy on a target, trained on or not.
+Each is the command line of a learner of :mod:`swarm_chem_env.design.learners`
+(``rspg_bond_design.py``, ``marl_bond_design.py``, ``ppo_bond_design.py``, ``evaluate.py``);
+nothing imports them: code that trains a learner calls the package's ``main(argv)``.
 """

@@ -41,9 +41,11 @@ from ..configs import load_config
 from ..configs.schema import SwarmConfig
 from ..metrics import anchor_path_kernel, mutual_bond
 from .canonical import action_id
+from .episodes import EpisodeResult, canonical_tasks
 from .targets import BridgeTarget
 
 __all__ = ["CHECK", "DESIGNED_RULES", "BridgeProbe", "anchor_places", "bridge_probe",
+           "bridge_reach", "check_bridge",
            "bridge_swarm", "designed_rules", "max_distance", "run_bridge", "run_bridge_episodes",
            "score_checks"]
 
@@ -174,12 +176,21 @@ def score_checks(probe: BridgeProbe) -> tuple[float, float]:
     return exact, max(exact, graded)
 
 
-def _check(sim) -> tuple[bool, float]:
+def bridge_reach(connected: bool, gap: float, distance: float) -> float:
+    """The arms' reach, the bridge's graded figure (the one formula): 1 while the anchors are
+    connected, else 1 − gap / distance (at least 0; 0 for anchors that coincide)."""
+    if connected:
+        return 1.0
+    return max(0.0, 1.0 - gap / distance) if distance > 0 else 0.0
+
+
+def check_bridge(sim) -> tuple[bool, float]:
+    """``(connected, reach)`` of ``sim``'s swarm now (its first two anchors)."""
     st = sim.state
     a0, a1 = sim.anchor_ids[:2]
     connected, gap = bridge_probe(st.bonds, st.bond_counts, st.positions, a0, a1)
     d = float(np.hypot(*(st.positions[a0] - st.positions[a1])))
-    return bool(connected), (1.0 if connected else max(0.0, 1.0 - gap / d) if d > 0 else 0.0)
+    return bool(connected), bridge_reach(connected, gap, d)
 
 
 def run_bridge(sim, iterations: int, every: int = CHECK, probe: BridgeProbe | None = None
@@ -195,7 +206,7 @@ def run_bridge(sim, iterations: int, every: int = CHECK, probe: BridgeProbe | No
         k = min(every, iterations - t)
         sim.advance(k, python_metrics=False)
         t += k
-        c, r = _check(sim)
+        c, r = check_bridge(sim)
         con.append(c)
         reach.append(r)
     st = sim.state
@@ -209,7 +220,7 @@ def run_bridge(sim, iterations: int, every: int = CHECK, probe: BridgeProbe | No
 
 
 def probe_details(probe: BridgeProbe) -> dict:
-    """The per-run figures an :class:`~.swarm.EpisodeResult` carries in ``details``."""
+    """The per-run figures an :class:`~.episodes.EpisodeResult` carries in ``details``."""
     return {"first_connected_s": probe.first_connected_s,
             "connected_end": bool(probe.connected[-1]) if probe.connected.size else False,
             "chain_end": int(probe.chain_end)}
@@ -220,7 +231,6 @@ def run_bridge_episodes(config: SwarmConfig, target: BridgeTarget, tasks, *, ite
     """:func:`~.swarm.run_episodes` for a bridge target: every ``(bound, orbitals, seed)`` of
     ``tasks`` run for ``iterations`` iterations and scored on its checks."""
     from ..simulator import Simulator
-    from .swarm import EpisodeResult, canonical_tasks
 
     if early_stop is not None:
         raise ValueError(f"early_stop: a bridge target ({target.spec!r}) runs every iteration "

@@ -55,11 +55,18 @@ from gymnasium import spaces
 
 from .._checks import check_int
 from ..physics.constraints import Constraints
-from .bridge import CHECK, _check, max_distance, probe_details, run_bridge, score_checks
+from .bridge import (
+    CHECK,
+    check_bridge,
+    max_distance,
+    probe_details,
+    run_bridge,
+    score_checks,
+)
 from .canonical import action_constraints, action_id, action_nvec, canonical
 from .env import ConstraintActions, check_action
 from .swarm import design_swarm
-from .targets import BRIDGE_RE, BRIDGE_SYMBOLS, BridgeTarget, parse_target
+from .targets import BRIDGE_SYMBOLS, BridgeTarget, objective_class, parse_target
 from .vector import SequentialDesignVectorEnv
 
 __all__ = ["BridgeDesignEnv", "BridgeDesignVectorEnv", "BRIDGE_ITERATIONS"]
@@ -74,13 +81,11 @@ def _bridge_targets(target) -> list[BridgeTarget]:
         raise ValueError("target: expected a bridge target or a non-empty list of them")
     out = []
     for t in targets:
-        is_bridge = isinstance(t, BridgeTarget) or (isinstance(t, str) and BRIDGE_RE.match(t))
-        parsed = parse_target(t, BRIDGE_SYMBOLS) if is_bridge else None
-        if not isinstance(parsed, BridgeTarget):
+        if objective_class(t) is not BridgeTarget:
             raise ValueError(f"target: BridgeDesign-v0 takes bridge targets ('bridge:1.5', "
                              f"'bridge-real:0.8', 'bridge:moves'), found {t!r}; fix: use "
                              f"BondDesign-v0 for molecules and shapes")
-        out.append(parsed)
+        out.append(parse_target(t, BRIDGE_SYMBOLS))
     if len({t.preset for t in out}) > 1:
         raise ValueError(f"target: expected bridge targets on one preset (one swarm), found "
                          f"{sorted({t.preset for t in out})}; fix: one env per preset")
@@ -248,7 +253,7 @@ class BridgeDesignEnv(ConstraintActions, gym.Env):
             parts += [np.zeros(S), np.zeros(S * S)]
         else:
             parts += [self._applied.bound / mb, self._applied.orbitals.ravel() / mb]
-        connected, reach = _check(self.sim)
+        connected, reach = check_bridge(self.sim)
         p = self._probe
         frac = 0.0 if p is None else float(p.connected.mean())
         chain = 0 if p is None else p.chain_end

@@ -47,7 +47,7 @@ __all__ = ["Molecule", "formula", "molecules", "parse_formula"]
 # --------------------------------------------------------------------------------------------
 
 
-def _check_symbols(symbols: Sequence[str], n_types: int | None = None) -> tuple[str, ...]:
+def check_symbols(symbols: Sequence[str], n_types: int | None = None) -> tuple[str, ...]:
     if isinstance(symbols, str) or not isinstance(symbols, Sequence):
         raise ValueError(
             f"symbols: expected a sequence of chemical symbols, one per species type (e.g. "
@@ -67,7 +67,7 @@ def _check_symbols(symbols: Sequence[str], n_types: int | None = None) -> tuple[
     return syms
 
 
-def _check_composition(name: str, composition, n_types: int | None = None) -> tuple[int, ...]:
+def check_composition(name: str, composition, n_types: int | None = None) -> tuple[int, ...]:
     arr = np.asarray(composition)
     if arr.ndim != 1 or (arr.size and arr.dtype.kind not in "iub"):
         raise ValueError(
@@ -106,8 +106,8 @@ def formula(composition: Sequence[int], symbols: Sequence[str]) -> str:
         counts are dropped: ``(2, 1)`` with ``("H", "O")`` -> ``"H2O"``; ``(4, 0, 0, 1)`` with
         ``("H", "O", "N", "C")`` -> ``"CH4"``.
     """
-    syms = _check_symbols(symbols)
-    comp = _check_composition("composition", composition, len(syms))
+    syms = check_symbols(symbols)
+    comp = check_composition("composition", composition, len(syms))
     if not any(comp):
         raise ValueError(
             f"formula: expected at least one positive count, found {comp}; fix: pass the "
@@ -141,7 +141,7 @@ def parse_formula(text: str, symbols: Sequence[str]) -> tuple[int, ...]:
         Empty or malformed text, a zero count, a symbol not in ``symbols`` (the message lists
         the known ones) or one that several types share (ambiguous).
     """
-    syms = _check_symbols(symbols)
+    syms = check_symbols(symbols)
     if not isinstance(text, str):
         raise ValueError(
             f"formula: expected a string such as 'H2O', found {text!r}; fix: pass the formula "

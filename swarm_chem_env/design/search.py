@@ -6,10 +6,13 @@ setting (a *class*, :mod:`.canonical`) from one seed, scored on the target
 0..k − 1), costing k episodes; its value is the mean graded score over the seeds (the mean exact
 score is reported beside it). The best class maximises (mean graded, mean exact) and, among
 ties, has the smallest :func:`~.canonical.class_id` — so ties break the same way whatever the
-order of evaluation.
+order of evaluation (the one ranking rule of :mod:`.tally`, shared with the learners).
 
 Methods
 -------
+Each method is a :class:`~.designers.Designer` (``ask(k)`` classes, ``tell(evaluations)``),
+driven by one loop:
+
 ``exhaustive``
     every class of :func:`~.canonical.enumerate_classes` (S, max_bond, counts), in class-id
     order. Refused when there are more than ``max_classes`` (20 000) classes: use ``random`` or
@@ -72,14 +75,8 @@ from .._checks import check_int
 from .._io import atomic_write, check_writable_dir, show_progress
 from ..executor import RAY_HINT, Executor, ray_available
 from ..physics.constraints import Constraints
-from .canonical import (
-    action_constraints,
-    action_id,
-    action_nvec,
-    canonical,
-    count_classes,
-    enumerate_classes,
-)
+from .canonical import action_id, canonical, count_classes
+from .designers import Designer, ExhaustiveDesigner, RandomDesigner, TPEDesigner
 from .swarm import (
     CHECK_EVERY,
     DEFAULT_ITERATIONS,
@@ -88,6 +85,7 @@ from .swarm import (
     run_episodes,
     swarm_key,
 )
+from .tally import Proposal, ranking_key
 from .targets import parse_target
 
 __all__ = [
@@ -100,14 +98,13 @@ __all__ = [
     "SearchResult",
     "evaluate",
     "executor_kind",
+    "make_designer",
     "search",
 ]
 
 METHODS = ("exhaustive", "random", "tpe")
 #: exhaustive search refuses spaces with more classes than this
 MAX_EXHAUSTIVE_CLASSES = 20_000
-#: TPE stops after this many consecutive suggestions of already evaluated classes
-_MAX_DUPLICATES = 2000
 _CACHE_FORMAT = 1
 
 #: a class's canonical setting
@@ -258,9 +255,16 @@ class Evaluation(NamedTuple):
         return self.results[0].constraints
 
     @property
-    def sort_key(self) -> tuple[float, float, int]:
-        """Ascending = best first: higher graded, then higher exact, then lower class id."""
-        return (-self.graded, -self.exact, self.class_id)
+    def sort_key(self) -> tuple:
+        """Ascending = best first, by the one ranking rule (:func:`.tally.ranking_key`): higher
+        graded, then higher exact, then (equal here: one search runs every class on the same
+        seeds) more episodes, then lower class id."""
+        return ranking_key(self.graded, self.exact, len(self.results), self.class_id)
+
+    def proposal(self) -> Proposal:
+        """This class as a designer's proposal (the record the learners give too)."""
+        return Proposal(list(self.bound), [list(r) for r in self.orbitals], self.class_id,
+                        self.graded, self.exact, len(self.results))
 
     def summary(self) -> dict:
         return {"class_id": self.class_id, "bound": list(self.bound),
@@ -540,103 +544,6 @@ def _total_classes(S: int, max_bond: int, counts) -> int | None:
         return None
 
 
-def _setting_of(action, S: int, max_bond: int, counts) -> tuple[int, ClassSetting]:
-    """``(class id, canonical setting)`` of a sampler's action (in range by construction):
-    decoded and canonicalised once."""
-    c = canonical(action_constraints(action, S, checked=True), counts)
-    return action_id(c, max_bond), c
-
-
-def _run_exhaustive(st: _Search, S: int, max_bond: int, counts, chunk: int) -> str | None:
-    settings = (Constraints(b, o) for b, o in enumerate_classes(S, max_bond, counts))
-    classes = sorted(((action_id(c, max_bond), c) for c in settings), key=lambda c: c[0])
-    for i in range(0, len(classes), chunk):  # chunks: the cache file grows as the search goes
-        st.evaluate_many(classes[i:i + chunk])
-    return None
-
-
-def _run_random(st: _Search, S: int, max_bond: int, counts, n_classes: int, total: int | None,
-                seed: int, chunk: int) -> str | None:
-    rng = np.random.default_rng(seed)
-    nvec = action_nvec(S, max_bond)
-    chosen: list[tuple[int, ClassSetting]] = []
-    seen: set[int] = set()
-    streak = 0
-    note = None
-    target_n = n_classes if total is None else min(n_classes, total)
-    while len(chosen) < target_n:
-        cid, setting = _setting_of(rng.integers(0, nvec), S, max_bond, counts)
-        if cid in seen:
-            streak += 1
-            if streak >= 100 * _MAX_DUPLICATES:
-                note = (f"random: {streak} draws in a row gave classes already drawn; stopped "
-                        f"after {len(chosen)} classes")
-                break
-            continue
-        streak = 0
-        seen.add(cid)
-        chosen.append((cid, setting))
-    if total is not None and len(chosen) == total and n_classes > total:
-        note = f"random: every class ({total}) evaluated before the budget ran out"
-    for i in range(0, len(chosen), chunk):
-        st.evaluate_many(chosen[i:i + chunk])
-    return note
-
-
-def _run_tpe(st: _Search, S: int, max_bond: int, counts, n_classes: int, total: int | None,
-             seed: int, batch: int, names: Sequence[str]) -> str | None:
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        sampler = optuna.samplers.TPESampler(seed=seed, constant_liar=True)
-    study = optuna.create_study(direction="maximize", sampler=sampler)
-    params = []
-    for i in range(S):
-        params.append((f"bound[{names[i]}]", 1, max_bond))
-        params.extend((f"orbitals[{names[i]}->{names[k]}]", 0, max_bond) for k in range(S))
-    remaining = n_classes if total is None else min(n_classes, total)
-    note = None
-    while remaining > 0:
-        want = min(batch, remaining)
-        new: dict[int, ClassSetting] = {}
-        trials: list[tuple[Any, int]] = []
-        streak = 0
-        while len(new) < want:
-            trial = study.ask()
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-                raw = [trial.suggest_int(n, lo, hi) for n, lo, hi in params]
-            action = [v - 1 if j % (S + 1) == 0 else v for j, v in enumerate(raw)]
-            cid, setting = _setting_of(action, S, max_bond, counts)
-            if cid in st.evaluated:  # free: the study learns the value again
-                study.tell(trial, st.evaluated[cid].graded)
-            elif cid in new:  # already in this batch: told once the batch is evaluated
-                trials.append((trial, cid))
-            else:
-                streak = 0
-                trials.append((trial, cid))
-                new[cid] = setting
-                continue
-            streak += 1
-            if streak >= _MAX_DUPLICATES:
-                break
-        if new:
-            st.evaluate_many(list(new.items()))
-        for trial, cid in trials:
-            study.tell(trial, st.evaluated[cid].graded)
-        remaining -= len(new)
-        if streak >= _MAX_DUPLICATES:
-            note = (f"tpe: {_MAX_DUPLICATES} suggestions in a row were classes already "
-                    f"evaluated; stopped after {len(st.order)} classes")
-            break
-    if note is None and total is not None and len(st.order) == total and n_classes > total:
-        note = f"tpe: every class ({total}) evaluated before the budget ran out"
-    return note
-
-
-
 def search(target, species=None, *, method: str = "tpe", budget: int | None = None,
            seeds=2, iterations: int = DEFAULT_ITERATIONS, workers: int = 1,
            backend: str = "local", out: str | Path | None = None, seed: int = 0,
@@ -844,16 +751,29 @@ def _check_optional_deps(method: str, backend: str) -> None:
 
 
 def _run_method(st, method, config, n_classes, total, seed, batch, workers):
-    """Run the search method on ``st``; returns why it stopped early, if it did."""
+    """Drive the method's :class:`~.designers.Designer` on ``st`` until it has nothing more
+    to propose; returns why it stopped early, if it did."""
+    designer, k = make_designer(method, config, n_classes, total, seed, batch, workers)
+    while (todo := designer.ask(k)) is not None:
+        designer.tell(st.evaluate_many(todo) if todo else [])
+    return designer.note
+
+
+def make_designer(method: str, config, n_classes: int, total: int | None, seed: int,
+                  batch: int, workers: int) -> tuple[Designer, int]:
+    """The :class:`~.designers.Designer` of ``method`` on ``config``'s space for
+    ``n_classes`` classes (``total`` in the space, None: too many to count) and the classes to
+    ask it for at a time: TPE's ``batch``, else chunks of max(64, 8 · workers), so that the
+    cache file grows as the search goes."""
     S, mb = config.n_species, config.max_bond
     counts = [s.count for s in config.species]
     chunk = max(64, 8 * workers)
     if method == "exhaustive":
-        return _run_exhaustive(st, S, mb, counts, chunk)
+        return ExhaustiveDesigner(S, mb, counts), chunk
     if method == "random":
-        return _run_random(st, S, mb, counts, n_classes, total, seed, chunk)
+        return RandomDesigner(S, mb, counts, n_classes, total, seed), chunk
     names = [s.name for s in config.species]
-    return _run_tpe(st, S, mb, counts, n_classes, total, seed, batch, names)
+    return TPEDesigner(S, mb, counts, n_classes, total, seed, names), batch
 
 
 def _write_outputs(res: SearchResult, rows: Iterable[tuple], config, batch: int) -> None:

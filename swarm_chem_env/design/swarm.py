@@ -27,26 +27,15 @@ import dataclasses
 import math
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
-
-import numpy as np
 
 from .._checks import check_int
 from ..configs import ConfigError, SwarmConfig, load_config
 from ..configs.presets import PRESETS
 from ..configs.schema import ControllerConfig, WorldConfig
 from ..physics.constraints import Constraints
-from .canonical import action_id, canonical
-from .targets import (
-    BRIDGE_RE,
-    BRIDGE_SYMBOLS,
-    BridgeTarget,
-    FormulaTarget,
-    ShapeTarget,
-    Target,
-    parse_target,
-    score,
-)
+from .canonical import action_id
+from .episodes import EpisodeResult, advance_batch, advance_episode, canonical_tasks
+from .targets import BRIDGE_SYMBOLS, Objective, objective_class, parse_target, score
 
 __all__ = ["DESIGN_SPECIES", "EpisodeResult", "design_swarm", "parse_species", "run_episode",
            "run_episodes", "advance_episode", "DEFAULT_ITERATIONS", "CHECK_EVERY", "swarm_key"]
@@ -95,12 +84,8 @@ def parse_species(spec) -> dict[str, int]:
     return counts
 
 
-def _default_counts(target: Target) -> dict[str, int]:
-    comp = None
-    if isinstance(target, FormulaTarget):
-        comp = target.composition
-    elif isinstance(target, ShapeTarget) and target.label is not None:
-        comp = target.composition
+def _default_counts(target: Objective) -> dict[str, int]:
+    comp = target.fixed_composition
     if comp is None:
         raise ValueError(f"species: target {target.spec!r} does not fix a composition "
                          "(unlabelled shape or mixture); pass species=, e.g. "
@@ -113,9 +98,8 @@ def _default_counts(target: Target) -> dict[str, int]:
 def design_swarm(target=None, species=None, *, preset: str | None = None, max_bond: int = 4,
                  seed: int = 1) -> SwarmConfig:
     """The swarm of a design problem (see the module docstring for every choice)."""
-    if isinstance(target, str) and BRIDGE_RE.match(target.strip()) or \
-            isinstance(target, BridgeTarget):
-        from .bridge import bridge_swarm
+    if target is not None and objective_class(target).scored_on == "run":
+        from .bridge import bridge_swarm  # the one objective scored on a run: a bridge
 
         if species is not None or preset is not None:
             raise ValueError("design_swarm: a bridge target fixes its swarm (the bridge preset "
@@ -165,41 +149,6 @@ def swarm_key(config: SwarmConfig) -> str:
     return f"{sp};W{config.world.half_width:.6g};M{config.max_bond}"
 
 
-@dataclass(frozen=True)
-class EpisodeResult:
-    """One swarm run under one canonical setting, scored on a target."""
-
-    bound: tuple[int, ...]
-    orbitals: tuple[tuple[int, ...], ...]
-    class_id: int
-    seed: int
-    iterations: int  # simulated iterations actually run (early stop may cut them)
-    exact: float
-    graded: float
-    census: dict
-    wall_time: float
-    #: target-specific figures (a bridge: first connected time, connected at the end, chain)
-    details: dict = dataclasses.field(default_factory=dict)
-
-    def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
-
-    @property
-    def constraints(self) -> Constraints:
-        """The canonical setting run, as one :class:`~swarm_chem_env.Constraints`."""
-        return Constraints(self.bound, self.orbitals)
-
-
-def canonical_tasks(tasks, counts) -> list[tuple[Constraints, int]]:
-    """``(canonical setting, seed)`` of each task ``(bound, orbitals, seed)`` or
-    ``(Constraints, seed)``: every setting checked and canonicalised once."""
-    out = []
-    for task in tasks:
-        c = task[0] if len(task) == 2 else Constraints(task[0], task[1])
-        out.append((canonical(c, counts), int(task[-1])))
-    return out
-
-
 def run_episode(config: SwarmConfig, target, bound, orbitals=None, *, seed: int,
                 iterations: int = DEFAULT_ITERATIONS, early_stop: int | None = None,
                 check_every: int = CHECK_EVERY) -> EpisodeResult:
@@ -226,7 +175,7 @@ def run_episodes(config: SwarmConfig, target, tasks, *, iterations: int = DEFAUL
 
     counts = [s.count for s in config.species]
     tgt = parse_target(target, config.symbols)
-    if isinstance(tgt, BridgeTarget):
+    if tgt.scored_on == "run":  # a bridge: scored on the checks made while it runs
         from .bridge import run_bridge_episodes
 
         return run_bridge_episodes(config, tgt, tasks, iterations=iterations,
@@ -234,7 +183,7 @@ def run_episodes(config: SwarmConfig, target, tasks, *, iterations: int = DEFAUL
     settings = canonical_tasks(tasks, counts)
     t0 = time.perf_counter()
     batch = SwarmBatch(config, [s for _, s in settings], [c for c, _ in settings])
-    done = _advance_batch(batch, int(iterations), early_stop, check_every)
+    done = advance_batch(batch, int(iterations), early_stop, check_every)
     sp = batch.state(0).species
     wall = (time.perf_counter() - t0) / len(tasks)
     out = []
@@ -244,61 +193,3 @@ def run_episodes(config: SwarmConfig, target, tasks, *, iterations: int = DEFAUL
         out.append(EpisodeResult(*c.key, action_id(c, config.max_bond), seed, int(done[b]),
                                  float(sc.exact), float(sc.graded), dict(sc.census), wall))
     return out
-
-
-def _advance_batch(batch, iterations: int, early_stop: int | None, check_every: int,
-                   active: np.ndarray | None = None) -> np.ndarray:
-    """:func:`advance_episode` for every swarm of a batch (or those ``active``; a stopped
-    swarm is frozen while the others go on); returns the iterations each ran (0: inactive)."""
-    B = batch.size
-    active = np.ones(B, bool) if active is None else np.array(active, bool)
-    done = np.where(active, iterations, 0)
-    if not active.any():
-        return done
-    if early_stop is None:
-        batch.advance(iterations, active)
-        return done
-    stable_since = [None] * B
-    last = [None] * B
-    t = 0
-    while t < iterations and active.any():
-        k = min(check_every - t % check_every, iterations - t)
-        batch.advance(k, active)
-        t += k
-        if t % check_every:
-            continue
-        for b in np.flatnonzero(active):
-            now = batch.census(b) if batch.bounded[b].all() else None
-            if now is not None and now == last[b]:
-                if stable_since[b] is not None and t - stable_since[b] >= early_stop:
-                    done[b] = t
-                    active[b] = False
-            else:
-                stable_since[b] = t if now is not None else None
-            last[b] = now
-    return done
-
-
-def advance_episode(sim, iterations: int, early_stop: int | None, check_every: int) -> int:
-    """Step ``sim`` up to ``iterations`` times (compiled chunks between the early-stop checks);
-    returns the iterations run."""
-    if early_stop is None:
-        sim.advance(iterations)
-        return iterations
-    stable_since, last = None, None
-    t = 0
-    while t < iterations:
-        k = min(check_every - t % check_every, iterations - t)
-        sim.advance(k)
-        t += k
-        if t % check_every:
-            continue
-        st = sim.state
-        now = sim.census() if st.bounded.all() else None
-        if now is not None and now == last:
-            if stable_since is not None and t - stable_since >= early_stop:
-                return t
-        else:
-            stable_since = t if now is not None else None
-        last = now
-    return iterations

@@ -66,6 +66,7 @@ import re
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import networkx as nx
 import numpy as np
@@ -73,8 +74,8 @@ import numpy as np
 from .._checks import check_int
 from .molecules import (
     Molecule,
-    _check_composition,
-    _check_symbols,
+    check_composition,
+    check_symbols,
     formula,
     molecules,
     parse_formula,
@@ -84,13 +85,14 @@ __all__ = [
     "SHAPE_CODES",
     "SHAPE_KINDS",
     "WEIGHT_TOLERANCE",
-    "BRIDGE_RE",
     "BRIDGE_SYMBOLS",
     "BridgeTarget",
     "CompositionFit",
     "FormulaTarget",
     "MixtureTarget",
     "Molecule",
+    "OBJECTIVES",
+    "Objective",
     "ShapeTarget",
     "Target",
     "TargetScore",
@@ -99,6 +101,7 @@ __all__ = [
     "formula",
     "molecules",
     "multiset_jaccard",
+    "objective_class",
     "parse_formula",
     "parse_target",
     "score",
@@ -116,7 +119,7 @@ _SHAPE_ITEM_RE = re.compile(
     r"^(?P<kind>[a-z]+):(?P<n>[^:\[\]]*)(?P<label>\[[^\]]*\])?(?::(?P<w>[^:]*))?$"
 )
 _FORMULA_ITEM_RE = re.compile(r"^(?P<f>[^:]*)(?::(?P<w>[^:]*))?$")
-BRIDGE_RE = re.compile(r"^(?P<preset>bridge(?:-real)?):(?P<arg>.*)$")
+_BRIDGE_RE = re.compile(r"^(?P<preset>bridge(?:-real)?):(?P<arg>.*)$")
 #: the species symbols of the bridge presets (O-like, C-like, anchor), in type order
 BRIDGE_SYMBOLS = ("O", "C", "X")
 
@@ -149,8 +152,8 @@ def composition_similarity(composition: Sequence[int], target: Sequence[int]) ->
     otherwise the multiset Jaccard index Σ_k min(a_k, b_k) / Σ_k max(a_k, b_k). Equals 1 iff
     the compositions are equal.
     """
-    a = _check_composition("composition", composition)
-    b = _check_composition("target composition", target, len(a))
+    a = check_composition("composition", composition)
+    b = check_composition("target composition", target, len(a))
     if any(tb > 0 and ta == 0 for ta, tb in zip(a, b, strict=True)):
         return 0.0
     den = sum(max(x, y) for x, y in zip(a, b, strict=True))
@@ -162,16 +165,38 @@ def composition_similarity(composition: Sequence[int], target: Sequence[int]) ->
 # --------------------------------------------------------------------------------------------
 
 
-class Target:
-    """Base of the design targets: ``matches``, ``similarity``, ``describe`` and ``spec``."""
+class Objective:
+    """What a swarm should do — the one interface of every target kind.
 
+    An objective has its ``spec`` (a string :func:`parse_target` reads back to an equal
+    objective), ``describe()``, and declares the swarm it needs and how a finished run is scored:
+
+    * ``objective_kind``: its name in :data:`OBJECTIVES` (the registry from kind to class);
+    * ``scored_on``: ``"state"`` — a run's final state is scored (:func:`score`, through
+      :meth:`score_molecules`); ``"run"`` — the run is scored on checks made while it runs (a
+      bridge, :mod:`.bridge`), so no single state can be scored;
+    * ``fixed_composition``: the per-type counts whose copies make the default design swarm
+      (:func:`~.swarm.design_swarm`), or None where the caller must give the species (or, for a
+      ``"run"`` objective, its own preset swarm is used).
+
+    :func:`objective_class` maps a spec string (or a mapping, or an objective) to its class
+    without building it, so callers choose swarm, runner and env by these declarations.
+    """
+
+    objective_kind: ClassVar[str] = ""
+    scored_on: ClassVar[str] = "state"
     symbols: tuple[str, ...]
 
-    def matches(self, molecule: Molecule) -> bool:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @classmethod
+    def claims(cls, spec: str) -> bool:
+        """Whether a spec string names this kind by its prefix alone (the kinds with a prefix
+        of their own; formulas, shapes and mixtures are told apart by parsing)."""
+        return False
 
-    def similarity(self, molecule: Molecule) -> float:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @property
+    def fixed_composition(self) -> tuple[int, ...] | None:
+        """The per-type counts one copy of the objective needs (None: not fixed)."""
+        return None
 
     def describe(self) -> str:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -179,6 +204,26 @@ class Target:
     @property
     def spec(self) -> str:  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def score_molecules(self, mols: Sequence[Molecule], exclude: np.ndarray, n: int,
+                        symbols: tuple[str, ...]) -> TargetScore:  # pragma: no cover
+        """The :class:`TargetScore` of a state's molecules (``scored_on == "state"``)."""
+        raise NotImplementedError
+
+
+class Target(Objective):
+    """Base of the molecule targets (scored on a state): ``matches``, ``similarity``,
+    ``describe`` and ``spec``."""
+
+    def matches(self, molecule: Molecule) -> bool:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def similarity(self, molecule: Molecule) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def score_molecules(self, mols: Sequence[Molecule], exclude: np.ndarray, n: int,
+                        symbols: tuple[str, ...]) -> TargetScore:
+        return _score_molecules(self, mols, exclude, n, symbols)
 
     def _check_molecule(self, molecule: Molecule) -> None:
         if not isinstance(molecule, Molecule):
@@ -211,8 +256,14 @@ class FormulaTarget(Target):
     symbols: tuple[str, ...]
     composition: tuple[int, ...] = field(init=False)
 
+    objective_kind: ClassVar[str] = "formula"
+
+    @property
+    def fixed_composition(self) -> tuple[int, ...]:
+        return self.composition
+
     def __post_init__(self) -> None:
-        syms = _check_symbols(self.symbols)
+        syms = check_symbols(self.symbols)
         comp = parse_formula(self.formula, syms)
         object.__setattr__(self, "symbols", syms)
         object.__setattr__(self, "composition", comp)
@@ -284,10 +335,16 @@ class ShapeTarget(Target):
     symbols: tuple[str, ...]
     label: str | None = None
     composition: tuple[int, ...] | None = field(init=False)
+
+    objective_kind: ClassVar[str] = "shape"
+
+    @property
+    def fixed_composition(self) -> tuple[int, ...] | None:
+        return self.composition  # a labelled shape's; None unlabelled
     template: nx.Graph = field(init=False, compare=False, hash=False, repr=False)
 
     def __post_init__(self) -> None:
-        syms = _check_symbols(self.symbols)
+        syms = check_symbols(self.symbols)
         object.__setattr__(self, "symbols", syms)
         if self.kind not in SHAPE_KINDS:
             raise ValueError(
@@ -377,6 +434,8 @@ class MixtureTarget(Target):
     components: tuple[FormulaTarget | ShapeTarget, ...]
     weights: tuple[float, ...]
 
+    objective_kind: ClassVar[str] = "mixture"
+
     def __post_init__(self) -> None:
         comps = tuple(self.components) if isinstance(self.components, Sequence) else None
         if not comps:
@@ -413,7 +472,7 @@ class MixtureTarget(Target):
     @classmethod
     def from_mapping(cls, mapping: Mapping, symbols: Sequence[str]) -> MixtureTarget:
         """Mixture from ``{spec: weight}``; a spec is a formula, a shape or a target instance."""
-        return _mixture_from_mapping(mapping, _check_symbols(symbols))
+        return _mixture_from_mapping(mapping, check_symbols(symbols))
 
     @property
     def symbols(self) -> tuple[str, ...]:  # type: ignore[override]
@@ -450,21 +509,27 @@ class MixtureTarget(Target):
 
 
 @dataclass(frozen=True)
-class BridgeTarget(Target):
+class BridgeTarget(Objective):
     """A bridge: anchor 0 and anchor 1 linked by one path of mutual bonds (paper Sec. IV-C).
 
     ``"bridge:D"`` / ``"bridge-real:D"``: the Gazebo or the real-robot bridge swarm with its two
     anchors ``D`` metres apart, fixed (:func:`.bridge.bridge_swarm` places them); ``"bridge:moves"``
     / ``"bridge-real:moves"``: the preset's own anchor places and moves
     (:data:`~swarm_chem_env.configs.presets.BRIDGE_MOVES`). A bridge is scored over a *run*, not
-    on one state's molecules (:mod:`.bridge`): :func:`score`, ``matches`` and ``similarity``
-    refuse it.
+    on one state's molecules (``scored_on = "run"``, :mod:`.bridge`): :func:`score` refuses it;
+    its swarm is its preset's (:func:`.bridge.bridge_swarm`).
     """
 
     preset: str
     distance: float | None = None  # None: the preset's places and moves
 
     symbols = BRIDGE_SYMBOLS
+    objective_kind: ClassVar[str] = "bridge"
+    scored_on: ClassVar[str] = "run"
+
+    @classmethod
+    def claims(cls, spec: str) -> bool:
+        return isinstance(spec, str) and _BRIDGE_RE.match(spec.strip()) is not None
 
     def __post_init__(self) -> None:
         if self.preset not in ("bridge", "bridge-real"):
@@ -483,11 +548,9 @@ class BridgeTarget(Target):
     def spec(self) -> str:
         return f"{self.preset}:{'moves' if self.moves else format(self.distance, 'g')}"
 
-    def matches(self, molecule: Molecule) -> bool:
+    def score_molecules(self, mols, exclude, n, symbols) -> TargetScore:
         raise ValueError(f"target {self.spec!r}: a bridge is scored over a run "
                          f"(swarm_chem_env.design.bridge), not molecule by molecule")
-
-    similarity = matches
 
     def describe(self) -> str:
         where = ("the preset's anchor places and moves" if self.moves
@@ -496,7 +559,7 @@ class BridgeTarget(Target):
 
 
 def _parse_bridge(spec: str, syms: tuple[str, ...]) -> BridgeTarget | None:
-    m = BRIDGE_RE.match(spec.strip())
+    m = _BRIDGE_RE.match(spec.strip())
     if m is None:
         return None
     if syms != BRIDGE_SYMBOLS:
@@ -548,7 +611,7 @@ def _check_weights(weights, k: int, names: Sequence[str]) -> tuple[float, ...]:
 # Parsing
 # --------------------------------------------------------------------------------------------
 
-TargetLike = str | Mapping | Target
+TargetLike = str | Mapping | Objective
 
 
 def _split_item(item: str, whole: str) -> tuple[str, str | None]:
@@ -638,7 +701,7 @@ def _mixture_from_mapping(mapping: Mapping, symbols: tuple[str, ...]) -> Mixture
     return MixtureTarget(tuple(comps), tuple(mapping.values()))
 
 
-def parse_target(spec: TargetLike, symbols: Sequence[str]) -> Target:
+def parse_target(spec: TargetLike, symbols: Sequence[str]) -> Objective:
     """A design target from its specification.
 
     Parameters
@@ -667,8 +730,8 @@ def parse_target(spec: TargetLike, symbols: Sequence[str]) -> Target:
         do not sum to n, missing or non-numeric weights, weights <= 0 or not summing to 1,
         duplicate components.
     """
-    syms = _check_symbols(symbols)
-    if isinstance(spec, Target):
+    syms = check_symbols(symbols)
+    if isinstance(spec, Objective):
         if spec.symbols != syms:
             raise ValueError(
                 f"target {spec.spec!r}: expected the symbol table {syms}, found {spec.symbols}; "
@@ -698,6 +761,26 @@ def parse_target(spec: TargetLike, symbols: Sequence[str]) -> Target:
     comps = tuple(_parse_component(t, syms) for t, _ in items)
     weights = tuple(_parse_weight(w, t, spec) for t, w in items)
     return MixtureTarget(comps, weights)
+
+
+#: the objective kinds: ``objective_kind`` -> class
+OBJECTIVES: dict[str, type[Objective]] = {
+    cls.objective_kind: cls for cls in (FormulaTarget, ShapeTarget, MixtureTarget, BridgeTarget)}
+
+
+def objective_class(target) -> type[Objective]:
+    """The class of the objective ``target`` names — an :class:`Objective` (its class), a
+    mapping (a mixture), or a spec string (the kind whose prefix it has, else a molecule
+    :class:`Target`) — without building it (no symbols needed): what a caller reads
+    ``scored_on`` and ``objective_kind`` from to choose the swarm, runner and env."""
+    if isinstance(target, Objective):
+        return type(target)
+    if isinstance(target, Mapping):
+        return MixtureTarget
+    for cls in OBJECTIVES.values():
+        if cls.claims(target):
+            return cls
+    return Target
 
 
 # --------------------------------------------------------------------------------------------
@@ -761,9 +844,9 @@ def score(target: TargetLike, species, bonds, bond_counts, bounded, symbols: Seq
     """
     mols = molecules(species, bonds, bond_counts, bounded)
     n_all, n_types = np.asarray(bonds).shape[:2]
-    syms = _check_symbols(symbols, n_types)
+    syms = check_symbols(symbols, n_types)
     tgt = parse_target(target, syms)
-    if isinstance(tgt, BridgeTarget):
+    if tgt.scored_on != "state":
         raise ValueError(f"score: target {tgt.spec!r} is a bridge, scored over a run, not on one "
                          f"state; fix: use swarm_chem_env.design.bridge (run_bridge_episodes) or "
                          f"swarm_chem_env/BridgeDesign-v0")
@@ -782,7 +865,7 @@ def score(target: TargetLike, species, bonds, bond_counts, bounded, symbols: Seq
             f"score: expected at least one counted robot, found n = {n_all} robots with "
             f"{int(ex.sum())} excluded; fix: exclude fewer robots (or score a non-empty swarm)."
         )
-    return _score_molecules(tgt, mols, ex, n, syms)
+    return tgt.score_molecules(mols, ex, n, syms)
 
 
 def _score_molecules(tgt: Target, mols: Sequence[Molecule], ex: np.ndarray, n: int,
@@ -823,15 +906,15 @@ def score_many(targets: Sequence[TargetLike], species, bonds, bond_counts, bound
     state scored against every target of a goal-conditioned learner."""
     mols = molecules(species, bonds, bond_counts, bounded)
     n_all, n_types = np.asarray(bonds).shape[:2]
-    syms = _check_symbols(symbols, n_types)
+    syms = check_symbols(symbols, n_types)
     ex = np.zeros(n_all, dtype=bool)
     out = []
     for target in targets:
         tgt = parse_target(target, syms)
-        if isinstance(tgt, BridgeTarget):
+        if tgt.scored_on != "state":
             raise ValueError(f"score_many: target {tgt.spec!r} is a bridge, scored over a run, "
                              f"not on one state; fix: leave bridge targets out")
-        out.append(_score_molecules(tgt, mols, ex, n_all, syms))
+        out.append(tgt.score_molecules(mols, ex, n_all, syms))
     return out
 
 
@@ -891,7 +974,7 @@ def composition_fits(target: Target, counts_per_type: Sequence[int]) -> Composit
             f"{type(target).__name__}; fix: for a mixture, call it per component "
             f"(target.components)."
         )
-    counts = _check_composition("counts_per_type", counts_per_type, len(target.symbols))
+    counts = check_composition("counts_per_type", counts_per_type, len(target.symbols))
     total = sum(counts)
     comp = target.composition
     if comp is None:

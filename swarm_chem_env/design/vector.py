@@ -30,9 +30,10 @@ from gymnasium.vector.utils import batch_space
 from .._checks import check_int
 from ..swarm_batch import SwarmBatch
 from .env import BondDesignEnv
-from .swarm import CHECK_EVERY, _advance_batch
+from .episodes import advance_batch
+from .swarm import CHECK_EVERY
 
-__all__ = ["BondDesignVectorEnv", "SequentialDesignVectorEnv", "design_vector_env"]
+__all__ = ["BondDesignVectorEnv", "SequentialDesignVectorEnv"]
 
 _MODES = {"next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP}
 
@@ -48,8 +49,8 @@ class BondDesignVectorEnv(VectorEnv):
         self.num_envs = check_int("num_envs", num_envs, min=1)
         if env_kwargs.get("composition") is not None:
             raise ValueError("composition: each episode builds its own swarm, which one swarm "
-                             "batch cannot hold; use design_vector_env(...) (its sub-envs step "
-                             "one after the other)")
+                             "batch cannot hold; use swarm_chem_env.design.make."
+                             "design_vector_env(...) (its sub-envs step one after the other)")
         self.envs = [BondDesignEnv(**env_kwargs) for _ in range(self.num_envs)]
         first = self.envs[0]
         self.config = first.config
@@ -120,8 +121,8 @@ class BondDesignVectorEnv(VectorEnv):
         for k in np.flatnonzero(stepping):
             self.envs[k]._begin_decision(actions[k])
         first = self.envs[0]
-        done = _advance_batch(self._batch, first.iterations, first.early_stop, CHECK_EVERY,
-                              active=stepping)
+        done = advance_batch(self._batch, first.iterations, first.early_stop, CHECK_EVERY,
+                             active=stepping)
         return [self.envs[k]._end_decision(int(done[k])) if stepping[k] else None
                 for k in range(B)]
 
@@ -153,21 +154,3 @@ class SequentialDesignVectorEnv(SyncVectorEnv):
         B = self.num_envs
         stepping = np.ones(B, bool) if stepping is None else np.asarray(stepping, bool)
         return [self.envs[k].step(actions[k]) if stepping[k] else None for k in range(B)]
-
-
-def design_vector_env(num_envs: int = 8, **env_kwargs: Any):
-    """The vector design env for ``env_kwargs``: a :class:`~.bridge_env.BridgeDesignVectorEnv`
-    for bridge targets (``"bridge:1.5"``, a list of them), a :class:`SequentialDesignVectorEnv`
-    with ``composition``, else a :class:`BondDesignVectorEnv`. All have the ``decide`` verb of
-    the learners."""
-    from .targets import BRIDGE_RE, BridgeTarget
-
-    t = env_kwargs.get("target", "H2O")
-    first = t[0] if isinstance(t, (list, tuple)) and t else t
-    if isinstance(first, BridgeTarget) or (isinstance(first, str) and BRIDGE_RE.match(first)):
-        from .bridge_env import BridgeDesignVectorEnv
-
-        return BridgeDesignVectorEnv(num_envs, **env_kwargs)
-    if env_kwargs.get("composition") is not None:
-        return SequentialDesignVectorEnv(num_envs, **env_kwargs)
-    return BondDesignVectorEnv(num_envs, **env_kwargs)

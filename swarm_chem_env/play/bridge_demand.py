@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..design.bridge import DESIGNED_RULES, bridge_probe, designed_rules
+from ..design.bridge import DESIGNED_RULES, bridge_probe, bridge_reach, designed_rules
 from ..design.targets import BridgeTarget
 from ..physics.constraints import Constraints
 
@@ -45,7 +45,7 @@ def bridge_score(sim) -> BridgeScore:
     a, b = (int(x) for x in sim.anchor_ids[:2])
     connected, gap = bridge_probe(st.bonds, st.bond_counts, st.positions, a, b)
     d = float(np.hypot(*(st.positions[a] - st.positions[b])))
-    reach = 1.0 if connected else (max(0.0, 1.0 - gap / d) if d > 0 else 0.0)
+    reach = bridge_reach(connected, gap, d)
     chain = max(0, int(anchor_path_kernel(st.bonds, st.bond_counts, a, b)))
     return BridgeScore(bool(connected), reach, chain)
 

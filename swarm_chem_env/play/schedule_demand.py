@@ -224,7 +224,7 @@ class ScheduleDemand:
     def start(self, sim) -> ScheduleDemand:
         """Check the schedule against ``sim``'s swarm, map its phases onto it (the constraints
         in force kept for the other species) and start it at ``sim``'s iteration now."""
-        from ..design.targets import BridgeTarget, parse_target
+        from ..design.targets import parse_target
 
         c = sim.config
         src = f"schedule {self.source}"
@@ -240,7 +240,7 @@ class ScheduleDemand:
             self.target = parse_target(self.target_spec, c.symbols)
         except ValueError as exc:
             raise ValueError(f"{src} target: {str(exc).splitlines()[0]}") from None
-        if isinstance(self.target, BridgeTarget):  # a bridge schedule: its two anchors
+        if self.target.scored_on == "run":  # a bridge schedule: its two anchors
             misfit = (None if sim.anchor_ids.size == 2 else
                       f"{sim.anchor_ids.size} anchors on screen where a bridge has 2")
         else:

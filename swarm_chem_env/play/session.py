@@ -272,12 +272,12 @@ class Session:
 
     def update_score(self) -> None:
         """Score the swarm against the target now."""
-        from ..design.targets import BridgeTarget, score
+        from ..design.targets import score
         from .bridge_demand import bridge_score
 
         self.score_due = False
         st = self.sim.state
-        if isinstance(self.target, BridgeTarget):  # a bridge request or schedule
+        if self.target.scored_on == "run":  # a bridge request or schedule
             self.target_score = bridge_score(self.sim)
             return
         try:
