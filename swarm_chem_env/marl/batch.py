@@ -1,0 +1,285 @@
+"""B swarms of one task stepped by external velocity commands in one compiled call.
+
+:class:`SwarmBatchEnv` is the batch-first multi-agent core the MARL trainers consume (through
+:mod:`swarm_chem_env.marl.torchrl`): arrays ``(B, n, ...)`` in, arrays out, no dicts. One
+:meth:`~SwarmBatchEnv.step` runs, for every swarm b, exactly what ``swarm_chem_v0``'s
+``env.step`` runs through its :class:`~swarm_chem_env.Simulator` — the bond partition sensed
+before the move becomes the state's, the commands move the robots (holonomic kinematics, the
+velocity bound, anchors fixed), the paper's metrics and the census of the target molecule are
+taken, then the new neighbourhoods, partitions and observation rows are built — so swarm b
+follows ``parallel_env(task.config(), k_neighbours=K)`` reset with ``seeds[b]`` bit for bit under
+the same actions (``tests/test_marl_env.py``).
+
+====================  ==================  =====================================================
+array                 shape               meaning
+====================  ==================  =====================================================
+``obs``               (B, n, D) float32   every robot's observation row (D = 23 + 11·K)
+``actions``           (B, n, 2)           velocity commands in [−v_max, v_max] (m/s)
+``reward``            (B, n) float64      the task's reward (:data:`~.tasks.REWARDS`)
+``complete``          (B,) int64          complete target molecules (the census count)
+``in_target``         (B, n) bool         robot is in a complete target molecule
+``molecules``         (B,) int64          the paper's molecule metric (spec §4.3)
+``remaining_bonds``   (B,) int64          bonds still missing
+``velocity_error``    (B,) float64        the paper's velocity error
+``t``                 (B,) int64          steps since the swarm's reset
+====================  ==================  =====================================================
+
+Episodes have the task's fixed horizon; :meth:`~SwarmBatchEnv.reset` takes a mask, so swarms can
+restart independently (TorchRL's ``_reset``). Numpy/numba only: no torch, gymnasium or pettingzoo.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numba
+import numpy as np
+
+from ..metrics import molecule_labels_kernel, swarm_metrics_kernel
+from ..physics.arena import visible_neighbours
+from ..physics.bonds import bond_partition_kernel
+from ..physics.kinematics import HOLONOMIC
+from ..physics.neighbours import neighbour_lists
+from ..physics.observation import build_observations
+from ..physics.step import integrate
+from ..simulator import Simulator
+from .tasks import REWARDS, Task, get_task, target_counts
+
+__all__ = ["SwarmBatchEnv"]
+
+_REWARD_CODE = {name: i for i, name in enumerate(REWARDS)}
+_ACTION_TOL = 1.0e-6
+
+
+@numba.njit(cache=True)
+def _target_census(species, bonds, counts, bounded, target, in_target):
+    """Complete copies of the molecule with per-type composition ``target`` (S,); marks their
+    robots in ``in_target`` (n,). The groups are the census's (directed traversal, all
+    saturated), so the count equals ``census()[formula]``."""
+    n = species.shape[0]
+    S = target.shape[0]
+    labels, is_mol = molecule_labels_kernel(bonds, counts, bounded)
+    g = is_mol.shape[0]
+    comp = np.zeros((g, S), np.int64)
+    for i in range(n):
+        comp[labels[i], species[i]] += 1
+    match = np.zeros(g, np.bool_)
+    found = 0
+    for j in range(g):
+        if is_mol[j]:
+            ok = True
+            for k in range(S):
+                if comp[j, k] != target[k]:
+                    ok = False
+                    break
+            match[j] = ok
+            if ok:
+                found += 1
+    for i in range(n):
+        in_target[i] = match[labels[i]]
+    return found
+
+
+@numba.njit(cache=True)
+def _observe(b, pos, vel, species, bonds, counts, bounded, nxt_b, nxt_c, nxt_d, orbitals,
+             bound_t, prec, lam, arena_kind, arena_params, n_wall, k_slots, obs):
+    """Swarm b's sensing for its current step: neighbours, the new partition (kept in nxt_*)
+    and the observation rows — ``Simulator.sense`` + ``observations(K)``."""
+    start, index, _ = neighbour_lists(pos[b], lam)
+    start, index = visible_neighbours(arena_kind, arena_params, pos[b], start, index)
+    nb, nc, nd = bond_partition_kernel(species, orbitals[b], bound_t[b], prec, bonds[b],
+                                       counts[b], start, index)
+    nxt_b[b] = nb
+    nxt_c[b] = nc
+    nxt_d[b] = nd
+    build_observations(pos[b], vel[b], species, orbitals[b], nb, nc, nd, bounded[b], start,
+                       index, k_slots, arena_kind, arena_params, n_wall, obs[b])
+
+
+@numba.njit(cache=True)
+def _step_batch(v, active, pos, vel, heading, species, anchor, kinds, kparams, bonds, counts,
+                bounded, nxt_b, nxt_c, nxt_d, orbitals, bound_t, bound_r, prec, lam,
+                arena_kind, arena_params, n_wall, k_slots, dt, vmax, l2, target, reward_code,
+                obs, reward, in_target, complete, mets, t):
+    """One env step of every active swarm (see the module docstring); mets (B, 3): velocity
+    error, remaining bonds, molecules (the previous row is read for the delta rewards)."""
+    for b in range(pos.shape[0]):
+        if not active[b]:
+            continue
+        bonds[b] = nxt_b[b]
+        counts[b] = nxt_c[b]
+        bounded[b] = nxt_d[b]
+        integrate(kinds, kparams, pos[b], vel[b], heading[b], v[b], anchor, dt, vmax, l2)
+        ve, rb, mo = swarm_metrics_kernel(vel[b], bonds[b], counts[b], bounded[b], bound_r[b])
+        prev_mo = mets[b, 2]
+        prev_done = complete[b]
+        complete[b] = _target_census(species, bonds[b], counts[b], bounded[b], target,
+                                     in_target[b])
+        mets[b, 0] = ve
+        mets[b, 1] = rb
+        mets[b, 2] = mo
+        n = pos.shape[1]
+        for i in range(n):
+            if reward_code == 0:
+                reward[b, i] = 1.0 if in_target[b, i] else 0.0
+            elif reward_code == 1:
+                reward[b, i] = complete[b] - prev_done
+            elif reward_code == 2:
+                reward[b, i] = mo - prev_mo
+            else:
+                held = 0
+                for k in range(counts.shape[2]):
+                    held += counts[b, i, k]
+                reward[b, i] = held / bound_r[b, i]
+        t[b] += 1
+        _observe(b, pos, vel, species, bonds, counts, bounded, nxt_b, nxt_c, nxt_d, orbitals,
+                 bound_t, prec, lam, arena_kind, arena_params, n_wall, k_slots, obs)
+
+
+class SwarmBatchEnv:
+    """B swarms of one :class:`~swarm_chem_env.marl.Task` (see the module docstring).
+
+    Parameters
+    ----------
+    task : a task name of :data:`~swarm_chem_env.marl.TASKS` or a :class:`Task`.
+    num_envs : B, the number of swarms.
+    seed : the swarms' episode seeds are ``seed``, ``seed + 1``, … at the first reset; later
+        resets continue the count (each swarm's next episode takes the next unused seed), so a
+        run's seeds are a function of ``seed`` alone.
+    """
+
+    def __init__(self, task, num_envs: int, seed: int = 0):
+        self.task: Task = get_task(task)
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or \
+                num_envs < 1:
+            raise ValueError(f"num_envs: expected an integer >= 1, found {num_envs!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed: expected an integer >= 0, found {seed!r}")
+        self.config = c = self.task.config()
+        if c.anchor_schedule:
+            raise ValueError(f"task {self.task.name!r}: its swarm has an anchor_schedule, which "
+                             "the batched env does not run; use swarm_chem_v0")
+        self._sim = sim = Simulator(c, seed=0)
+        if np.any(sim.kernel_inputs.kinds != HOLONOMIC):
+            raise ValueError(f"task {self.task.name!r}: the batched env takes holonomic robots "
+                             "only (velocity commands); use swarm_chem_v0 for differential drive")
+        self.num_envs = B = int(num_envs)
+        self.n_agents = n = sim.n
+        S, M = c.n_species, c.max_bond
+        self.k_neighbours = K = self.task.k_neighbours
+        self.obs_dim = sim.obs_layout(K).size
+        self.v_max = c.world.v_max
+        self.horizon = self.task.horizon
+        self.species = sim.state.species.copy()
+        self.agent_names = tuple(c.robot_names)
+        self._target = np.asarray(target_counts(c, self.task.target), np.int64)
+        self._reward_code = _REWARD_CODE[self.task.reward]
+        self.pos = np.zeros((B, n, 2))
+        self.vel = np.zeros((B, n, 2))
+        self.heading = np.zeros((B, n))
+        self.bonds = np.zeros((B, n, S, M), np.int32)
+        self.counts = np.zeros((B, n, S), np.int32)
+        self.bounded = np.zeros((B, n), bool)
+        self._nxt = (np.zeros((B, n, S, M), np.int32), np.zeros((B, n, S), np.int32),
+                     np.zeros((B, n), bool))
+        t = sim.tables
+        self._orbitals = np.repeat(t.orbitals[None], B, axis=0)
+        self._bound = np.repeat(t.bound[None], B, axis=0)
+        self._bound_r = np.repeat(sim.kernel_inputs.bound[None], B, axis=0)
+        self.obs = np.zeros((B, n, self.obs_dim), np.float32)
+        self.reward = np.zeros((B, n))
+        self.in_target = np.zeros((B, n), bool)
+        self.complete = np.zeros(B, np.int64)
+        self.metrics = np.zeros((B, 3))
+        self.t = np.zeros(B, np.int64)
+        self.episode_seeds = np.zeros(B, np.int64)
+        self._next_seed = int(seed)
+        self._all = np.ones(B, bool)
+
+    # ---- reset ------------------------------------------------------------------------------
+    def reset(self, mask=None, seeds: Sequence[int] | None = None) -> np.ndarray:
+        """Restart the swarms where ``mask`` (B,) bool is true (default: all) from fresh
+        episode seeds (or the given ``seeds``, one per restarted swarm); returns ``obs``."""
+        mask = self._all if mask is None else np.asarray(mask, bool).reshape(self.num_envs)
+        idx = np.flatnonzero(mask)
+        if seeds is None:
+            seeds = range(self._next_seed, self._next_seed + idx.size)
+            self._next_seed += idx.size
+        seeds = [int(s) for s in seeds]
+        if len(seeds) != idx.size:
+            raise ValueError(f"reset: expected one seed per restarted swarm ({idx.size}), "
+                             f"found {len(seeds)}")
+        sim = self._sim
+        for b, s in zip(idx, seeds, strict=True):
+            st = sim.reset(s)
+            self.pos[b], self.vel[b], self.heading[b] = st.positions, st.velocities, st.heading
+            self.bonds[b], self.counts[b], self.bounded[b] = st.bonds, st.bond_counts, st.bounded
+            m = sim.metrics()
+            self.metrics[b] = (m.velocity_error, m.remaining_bonds, m.molecules)
+            self.episode_seeds[b] = s
+        self.t[idx] = 0
+        self.complete[idx] = 0
+        self.in_target[idx] = False
+        self.reward[idx] = 0.0
+        self._observe(idx)
+        return self.obs
+
+    def _observe(self, idx: np.ndarray) -> None:
+        c, a = self.config, self._sim.arena
+        nb, nc, nd = self._nxt
+        for b in idx:
+            _observe(b, self.pos, self.vel, self.species, self.bonds, self.counts, self.bounded,
+                     nb, nc, nd, self._orbitals, self._bound, self._sim.tables.precedence,
+                     c.world.sensing, a.kind, a.params, a.n_features, self.k_neighbours,
+                     self.obs)
+
+    # ---- step -------------------------------------------------------------------------------
+    def check_actions(self, actions) -> np.ndarray:
+        """``actions`` as a C-contiguous float64 (B, n, 2) array, or one clear error."""
+        v = np.ascontiguousarray(actions, np.float64)
+        shape = (self.num_envs, self.n_agents, 2)
+        if v.shape != shape:
+            raise ValueError(f"actions: expected shape {shape} (swarms, robots, velocity), "
+                             f"found {v.shape}")
+        lim = self.v_max * (1.0 + _ACTION_TOL)
+        if not np.abs(v).max(initial=0.0) <= lim:  # also NaN
+            raise ValueError(f"actions: expected finite velocities within ±{self.v_max} m/s, "
+                             f"found max |a| = {np.abs(v).max()}; actions are not clipped — "
+                             "clip them in the policy")
+        return v
+
+    def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance every swarm one step with ``actions`` (B, n, 2); returns ``(obs, reward,
+        done)`` (done (B,): the horizon reached; the swarm waits for :meth:`reset`)."""
+        v = self.check_actions(actions)
+        if np.any(self.t >= self.horizon):
+            raise RuntimeError("step(): some swarms reached the horizon; reset them first "
+                               "(reset(mask=env.done))")
+        self.step_checked(v)
+        return self.obs, self.reward, self.done
+
+    def step_checked(self, v: np.ndarray) -> None:
+        """:meth:`step` for commands the caller has checked (C-contiguous float64)."""
+        c, a, k = self.config, self._sim.arena, self._sim.kernel_inputs
+        nb, nc, nd = self._nxt
+        w = c.world
+        _step_batch(v, self._all, self.pos, self.vel, self.heading, self.species,
+                    self._sim.state.anchor, k.kinds, k.kinematics_params, self.bonds,
+                    self.counts, self.bounded, nb, nc, nd, self._orbitals, self._bound,
+                    self._bound_r, self._sim.tables.precedence, w.sensing, a.kind, a.params,
+                    a.n_features, self.k_neighbours, w.dt, w.v_max,
+                    c.controller.velocity_bound == "l2", self._target, self._reward_code,
+                    self.obs, self.reward, self.in_target, self.complete, self.metrics, self.t)
+
+    @property
+    def done(self) -> np.ndarray:
+        """(B,) bool: the swarm has run the task's horizon."""
+        return self.t >= self.horizon
+
+    @property
+    def molecules(self) -> np.ndarray:
+        return self.metrics[:, 2].astype(np.int64)
+
+    def __repr__(self) -> str:
+        return (f"SwarmBatchEnv(task={self.task.name!r}, num_envs={self.num_envs}, "
+                f"n_agents={self.n_agents}, obs_dim={self.obs_dim})")

@@ -1,0 +1,21 @@
+"""Behaviour cloning (+ DAgger) of the paper's GibbsPolicy on a multi-agent swarm task.
+
+The library code is :mod:`swarm_chem_env.marl.imitation`; this script is its command line, imported
+by nothing::
+
+    .venv/bin/python train/marl_imitate.py --help
+"""
+
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # before numba is imported (it reads it then)
+
+if __package__ in (None, ""):  # run as a file: make the repository root importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from swarm_chem_env.marl.imitation import main  # noqa: E402
+
+if __name__ == "__main__":
+    raise SystemExit(main())
