@@ -161,7 +161,7 @@ def run_file(path: Path, tmp_path: Path) -> tuple[int, int]:
                 got = buf.getvalue()
             else:
                 proc = subprocess.run(["bash", "-c", "set -euo pipefail\n" + code], cwd=work,
-                                      env=_env(), capture_output=True, text=True, timeout=300)
+                                      env=_env(), capture_output=True, text=True, timeout=120)
                 if proc.returncode != 0:
                     pytest.fail(f"{where}: exit {proc.returncode}\n{proc.stdout}\n{proc.stderr}")
                 got = proc.stdout
@@ -233,3 +233,29 @@ def test_version_in_one_place():
     first = re.search(r"^## (\S+)", (REPO / "CHANGELOG.md").read_text(), re.M)
     assert first and first.group(1) == swarm_chem_env.__version__
     assert "MIT License" in (REPO / "LICENSE").read_text()
+
+
+# The environment cards show each env module's docstring; its examples run here (the bridge
+# env's at 200 iterations instead of 20000, as a docs block's "replace" would).
+ENV_MODULES = {
+    "swarm_chem_env.envs.parallel": {},
+    "swarm_chem_env.design.env": {},
+    "swarm_chem_env.design.bridge_env": {'target="bridge:1.5")': 'target="bridge:1.5", '
+                                                                 'iterations=200)'},
+    "swarm_chem_env.design.parallel": {},
+}
+
+
+@pytest.mark.parametrize("name", sorted(ENV_MODULES))
+def test_env_card_docstring_examples(name):
+    import importlib
+
+    text = importlib.import_module(name).__doc__
+    for old, new in ENV_MODULES[name].items():
+        assert old in text, f"{name}: {old!r} no longer in the docstring"
+        text = text.replace(old, new)
+    test = doctest.DocTestParser().get_doctest(text, {}, name, name, 0)
+    assert test.examples, f"{name}: the card's docstring has no example"
+    runner, report = doctest.DocTestRunner(optionflags=FLAGS), []
+    runner.run(test, out=report.append)
+    assert runner.failures == 0, "".join(report)
