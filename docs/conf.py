@@ -32,10 +32,7 @@ myst_heading_anchors = 3
 # Script outputs (tables, json, csv, figures) live under results/: the pages in results_pages/
 # show them; they are not pages themselves. The repository's HTML comments for the doc tests
 # (<!-- doctest: ... -->) are ignored by MyST.
-# results/marl/ stays in: the multi-agent RL result pages live there.
-exclude_patterns = ["_build", "README.md", "generate.py", *(
-    f"results/{p.name}" + ("/**" if p.is_dir() else "")
-    for p in (HERE / "results").iterdir() if p.name != "marl")]
+exclude_patterns = ["_build", "results/**", "README.md", "generate.py"]
 # Pages written by other parts of the project (experiments, architecture, multi-agent RL) are
 # picked up by glob entries in the toctrees; _drop_empty_globs removes an entry that matches no
 # page yet (Sphinx would warn), so the site builds before and after those pages arrive.

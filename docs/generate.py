@@ -262,10 +262,24 @@ def env_cards() -> dict[str, str]:
         "swarm_chem_env.design.parallel",
         "`BondDesign-v0` with one agent per species, each choosing its own row.")
     if importlib.util.find_spec("swarm_chem_env.marl") is not None:
-        cards["marl"] = _card("`swarm_chem_env.marl` (batched multi-agent env)", [
-            ("Import", "`import swarm_chem_env.marl`")], "swarm_chem_env.marl",
-            "The batched multi-agent env; see the multi-agent RL pages for tasks and results.")
+        cards["marl"] = _marl_card()
     return cards
+
+
+def _marl_card() -> str:
+    """The batched multi-agent env's card (the multi-agent RL pages hold its tasks, results)."""
+    from swarm_chem_env import marl
+
+    rows = [("Import", "`from swarm_chem_env.marl import SwarmBatchEnv, TASKS`"),
+            ("Kind", "B swarms of one task stepped in one compiled call (numpy); a TorchRL "
+                     "`EnvBase` form in `swarm_chem_env.marl.torchrl_env`"),
+            ("Tasks", ", ".join(f"`{t}`" for t in marl.TASKS)),
+            ("Arguments", _signature(marl.SwarmBatchEnv.__init__))]
+    return _card("`swarm_chem_env.marl.SwarmBatchEnv` (batched multi-agent env)", rows,
+                 "swarm_chem_env.marl.batch",
+                 "The multi-agent RL side: one shared controller for every robot of B swarms "
+                 "at once. The multi-agent RL pages describe the tasks, the rewards and the "
+                 "results.")
 
 
 def write_all(out: Path) -> None:
