@@ -48,33 +48,40 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import math  # noqa: E402
-import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-for p in (REPO, REPO / "benchmarks"):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
-
-from design_amortised import _cached, _fmt, write_csv  # noqa: E402
-from design_learners import _map  # noqa: E402
-
 from swarm_chem_env import load_config  # noqa: E402
 from swarm_chem_env.design.targets import BRIDGE_SYMBOLS  # noqa: E402
+from swarm_chem_env.experiments import (  # noqa: E402
+    cached,
+    map_jobs,
+    mean_ci,
+    portable,
+    resolve,
+    setting_text,
+    write_csv,
+)
+from swarm_chem_env.experiments.bridge import (  # noqa: E402
+    DISSOLVE_S,
+    DISTANCES,
+    PAPER,
+    anchor_distances,
+    moves_sim,
+    nearest,
+    rate_interval,
+)
+from swarm_chem_env.experiments.seeds import (  # noqa: E402
+    BRIDGE_FRESH,
+    BRIDGE_MOVES,
+    BRIDGE_PERMOVE,
+)
 
-#: the paper's bridge constraints (spec §5): O-like [O 2, C 1, anchor 0]/2, C-like [O 2, C 0,
-#: anchor 1]/2, anchor [O 1, C 1, anchor 0]/1
-PAPER = {"bound": [2, 2, 1], "orbitals": [[2, 1, 0], [2, 0, 1], [1, 1, 0]]}
-NONE = {"bound": [1, 1, 1], "orbitals": [[0, 0, 0]] * 3}  # nothing bonds
-DISTANCES = {"bridge": (0.5, 1.0, 1.5, 2.0, 2.5, 3.0), "bridge-real": (0.5, 0.75, 1.0, 1.25)}
-FRESH_SEED0 = 1_000_000
-MOVES_SEED0 = 2_000_000
-PERMOVE_SEED0 = 3_000_000  # the swarms the per-move design runs from
-DISSOLVE_S = 2.0
+FRESH_SEED0 = BRIDGE_FRESH.start  # 10⁶
+MOVES_SEED0 = BRIDGE_MOVES.start  # 2·10⁶
+PERMOVE_SEED0 = BRIDGE_PERMOVE.start  # 3·10⁶: the swarms the per-move design runs from
 ITERATIONS = 20000  # 200 s: the paper's connection window
 
 
@@ -84,13 +91,13 @@ def _design_rspg(job: dict) -> dict:
     s = learn(["--targets", ";".join(job["targets"]), "--budget", str(job["budget"]),
                "--iterations", str(job["iterations"]), "--batch", str(job["batch"]),
                "--rescore", str(job["rescore"]), "--seed", str(job["seed"]),
-               "--checkpoints", "", "--out", job["dir"]])
+               "--checkpoints", "", "--out", str(resolve(job["dir"]))])
     per = {t: {"bound": p["bound"], "orbitals": p["orbitals"], "graded": p["graded"],
                "exact": p["exact"], "source": "best sampled"}
            for t, p in s["per_target"].items()}
     for t in job["targets"]:  # a distance no generation drew: the policy's one-shot choice
         if t not in per:
-            per[t] = {**_one_shot(Path(job["dir"]) / "policy.pt", t), "source": "one-shot"}
+            per[t] = {**_one_shot(resolve(job["dir"]) / "policy.pt", t), "source": "one-shot"}
     return {"per_target": per,
             "episodes": s["episodes"], "iterations_used": s["iterations"],
             "wall_time_s": s["wall_time_s"]}
@@ -103,7 +110,7 @@ def _design_schedule(job: dict) -> dict:
     s = learn(["--target", job["target"], "--decide-at-moves", "--episode-reward", "mean",
                "--budget", str(job["budget"]), "--batch", str(job["batch"]),
                "--rescore", str(job["rescore"]), "--seed", str(job["seed"]),
-               "--checkpoints", "", "--out", job["dir"]])
+               "--checkpoints", "", "--out", str(resolve(job["dir"]))])
     p = s["proposal"]
     return {"schedule": [{"bound": x["bound"], "orbitals": x["orbitals"]} for x in p["schedule"]],
             "graded": p["graded"], "exact": p["exact"], "episodes": s["episodes"],
@@ -203,7 +210,7 @@ def _design_tpe(job: dict) -> dict:
     from swarm_chem_env.design.search import search
 
     r = search(job["target"], method="tpe", budget=job["budget"], seeds=2,
-               iterations=job["iterations"], workers=1, out=job["dir"], seed=job["seed"],
+               iterations=job["iterations"], workers=1, out=resolve(job["dir"]), seed=job["seed"],
                progress=False)
     return {"bound": list(r.best_bound), "orbitals": [list(x) for x in r.best_orbitals],
             "graded": r.best_score, "exact": r.best_exact, "episodes": r.budget_used,
@@ -221,34 +228,6 @@ def _distance_eval(job: dict) -> dict:
                      for r in res]}
 
 
-def _moves_sim(cfg, seed: int, events, phases, dissolve_s: float):
-    """Run one moves run window by window (each window's setting applied at its start, after
-    ``dissolve_s`` seconds of no bonds at each move); returns the checks and the state at the
-    end of every window."""
-    from swarm_chem_env import Simulator
-    from swarm_chem_env.design.bridge import CHECK, run_bridge
-    from swarm_chem_env.design.canonical import canonical
-
-    dt = cfg.world.dt
-    counts = [s.count for s in cfg.species]
-    sim = Simulator(cfg, seed=seed)
-    probe, ends = None, []
-    for e, phase in zip(events, phases, strict=True):
-        n = e.end - e.start
-        if e.is_move and dissolve_s > 0:
-            k = min(n, round(dissolve_s / dt))
-            b, o = canonical(NONE["bound"], NONE["orbitals"], counts)
-            sim.set_constraints(o, b)
-            probe = run_bridge(sim, k, CHECK, probe)
-            n -= k
-        if n:
-            b, o = canonical(phase["bound"], phase["orbitals"], counts)
-            sim.set_constraints(o, b)
-            probe = run_bridge(sim, n, CHECK, probe)
-        ends.append(sim.state.copy())
-    return probe, ends
-
-
 def _moves_run(job: dict) -> dict:
     """One ``<preset>:moves`` run whose constraints change at each move (``job["phases"]``:
     one setting per window, the first before any move), optionally with ``dissolve`` seconds of
@@ -263,7 +242,7 @@ def _moves_run(job: dict) -> dict:
     dt = cfg.world.dt
     out, checks = [], {}
     for seed in job["seeds"]:
-        probe, _ = _moves_sim(cfg, seed, events, job["phases"], job["dissolve_s"])
+        probe, _ = moves_sim(cfg, seed, events, job["phases"], job["dissolve_s"])
         # per iteration: the check at the end of its block of CHECK iterations (0.1 s
         # resolution; a move starts a block, so no block mixes the before and the after)
         c = np.repeat(probe.connected, CHECK)[:steps]
@@ -282,22 +261,12 @@ def _run_job(item) -> dict:
     fn = {"rspg": _design_rspg, "tpe": _design_tpe, "eval": _distance_eval,
           "moves": _moves_run, "schedule": _design_schedule,
           "permove": _design_permove}[job["kind"]]
-    return _cached(Path(path), job, fn)
+    return cached(resolve(path), job, fn)
 
 
-def _anchor_distances(preset: str) -> list[float]:
-    """The anchors' distance in each window of the preset's moves run (launch places first)."""
-    cfg = load_config(preset)
-    p = [np.array(x, float) for x in cfg.anchor_positions]
-    out = [float(np.linalg.norm(p[0] - p[1]))]
-    for m in cfg.anchor_schedule:
-        p[m.anchor] = np.array(m.position, float)
-        out.append(float(np.linalg.norm(p[0] - p[1])))
-    return out
-
-
-def _nearest(ds, d: float) -> float:
-    return min(ds, key=lambda x: (abs(x - d), x))
+def _key(out: Path, name: str) -> str:
+    """The (repo-relative) path of a job's file, the key its result is found by."""
+    return portable(out / "jobs" / f"{name}.json")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -333,12 +302,12 @@ def main(argv=None) -> dict:
     t0 = time.perf_counter()
 
     def job(name, **kw):
-        return (str(out / "jobs" / f"{name}.json"), kw)
+        return (_key(out, name), kw)
 
     design = _design_jobs(args, presets, dists, its, budget, mbudget, out, job)
-    done = dict(zip([j[0] for j in design], _map(_run_job, design, args.workers), strict=True))
-    learned = {p: done[str(out / "jobs" / f"rspg_{p}.json")]["per_target"] for p in presets}
-    switch = {p: [learned[p][f"{p}:{_nearest(dists[p], d):g}"] for d in _anchor_distances(p)]
+    done = dict(zip([j[0] for j in design], map_jobs(_run_job, design, args.workers), strict=True))
+    learned = {p: done[_key(out, f"rspg_{p}")]["per_target"] for p in presets}
+    switch = {p: [learned[p][f"{p}:{nearest(dists[p], d):g}"] for d in anchor_distances(p)]
               for p in presets}
     permove = [job(f"permove_{p}", kind="permove", preset=p, phase0=_rules(switch[p][0]),
                    enqueue=[[_rules(x), PAPER] for x in switch[p][1:]],
@@ -346,7 +315,7 @@ def main(argv=None) -> dict:
                                                            args.permove_seeds)],
                    budget=2 if args.tiny else args.permove_budget,
                    react_s=1.0 if args.tiny else 60.0, seed=args.seed) for p in presets]
-    done.update(zip([j[0] for j in permove], _map(_run_job, permove, args.workers),
+    done.update(zip([j[0] for j in permove], map_jobs(_run_job, permove, args.workers),
                     strict=True))
     print(f"designs done ({time.perf_counter() - t0:.0f} s)", flush=True)
 
@@ -355,7 +324,7 @@ def main(argv=None) -> dict:
     for p in presets:
         for d in dists[p]:
             t = f"{p}:{d:g}"
-            tpe = done[str(out / "jobs" / f"tpe_{t}.json")]
+            tpe = done[_key(out, f"tpe_{t}")]
             for rules, s in (("paper", PAPER), ("rspg", learned[p][t]), ("tpe", tpe)):
                 evals.append(job(f"eval_{t}_{rules}", kind="eval", target=t, rules=rules,
                                  bound=s["bound"], orbitals=s["orbitals"], seeds=fresh_seeds,
@@ -365,7 +334,7 @@ def main(argv=None) -> dict:
                                                     "designed per move") if k in variants}
         moves += _moves_jobs(p, variants, fresh, args.tiny, job)
     later = evals + moves
-    res = dict(zip([j[0] for j in later], _map(_run_job, later, args.workers), strict=True))
+    res = dict(zip([j[0] for j in later], map_jobs(_run_job, later, args.workers), strict=True))
     results = _summarise(presets, dists, done, res, evals, moves, out)
     results.update(wall_time_s=round(time.perf_counter() - t0, 1), tiny=args.tiny,
                    budget=budget, moves_budget=mbudget, fresh=fresh, iterations=its)
@@ -376,6 +345,10 @@ def main(argv=None) -> dict:
                   _moves_iterations(p, False))
     print(json.dumps({k: results[k] for k in ("wall_time_s", "goal_moves", "budget")}))
     return results
+
+
+def _fmt(p: dict) -> str:
+    return setting_text(p["bound"], p["orbitals"], BRIDGE_SYMBOLS)
 
 
 def _rules(s: dict) -> dict:
@@ -391,19 +364,19 @@ def _design_jobs(args, presets, dists, its, budget, mbudget, out, job) -> list:
         targets = [f"{p}:{d:g}" for d in dists[p]]
         design.append(job(f"rspg_{p}", kind="rspg", targets=targets, budget=budget,
                           iterations=its, batch=8, rescore=1, seed=args.seed,
-                          dir=str(out / "train" / p)))
+                          dir=portable(out / "train" / p)))
         per = budget // len(targets)
         design += [job(f"tpe_{t}", kind="tpe", target=t, budget=per, iterations=its,
-                       seed=args.seed, dir=str(out / "search" / t)) for t in targets]
+                       seed=args.seed, dir=portable(out / "search" / t)) for t in targets]
         design.append(job(f"tpe_{p}:moves", kind="tpe", target=f"{p}:moves", budget=mbudget,
                           iterations=_moves_iterations(p, args.tiny), seed=args.seed,
-                          dir=str(out / "search" / f"{p}:moves")))
+                          dir=portable(out / "search" / f"{p}:moves")))
         if p in scheduled and args.schedule_budget:
             # tiny: one generation of 2 whole runs (a moves run is never shortened)
             design.append(job(f"schedule_{p}:moves", kind="schedule", target=f"{p}:moves",
                               budget=2 if args.tiny else args.schedule_budget,
                               batch=2 if args.tiny else 8, rescore=0 if args.tiny else 2,
-                              seed=args.seed, dir=str(out / "schedule" / p)))
+                              seed=args.seed, dir=portable(out / "schedule" / p)))
     return design
 
 
@@ -411,15 +384,15 @@ def _variants(p, switch, done, out, tiny) -> dict:
     """The rule sets of the moves runs: name -> (one setting per window, dissolve seconds)."""
     windows = switch[:1] if tiny else switch  # tiny: 200 iterations, the connect window only
     w = len(windows)
-    tpe_m = done[str(out / "jobs" / f"tpe_{p}:moves.json")]
+    tpe_m = done[_key(out, f"tpe_{p}:moves")]
     variants = {"paper": ([PAPER] * w, 0.0), "switch": (windows, 0.0),
                 "switch+dissolve": (windows, DISSOLVE_S),
                 "tpe (static, on the moves)": ([tpe_m] * w, 0.0)}
-    sched = done.get(str(out / "jobs" / f"schedule_{p}:moves.json"))
+    sched = done.get(_key(out, f"schedule_{p}:moves"))
     if sched is not None:
         variants["learned schedule"] = (sched["schedule"][:w], 0.0)
         _write_schedule(out / f"schedule_{p}.json", p, sched["schedule"])
-    per = done[str(out / "jobs" / f"permove_{p}.json")]["schedule"]
+    per = done[_key(out, f"permove_{p}")]["schedule"]
     variants["designed per move"] = (per[:w], 0.0)
     _write_schedule(out / f"permove_{p}.json", p, per)
     return variants
@@ -428,7 +401,7 @@ def _variants(p, switch, done, out, tiny) -> dict:
 def _moves_jobs(p, variants, fresh, tiny, job) -> list:
     """One job per variant and quarter of the fresh moves seeds (both cores busy)."""
     moves_seeds = [MOVES_SEED0 + k for k in range(fresh)]
-    windows = _anchor_distances(p)[:1] if tiny else _anchor_distances(p)
+    windows = anchor_distances(p)[:1] if tiny else anchor_distances(p)
     out = []
     for name, (phases, dis) in variants.items():
         for k in range(0, fresh, max(1, fresh // 4)):
@@ -461,24 +434,13 @@ def _moves_iterations(preset: str, tiny: bool) -> int:
     return 200 if tiny else default_steps(load_config(preset))
 
 
-def _ci_rate(k: int, n: int) -> tuple[float, float]:
-    from scipy.stats import binomtest
-
-    if n == 0:
-        return (math.nan, math.nan)
-    ci = binomtest(k, n).proportion_ci(0.95)
-    return (float(ci.low), float(ci.high))
-
-
 def _summarise(presets, dists, done, res, evals, moves, out) -> dict:
-    from swarm_chem_env.reproduce.stats import mean_ci
-
     rows = []
     for path, j in evals:
         runs = res[path]["runs"]
         n = len(runs)
         k = sum(r["first_connected_s"] is not None for r in runs)
-        lo, hi = _ci_rate(k, n)
+        lo, hi = rate_interval(k, n)
         f, fh = mean_ci([r["exact"] for r in runs], 0.95) if n > 1 else (runs[0]["exact"], 0)
         t = [r["first_connected_s"] for r in runs if r["first_connected_s"] is not None]
         rows.append({"preset": j["target"].split(":")[0], "distance_m": float(
@@ -492,13 +454,13 @@ def _summarise(presets, dists, done, res, evals, moves, out) -> dict:
         by_variant.setdefault((j["preset"], j["variant"]), []).extend(res[path]["runs"])
     goal = {}
     for (p, v), runs in by_variant.items():
-        ds = _anchor_distances(p)
+        ds = anchor_distances(p)
         for e in sorted({r["event"] for r in runs}, key=lambda s: (s != "connect", s)):
             ev = [r for r in runs if r["event"] == e]
             n = len(ev)
             win = 200.0 if e == "connect" else 60.0
             k = sum(r["reached"] and r["time_s"] <= win for r in ev)
-            lo, hi = _ci_rate(k, n)
+            lo, hi = rate_interval(k, n)
             idx = 0 if e == "connect" else int(e[4:])
             mrows.append({"preset": p, "variant": v, "event": e, "anchors_m": ds[idx],
                           "within": k, "runs": n, "rate": k / n, "rate_lo95": lo,
@@ -509,24 +471,24 @@ def _summarise(presets, dists, done, res, evals, moves, out) -> dict:
                                  if r["preset"] == p and r["variant"] == v)
     cost = {}
     for p in presets:
-        r = done[str(out / "jobs" / f"rspg_{p}.json")]
-        tp = [done[str(out / "jobs" / f"tpe_{p}:{d:g}.json")] for d in dists[p]]
+        r = done[_key(out, f"rspg_{p}")]
+        tp = [done[_key(out, f"tpe_{p}:{d:g}")] for d in dists[p]]
         cost[p] = {"rspg_iterations": r["iterations_used"],
                    "tpe_iterations": sum(x["iterations_used"] for x in tp),
                    "rspg_wall_s": r["wall_time_s"],
                    "tpe_wall_s": round(sum(x["wall_time_s"] for x in tp), 1)}
-        pm = done.get(str(out / "jobs" / f"permove_{p}.json"))
+        pm = done.get(_key(out, f"permove_{p}"))
         if pm:  # the rules designed per move from the move states: cost, settings, scores
             cost[p].update(permove_iterations=pm["iterations_used"],
-                           permove=[_fmt(BRIDGE_SYMBOLS, x) for x in pm["schedule"]],
+                           permove=[_fmt(x) for x in pm["schedule"]],
                            permove_search=pm["moves"])
-        sj = done.get(str(out / "jobs" / f"schedule_{p}:moves.json"))
+        sj = done.get(_key(out, f"schedule_{p}:moves"))
         if sj:  # the learned per-move schedule: its cost and its settings, window by window
             cost[p].update(schedule_iterations=sj["iterations_used"],
                            schedule_episodes=sj["episodes"], schedule_wall_s=sj["wall_time_s"],
-                           schedule=[_fmt(BRIDGE_SYMBOLS, x) for x in sj["schedule"]])
+                           schedule=[_fmt(x) for x in sj["schedule"]])
     return {"distance": rows, "moves": mrows, "goal_moves": goal, "cost": cost,
-            "anchor_distances": {p: _anchor_distances(p) for p in presets}}
+            "anchor_distances": {p: anchor_distances(p) for p in presets}}
 
 
 def _write(out: Path, results: dict, tiny: bool) -> None:
@@ -540,7 +502,7 @@ def _write(out: Path, results: dict, tiny: bool) -> None:
         med = "—" if r["median_connect_s"] is None else f"{r['median_connect_s']:.1f} s"
         lines.append(
             f"| {r['preset']} | {r['distance_m']:g} m | {r['rules']} | "
-            f"`{_fmt(BRIDGE_SYMBOLS, r)}` | {r['connected']}/{r['runs']} "
+            f"`{_fmt(r)}` | {r['connected']}/{r['runs']} "
             f"[{r['rate_lo95']:.2f}, {r['rate_hi95']:.2f}] | "
             f"{r['fraction_connected']:.2f} ± {r['fraction_ci95']:.2f} | {med} |")
     (out / "distance.md").write_text("\n".join(lines) + "\n")
@@ -576,7 +538,7 @@ def _fig5(path: Path, preset: str, variants: dict, seed: int, steps: int) -> Non
     fig = new_figure((3.1 * len(events), 3.5 * len(variants) + 0.4))
     axes = fig.subplots(len(variants), len(events), squeeze=False)
     for i, (name, (phases, dis)) in enumerate(variants.items()):
-        _, ends = _moves_sim(cfg, seed, events, phases, dis)
+        _, ends = moves_sim(cfg, seed, events, phases, dis)
         for j, (e, st) in enumerate(zip(events, ends, strict=True)):
             a = np.flatnonzero(st.anchor)[:2]
             connected = bridge_probe(st.bonds, st.bond_counts, st.positions, a[0], a[1])[0]

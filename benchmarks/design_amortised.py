@@ -14,8 +14,9 @@ learner's memory, ``train/outcomes.npz``). Then, per held-out target, with no he
 ever seen in training:
 
 * **one-shot**: the goal-conditioned value of the memory — its end states scored against the
-  held-out target (:func:`train.rspg_bond_design.relabeled_classes`) — and the best class by
-  the searches' rule (mean graded, then mean exact, then episodes); no simulation;
+  held-out target (:func:`swarm_chem_env.design.learners.rspg.relabeled_classes`) — and the
+  best class by the searches' rule (mean graded, then mean exact, then episodes); no
+  simulation;
 * **one-shot (policy)**: the policy's most likely setting for that target's observation (the
   descriptor alone; no simulation);
 * **fine-tuned**: ``--finetune`` episodes on one new swarm: the memory's ``--finetune`` best
@@ -42,26 +43,24 @@ import os
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
-import csv  # noqa: E402
 import json  # noqa: E402
-import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-for p in (REPO, REPO / "benchmarks"):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
-
-from design_full_size import EVAL_SEED0, fresh_seed_episodes, scores  # noqa: E402
-from design_learners import _map  # noqa: E402
+from swarm_chem_env.experiments import (  # noqa: E402
+    cached,
+    map_jobs,
+    portable,
+    resolve,
+    setting_text,
+    write_csv,
+)
+from swarm_chem_env.experiments.scoring import evaluate_setting  # noqa: E402
+from swarm_chem_env.experiments.seeds import FINETUNE_SEED0  # noqa: E402
 
 SPECIES = "hydrogen=24,oxygen=12"
-#: the fine-tuning episodes run on swarms seeded from here (training uses 10⁶·(seed + 1) + k,
-#: the fresh-seed scores 10 000 + k)
-FINETUNE_SEED0 = 500_000
 
 
 def _formula(a: int, b: int) -> str:
@@ -103,17 +102,6 @@ def split(targets: dict[str, list[str]], holdout: int, seed: int) -> tuple[list,
     return train, held
 
 
-def _cached(path: Path, job: dict, fn) -> dict:
-    """``fn(job)``, or the result stored at ``path`` by an earlier run of the same job."""
-    if path.is_file():
-        old = json.loads(path.read_text())
-        if old.get("job") == job:
-            return old
-    res = {"job": job, **fn(job)}
-    path.write_text(json.dumps(res))
-    return res
-
-
 def _train(job: dict) -> dict:
     from swarm_chem_env.design.learners.rspg import main as learn
 
@@ -121,7 +109,7 @@ def _train(job: dict) -> dict:
                "--budget", str(job["budget"]), "--iterations", str(job["iterations"]),
                "--hidden", str(job["hidden"]), "--restart-patience", "0",
                "--learning-rate", str(job["lr"]), "--seed", str(job["seed"]),
-               "--checkpoints", "", "--out", job["dir"]]
+               "--checkpoints", "", "--out", str(resolve(job["dir"]))]
               + (["--relabel"] if job["relabel"] else [])
               + (["--explore", str(job["explore"])] if job.get("explore") else []))
     return {"episodes": s["episodes"], "iterations_used": s["iterations"],
@@ -132,7 +120,8 @@ def _tpe(job: dict) -> dict:
     from swarm_chem_env.design.search import search
 
     r = search(job["target"], species=job["species"], method="tpe", budget=job["budget"],
-               seeds=[job["seed"]], iterations=job["iterations"], workers=1, out=job["dir"],
+               seeds=[job["seed"]], iterations=job["iterations"], workers=1,
+               out=resolve(job["dir"]),
                seed=job["seed"], progress=False)
     b = r.best
     return {"bound": list(b.bound), "orbitals": [list(x) for x in b.orbitals],
@@ -164,13 +153,13 @@ def _amortised(job: dict) -> dict:
     torch.set_num_threads(1)
     env, obs = _target_obs(job["target"], job["species"])
     spec = job["target_spec"]
-    policy = load_policy(job["policy"], obs.shape[0], env.S, env.max_bond)
+    policy = load_policy(resolve(job["policy"]), obs.shape[0], env.S, env.max_bond)
     o = torch.as_tensor(obs[None])
     one = policy.actions(policy.mode(o))[0]
     b, orb = env.canonical(one)
     out = {"policy": {"bound": b.tolist(), "orbitals": orb.tolist(),
                       "class_id": env.class_id(one)}}
-    memory = relabeled_classes(load_outcomes(job["outcomes"]), job["target"], env.symbols,
+    memory = relabeled_classes(load_outcomes(resolve(job["outcomes"])), job["target"], env.symbols,
                                iterations=job["iterations"])
     out["oneshot"] = _proposal(best_classes(memory)[spec])
     n = job["finetune"]
@@ -220,13 +209,11 @@ def _likeliest_classes(env, policy, obs, n: int) -> np.ndarray:
 
 
 def _evaluate(job: dict) -> dict:
-    rows = fresh_seed_episodes(job["target"], job["species"], job["bound"], job["orbitals"],
-                               [EVAL_SEED0 + k for k in range(job["n"])], job["iterations"])
-    sc = scores(rows)
-    return {**sc, "census": rows[0][3]}
+    return evaluate_setting(job["target"], job["species"], job["bound"], job["orbitals"],
+                            job["n"], job["iterations"])
 
 
-def main(argv=None) -> dict:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--species", default=SPECIES)
@@ -252,11 +239,78 @@ def main(argv=None) -> dict:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tiny", action="store_true",
                     help="CI smoke size: 4 targets, 2 held out, tiny budgets")
+    return ap
+
+
+def _design_jobs(args, train: list, held: list) -> tuple[dict, list[dict]]:
+    """The training job and the TPE searches' jobs (their folders repo-relative)."""
+    out = args.out
+    tjob = {"targets": train, "species": args.species, "budget": args.budget,
+            "iterations": args.iterations, "hidden": args.hidden, "lr": args.lr,
+            "seed": args.seed, "relabel": True, "dir": portable(out / "train")}
+    if args.explore:  # (absent at 0, so that earlier runs' training jobs are read back)
+        tjob["explore"] = args.explore
+    tpe_root = out if args.tpe_from is None else args.tpe_from
+    tpe_seed = args.seed if args.tpe_seed is None else args.tpe_seed
+    tpe_jobs = [{"target": t, "species": args.species, "budget": args.tpe_budget,
+                 "iterations": args.iterations, "seed": tpe_seed,
+                 "dir": portable(tpe_root / "tpe" / _slug(t))} for t in held]
+    return tjob, tpe_jobs
+
+
+def _check_tpe_from(ap, tpe_root: Path, tpe_jobs: list[dict]) -> None:
+    """``--tpe-from``: another run's searches, read back, never re-run there."""
+    for j in tpe_jobs:
+        path = tpe_root / "tpe" / f"{_slug(j['target'])}.json"
+        old = json.loads(path.read_text()).get("job") if path.is_file() else None
+        if old != j:
+            ap.error(f"--tpe-from {tpe_root}: expected a finished TPE search of "
+                     f"{j['target']!r} with {j}, found {old}; fix: pass the --out of a run "
+                     f"with the same --species, --holdout, --split-seed, --tpe-budget, "
+                     f"--iterations and --tpe-seed")
+
+
+def _proposals(args, held: list, spec: dict, tpe: dict) -> tuple[dict, list]:
+    """The learner's proposals per held-out target (:func:`_amortised`) and every
+    ``(target, method, proposal)`` to score, TPE's included."""
+    out = args.out
+    ajobs = [{"target": t, "target_spec": spec[t], "species": args.species,
+              "policy": portable(out / "train" / "policy.pt"),
+              "outcomes": portable(out / "train" / "outcomes.npz"), "finetune": args.finetune,
+              "iterations": args.iterations, "seed": args.seed} for t in held]
+    amort = dict(zip(held, [_amortised(j) for j in ajobs], strict=True))
+    props = [(t, m, p) for t in held for m, p in (("one-shot", amort[t]["oneshot"]),
+                                                   ("one-shot (policy)", amort[t]["policy"]),
+                                                   ("fine-tuned", amort[t].get("finetuned")),
+                                                   ("TPE", tpe[t])) if p is not None]
+    return amort, props
+
+
+def _score_rows(args, syms, amort: dict, tpe: dict, props: list) -> list[dict]:
+    """Every proposal scored on the fresh seeds, one table row each with its cost."""
+    ejobs = [{"target": t, "species": args.species, "bound": p["bound"],
+              "orbitals": p["orbitals"], "n": args.eval_seeds,
+              "iterations": args.eval_iterations} for t, _, p in props]
+    evals = map_jobs(_evaluate, ejobs, args.workers)
+    rows = []
+    for (t, m, p), ev in zip(props, evals, strict=True):
+        cost = {"one-shot": 0, "one-shot (policy)": 0,
+                "fine-tuned": amort[t].get("finetune_iterations", 0),
+                "TPE": tpe[t]["iterations_used"]}[m]
+        rows.append({"target": t, "method": m, "setting": _fmt(syms, p), "graded": ev["graded"],
+                     "graded_ci95": ev["graded_ci95"], "exact": ev["exact"],
+                     "exact_ci95": ev["exact_ci95"], "iterations_per_target": cost})
+    return rows
+
+
+def main(argv=None) -> dict:
+    ap = _parser()
     args = ap.parse_args(argv)
     if args.tiny:
         args.budget, args.finetune, args.tpe_budget, args.holdout = 16, 2, 4, 2
         args.iterations, args.eval_seeds, args.eval_iterations, args.hidden = 60, 2, 60, 8
     t0 = time.perf_counter()
+    from swarm_chem_env.design.swarm import design_swarm
     from swarm_chem_env.design.targets import parse_target
 
     targets = generate_targets()
@@ -266,56 +320,20 @@ def main(argv=None) -> dict:
     train, held = split(targets, args.holdout, args.split_seed)
     out = args.out
     (out / "tpe" if args.tpe_from is None else out).mkdir(parents=True, exist_ok=True)
-    from swarm_chem_env.design.swarm import design_swarm
-
     syms = design_swarm(None, args.species).symbols
     spec = {t: parse_target(t, syms).spec for t in train + held}
-    tjob = {"targets": train, "species": args.species, "budget": args.budget,
-            "iterations": args.iterations, "hidden": args.hidden, "lr": args.lr,
-            "seed": args.seed, "relabel": True, "dir": str(out / "train")}
-    if args.explore:  # (absent at 0, so that earlier runs' training jobs are read back)
-        tjob["explore"] = args.explore
+    tjob, tpe_jobs = _design_jobs(args, train, held)
     tpe_root = out if args.tpe_from is None else args.tpe_from
-    tpe_seed = args.seed if args.tpe_seed is None else args.tpe_seed
-    tpe_jobs = [{"target": t, "species": args.species, "budget": args.tpe_budget,
-                 "iterations": args.iterations, "seed": tpe_seed,
-                 "dir": str(tpe_root / "tpe" / _slug(t))} for t in held]
-    if args.tpe_from is not None:  # another run's searches, read back, never re-run there
-        for j in tpe_jobs:
-            path = tpe_root / "tpe" / f"{_slug(j['target'])}.json"
-            old = json.loads(path.read_text()).get("job") if path.is_file() else None
-            if old != j:
-                ap.error(f"--tpe-from {tpe_root}: expected a finished TPE search of "
-                         f"{j['target']!r} with {j}, found {old}; fix: pass the --out of a run "
-                         f"with the same --species, --holdout, --split-seed, --tpe-budget, "
-                         f"--iterations and --tpe-seed")
+    if args.tpe_from is not None:
+        _check_tpe_from(ap, tpe_root, tpe_jobs)
     jobs = [("train", tjob)] + [("tpe", j) for j in tpe_jobs]
-    done = _map(_run_job, [(kind, j, str(out if kind == "train" else tpe_root))
-                           for kind, j in jobs], args.workers)
+    done = map_jobs(_run_job, [(kind, j, str(out if kind == "train" else tpe_root))
+                               for kind, j in jobs], args.workers)
     trained, tpe = done[0], dict(zip(held, done[1:], strict=True))
-    ajobs = [{"target": t, "target_spec": spec[t], "species": args.species,
-              "policy": str(out / "train" / "policy.pt"),
-              "outcomes": str(out / "train" / "outcomes.npz"), "finetune": args.finetune,
-              "iterations": args.iterations, "seed": args.seed} for t in held]
-    amort = dict(zip(held, [_amortised(j) for j in ajobs], strict=True))
-    props = [(t, m, p) for t in held for m, p in (("one-shot", amort[t]["oneshot"]),
-                                                   ("one-shot (policy)", amort[t]["policy"]),
-                                                   ("fine-tuned", amort[t].get("finetuned")),
-                                                   ("TPE", tpe[t])) if p is not None]
-    ejobs = [{"target": t, "species": args.species, "bound": p["bound"],
-              "orbitals": p["orbitals"], "n": args.eval_seeds,
-              "iterations": args.eval_iterations} for t, _, p in props]
-    evals = _map(_evaluate, ejobs, args.workers)
-    rows = []
-    for (t, m, p), ev in zip(props, evals, strict=True):
-        cost = {"one-shot": 0, "one-shot (policy)": 0,
-                "fine-tuned": amort[t].get("finetune_iterations", 0),
-                "TPE": tpe[t]["iterations_used"]}[m]
-        rows.append({"target": t, "method": m, "setting": _fmt(syms, p), "graded": ev["graded"],
-                     "graded_ci95": ev["graded_ci95"], "exact": ev["exact"],
-                     "exact_ci95": ev["exact_ci95"], "iterations_per_target": cost})
+    amort, props = _proposals(args, held, spec, tpe)
+    rows = _score_rows(args, syms, amort, tpe, props)
     summary = _summarise(rows, held)
-    results = {"settings": {k: (str(v) if isinstance(v, Path) else v)
+    results = {"settings": {k: (portable(v) if isinstance(v, Path) else v)
                             for k, v in vars(args).items()},
                "train_targets": train, "held_out": held, "training": trained,
                "rows": rows, "summary": summary, "wall_time_s": time.perf_counter() - t0}
@@ -330,7 +348,7 @@ def _run_job(item) -> dict:
     kind, job, out = item
     path = Path(out) / ("train.json" if kind == "train" else
                         f"tpe/{_slug(job['target'])}.json")
-    return _cached(path, job, _train if kind == "train" else _tpe)
+    return cached(path, job, _train if kind == "train" else _tpe)
 
 
 def _slug(name: str) -> str:
@@ -338,9 +356,7 @@ def _slug(name: str) -> str:
 
 
 def _fmt(syms, p) -> str:
-    from swarm_chem_env.design.learners.options import constraints_text
-
-    return constraints_text(p["bound"], p["orbitals"], syms)
+    return setting_text(p["bound"], p["orbitals"], syms)
 
 
 def _summarise(rows: list[dict], held: list[str]) -> dict:
@@ -360,14 +376,6 @@ def _summarise(rows: list[dict], held: list[str]) -> dict:
             out[m] = {"mean_ratio_to_tpe": float(np.mean(ratios)), "within_0.02_of_tpe": equal,
                       "targets": len(ratios)}
     return out
-
-
-def write_csv(path: Path, rows: list[dict]) -> None:
-    """``rows`` (dicts with the same keys) as a CSV table with a header."""
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
 
 
 def _write(out: Path, rows: list[dict], results: dict, args) -> None:

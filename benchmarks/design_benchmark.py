@@ -29,29 +29,15 @@ import argparse  # noqa: E402
 import csv  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
-import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
-
 from swarm_chem_env.design.search import search  # noqa: E402
 from swarm_chem_env.design.swarm import design_swarm, run_episode  # noqa: E402
+from swarm_chem_env.experiments.design_targets import TARGETS  # noqa: E402
 
-#: (name, target, species, paper constraints (bound, orbitals) in the swarm's type order or None)
-TARGETS = [
-    ("H2O", "H2O", "hydrogen=24,oxygen=12", ([1, 2], [[1, 1], [2, 0]])),
-    ("CH4", "CH4", "hydrogen=24,carbon=6", ([1, 4], [[1, 1], [4, 0]])),
-    ("ring:6", "ring:6", "oxygen=12,carbon=6", None),
-    ("CO2 chain", "chain:3[CO2]", "oxygen=12,carbon=6", None),
-    ("C2H8N2", "C2H8N2", "hydrogen=24,nitrogen=6,carbon=6",
-     ([1, 3, 4], [[1, 1, 1], [2, 0, 1], [2, 1, 1]])),
-    ("H2O+CH4 mixture", "H2O:0.375,CH4:0.625", "hydrogen=24,oxygen=4,carbon=4", None),
-]
 GOAL_TRAIN = ["H2O", "H2O2", "H2"]
 GOAL_TEST = ["HO", "H2O:0.5,H2:0.5"]
 GOAL_SPECIES = "hydrogen=24,oxygen=12"

@@ -34,18 +34,19 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-for p in (REPO, REPO / "benchmarks"):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
-
-from design_amortised import _cached, _fmt, write_csv  # noqa: E402
-from design_full_size import EVAL_SEED0, fresh_seed_episodes, scores  # noqa: E402
-from design_learners import _map  # noqa: E402
+from swarm_chem_env.experiments import (  # noqa: E402
+    cached,
+    map_jobs,
+    portable,
+    resolve,
+    setting_text,
+    write_csv,
+)
+from swarm_chem_env.experiments.scoring import fresh_seed_episodes, scores  # noqa: E402
+from swarm_chem_env.experiments.seeds import DESIGN_EVAL  # noqa: E402
 
 TARGETS = ("ring:6", "chain:4", "star:4")
 
@@ -55,7 +56,7 @@ def _static(job: dict) -> dict:
 
     r = search(job["target"], species=job["species"], method="exhaustive",
                seeds=list(range(job["seeds"])), iterations=job["iterations"], workers=1,
-               out=job["dir"], progress=False)
+               out=resolve(job["dir"]), progress=False)
     top = sorted(r.ranking(), key=lambda e: (-e.exact, -e.graded, e.class_id))[:job["top"]]
     return {"iterations_used": r.simulated_iterations,
             "top": [{"bound": list(e.bound), "orbitals": [list(o) for o in e.orbitals]}
@@ -69,7 +70,7 @@ def _learn(job: dict) -> dict:
                str(job["budget_robots"]), "--iterations", str(job["iterations"]),
                "--reward", "exact", "--budget", str(job["budget"]), "--rescore",
                str(job["rescore"]), "--seed", str(job["seed"]), "--checkpoints", "",
-               "--out", job["dir"]])
+               "--out", str(resolve(job["dir"]))])
     p = s["proposal"]
     return {"iterations_used": s["iterations"], "bound": p["bound"],
             "orbitals": p["orbitals"], "composition": p["composition"]}
@@ -83,7 +84,7 @@ def _score(job: dict) -> dict:
 
 def _run_job(item) -> dict:
     kind, job, path = item
-    return _cached(Path(path), job, {"static": _static, "learn": _learn,
+    return cached(resolve(path), job, {"static": _static, "learn": _learn,
                                      "score": _score}[kind])
 
 
@@ -125,15 +126,15 @@ def main(argv=None) -> dict:
         slug = t.replace(":", "")
         jobs.append(("static", {"target": t, "species": args.fixed, "seeds": args.static_seeds,
                                 "top": args.static_top, "iterations": args.iterations,
-                                "dir": str(out / f"{slug}_static")},
-                     str(out / f"{slug}_static.json")))
+                                "dir": portable(out / f"{slug}_static")},
+                     portable(out / f"{slug}_static.json")))
         jobs += [("learn", {"target": t, "names": names, "budget_robots": n_robots,
                             "iterations": args.iterations, "budget": args.budget,
                             "rescore": args.rescore, "seed": s,
-                            "dir": str(out / f"{slug}_learn_{s}")},
-                  str(out / f"{slug}_learn_{s}.json")) for s in range(1, args.seeds + 1)]
-    done = _map(_run_job, jobs, args.workers)
-    fresh = [EVAL_SEED0 + k for k in range(args.eval_seeds)]
+                            "dir": portable(out / f"{slug}_learn_{s}")},
+                  portable(out / f"{slug}_learn_{s}.json")) for s in range(1, args.seeds + 1)]
+    done = map_jobs(_run_job, jobs, args.workers)
+    fresh = DESIGN_EVAL.seeds(args.eval_seeds)
     evals, meta = [], []
     for (kind, job, path), res in zip(jobs, done, strict=True):
         if kind == "static":
@@ -149,10 +150,10 @@ def main(argv=None) -> dict:
                                     "seeds": fresh, "iterations": args.iterations},
                           f"{path[:-5]}_fresh.json"))
             meta.append(("composition + constraints", job, res, sp))
-    scored = _map(_run_job, evals, args.workers)
+    scored = map_jobs(_run_job, evals, args.workers)
     rows = _rows(evals, scored, meta)
     summary = _summarise(rows, targets)
-    results = {"settings": {k: (str(v) if isinstance(v, Path) else v)
+    results = {"settings": {k: (portable(v) if isinstance(v, Path) else v)
                             for k, v in vars(args).items()},
                "rows": rows, "summary": summary,
                "wall_time_s": round(time.perf_counter() - t0, 1)}
@@ -172,7 +173,8 @@ def _rows(evals, scored, meta) -> list[dict]:
         syms = design_swarm(ev["target"], sp).symbols
         row = {"target": ev["target"], "method": method,
                "run": job.get("seed", ""), "composition": sp,
-               "constraints": _fmt(syms, ev), "exact": sc["exact"],
+               "constraints": setting_text(ev["bound"], ev["orbitals"], syms),
+               "exact": sc["exact"],
                "exact_ci95": sc["exact_ci95"], "graded": sc["graded"],
                "graded_ci95": sc["graded_ci95"], "cost_iterations": res["iterations_used"],
                "census": json.dumps(sc["census"])}

@@ -24,8 +24,6 @@ from swarm_chem_env.experiments import map_jobs  # noqa: E402
 from swarm_chem_env.experiments.scoring import fresh_seed_episodes, scores  # noqa: E402
 from swarm_chem_env.experiments.seeds import DESIGN_EVAL  # noqa: E402
 
-EVAL_SEED0 = DESIGN_EVAL.start  # (transitional: read by scripts not yet on the package)
-
 
 def _episodes(job):
     return fresh_seed_episodes(job["target"], job["species"], job["bound"], job["orbitals"],

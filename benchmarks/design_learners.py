@@ -34,23 +34,24 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import csv  # noqa: E402
 import json  # noqa: E402
-import math  # noqa: E402
-import sys  # noqa: E402
 import time  # noqa: E402
-from concurrent.futures import ProcessPoolExecutor  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-for p in (REPO, REPO / "benchmarks"):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
-
-from design_benchmark import TARGETS  # noqa: E402
-from design_full_size import EVAL_SEED0, fresh_seed_episodes, scores  # noqa: E402
+from swarm_chem_env.experiments import (  # noqa: E402
+    curve_figure,
+    map_jobs,
+    portable,
+    resolve,
+    setting_text,
+    write_csv,
+)
+from swarm_chem_env.experiments.design_targets import TARGETS  # noqa: E402
+from swarm_chem_env.experiments.scoring import evaluate_setting  # noqa: E402
 
 METHODS = ("random", "tpe", "rspg", "marl")
+COLORS = {"random": "C1", "tpe": "C2", "rspg": "C3", "marl": "C4"}
 LABELS = {"random": "random", "tpe": "TPE", "rspg": "RSPG (RL)",
           "marl": "per-species RSPG (MARL)", "paper": "paper"}
 
@@ -62,7 +63,7 @@ def _slug(name: str) -> str:
 def _run(job: dict) -> dict:
     """One (target, method, seed) run: its curve and its proposals (full and early). A run
     whose ``run.json`` (same job) is already in its folder is read back, not repeated."""
-    d = Path(job["dir"])
+    d = resolve(job["dir"])
     done = d / "run.json"
     if done.is_file():
         old = json.loads(done.read_text())
@@ -107,11 +108,10 @@ def _run_fresh(job: dict, d: Path) -> dict:
 
 
 def _evaluate(job: dict) -> dict:
-    rows = fresh_seed_episodes(job["target"], job["species"], job["bound"], job["orbitals"],
-                               [EVAL_SEED0 + k for k in range(job["n"])], job["iterations"])
-    sc = scores(rows)
+    sc = evaluate_setting(job["target"], job["species"], job["bound"], job["orbitals"],
+                          job["n"], job["iterations"])
     return {**job, "graded": sc["graded"], "graded_ci": sc["graded_ci95"],
-            "exact": sc["exact"], "exact_ci": sc["exact_ci95"], "census": rows[0][3]}
+            "exact": sc["exact"], "exact_ci": sc["exact_ci95"], "census": sc["census"]}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -193,7 +193,7 @@ def _jobs(args, targets, methods, marl, early, n_seeds) -> list[dict]:
         return {"budget": args.budget, "iterations": args.iterations, "early": early}
 
     return [{"name": name, "target": t, "species": sp, "method": m, "seed": s, **sizes(m),
-             "dir": str(out / "runs" / _slug(name) / f"{m}_seed{s}")}
+             "dir": portable(out / "runs" / _slug(name) / f"{m}_seed{s}")}
             | ({"extra": args.rspg_args.split()} if m == "rspg" and args.rspg_args else {})
             for name, t, sp, _ in targets for m in methods + (["marl"] if name in marl else [])
             for s in range(1, (n_seeds[name] if m != "marl" else args.seeds) + 1)]
@@ -224,7 +224,7 @@ def _evaluations(runs, targets, args) -> dict[tuple[str, str], dict]:
             e = json.loads(line)
             known[json.dumps({k: e[k] for k in want[0]} if want else {})] = e
     todo = [j for j in want if json.dumps(j) not in known]
-    fresh = _map(_evaluate, todo, args.workers)
+    fresh = map_jobs(_evaluate, todo, args.workers)
     if fresh:
         store.parent.mkdir(parents=True, exist_ok=True)
         with open(store, "a") as fh:
@@ -282,7 +282,7 @@ def main(argv=None) -> dict:
     except ValueError:
         ap.error(f"--seeds-per-target: expected NAME=INT,..., found {args.seeds_per_target!r}")
     n_seeds = {name: per.get(name, args.seeds) for name, *_ in targets}
-    runs = _map(_run, _jobs(args, targets, methods, marl, early, n_seeds), args.workers)
+    runs = map_jobs(_run, _jobs(args, targets, methods, marl, early, n_seeds), args.workers)
     for r in runs:
         print(f"{r['name']:16s} {r['method']:7s} seed {r['seed']}  train best "
               f"{r['full']['graded']:.3f}  ({r['episodes']} episodes)", flush=True)
@@ -294,7 +294,7 @@ def main(argv=None) -> dict:
             e = evals[(name, json.dumps([paper[0], paper[1]]))]
             paper_rows[name] = {"graded": e["graded"], "graded_ci95": e["graded_ci"],
                                 "exact": e["exact"], "exact_ci95": e["exact_ci"]}
-    results = {"settings": {k: (str(v) if isinstance(v, Path) else v)
+    results = {"settings": {k: (portable(v) if isinstance(v, Path) else v)
                             for k, v in vars(args).items()} | {"early": early},
                "rows": rows, "paper": paper_rows, "n_seeds": n_seeds,
                "curves": {f"{r['name']}|{r['method']}|{r['seed']}": r["curve"] for r in runs},
@@ -347,28 +347,14 @@ def _with_baseline(results: dict, base: dict, names: list, methods: list) -> Non
         r["method"] == m for r in rows)]}
 
 
-def _map(fn, jobs, workers):
-    if workers <= 1:
-        return [fn(j) for j in jobs]
-    import multiprocessing
-
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as ex:
-        return list(ex.map(fn, jobs))
-
-
 def _fmt(target, species, p) -> str:
     from swarm_chem_env.design.swarm import design_swarm
-    from swarm_chem_env.design.learners.options import constraints_text
 
-    return constraints_text(p["bound"], p["orbitals"], design_swarm(target, species).symbols)
+    return setting_text(p["bound"], p["orbitals"], design_swarm(target, species).symbols)
 
 
 def _write(out, rows, paper_rows, results, names, methods, args, early) -> None:
-    cols = list(rows[0]) if rows else []
-    with open(out / "table.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(out / "table.csv", rows, list(rows[0]) if rows else [])
     head = (f"Fresh-seed scores ({args.eval_seeds} seeds x {args.eval_iterations} iterations) "
             f"of each run's proposal; mean over the runs per method (runs: "
             f"{', '.join(f'{k} {v}' for k, v in results['n_seeds'].items())}) [min, max]; "
@@ -411,44 +397,20 @@ def _write(out, rows, paper_rows, results, names, methods, args, early) -> None:
 
 
 def _plot(out, curves, names, methods, args) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    n = len(names)
-    nc = min(3, n)
-    nr = math.ceil(n / nc)
-    fig, axes = plt.subplots(nr, nc, figsize=(4.3 * nc, 3.3 * nr), squeeze=False)
-    grid = np.linspace(0, args.budget * args.iterations, 200)
-    colors = {"random": "C1", "tpe": "C2", "rspg": "C3", "marl": "C4"}
-    for ax, name in zip(axes.ravel(), names, strict=False):
+    """``curves.png``: per target, each method's best training score so far against simulated
+    iterations, mean over runs with a min-max band."""
+    panels = {}
+    for name in names:
+        panels[name] = {}
         for m in methods:
-            ys = []
-            for key, pts in curves.items():
-                t, mm, _ = key.split("|")
-                if t != name or mm != m or not pts:
-                    continue
-                x = np.array([p[0] for p in pts], float)
-                y = np.array([p[1] for p in pts], float)
-                idx = np.searchsorted(x, grid, side="right") - 1
-                ys.append(np.where(idx >= 0, y[np.clip(idx, 0, None)], 0.0))
-            if not ys:
-                continue
-            ys = np.array(ys)
-            ax.plot(grid / 1e6, ys.mean(0), color=colors[m], label=LABELS[m])
-            ax.fill_between(grid / 1e6, ys.min(0), ys.max(0), color=colors[m], alpha=0.2)
-        ax.set_title(name)
-        ax.set_xlabel("simulated iterations (millions)")
-        ax.set_ylabel("best graded so far (training)")
-        ax.set_ylim(-0.02, 1.02)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="lower right")
-    for ax in axes.ravel()[n:]:
-        ax.axis("off")
-    fig.tight_layout()
-    fig.savefig(out / "curves.png", dpi=110)
-    plt.close(fig)
+            runs = [pts for key, pts in curves.items()
+                    if key.split("|")[:2] == [name, m] and pts]
+            if runs:
+                panels[name][LABELS[m]] = runs
+    curve_figure(panels, out / "curves.png", np.linspace(0, args.budget * args.iterations, 200),
+                 stat="mean", band="minmax", xlabel="simulated iterations (millions)",
+                 ylabel="best graded so far (training)", xscale=1e6, ylim=(-0.02, 1.02),
+                 colors={LABELS[k]: c for k, c in COLORS.items()})
 
 
 if __name__ == "__main__":

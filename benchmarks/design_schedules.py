@@ -36,20 +36,21 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
-for p in (REPO, REPO / "benchmarks"):
-    if str(p) not in sys.path:
-        sys.path.insert(0, str(p))
-
-from design_amortised import _cached, _fmt, write_csv  # noqa: E402
-from design_full_size import EVAL_SEED0  # noqa: E402
-from design_learners import _map  # noqa: E402
+from swarm_chem_env.experiments import (  # noqa: E402
+    cached,
+    map_jobs,
+    mean_ci,
+    portable,
+    resolve,
+    setting_text,
+    write_csv,
+)
+from swarm_chem_env.experiments.seeds import DESIGN_EVAL  # noqa: E402
 
 
 def schedule_episodes(target: str, species: str, schedule: list[dict], seeds: list[int],
@@ -82,15 +83,13 @@ def greedy_policy_episodes(target: str, species: str, policy_path: str, seeds: l
     env = BondDesignVectorEnv(len(seeds), target=target, species=species,
                               iterations=iterations, decisions=decisions)
     first = env.envs[0]
-    inputs = torch.load(policy_path, weights_only=False)["args"]["inputs"]
-    policy = load_policy(policy_path, env.single_observation_space.shape[0], first.S,
+    inputs = torch.load(resolve(policy_path), weights_only=False)["args"]["inputs"]
+    policy = load_policy(resolve(policy_path), env.single_observation_space.shape[0], first.S,
                          first.max_bond)
     return greedy_episodes(policy, env, seeds, inputs)
 
 
 def _stats(infos: list[dict]) -> dict:
-    from swarm_chem_env.reproduce.stats import mean_ci
-
     g, gh = mean_ci([i["graded"] for i in infos], 0.95)
     x, xh = mean_ci([i["exact"] for i in infos], 0.95)
     return {"graded": g, "graded_ci95": gh, "exact": x, "exact_ci95": xh,
@@ -102,7 +101,7 @@ def _static(job: dict) -> dict:
 
     r = search(job["target"], species=job["species"], method="exhaustive",
                seeds=list(range(job["seeds"])), iterations=job["total"],
-               workers=job["workers"], out=job["dir"], progress=False)
+               workers=job["workers"], out=resolve(job["dir"]), progress=False)
     top = sorted(r.ranking(), key=lambda e: (-e.exact, -e.graded, e.class_id))[:job["top"]]
     return {"iterations_used": r.simulated_iterations, "episodes": r.episodes,
             "top": [{"bound": list(e.bound), "orbitals": [list(o) for o in e.orbitals],
@@ -118,18 +117,18 @@ def _learn(job: dict) -> dict:
                "--iterations", str(job["total"] // job["decisions"]),
                "--inputs", job["inputs"], "--reward", "exact", "--budget", str(job["budget"]),
                "--rescore", str(job["rescore"]), "--seed", str(job["seed"]),
-               "--checkpoints", "", "--out", job["dir"]])
+               "--checkpoints", "", "--out", str(resolve(job["dir"]))])
     return {"iterations_used": s["iterations"], "episodes": s["episodes"],
             "proposal": s["proposal"]}
 
 
 def _run_job(item) -> dict:
     kind, job, path = item
-    return _cached(Path(path), job, _static if kind == "static" else _learn)
+    return cached(resolve(path), job, _static if kind == "static" else _learn)
 
 
 def _score(job: dict) -> dict:
-    seeds = [EVAL_SEED0 + k for k in range(job["n"])]
+    seeds = DESIGN_EVAL.seeds(job["n"])
     per = job["total"] // job["decisions"]
     if job.get("policy"):
         infos = greedy_policy_episodes(job["target"], job["species"], job["policy"], seeds,
@@ -170,16 +169,17 @@ def main(argv=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     base = {"target": args.target, "species": args.species, "total": args.total}
     static_job = {**base, "seeds": args.static_seeds, "top": args.static_top,
-                  "workers": args.workers, "dir": str(out / "static")}
-    static = _run_job(("static", static_job, str(out / "static.json")))
+                  "workers": args.workers, "dir": portable(out / "static")}
+    static = _run_job(("static", static_job, portable(out / "static.json")))
     learn_jobs = [("learn", {**base, "decisions": args.decisions, "inputs": inp,
                              "budget": args.budget, "rescore": args.rescore, "seed": s,
-                             "dir": str(out / f"{inp}_{s}")}, str(out / f"{inp}_{s}.json"))
+                             "dir": portable(out / f"{inp}_{s}")},
+                   portable(out / f"{inp}_{s}.json"))
                   for inp in ("open", "closed") for s in range(1, args.seeds + 1)]
-    runs = _map(_run_job, learn_jobs, args.workers)
+    runs = map_jobs(_run_job, learn_jobs, args.workers)
     entries = _entries(static, learn_jobs, runs, args)
     ev = {"n": args.eval_seeds, "decisions": args.decisions, **base}
-    scored = _map(_score, [{**ev, **e["job"]} for e in entries], args.workers)
+    scored = map_jobs(_score, [{**ev, **e["job"]} for e in entries], args.workers)
     rows = []
     for e, sc in zip(entries, scored, strict=True):
         rows.append({"method": e["method"], "run": e["run"], "setting": e["setting"],
@@ -188,13 +188,17 @@ def main(argv=None) -> dict:
                      "cost_iterations": e["cost"], "census": json.dumps(sc["census"]),
                      "greedy_schedules": json.dumps(sc["schedules"])})
     summary = _summarise(rows)
-    results = {"settings": {k: (str(v) if isinstance(v, Path) else v)
+    results = {"settings": {k: (portable(v) if isinstance(v, Path) else v)
                             for k, v in vars(args).items()},
                "rows": rows, "summary": summary, "wall_time_s": time.perf_counter() - t0}
     _write(out, rows, results, args)
     print(json.dumps({"target": args.target, "out": str(out), **summary,
                       "wall_time_s": round(results["wall_time_s"], 1)}))
     return results
+
+
+def _fmt(syms, p) -> str:
+    return setting_text(p["bound"], p["orbitals"], syms)
 
 
 def _sched_text(syms, sched) -> str:
@@ -221,7 +225,7 @@ def _entries(static: dict, learn_jobs, runs, args) -> list[dict]:
         if job["inputs"] == "closed":
             out.append({"method": "closed-loop (greedy policy)", "run": job["seed"],
                         "setting": "policy", "cost": r["iterations_used"],
-                        "job": {"policy": str(Path(job["dir"]) / "policy.pt")}})
+                        "job": {"policy": portable(resolve(job["dir"]) / "policy.pt")}})
     return out
 
 

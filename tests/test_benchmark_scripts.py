@@ -105,9 +105,20 @@ def test_design_full_size_scores_the_paper_water_rules():
     assert bad.returncode == 2 and "error:" in bad.stderr and "Traceback" not in bad.stderr
 
 
+def _script(name: str):
+    """A benchmark script as a module (loaded from its file: benchmarks/ is not a package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", REPO / "benchmarks" /
+                                                  f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def test_amortised_split_holds_out_every_kind_disjointly():
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    from design_amortised import generate_targets, split
+    mod = _script("design_amortised")
+    generate_targets, split = mod.generate_targets, mod.split
 
     targets = generate_targets()
     every = [t for v in targets.values() for t in v]
