@@ -69,7 +69,7 @@ _FULL = (RunSpec("bc-deepsets", "bc", "deepsets", (0, 1, 2, 3, 4)),
          RunSpec("bc-mlp", "bc", "mlp", (0, 1, 2)),
          RunSpec("ippo-mlp", "ippo", "mlp", (0, 1, 2)),
          RunSpec("mappo-mlp", "mappo", "mlp", (0, 1, 2)),
-         RunSpec("ippo-deepsets", "ippo", "deepsets", (0, 1, 2, 3, 4)),
+         RunSpec("ippo-deepsets", "ippo", "deepsets", (0, 1, 2)),
          RunSpec("mappo-deepsets", "mappo", "deepsets", (0, 1, 2)))
 
 PLANS = {
