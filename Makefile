@@ -14,7 +14,7 @@ $(VENV)/.installed: pyproject.toml
 	# (as in CI); on a stock PyPI set-up pass TORCH_INDEX=https://download.pytorch.org/whl/cpu,
 	# or an unpinned/plain torch pulls a multi-GB CUDA build (see README "Install")
 	$(BIN)/python -m pip install --quiet torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
-	$(BIN)/python -m pip install --quiet -e ".[rl,ray,torchrl,rllib,media,design,dev,docs]"
+	$(BIN)/python -m pip install --quiet -e ".[rl,ray,torchrl,rllib,media,design,dev,docs,marl]"
 	touch $@
 
 install: $(VENV)/.installed
