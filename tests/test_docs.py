@@ -259,3 +259,11 @@ def test_env_card_docstring_examples(name):
     runner, report = doctest.DocTestRunner(optionflags=FLAGS), []
     runner.run(test, out=report.append)
     assert runner.failures == 0, "".join(report)
+
+
+def test_readme_links_exist():
+    """The README is read on the forge, not built: every relative link must name a file."""
+    text = (REPO / "README.md").read_text()
+    for target in re.findall(r"\]\(([^)\s#]+)(?:#[^)]*)?\)", text):
+        if "://" not in target:
+            assert (REPO / target).exists(), f"README links to a missing {target}"
