@@ -123,11 +123,11 @@ def profile(sim: Simulator, reps: int) -> dict:
     lone[:, nbase:] = 0.0  # no neighbour slots: the sampler without its pair terms
     pos, vel, hd = st.positions.copy(), st.velocities.copy(), st.heading.copy()
 
+    records = sim.step_records()
+
     def fused():
         p, q, h = pos.copy(), vel.copy(), hd.copy()
-        advance(p, q, h, st.species, st.bonds, st.bond_counts, st.bounded, st.anchor,
-                k.bound, t.orbitals, t.bound, t.precedence, step, seed, lam, ap, k.kinds,
-                k.kinematics_params, f, i, t.mass, t.pair, k.ids)
+        advance(records[0]._replace(pos=p, vel=q, heading=h), *records[1:], step)
 
     stages = {
         "neighbour lists": lambda: neighbour_lists(st.positions, lam),

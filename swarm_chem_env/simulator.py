@@ -47,7 +47,15 @@ from .physics.neighbours import neighbour_lists
 from .physics.observation import ObsLayout, build_observations
 from .physics.rng import STREAM_HEADING, STREAM_INIT, uniforms
 from .physics.sampler import controller_params, gibbs_velocities
-from .physics.step import advance, advance_many, integrate
+from .physics.step import (
+    StepArena,
+    StepControl,
+    StepState,
+    StepTables,
+    advance,
+    advance_many,
+    integrate,
+)
 from .physics.tables import SpeciesTables
 from .protocol import PAPER_ITERATIONS
 from .state import StateFileError, SwarmState, load_constraints, load_state, save_state
@@ -257,6 +265,18 @@ class Simulator:
         f, i = self._params
         return KernelInputs(f, i, self._arena_params, self._kinds, self._kparams, self._ids,
                             self._bound)
+
+    def step_records(self) -> tuple[StepState, StepTables, StepControl, StepArena]:
+        """The compiled step's inputs as its four records (:mod:`.physics.step`): the state
+        now, the species tables and bound in force, the controller with this run's seed, the
+        arena and kinematics."""
+        st, t = self.state, self.tables
+        f, i = self._params
+        return (StepState(st.positions, st.velocities, st.heading, st.species, st.anchor,
+                          st.bonds, st.bond_counts, st.bounded),
+                StepTables(self._bound, t.orbitals, t.bound, t.precedence, t.mass, t.pair),
+                StepControl(self.config.world.sensing, f, i, self._ids, np.uint64(st.seed)),
+                StepArena(self._arena_params, self._kinds, self._kparams))
 
     # ---- anchors --------------------------------------------------------------------------
     @property
@@ -474,13 +494,8 @@ class Simulator:
 
     def _advance(self) -> StepMetrics:
         st = self.state
-        f, i = self._params
-        t = self.tables
-        st.bonds, st.bond_counts, st.bounded, ve, rb, mo = advance(
-            st.positions, st.velocities, st.heading, st.species, st.bonds, st.bond_counts,
-            st.bounded, st.anchor, self._bound, t.orbitals, t.bound, t.precedence, st.step,
-            np.uint64(st.seed), self.config.world.sensing, self._arena_params, self._kinds,
-            self._kparams, f, i, t.mass, t.pair, self._ids)
+        new, ve, rb, mo = advance(*self.step_records(), st.step)
+        st.bonds, st.bond_counts, st.bounded = new.bonds, new.counts, new.bounded
         it = st.step
         st.step += 1
         self._apply_schedule()
@@ -565,13 +580,8 @@ class Simulator:
             return 1
         k = self._free_steps(min(limit, CHUNK, out.shape[0]))
         st = self.state
-        f, i = self._params
-        t = self.tables
-        st.bonds, st.bond_counts, st.bounded = advance_many(
-            k, st.positions, st.velocities, st.heading, st.species, st.bonds, st.bond_counts,
-            st.bounded, st.anchor, self._bound, t.orbitals, t.bound, t.precedence, st.step,
-            np.uint64(st.seed), self.config.world.sensing, self._arena_params, self._kinds,
-            self._kparams, f, i, t.mass, t.pair, self._ids, out[:k, :4])
+        new = advance_many(k, *self.step_records(), st.step, out[:k, :4])
+        st.bonds, st.bond_counts, st.bounded = new.bonds, new.counts, new.bounded
         st.step += k
         self._apply_schedule()
         return k

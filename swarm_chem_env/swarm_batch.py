@@ -28,7 +28,7 @@ from ._checks import check_int
 from .configs import load_config
 from .metrics import census as _census
 from .physics.constraints import Constraints, constraints_arg
-from .physics.step import advance_batch
+from .physics.step import StepArena, StepControl, StepState, StepTables, advance_batch
 from .simulator import Simulator
 from .state import SwarmState
 
@@ -181,12 +181,14 @@ class SwarmBatch:
         k = sim.kernel_inputs
         t = sim.tables
         out = np.full((self.size, steps, 4), np.nan)
-        advance_batch(steps, act, self.positions, self.velocities, self.heading, st.species,
-                      self.bonds, self.bond_counts, self.bounded, st.anchor, self._bound_r,
-                      _readonly(self.orbitals), _readonly(self.bound), t.precedence,
-                      self.steps, self.seeds, self.config.world.sensing, k.arena_params,
-                      k.kinds, k.kinematics_params, k.f_params, k.i_params, t.mass, t.pair,
-                      k.ids, out)
+        advance_batch(
+            steps, act,
+            StepState(self.positions, self.velocities, self.heading, st.species, st.anchor,
+                      self.bonds, self.bond_counts, self.bounded),
+            StepTables(self._bound_r, _readonly(self.orbitals), _readonly(self.bound),
+                       t.precedence, t.mass, t.pair),
+            StepControl(self.config.world.sensing, k.f_params, k.i_params, k.ids, self.seeds),
+            StepArena(k.arena_params, k.kinds, k.kinematics_params), self.steps, out)
         return out
 
 

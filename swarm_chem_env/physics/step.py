@@ -9,6 +9,8 @@ exactly the same kernels as the step-by-step path (sense → partition → obser
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numba
 import numpy as np
 
@@ -20,33 +22,51 @@ from .neighbours import neighbour_lists
 from .observation import build_observations, row_size
 from .sampler import controller_record, gibbs_velocities
 
-__all__ = ["advance", "advance_many", "advance_batch", "integrate"]
+__all__ = ["StepArena", "StepControl", "StepState", "StepTables", "advance", "advance_batch",
+           "advance_many", "integrate"]
+
+
+#: The kernels' inputs as four records (numba takes namedtuples of arrays as arguments):
+#: the swarm's arrays a step reads and changes (positions, velocities, headings in place; the
+#: bond lists replaced, :func:`advance` returns a new record with them), ...
+StepState = namedtuple("StepState", "pos vel heading species anchor bonds counts bounded")
+#: ... the species tables (each robot's bound, int32; orbitals (S, S); the types' bounds (S,);
+#: the bond precedence; masses; the pair table), ...
+StepTables = namedtuple("StepTables", "bound_r orbitals bound_t prec mass pair")
+#: ... the controller (sensing range, float and int parameters, robot ids: the draws' streams;
+#: the run seed, uint64) ...
+StepControl = namedtuple("StepControl", "lam fparams iparams ids seed")
+#: ... and the arena and kinematics (the arena's parameters, each robot's kinematics kind, the
+#: kinematics parameters).
+StepArena = namedtuple("StepArena", "params kinds kparams")
 
 
 @numba.njit(cache=True)
-def advance(pos, vel, heading, species, bonds, counts, bounded, anchor, bound_r, orbitals,
-            bound_t, prec, step, seed, lam, arena_params, kinds, kparams, fparams, iparams, mass,
-            pair, ids):
-    """One iteration in place on pos/vel/heading; returns (bonds, counts, bounded, metrics
-    triple)."""
-    c = controller_record(fparams, iparams)
+def advance(state, tables, control, arena, step):
+    """One iteration (iteration ``step``) in place on the state's pos/vel/heading; returns
+    (the state with the new bond lists, velocity error, remaining bonds, molecules)."""
+    pos, vel, heading, species = state.pos, state.vel, state.heading, state.species
+    orbitals, ap = tables.orbitals, arena.params
+    c = controller_record(control.fparams, control.iparams)
     n = pos.shape[0]
     S = orbitals.shape[0]
-    start, index, _ = neighbour_lists(pos, lam)
-    start, index = visible_neighbours(c.arena, arena_params, pos, start, index)
-    nb, nc, nbd = bond_partition_kernel(species, orbitals, bound_t, prec, bonds, counts, start,
-                                        index)
+    start, index, _ = neighbour_lists(pos, control.lam)
+    start, index = visible_neighbours(c.arena, ap, pos, start, index)
+    nb, nc, nbd = bond_partition_kernel(species, orbitals, tables.bound_t, tables.prec,
+                                        state.bonds, state.counts, start, index)
     kmax = 0
     for i in range(n):
         kmax = max(kmax, start[i + 1] - start[i])
     obs = np.empty((n, row_size(S, c.n_wall, kmax)), np.float32)
-    build_observations(pos, vel, species, orbitals, nb, nc, nbd, bounded, start, index, kmax,
-                       c.arena, arena_params, c.n_wall, obs)
-    v = gibbs_velocities(obs, ids, step, seed, fparams, iparams, mass, pair, arena_params)
+    build_observations(pos, vel, species, orbitals, nb, nc, nbd, state.bounded, start, index,
+                       kmax, c.arena, ap, c.n_wall, obs)
+    v = gibbs_velocities(obs, control.ids, step, control.seed, control.fparams,
+                         control.iparams, tables.mass, tables.pair, ap)
     # the controller's velocities are already within the bound (sat is exact and idempotent)
-    integrate(kinds, kparams, pos, vel, heading, v, anchor, c.dt, c.vmax, c.l2)
-    ve, rb, mo = swarm_metrics_kernel(vel, nb, nc, nbd, bound_r)
-    return nb, nc, nbd, ve, rb, mo
+    integrate(arena.kinds, arena.kparams, pos, vel, heading, v, state.anchor, c.dt, c.vmax,
+              c.l2)
+    ve, rb, mo = swarm_metrics_kernel(vel, nb, nc, nbd, tables.bound_r)
+    return StepState(pos, vel, heading, species, state.anchor, nb, nc, nbd), ve, rb, mo
 
 
 @numba.njit(cache=True)
@@ -57,45 +77,42 @@ def integrate(kinds, kparams, pos, vel, heading, v, anchor, dt, vmax, l2):
 
 
 @numba.njit(cache=True)
-def advance_many(n_steps, pos, vel, heading, species, bonds, counts, bounded, anchor, bound_r,
-                 orbitals, bound_t, prec, step, seed, lam, arena_params, kinds, kparams, fparams,
-                 iparams, mass, pair, ids, out):
+def advance_many(n_steps, state, tables, control, arena, step, out):
     """``n_steps`` iterations of :func:`advance` in one call, from iteration ``step``; row t of
     ``out`` (n_steps, 4) float64 gets (iteration, velocity error, remaining bonds, molecules).
-    Returns the final (bonds, counts, bounded); pos/vel/heading change in place. Bit-identical
-    to calling :func:`advance` n_steps times."""
+    Returns the final state record (its bond lists); pos/vel/heading change in place.
+    Bit-identical to calling :func:`advance` n_steps times."""
     for t in range(n_steps):
-        bonds, counts, bounded, ve, rb, mo = advance(
-            pos, vel, heading, species, bonds, counts, bounded, anchor, bound_r, orbitals,
-            bound_t, prec, step + t, seed, lam, arena_params, kinds, kparams, fparams, iparams,
-            mass, pair, ids)
+        state, ve, rb, mo = advance(state, tables, control, arena, step + t)
         out[t, 0] = step + t
         out[t, 1] = ve
         out[t, 2] = rb
         out[t, 3] = mo
-    return bonds, counts, bounded
+    return state
 
 
 @numba.njit(cache=True)
-def advance_batch(n_steps, active, pos, vel, heading, species, bonds, counts, bounded, anchor,
-                  bound_r, orbitals, bound_t, prec, steps, seeds, lam, arena_params, kinds,
-                  kparams, fparams, iparams, mass, pair, ids, out):
+def advance_batch(n_steps, active, state, tables, control, arena, steps, out):
     """B independent swarms of one config, each ``n_steps`` iterations of :func:`advance_many`,
-    in one call. Per swarm b (leading axis of every per-swarm array): pos (B, n, 2), vel,
-    heading (B, n), bonds (B, n, S, M), counts (B, n, S), bounded (B, n), bound_r (B, n),
-    orbitals (B, S, S), bound_t (B, S), steps (B,) int64, seeds (B,) uint64, out (B, n_steps, 4);
-    shared: species, anchor, kinds, ids and the parameter tables. Swarms with ``active[b]``
-    false are left as they are. Everything changes in place (steps[b] += n_steps); swarm b's
-    result is bit-identical to running it alone."""
-    for b in range(pos.shape[0]):
+    in one call. The records hold every swarm (leading axis b of every per-swarm array): state
+    pos (B, n, 2), vel, heading (B, n), bonds (B, n, S, M), counts (B, n, S), bounded (B, n);
+    tables bound_r (B, n), orbitals (B, S, S), bound_t (B, S); control seed (B,) uint64; steps
+    (B,) int64, out (B, n_steps, 4); shared: species, anchor, ids, the other tables and the
+    arena. Swarms with ``active[b]`` false are left as they are. Everything changes in place
+    (steps[b] += n_steps); swarm b's result is bit-identical to running it alone."""
+    for b in range(state.pos.shape[0]):
         if not active[b]:
             continue
-        nb, nc, nbd = advance_many(
-            n_steps, pos[b], vel[b], heading[b], species, bonds[b], counts[b], bounded[b],
-            anchor, bound_r[b], orbitals[b], bound_t[b], prec, steps[b], seeds[b], lam,
-            arena_params, kinds, kparams, fparams, iparams, mass, pair, ids, out[b])
-        bonds[b] = nb
-        counts[b] = nc
-        bounded[b] = nbd
+        one = advance_many(
+            n_steps,
+            StepState(state.pos[b], state.vel[b], state.heading[b], state.species, state.anchor,
+                      state.bonds[b], state.counts[b], state.bounded[b]),
+            StepTables(tables.bound_r[b], tables.orbitals[b], tables.bound_t[b], tables.prec,
+                       tables.mass, tables.pair),
+            StepControl(control.lam, control.fparams, control.iparams, control.ids,
+                        control.seed[b]),
+            arena, steps[b], out[b])
+        state.bonds[b] = one.bonds
+        state.counts[b] = one.counts
+        state.bounded[b] = one.bounded
         steps[b] += n_steps
-
