@@ -21,6 +21,7 @@ Not batched: anchor schedules (each swarm would need its moves at its own step; 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -32,7 +33,7 @@ from .physics.step import StepArena, StepControl, StepState, StepTables, advance
 from .simulator import Simulator
 from .state import SwarmState
 
-__all__ = ["SwarmBatch", "SwarmSlot"]
+__all__ = ["OneSwarm", "SwarmBatch", "SwarmSlot"]
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -192,9 +193,38 @@ class SwarmBatch:
         return out
 
 
+@runtime_checkable
+class OneSwarm(Protocol):
+    """The verbs of one swarm that the design envs and episode runners use, declared once:
+    a :class:`~swarm_chem_env.Simulator` has them, and so has one swarm of a batch
+    (:class:`SwarmSlot`)."""
+
+    config: Any
+
+    @property
+    def state(self) -> SwarmState: ...
+
+    @property
+    def n(self) -> int: ...
+
+    @property
+    def constraints(self) -> tuple[np.ndarray, np.ndarray]: ...
+
+    @property
+    def bond_constraints(self) -> Constraints: ...
+
+    def reset(self, seed: int) -> SwarmState: ...
+
+    def set_constraints(self, orbitals=None, bound=None) -> None: ...
+
+    def census(self) -> dict: ...
+
+    def advance(self, steps: int) -> Any: ...
+
+
 class SwarmSlot:
-    """One swarm of a :class:`SwarmBatch`, with the :class:`Simulator` verbs a per-swarm
-    adapter needs (``state``, ``reset``, ``set_constraints``, ``constraints``, ``census``,
+    """One swarm of a :class:`SwarmBatch`, with the :class:`Simulator` verbs of
+    :class:`OneSwarm` (``state``, ``reset``, ``set_constraints``, ``constraints``, ``census``,
     ``advance``): the design env's vector form gives each sub-env one. ``advance`` moves this
     swarm alone; the vector env advances the whole batch at once instead."""
 

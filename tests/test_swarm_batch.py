@@ -178,3 +178,19 @@ def test_sb3_vec_env_equals_dummy_vec_env():
             assert x["census"] == y["census"]
             if "terminal_observation" in y:
                 assert np.array_equal(x["terminal_observation"], y["terminal_observation"])
+
+
+def test_a_simulator_and_a_batch_slot_declare_the_same_one_swarm_verbs():
+    from swarm_chem_env.swarm_batch import OneSwarm, SwarmSlot
+
+    cfg = design_swarm("H2O", "hydrogen=8,oxygen=4")
+    sim = Simulator(cfg, seed=1)
+    slot = SwarmSlot(SwarmBatch(cfg, [1, 2]), 1)
+    assert isinstance(sim, OneSwarm) and isinstance(slot, OneSwarm)
+    assert not isinstance(object(), OneSwarm)
+    sim.reset(2)
+    slot.reset(2)
+    sim.advance(20)
+    slot.advance(20)
+    np.testing.assert_array_equal(sim.state.positions, slot.state.positions)
+    assert sim.census() == slot.census()
