@@ -4,8 +4,7 @@
 module          what
 ==============  ==============================================================================
 ``targets``     the Objective interface and its registry: formula, shape (networkx isomorphism),
-                mixture and bridge targets; exact and graded
-                scores of a swarm state
+                mixture and bridge targets; exact and graded scores of a swarm state
 ``canonical``   the canonical form of bond constraints (one representative per class of
                 settings that behave alike), class ids, the MultiDiscrete action encoding
 ``episodes``    an episode's record and the one early-stop loop (batches; a simulator is a
@@ -18,7 +17,8 @@ module          what
                 anchors placed, runs scored on their connection checks, the designed rules
 ``bridge_env``  ``swarm_chem_env/BridgeDesign-v0``, the sibling env for bridges
 ``tally``       what a designer has seen, its proposal, and the one ranking rule
-``search``      exhaustive, random and TPE (Optuna) search over the canonical classes, cached
+``designers``  the Designer interface (ask / tell): the exhaustive, random and TPE designers
+``search``      the search: a designer driven to its budget over a cached episode executor
 ``learners``    the learners (risk-seeking PG, per-species, PPO) behind ``train/*.py``
 ==============  ==============================================================================
 """
