@@ -26,7 +26,7 @@ from .batch import SwarmBatchEnv
 from .evaluate import _Gibbs, evaluate_policy_net, training_seeds
 from .models import PolicyNet
 from .ppo import save_policy
-from .tasks import Task, get_task
+from .tasks import get_task
 
 __all__ = ["BCConfig", "gibbs_dataset", "clone", "main"]
 
@@ -35,7 +35,8 @@ __all__ = ["BCConfig", "gibbs_dataset", "clone", "main"]
 class BCConfig:
     """Behaviour-cloning options (the script's typed options)."""
 
-    task: str | Task = "water-mini"
+    task: str = "water-mini"
+    """a task of swarm_chem_env.marl.TASKS (from Python, a Task too)"""
     encoder: str = "deepsets"
     """mlp or deepsets"""
     seed: int = 0

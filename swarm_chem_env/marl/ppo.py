@@ -31,7 +31,7 @@ from torchrl.modules import ProbabilisticActor, TanhNormal
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 from .models import CriticNet, PolicyNet
-from .tasks import Task, get_task
+from .tasks import get_task
 from .torchrl_env import SwarmChemTorchRLEnv
 
 __all__ = ["PPOConfig", "ALGORITHMS", "train", "load_policy", "save_policy", "main"]
@@ -44,8 +44,8 @@ _OBS, _ACT = ("agents", "observation"), ("agents", "action")
 class PPOConfig:
     """One training run's options (the script's typed options; every field is a CLI flag)."""
 
-    task: str | Task = "water-mini"
-    """a task of swarm_chem_env.marl.TASKS"""
+    task: str = "water-mini"
+    """a task of swarm_chem_env.marl.TASKS (from Python, a Task too)"""
     algorithm: str = "ippo"
     """ippo (local critic) or mappo (centralised critic)"""
     encoder: str = "deepsets"
