@@ -168,7 +168,7 @@ def _summary(res: dict, points: Sequence[int]) -> dict:
 
 
 def evaluate_policy_net(net, task, n: int, seed_block: int = 0) -> dict:
-    """A network's evaluation during training (curve seeds, block ``seed_block``)."""
+    """A network's (or a named controller's) score on the curve seeds (``seed_block``)."""
     task = get_task(task)
     res = rollout(net, task, curve_seeds(n, seed_block))
     return {"frames": res["frames"], "summary": _summary(res, checkpoints_for(task))}

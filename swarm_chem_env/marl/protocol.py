@@ -31,7 +31,7 @@ import numpy as np
 from ..experiments.curves import curve_figure
 from ..experiments.intervals import bootstrap_iqm, t_interval
 from ..experiments.tables import write_table
-from .evaluate import checkpoints_for, evaluate
+from .evaluate import checkpoints_for, evaluate, evaluate_policy_net
 from .imitation import BCConfig, clone
 from .ppo import PPOConfig, train
 from .tasks import Task, get_task
@@ -196,7 +196,7 @@ def _results_table(plan: Plan, out: Path, trained: dict[str, list[Path]], base: 
     return rows
 
 
-def _curves(plan: Plan, out: Path, trained: dict[str, list[Path]], base: dict) -> None:
+def _curves(plan: Plan, out: Path, trained: dict[str, list[Path]]) -> None:
     task = get_task(plan.task)
     h = checkpoints_for(task)[-1]
     panels: dict[str, dict] = {f"complete {task.target} @{h}": {}, f"paper's molecules @{h}": {},
@@ -213,14 +213,16 @@ def _curves(plan: Plan, out: Path, trained: dict[str, list[Path]], base: dict) -
                 runs.append([(p["frames"], p[k]) for p in c])
                 xmax = max(xmax, c[-1]["frames"])
             panels[title][spec.name] = runs
-    refs = {}
-    for title, k in zip(panels, ("complete", "molecules", None), strict=True):
-        refs[title] = {}
-        for name in ("gibbs", "random"):
-            r = base[name]
-            v = (float(np.mean(r["return"])) if k is None
-                 else float(np.mean([s[-1] for s in r["per_seed"][k]])))
-            refs[title][name] = v
+    refs = {title: {} for title in panels}
+    for name in ("gibbs", "random"):
+        f = out / "baselines" / f"curve-{name}.json"
+        if f.is_file():
+            summ = json.loads(f.read_text())
+        else:  # the reference lines on the curves' own seeds
+            summ = evaluate_policy_net(name, task, plan.ppo.eval_seeds)["summary"]
+            f.write_text(json.dumps(summ) + "\n")
+        for title, k in zip(panels, keys, strict=True):
+            refs[title][name] = summ[k]
     grid = np.linspace(0, xmax, 25)
     curve_figure(panels, out / "curves.png", grid, stat="iqm", band="minmax", refs=refs,
                  xlabel="training frames (swarm steps)", ylabel="value (eval swarms' mean)")
@@ -269,7 +271,7 @@ def run(plan: Plan, out, log=print) -> list[dict]:
             log(f"done {spec.name} s{seed}")
     base = _baselines(plan, out)
     rows = _results_table(plan, out, trained, base)
-    _curves(plan, out, trained, base)
+    _curves(plan, out, trained)
     _transfer(plan, out, trained, rows)
     gm = t_interval([r[-1] for r in base["gibbs"]["per_seed"]["complete"]])
     log(f"gibbs complete at the horizon: {gm.point:.2f} ± {gm.half_width:.2f}")
