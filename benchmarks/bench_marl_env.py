@@ -318,18 +318,23 @@ def cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
-def machine_info(argv) -> dict:
+def load_average() -> list[float]:
+    return [round(x, 2) for x in os.getloadavg()]
+
+
+def machine_info(argv, load_start) -> dict:
     import torchrl
     import vmas
 
     return {"date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "cpu_model": cpu_model(), "cpu_count": os.cpu_count(),
-            "load_average_1_5_15": list(os.getloadavg()), "python": platform.python_version(),
+            "load_average_1_5_15_start": load_start, "load_average_1_5_15_end": load_average(),
+            "python": platform.python_version(),
             "torch": torch.__version__, "numba": numba.__version__, "numpy": np.__version__,
             "vmas": vmas.__version__, "torchrl": torchrl.__version__,
             "torch_threads": torch.get_num_threads(),
             "numba_threads": int(os.environ["NUMBA_NUM_THREADS"]),
-            "command": "python benchmarks/bench_marl_env.py " + " ".join(argv)}
+            "command": " ".join(["python benchmarks/bench_marl_env.py", *argv])}
 
 
 THROUGHPUT_COLUMNS = [
@@ -358,8 +363,10 @@ def write_results(out: Path, rows, crows, info) -> None:
               "torchrl.envs.libs.vmas.VmasEnv, run where one raw VMAS step takes < 1 s.",
               "(c) uses swarm_chem_v0's default reward (molecule-count delta); (a), (b) the "
               "task's census reward. Observations: K = 8 slots.",
-              f"Machine: {info['cpu_model']}, load average {info['load_average_1_5_15']} at "
-              f"the end, torch {info['torch']}, numba {info['numba']}, {info['date_utc']}."]
+              f"Machine: {info['cpu_model']}, {info['cpu_count']} cores, load average (1, 5, "
+              f"15 min) {info['load_average_1_5_15_start']} at the start, "
+              f"{info['load_average_1_5_15_end']} at the end; torch {info['torch']}, numba "
+              f"{info['numba']}, {info['date_utc']}."]
     write_table(out / "throughput", rows, THROUGHPUT_COLUMNS,
                 caption="Agent-steps per second of CPU time, random actions, one thread "
                         "(median of the timed blocks; the wall-clock column counts waits for a "
@@ -417,13 +424,14 @@ def parse_args(argv):
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parse_args(argv)
+    load_start = load_average()
     torch.set_num_threads(1)
     torch.set_num_interop_threads(1)
     sizes = parse_sizes(args.sizes)
     print(f"{'row':4s} {'what':44s} {'B x n':9s}  (CPU time; NUMBA_NUM_THREADS=1, torch 1 thread)")
     rows = throughput_rows(sizes, args)
     crows = controller_rows(sorted({n for _, n in sizes}), args)
-    info = machine_info(argv)
+    info = machine_info(argv, load_start)
     write_results(Path(args.out), rows, crows, info)
     print(json.dumps({"rows": len(rows), "controller_rows": len(crows), "out": args.out,
                       "torchrl_over_physics": {f"{r['B']}x{r['n']}": r["vs_physics"]

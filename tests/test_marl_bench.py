@@ -49,6 +49,6 @@ def test_bench_marl_env_tiny_writes_positive_finite_tables(tmp_path):
     a = next(r for r in rows if r["row"] == "(a)")
     assert float(a["vs_physics"]) == 1.0
     info = json.loads((tmp_path / "machine.json").read_text())
-    for key in ("cpu_model", "torch", "numba", "vmas", "date_utc"):
+    for key in ("cpu_model", "torch", "numba", "vmas", "date_utc", "load_average_1_5_15_start"):
         assert info[key], key
     assert info["numba_threads"] == 1 and info["torch_threads"] == 1
