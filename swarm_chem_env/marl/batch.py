@@ -197,6 +197,12 @@ class SwarmBatchEnv:
         self._all = np.ones(B, bool)
 
     # ---- reset ------------------------------------------------------------------------------
+    def seed_episodes(self, first: int) -> None:
+        """The next restarted swarms take episode seeds ``first``, ``first + 1``, …"""
+        if isinstance(first, bool) or not isinstance(first, (int, np.integer)) or first < 0:
+            raise ValueError(f"seed: expected an integer >= 0, found {first!r}")
+        self._next_seed = int(first)
+
     def reset(self, mask=None, seeds: Sequence[int] | None = None) -> np.ndarray:
         """Restart the swarms where ``mask`` (B,) bool is true (default: all) from fresh
         episode seeds (or the given ``seeds``, one per restarted swarm); returns ``obs``."""

@@ -55,19 +55,29 @@ class SwarmChemTorchRLEnv(EnvBase):
         self.group_map = self._groups()
         self._make_specs()
 
-    def _groups(self) -> dict[str, np.ndarray]:
+    def _groups(self) -> dict[str, slice | np.ndarray]:
+        """Each group's robots: a slice where they are contiguous (a view, no gather)."""
         core = self.core
         if self.group_by == "all":
-            return {"agents": np.arange(core.n_agents)}
+            return {"agents": slice(0, core.n_agents)}
         names = self.core.config.species_names
-        return {names[s]: np.flatnonzero(core.species == s) for s in np.unique(core.species)}
+        out: dict[str, slice | np.ndarray] = {}
+        for s in np.unique(core.species):
+            idx = np.flatnonzero(core.species == s)
+            contiguous = idx[-1] - idx[0] + 1 == idx.size
+            out[names[s]] = slice(int(idx[0]), int(idx[-1]) + 1) if contiguous else idx
+        return out
+
+    @staticmethod
+    def _size(idx) -> int:
+        return idx.stop - idx.start if isinstance(idx, slice) else idx.size
 
     def _make_specs(self) -> None:
         B = self.batch_size
         core = self.core
         obs, act, rew = Composite(shape=B), Composite(shape=B), Composite(shape=B)
         for g, idx in self.group_map.items():
-            shape = B + (idx.size,)
+            shape = B + (self._size(idx),)
             obs[g] = Composite(observation=Unbounded(shape=shape + (core.obs_dim,),
                                                      dtype=torch.float32), shape=shape)
             act[g] = Composite(action=Bounded(-core.v_max, core.v_max, shape=shape + (2,),
@@ -85,17 +95,18 @@ class SwarmChemTorchRLEnv(EnvBase):
 
     # ---- EnvBase ----------------------------------------------------------------------------
     def _set_seed(self, seed: int | None) -> None:
-        self.core._next_seed = 0 if seed is None else int(seed)
+        self.core.seed_episodes(0 if seed is None else int(seed))
 
     def _out(self, with_reward: bool) -> TensorDict:
         core = self.core
         out = {}
         for g, idx in self.group_map.items():
-            grp = {"observation": torch.from_numpy(core.obs[:, idx].copy())}
+            # one copy each: the core's arrays are overwritten by the next step
+            grp = {"observation": torch.from_numpy(np.array(core.obs[:, idx]))}
             if with_reward:
                 grp["reward"] = torch.from_numpy(
                     core.reward[:, idx, None].astype(np.float32))
-            out[g] = TensorDict(grp, batch_size=self.batch_size + (idx.size,))
+            out[g] = TensorDict(grp, batch_size=self.batch_size + (self._size(idx),))
         done = torch.from_numpy(core.done.copy())[:, None]
         out["done"] = done
         out["truncated"] = done.clone()
@@ -113,8 +124,12 @@ class SwarmChemTorchRLEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         core = self.core
-        v = np.empty((core.num_envs, core.n_agents, 2))
-        for g, idx in self.group_map.items():
-            v[:, idx] = tensordict.get((g, "action")).detach().cpu().numpy()
+        if len(self.group_map) == 1:  # one group of every robot: its actions as they come
+            (g,) = self.group_map
+            v = tensordict.get((g, "action")).detach().cpu().numpy()
+        else:
+            v = np.empty((core.num_envs, core.n_agents, 2))
+            for g, idx in self.group_map.items():
+                v[:, idx] = tensordict.get((g, "action")).detach().cpu().numpy()
         core.step_checked(core.check_actions(v))
         return self._out(with_reward=True)
