@@ -1,4 +1,6 @@
-"""Smoke tests of ``train/ppo_bond_design.py`` and ``train/evaluate.py`` (in-process ``main``)."""
+"""Smoke tests of the PPO learner and its evaluation (:mod:`swarm_chem_env.design.learners`,
+in-process ``main``) and of their leaf scripts ``train/ppo_bond_design.py`` and
+``train/evaluate.py``."""
 
 from __future__ import annotations
 
@@ -15,9 +17,7 @@ import pytest
 pytest.importorskip("torch", reason="torch (the rl extra) is not installed")
 pytest.importorskip("stable_baselines3", reason="stable-baselines3 (the rl extra) is not installed")
 
-REPO = Path(__file__).resolve().parents[1]
-if str(REPO) not in sys.path:  # ``train`` is a top-level folder of the repository
-    sys.path.insert(0, str(REPO))
+REPO = Path(__file__).resolve().parents[1]  # the train/ scripts are run from here
 
 from swarm_chem_env.design.learners import evaluate  # noqa: E402
 from swarm_chem_env.design.learners import ppo as ppo_bond_design  # noqa: E402
