@@ -125,7 +125,8 @@ def _design_permove(job: dict) -> dict:
     half the reach); the best is then run through the whole window from every snapshot, which
     gives the next move's snapshots. Greedy: each move's rules are chosen for that move alone.
     Every iteration simulated is charged (snapshots included); a class TPE proposes again is
-    read back, not re-run. ``job["enqueue"]``: settings tried first, per move."""
+    read back, not re-run. ``job["enqueue"]``: settings tried first, per move;
+    ``job["window_cap_s"]`` (the CI size only): no window longer than that."""
     import optuna
 
     from swarm_chem_env import Constraints, Simulator
@@ -147,6 +148,7 @@ def _design_permove(job: dict) -> dict:
     nvec = action_nvec(S, mb)
     sims = [Simulator(cfg, seed=s) for s in job["seeds"]]
     used = {"iterations": 0}
+    cap = round(job["window_cap_s"] / cfg.world.dt) if "window_cap_s" in job else None
 
     def run_from(snaps, c, n):
         out = []
@@ -159,12 +161,12 @@ def _design_permove(job: dict) -> dict:
         return out
 
     c0 = Constraints(*canonical(job["phase0"]["bound"], job["phase0"]["orbitals"], counts))
-    run_from([None] * len(sims), c0, events[0].end - events[0].start)
+    run_from([None] * len(sims), c0, _capped(events[0].end - events[0].start, cap))
     snaps = [sim.state.copy() for sim in sims]
     phases, found = [job["phase0"]], []
     react = round(job["react_s"] / cfg.world.dt)
     for k, e in enumerate(events[1:], start=1):
-        n = e.end - e.start
+        n = _capped(e.end - e.start, cap)
         seen: dict[int, float] = {}
 
         def objective(trial, snaps=snaps, n=n, seen=seen):
@@ -189,6 +191,10 @@ def _design_permove(job: dict) -> dict:
         run_from(snaps, best, n)
         snaps = [sim.state.copy() for sim in sims]
     return {"schedule": phases, "moves": found, "iterations_used": used["iterations"]}
+
+
+def _capped(n: int, cap: int | None) -> int:
+    return n if cap is None else min(n, cap)
 
 
 def _one_shot(policy_path: Path, target: str) -> dict:
@@ -314,7 +320,11 @@ def main(argv=None) -> dict:
                    seeds=[PERMOVE_SEED0 + k for k in range(1 if args.tiny else
                                                            args.permove_seeds)],
                    budget=2 if args.tiny else args.permove_budget,
-                   react_s=1.0 if args.tiny else 60.0, seed=args.seed) for p in presets]
+                   react_s=1.0 if args.tiny else 60.0, seed=args.seed,
+                   # tiny: every window cut to 2 s (a smoke run of the code path: the moves
+                   # then fall after the snapshots); absent at full size, so that committed
+                   # jobs are read back
+                   **({"window_cap_s": 2.0} if args.tiny else {})) for p in presets]
     done.update(zip([j[0] for j in permove], map_jobs(_run_job, permove, args.workers),
                     strict=True))
     print(f"designs done ({time.perf_counter() - t0:.0f} s)", flush=True)

@@ -132,11 +132,19 @@ def test_amortised_split_holds_out_every_kind_disjointly():
     assert split(targets, 10, 1)[1] != held
 
 
-@pytest.mark.heavy
-def test_design_amortised_tiny_scores_one_shot_fine_tuned_and_tpe(tmp_path):
+@pytest.fixture(scope="module")
+def amortised_tiny(tmp_path_factory):
+    """One tiny design_amortised.py run, shared by the tests below (its folder, its process)."""
+    out = tmp_path_factory.mktemp("amortised") / "a"
     proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_amortised.py"),
-                           "--tiny", "--out", str(tmp_path)], capture_output=True, text=True,
+                           "--tiny", "--out", str(out)], capture_output=True, text=True,
                           timeout=900, cwd=REPO)
+    return out, proc
+
+
+@pytest.mark.heavy
+def test_design_amortised_tiny_scores_one_shot_fine_tuned_and_tpe(amortised_tiny):
+    tmp_path, proc = amortised_tiny
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["held_out"] == 2 and last["train_targets"] == 2
@@ -160,22 +168,24 @@ def test_design_amortised_tiny_scores_one_shot_fine_tuned_and_tpe(tmp_path):
 
 
 @pytest.mark.heavy
-def test_design_amortised_reads_another_runs_searches_and_refuses_a_mismatch(tmp_path):
+def test_design_amortised_reads_another_runs_searches_and_refuses_a_mismatch(tmp_path,
+                                                                           amortised_tiny):
     script = str(REPO / "benchmarks" / "design_amortised.py")
 
     def run(out, *extra):
         return subprocess.run([sys.executable, script, "--tiny", "--out", str(out), *extra],
                               capture_output=True, text=True, timeout=900, cwd=REPO)
 
-    assert run(tmp_path / "a").returncode == 0
-    b = run(tmp_path / "b", "--seed", "2", "--tpe-seed", "1", "--tpe-from", str(tmp_path / "a"))
+    a, proc = amortised_tiny  # the tiny run of the test above (run once for both)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    b = run(tmp_path / "b", "--seed", "2", "--tpe-seed", "1", "--tpe-from", str(a))
     assert b.returncode == 0, b.stderr[-2000:]
     assert not (tmp_path / "b" / "tpe").exists()  # nothing searched, nothing written there
-    ra, rb = (json.loads((tmp_path / x / "results.json").read_text()) for x in "ab")
+    ra, rb = (json.loads((d / "results.json").read_text()) for d in (a, tmp_path / "b"))
     tpe = [[r for r in res["rows"] if r["method"] == "TPE"] for res in (ra, rb)]
     assert tpe[0] == tpe[1]  # the same searches, scored on the same fresh seeds
     assert rb["training"]["job"]["seed"] == 2
-    bad = run(tmp_path / "c", "--tpe-from", str(tmp_path / "a"), "--tpe-seed", "7")
+    bad = run(tmp_path / "c", "--tpe-from", str(a), "--tpe-seed", "7")
     assert bad.returncode == 2
     assert "--tpe-from" in bad.stderr and "expected a finished TPE search" in bad.stderr
 
