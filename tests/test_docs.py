@@ -134,7 +134,10 @@ def _env() -> dict[str, str]:
 def _check(block: Block, got: str, where: str) -> None:
     if block.expected is None or not block.compare:
         return
-    if not CHECK.check_output(block.expected, got, FLAGS):
+    wants = [block.expected]
+    if block.expected.startswith("...\n"):  # a leading "..." line may match no line at all
+        wants.append(block.expected[4:])
+    if not any(CHECK.check_output(want, got, FLAGS) for want in wants):
         pytest.fail(f"{where}: the block printed\n{got}\nbut the page says\n{block.expected}")
 
 
