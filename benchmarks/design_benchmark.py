@@ -36,7 +36,9 @@ import numpy as np  # noqa: E402
 
 from swarm_chem_env.design.search import search  # noqa: E402
 from swarm_chem_env.design.swarm import design_swarm, run_episode  # noqa: E402
+from swarm_chem_env.experiments import portable  # noqa: E402
 from swarm_chem_env.experiments.design_targets import TARGETS  # noqa: E402
+from swarm_chem_env.experiments.seeds import DESIGN_EVAL  # noqa: E402
 
 GOAL_TRAIN = ["H2O", "H2O2", "H2"]
 GOAL_TEST = ["HO", "H2O:0.5,H2:0.5"]
@@ -211,7 +213,7 @@ def main(argv=None) -> dict:
                    ("C2H8N2", "C2H8N2", "hydrogen=8,nitrogen=2,carbon=2", TARGETS[4][3])]
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    eval_seeds = [10_000 + k for k in range(args.eval_seeds)]
+    eval_seeds = DESIGN_EVAL.seeds(args.eval_seeds)
     t_all = time.perf_counter()
     rows, curves, results = [], {}, {"targets": {}}
     for name, target, species, paper in targets:
@@ -222,7 +224,7 @@ def main(argv=None) -> dict:
         results["polyamine_full_size"] = _polyamine_full_size(
             results["targets"]["C2H8N2"]["methods"], eval_seeds)
     results["wall_time_s"] = time.perf_counter() - t_all
-    results["settings"] = {k: (str(v) if isinstance(v, Path) else v)
+    results["settings"] = {k: (portable(v) if isinstance(v, Path) else v)
                            for k, v in vars(args).items()}
     _write(out, rows, curves, results)
     last = {"targets": len(targets), "rows": len(rows), "out": str(out),
