@@ -24,6 +24,15 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 from swarm_chem_env.marl.protocol import PLANS, run  # noqa: E402
 
 
+def _one_thread() -> None:
+    """One torch thread: small matrices on a shared machine run slower with more."""
+    try:
+        import torch
+    except ImportError:
+        return
+    torch.set_num_threads(1)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="benchmarks/marl_protocol.py", description=__doc__.split(
         "\n")[0])
@@ -40,6 +49,7 @@ def main(argv=None) -> int:
                     f"{[s.name for s in plan.specs]}")
         plan = dataclasses.replace(plan, specs=tuple(s for s in plan.specs if s.name in names),
                                    transfer=())
+    _one_thread()
     t0 = time.perf_counter()
     run(plan, a.out)
     print(f"wall {time.perf_counter() - t0:.0f} s")

@@ -173,7 +173,7 @@ def test_a_short_imitation_run_beats_random_policy():
     an untrained network or a broken pipeline sits at or below the random level)."""
     pytest.importorskip("torch")
     from swarm_chem_env.marl.imitation import BCConfig, clone
-    from swarm_chem_env.marl.ppo import load_policy
+    from swarm_chem_env.marl.models import load_policy
 
     task = SMALL.with_options(horizon=150)
     cfg = BCConfig(task=task, encoder="mlp", num_envs=8, steps=150, epochs=6, batch=512,

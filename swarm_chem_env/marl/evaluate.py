@@ -39,8 +39,8 @@ from ..experiments.tables import write_table
 from .batch import SwarmBatchEnv
 from .tasks import Task, get_task
 
-__all__ = ["rollout", "evaluate", "make_controller", "final_seeds", "curve_seeds",
-           "training_seeds", "checkpoints_for", "evaluate_policy_net", "main"]
+__all__ = ["rollout", "evaluate", "make_controller", "GibbsController", "final_seeds",
+           "curve_seeds", "training_seeds", "checkpoints_for", "evaluate_policy_net", "main"]
 
 #: offset of the seeds used by evaluations during training inside MARL_EVAL (the final
 #: evaluations use the range from its start)
@@ -70,7 +70,9 @@ def checkpoints_for(task: Task) -> tuple[int, ...]:
     return tuple(pts + [task.horizon])
 
 
-class _Gibbs:
+class GibbsController:
+    """GibbsPolicy for every swarm of a batched env, keyed by each swarm's episode seed."""
+
     def __init__(self, env: SwarmBatchEnv):
         self.env = env
         self.ids = np.arange(env.n_agents, dtype=np.int64)
@@ -115,7 +117,7 @@ def make_controller(policy, env: SwarmBatchEnv, seed: int = 0):
     if not isinstance(policy, str):
         return _Net(policy, env)
     if policy == "gibbs":
-        return _Gibbs(env)
+        return GibbsController(env)
     if policy == "random":
         return _Random(env, seed)
     if policy == "still":
@@ -124,7 +126,7 @@ def make_controller(policy, env: SwarmBatchEnv, seed: int = 0):
     if not path.is_file():
         raise ValueError(f"policy: expected 'gibbs', 'random', 'still' or a checkpoint file, "
                          f"found {policy!r} (no such file)")
-    from .ppo import load_policy
+    from .models import load_policy  # torch only when a checkpoint is evaluated
 
     net, _ = load_policy(path)
     return _Net(net, env)
@@ -241,7 +243,12 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=16, help="fresh evaluation swarms")
     p.add_argument("--steps", type=int, default=None, help="iterations (default: the horizon)")
     p.add_argument("--out", default=None, help="folder for table.md/.csv, curve.png")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (a checkpoint's net)")
     a = p.parse_args(argv)
+    if not (isinstance(policy := a.policy, str) and policy in ("gibbs", "random", "still")):
+        import torch
+
+        torch.set_num_threads(a.threads)
     res = evaluate(a.policy, a.task, a.seeds, a.out, steps=a.steps)
     for row in res["rows"]:
         print(json.dumps(row))

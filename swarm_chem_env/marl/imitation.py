@@ -23,9 +23,8 @@ import numpy as np
 import torch
 
 from .batch import SwarmBatchEnv
-from .evaluate import _Gibbs, evaluate_policy_net, training_seeds
-from .models import PolicyNet
-from .ppo import save_policy
+from .evaluate import GibbsController, evaluate_policy_net, training_seeds
+from .models import PolicyNet, save_policy
 from .tasks import get_task
 
 __all__ = ["BCConfig", "gibbs_dataset", "clone", "main"]
@@ -69,7 +68,7 @@ def gibbs_dataset(task, num_envs: int, steps: int, seed: int, driver=None,
     env = SwarmBatchEnv(task.with_options(k_neighbours=task.gibbs_k, horizon=steps), num_envs,
                         seed=training_seeds(seed) if first_seed is None else first_seed)
     obs = env.reset()
-    expert = _Gibbs(env)
+    expert = GibbsController(env)
     width = SwarmBatchEnv(task, 1).obs_dim
     v_max = env.v_max
     xs, ys = [], []

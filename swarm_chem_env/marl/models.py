@@ -22,10 +22,13 @@ log-std a state-independent parameter, so behaviour cloning fits the mean alone.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import torch
 from torch import nn
 
-__all__ = ["ENCODERS", "CRITICS", "RowSplit", "make_encoder", "PolicyNet", "CriticNet"]
+__all__ = ["ENCODERS", "CRITICS", "RowSplit", "make_encoder", "PolicyNet", "CriticNet",
+           "save_policy", "load_policy"]
 
 ENCODERS = ("mlp", "deepsets")
 CRITICS = ("local", "central")
@@ -130,3 +133,21 @@ class CriticNet(nn.Module):
         if self.kind == "central":
             e = torch.cat([e, e.mean(-2, keepdim=True).expand_as(e)], dim=-1)
         return self.head(e)
+
+
+def save_policy(path, net: PolicyNet, task: str, encoder: str, meta: dict) -> Path:
+    """A policy checkpoint: the network's weights and what rebuilds it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"state_dict": net.state_dict(), "task": task, "encoder": encoder,
+                "obs_dim": net.obs_dim, "hidden": net.hidden, "meta": meta}, path)
+    return path
+
+
+def load_policy(path) -> tuple[PolicyNet, dict]:
+    """``(PolicyNet, checkpoint dict)`` from :func:`save_policy`'s file."""
+    ck = torch.load(Path(path), map_location="cpu", weights_only=False)
+    net = PolicyNet(ck["encoder"], ck["obs_dim"], ck["hidden"])
+    net.load_state_dict(ck["state_dict"])
+    net.eval()
+    return net, ck

@@ -30,7 +30,8 @@ from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 from torchrl.modules import ProbabilisticActor, TanhNormal
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-from .models import CriticNet, PolicyNet
+from .evaluate import evaluate_policy_net, training_seeds
+from .models import CriticNet, PolicyNet, load_policy, save_policy
 from .tasks import get_task
 from .torchrl_env import SwarmChemTorchRLEnv
 
@@ -102,24 +103,6 @@ class PPOConfig:
         return self
 
 
-def save_policy(path, net: PolicyNet, task: str, encoder: str, meta: dict) -> Path:
-    """A policy checkpoint: the network's weights and what rebuilds it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    torch.save({"state_dict": net.state_dict(), "task": task, "encoder": encoder,
-                "obs_dim": net.obs_dim, "hidden": net.hidden, "meta": meta}, path)
-    return path
-
-
-def load_policy(path) -> tuple[PolicyNet, dict]:
-    """``(PolicyNet, checkpoint dict)`` from :func:`save_policy`'s file."""
-    ck = torch.load(Path(path), map_location="cpu", weights_only=False)
-    net = PolicyNet(ck["encoder"], ck["obs_dim"], ck["hidden"])
-    net.load_state_dict(ck["state_dict"])
-    net.eval()
-    return net, ck
-
-
 def _modules(cfg: PPOConfig, env: SwarmChemTorchRLEnv):
     core = env.core
     net = PolicyNet(cfg.encoder, core.obs_dim, cfg.hidden, cfg.log_std)
@@ -160,8 +143,6 @@ def _agent_done(batch, n_agents: int) -> None:
 def train(cfg: PPOConfig, out: Path | None = None, log=print) -> dict:
     """One run of ``cfg``; writes ``policy.pt`` and ``curve.json`` under ``out`` (if given) and
     returns the result (the curve: evaluation points against frames)."""
-    from .evaluate import evaluate_policy_net, training_seeds
-
     cfg = cfg.check()
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)

@@ -8,7 +8,7 @@ reference controllers on the same fresh seeds and writes the tables and figures:
 - ``iqm.md/.csv``: per configuration, the IQM over (training seeds × evaluation episodes) of the
   complete target molecules at 100 / 250 / 500 iterations, with 95 % stratified-bootstrap
   intervals (episodes are the strata: every training seed is scored on the same fresh swarms),
-  the share of ``GibbsPolicy``'s mean, and every run's frame budget (PPO + imitation +
+  the share of ``GibbsPolicy``'s IQM, and every run's frame budget (PPO + imitation +
   evaluation frames), beside ``GibbsPolicy``, ``RandomPolicy`` and a still swarm on those swarms;
 - ``curves.png``: complete molecules, the paper's metric and the episode return against
   training frames (IQM over seeds with bootstrap bands), Gibbs and random as reference lines;
@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..experiments.curves import curve_figure
-from ..experiments.intervals import bootstrap_iqm, t_interval
+from ..experiments.intervals import bootstrap_iqm, iqm, t_interval
 from ..experiments.tables import write_table
 from .evaluate import checkpoints_for, evaluate, evaluate_policy_net
 from .imitation import BCConfig, clone
@@ -63,14 +63,17 @@ class Plan:
     transfer: tuple[str, ...] = ("water", "methane")
     transfer_seeds: int = 10
     transfer_steps: int | None = None
+    transfer_policies: int = 3
+    """the transfer runs the policies of the first this many training seeds of the best
+    permutation-invariant configuration"""
 
 
 _FULL = (RunSpec("bc-deepsets", "bc", "deepsets", (0, 1, 2, 3, 4)),
          RunSpec("bc-mlp", "bc", "mlp", (0, 1, 2)),
          RunSpec("ippo-mlp", "ippo", "mlp", (0, 1, 2)),
          RunSpec("mappo-mlp", "mappo", "mlp", (0, 1, 2)),
-         RunSpec("ippo-deepsets", "ippo", "deepsets", (0, 1, 2)),
-         RunSpec("mappo-deepsets", "mappo", "deepsets", (0, 1, 2)))
+         RunSpec("ippo-deepsets", "ippo", "deepsets", (0, 1, 2, 3, 4)),
+         RunSpec("mappo-deepsets", "mappo", "deepsets", (0, 1, 2, 3, 4)))
 
 PLANS = {
     "full": Plan(specs=_FULL, ppo=PPOConfig(total_frames=19_200),
@@ -137,7 +140,13 @@ def _frames(d: Path) -> dict:
     return {"ppo": 0, "bc": r["frames"], "eval": 0}
 
 
-def _iqm_row(name, scores_by_point: dict, points, gibbs_mean: float, frames=None) -> dict:
+def _gibbs_iqm(res: dict) -> float:
+    """GibbsPolicy's IQM over its evaluation episodes at the horizon (the ratio's reference:
+    the same statistic as the learned rows')."""
+    return float(iqm(np.asarray([r[-1] for r in res["per_seed"]["complete"]], np.float64)))
+
+
+def _iqm_row(name, scores_by_point: dict, points, gibbs_ref: float, frames=None) -> dict:
     row = {"controller": name}
     for p in points:
         a = np.asarray(scores_by_point[p], dtype=np.float64)
@@ -145,7 +154,7 @@ def _iqm_row(name, scores_by_point: dict, points, gibbs_mean: float, frames=None
         iv = bootstrap_iqm(a[0] if a.shape[0] == 1 else a)
         row[f"complete@{p}"] = f"{iv.point:.2f} [{iv.low:.2f}, {iv.high:.2f}]"
         if p == points[-1]:
-            row["of_gibbs"] = f"{iv.point / gibbs_mean:.3f}"
+            row["of_gibbs"] = f"{iv.point / gibbs_ref:.3f}"
             row["_iqm"], row["_low"], row["_high"] = iv.point, iv.low, iv.high
     if frames is not None:
         row["frames_per_run"] = frames
@@ -167,7 +176,7 @@ def _baselines(plan: Plan, out: Path) -> dict[str, dict]:
 def _results_table(plan: Plan, out: Path, trained: dict[str, list[Path]], base: dict) -> list:
     task = get_task(plan.task)
     pts = list(checkpoints_for(task))
-    gibbs_mean = float(np.mean([r[-1] for r in base["gibbs"]["per_seed"]["complete"]]))
+    gibbs_mean = _gibbs_iqm(base["gibbs"])
     rows = []
     for name, res in base.items():
         row = _iqm_row(name, _per_point([res]), pts, gibbs_mean, 0)
@@ -189,7 +198,7 @@ def _results_table(plan: Plan, out: Path, trained: dict[str, list[Path]], base: 
                 caption=f"Complete {task.target} on {task.name} ({task.max_target} possible), "
                         f"IQM over training seeds x {plan.eval_seeds} fresh evaluation swarms "
                         "with 95 % stratified-bootstrap intervals; of_gibbs = IQM at the "
-                        "horizon / GibbsPolicy's mean there",
+                        "horizon / GibbsPolicy's IQM there",
                 notes=["frames_per_run: simulated swarm steps charged to one run (PPO "
                        "collection + the imitation rollouts it started from + its "
                        "evaluations); an agent-step is a frame times the robots"])
@@ -228,12 +237,17 @@ def _curves(plan: Plan, out: Path, trained: dict[str, list[Path]]) -> None:
                  xlabel="training frames (swarm steps)", ylabel="value (eval swarms' mean)")
 
 
-def _transfer(plan: Plan, out: Path, trained: dict[str, list[Path]], rows: list) -> None:
+def best_deepsets(plan: Plan, rows: list) -> str | None:
+    """The permutation-invariant configuration with the highest IQM at the horizon."""
     ds = [r for r in rows if r["controller"] in {s.name for s in plan.specs
                                                    if s.encoder == "deepsets"}]
-    if not ds or not plan.transfer:
+    return max(ds, key=lambda r: r["_iqm"])["controller"] if ds else None
+
+
+def _transfer(plan: Plan, out: Path, trained: dict[str, list[Path]], rows: list) -> None:
+    best = best_deepsets(plan, rows)
+    if best is None or not plan.transfer:
         return
-    best = max(ds, key=lambda r: r["_iqm"])["controller"]
     table = []
     for tname in plan.transfer:
         task = get_task(tname)
@@ -242,9 +256,10 @@ def _transfer(plan: Plan, out: Path, trained: dict[str, list[Path]], rows: list)
         ref = {n: _eval_cached(d / f"{n}.json", n, task, plan.transfer_seeds, n, steps)
                for n in ("gibbs", "random")}
         pts = ref["gibbs"]["points"]
-        gm = float(np.mean([r[-1] for r in ref["gibbs"]["per_seed"]["complete"]]))
+        gm = _gibbs_iqm(ref["gibbs"])
         evals = [_eval_cached(d / f"{best}-{p.name}.json", str(p / "policy.pt"), task,
-                              plan.transfer_seeds, best, steps) for p in trained[best]]
+                              plan.transfer_seeds, best, steps)
+                 for p in trained[best][:plan.transfer_policies]]
         for name, res in (("gibbs", [ref["gibbs"]]), ("random", [ref["random"]]),
                           (f"{best} (trained on {get_task(plan.task).name})", evals)):
             row = {"task": tname, **_iqm_row(name, _per_point(res), pts, gm)}
@@ -252,7 +267,8 @@ def _transfer(plan: Plan, out: Path, trained: dict[str, list[Path]], rows: list)
     cols = ["task", "controller"] + [k for k in table[0] if k.startswith("complete@")] + [
         "of_gibbs"]
     write_table(out / "transfer", table, cols,
-                caption=f"{best}'s policies (trained on {get_task(plan.task).name}), run "
+                caption=f"{best}'s policies of training seeds 0-{plan.transfer_policies - 1} "
+                        f"(trained on {get_task(plan.task).name}), run "
                         "unchanged on the paper's presets: complete molecules, IQM over "
                         f"training seeds x {plan.transfer_seeds} fresh swarms, 95 % "
                         "stratified-bootstrap "
