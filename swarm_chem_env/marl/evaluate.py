@@ -185,7 +185,10 @@ def evaluate(policy, task, n_seeds: int, out: Path | None = None, label: str | N
     res = rollout(policy, task, final_seeds(n_seeds), steps)
     horizon = res["complete"].shape[1]
     pts = [p for p in checkpoints_for(task) if p <= horizon] or [horizon]
-    label = label or (policy if isinstance(policy, str) else "policy")
+    if label is None:
+        named = isinstance(policy, str) and policy in ("gibbs", "random", "still")
+        label = policy if named else (Path(policy).parent.name or Path(policy).stem
+                                      if isinstance(policy, str) else "policy")
     rows = []
     for p in pts:
         row = {"controller": label, "iteration": p}
@@ -198,10 +201,21 @@ def evaluate(policy, task, n_seeds: int, out: Path | None = None, label: str | N
               "per_seed": {k: res[k][:, [p - 1 for p in pts]].tolist()
                            for k in ("complete", "molecules")},
               "return": res["reward"].sum(axis=1).tolist(), "points": pts,
-              "curve": {k: res[k].mean(axis=0).tolist() for k in ("complete", "molecules")}}
+              "curve": {k: res[k].mean(axis=0).tolist() for k in ("complete", "molecules")},
+              "curve_ci95": {k: _half_widths(res[k]) for k in ("complete", "molecules")}}
     if out is not None:
         _write(Path(out), task, label, result, n_seeds)
     return result
+
+
+def _half_widths(a: np.ndarray) -> list[float]:
+    """Per step, the 95 % t half-width of the mean over the seeds (0 with one seed)."""
+    if a.shape[0] < 2:
+        return [0.0] * a.shape[1]
+    from scipy import stats
+
+    sem = a.std(axis=0, ddof=1) / np.sqrt(a.shape[0])
+    return (stats.t.ppf(0.975, a.shape[0] - 1) * sem).tolist()
 
 
 def _write(out: Path, task: Task, label: str, result: dict, n: int) -> None:
@@ -220,11 +234,14 @@ def _write(out: Path, task: Task, label: str, result: dict, n: int) -> None:
 
     fig, ax = plt.subplots(figsize=(5, 3.3))
     x = np.arange(1, len(result["curve"]["complete"]) + 1)
-    ax.plot(x, result["curve"]["complete"], label=f"complete {task.target}")
-    ax.plot(x, result["curve"]["molecules"], label="paper's molecules", ls="--")
+    for key, name, ls in (("complete", f"complete {task.target}", "-"),
+                          ("molecules", "paper's molecules", "--")):
+        m, h = np.asarray(result["curve"][key]), np.asarray(result["curve_ci95"][key])
+        (line,) = ax.plot(x, m, label=name, ls=ls)
+        ax.fill_between(x, m - h, m + h, color=line.get_color(), alpha=0.2)
     ax.axhline(task.max_target, color="0.4", lw=0.8, ls=":", label="most possible")
     ax.set_xlabel("iteration")
-    ax.set_ylabel("count (mean over seeds)")
+    ax.set_ylabel("count (mean, 95 % t band)")
     ax.set_title(f"{label} on {task.name}")
     ax.legend(fontsize=7)
     fig.tight_layout()
