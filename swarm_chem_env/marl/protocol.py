@@ -63,6 +63,9 @@ class Plan:
     transfer: tuple[str, ...] = ("water", "methane")
     transfer_seeds: int = 10
     transfer_steps: int | None = None
+    transfer_trained: dict = field(default_factory=lambda: {"methane": "methane-mini"})
+    """transfer tasks that also get policies imitated on their own mini task (a water-mini
+    policy has never seen carbon)"""
     transfer_policies: int = 3
     """the transfer runs the policies of the first this many training seeds of the best
     permutation-invariant configuration"""
@@ -244,6 +247,21 @@ def best_deepsets(plan: Plan, rows: list) -> str | None:
     return max(ds, key=lambda r: r["_iqm"])["controller"] if ds else None
 
 
+def _own_task_evals(plan: Plan, out: Path, mini: str, task, d: Path) -> list[dict]:
+    """DAgger clones of GibbsPolicy on ``mini`` (training seeds 0..transfer_policies-1), each
+    evaluated on the full-size ``task``."""
+    evals = []
+    for seed in range(plan.transfer_policies):
+        run_dir = out / "runs" / f"{mini}-bc-deepsets-s{seed}"
+        if not (run_dir / "policy.pt").is_file():
+            clone(dataclasses.replace(plan.bc, task=get_task(mini), encoder="deepsets",
+                                      seed=seed), run_dir, log=lambda s: None)
+        evals.append(_eval_cached(d / f"{run_dir.name}.json", str(run_dir / "policy.pt"),
+                                  task, plan.transfer_seeds, run_dir.name,
+                                  plan.transfer_steps))
+    return evals
+
+
 def _transfer(plan: Plan, out: Path, trained: dict[str, list[Path]], rows: list) -> None:
     best = best_deepsets(plan, rows)
     if best is None or not plan.transfer:
@@ -260,8 +278,13 @@ def _transfer(plan: Plan, out: Path, trained: dict[str, list[Path]], rows: list)
         evals = [_eval_cached(d / f"{best}-{p.name}.json", str(p / "policy.pt"), task,
                               plan.transfer_seeds, best, steps)
                  for p in trained[best][:plan.transfer_policies]]
-        for name, res in (("gibbs", [ref["gibbs"]]), ("random", [ref["random"]]),
-                          (f"{best} (trained on {get_task(plan.task).name})", evals)):
+        entries = [("gibbs", [ref["gibbs"]]), ("random", [ref["random"]]),
+                   (f"{best} (trained on {get_task(plan.task).name})", evals)]
+        own = plan.transfer_trained.get(tname)
+        if own:  # imitation on the task's own mini swarm, then the paper's swarm unchanged
+            entries.append((f"bc-deepsets (trained on {own})",
+                            _own_task_evals(plan, out, own, task, d)))
+        for name, res in entries:
             row = {"task": tname, **_iqm_row(name, _per_point(res), pts, gm)}
             table.append({k: v for k, v in row.items() if not k.startswith("_")})
     cols = ["task", "controller"] + [k for k in table[0] if k.startswith("complete@")] + [
