@@ -85,6 +85,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...experiments.cache import portable
 from ..tally import TallyEntry, TallyKey, best_classes, ranked_keys, record
 from .options import DesignEnvArgs, env_kwargs, parse_args
 
@@ -784,7 +785,9 @@ def _save_run(learner, args, out: Path, checkpoints: dict, t0: float, torch) -> 
     config, targets = learner.config, [t.spec for t in learner.targets]
     species = {s.name: int(s.count) for s in config.species}
     props = learner.proposals()
-    torch.save({"state_dict": learner.state_dict(), "args": vars(args), "species": species,
+    # the output folder as a job stores it (repo-relative): no machine path in a checkpoint
+    saved_args = {**vars(args), "out": portable(args.out)}
+    torch.save({"state_dict": learner.state_dict(), "args": saved_args, "species": species,
                 "targets": targets}, out / "policy.pt")
     if getattr(learner, "outcomes", None):
         save_outcomes(out / "outcomes.npz", learner.outcomes)
