@@ -97,15 +97,13 @@ def _observe(b, pos, vel, species, bonds, counts, bounded, nxt_b, nxt_c, nxt_d, 
 
 
 @numba.njit(cache=True)
-def _step_batch(v, active, pos, vel, heading, species, anchor, kinds, kparams, bonds, counts,
+def _step_batch(v, pos, vel, heading, species, anchor, kinds, kparams, bonds, counts,
                 bounded, nxt_b, nxt_c, nxt_d, orbitals, bound_t, bound_r, prec, lam,
                 arena_kind, arena_params, n_wall, k_slots, dt, vmax, l2, target, reward_code,
                 obs, reward, in_target, complete, mets, t):
-    """One env step of every active swarm (see the module docstring); mets (B, 3): velocity
+    """One env step of every swarm (see the module docstring); mets (B, 3): velocity
     error, remaining bonds, molecules (the previous row is read for the delta rewards)."""
     for b in range(pos.shape[0]):
-        if not active[b]:
-            continue
         bonds[b] = nxt_b[b]
         counts[b] = nxt_c[b]
         bounded[b] = nxt_d[b]
@@ -269,7 +267,7 @@ class SwarmBatchEnv:
         c, a, k = self.config, self._sim.arena, self._sim.kernel_inputs
         nb, nc, nd = self._nxt
         w = c.world
-        _step_batch(v, self._all, self.pos, self.vel, self.heading, self.species,
+        _step_batch(v, self.pos, self.vel, self.heading, self.species,
                     self._sim.state.anchor, k.kinds, k.kinematics_params, self.bonds,
                     self.counts, self.bounded, nb, nc, nd, self._orbitals, self._bound,
                     self._bound_r, self._sim.tables.precedence, w.sensing, a.kind, a.params,

@@ -6,8 +6,7 @@ A *controller* acts on the batched env's observation rows only:
   (:class:`~swarm_chem_env.agents.GibbsPolicy`, one per swarm keyed by the swarm's episode seed,
   reading ``task.gibbs_k`` neighbour slots — the same actions ``swarm_chem_v0`` gets from it);
 - ``"random"``: uniform velocities in the action box (seeded);
-- ``"still"``: zero velocity (the swarm moves only through its initial velocities' decay… which
-  is none: robots stay where commanded);
+- ``"still"``: zero velocity commands (the robots stay where they are);
 - a checkpoint path (``policy.pt`` of ``train/marl_ppo.py`` or ``train/marl_imitate.py``): the
   learned policy's deterministic action, v_max·tanh(loc).
 

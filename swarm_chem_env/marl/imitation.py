@@ -1,8 +1,8 @@
 """Behaviour cloning (and DAgger) of the paper's controller: a baseline and a PPO warm start.
 
 ``GibbsPolicy`` acts on rows with ``task.gibbs_k`` (48) neighbour slots; a learned policy reads
-``task.k_neighbours`` (16). Slots are nearest first, so the K = 16 row is the first
-23 + 11·16 entries of the K = 48 row: one rollout of the batched env at K = 48 gives both the
+``task.k_neighbours`` (8). Slots are nearest first, so the K = 8 row is the first
+23 + 11·8 entries of the K = 48 row: one rollout of the batched env at K = 48 gives both the
 expert's action and the learner's input. The network's mean action v_max·tanh(loc) is fitted to
 the expert's velocity by mean squared error (Adam, minibatches); the log-std parameter is left
 for PPO. With ``dagger_rounds`` > 0 (DAgger, Ross, Gordon & Bagnell 2011) the fitted network then

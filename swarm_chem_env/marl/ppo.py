@@ -160,7 +160,7 @@ def train(cfg: PPOConfig, out: Path | None = None, log=print) -> dict:
     curve, frames, t0, eval_frames = [], 0, time.perf_counter(), 0
     n = env.core.n_agents
 
-    def point(frames: int, reward: float) -> None:
+    def point(frames: int, reward: float | None) -> None:
         nonlocal eval_frames
         ev = evaluate_policy_net(net, task, cfg.eval_seeds)
         eval_frames += ev["frames"]
@@ -169,7 +169,7 @@ def train(cfg: PPOConfig, out: Path | None = None, log=print) -> dict:
         curve.append(p)
         log(json.dumps(p))
 
-    point(0, float("nan"))
+    point(0, None)  # no training batch yet: no training reward (null in curve.json)
     for it, batch in enumerate(collector):
         _agent_done(batch, n)
         with torch.no_grad():

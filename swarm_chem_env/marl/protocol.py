@@ -166,8 +166,7 @@ def _iqm_row(name, scores_by_point: dict, points, gibbs_ref: float, frames=None)
 
 def _per_point(evals: list[dict], key: str = "complete") -> dict:
     pts = evals[0]["points"]
-    return {p: [e["per_seed"][key] and [r[j] for r in e["per_seed"][key]] for e in evals]
-            for j, p in enumerate(pts)}
+    return {p: [[r[j] for r in e["per_seed"][key]] for e in evals] for j, p in enumerate(pts)}
 
 
 def _baselines(plan: Plan, out: Path) -> dict[str, dict]:

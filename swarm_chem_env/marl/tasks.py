@@ -20,10 +20,9 @@ task                swarm                  horizon   K    target      solved whe
 
 The arena half-width is W = 5·√(N / 180) m: the paper's density (180 robots in a 10 m square).
 The full-size tasks are for evaluation and transfer (a policy trained on a mini task run on the
-paper's swarm). K = 8 is the slots a learned policy reads (the nearest eight: in these presets
-a robot's bond partners are among them in practice); ``GibbsPolicy`` is evaluated as the
-paper's controller, with ``gibbs_k`` = 48 slots (the env's default: nothing is cut in the
-paper's presets), on every task.
+paper's swarm). K = 8 is the slots a learned policy reads (its eight nearest neighbours);
+``GibbsPolicy`` is evaluated as the paper's controller, with ``gibbs_k`` = 48 slots (the env's
+default: nothing is cut in the paper's presets), on every task.
 
 The reward (:data:`REWARDS`) is computed batched by :class:`~swarm_chem_env.marl.SwarmBatchEnv`:
 
