@@ -4,6 +4,8 @@
         --workers 2 --out runs/design/h2o
     swarm-chem design search --target H2O --species hydrogen=24,oxygen=12 --method tpe \\
         --budget 200 --out runs/design/h2o-tpe --seed 3
+    swarm-chem design search --target H2O --method rspg --budget 200 --batch 8 \\
+        --out runs/design/h2o-rspg
 
 ``swarm_chem_env.cli`` calls :func:`add_parsers` on its subparsers. The last line on stdout is
 one JSON object (target, species, method, best class, score, exact, episodes, iterations
@@ -45,7 +47,8 @@ def add_parsers(subparsers) -> None:
                     "(swarm_chem_env.design) for the constraints that make a target.")
     dsub = d.add_subparsers(dest="design_command", required=True, parser_class=_OneLineParser)
     p = dsub.add_parser(
-        "search", help="exhaustive, random or TPE search over the canonical classes, cached",
+        "search", help="exhaustive, random, TPE or risk-seeking (rspg) search over the canonical "
+                       "classes, cached",
         description="Evaluate canonical bond-constraint classes on K seeds each (mean graded "
                     "score) and report the best. Episodes are cached in DIR/cache.jsonl, so "
                     "repeating a search costs nothing. The last stdout line is one JSON object.")
@@ -57,8 +60,8 @@ def add_parsers(subparsers) -> None:
     p.add_argument("--method", "-m", choices=METHODS, default="tpe",
                    help="search method (default: %(default)s)")
     p.add_argument("--budget", "-b", type=int_arg(min=1), default=None,
-                   help="episodes (classes x seeds); required for random and tpe (exhaustive: "
-                        "all classes)")
+                   help="episodes (classes x seeds); required for random, tpe and rspg "
+                        "(exhaustive: all classes)")
     p.add_argument("--seeds", "-k", type=int_arg(min=1), default=2,
                    help="seeds per class, 0..K-1 (default: %(default)s)")
     p.add_argument("--iterations", "-i", type=int_arg(min=1), default=DEFAULT_ITERATIONS,
@@ -67,8 +70,9 @@ def add_parsers(subparsers) -> None:
                    help="parallel single-threaded workers (default: the CPUs available, "
                         "%(default)s)")
     p.add_argument("--batch", type=int_arg(min=1), default=None,
-                   help="tpe: trials asked per round (default: --workers); fix it to make a "
-                        "tpe search independent of the worker count")
+                   help="tpe: trials, rspg: policy samples asked per round (default: "
+                        "--workers; rspg: max(8, --workers), at least 2); fix it to make a "
+                        "search independent of the worker count")
     p.add_argument("--backend", choices=("local", "ray"), default="local",
                    help="local process pool (default) or Ray tasks")
     p.add_argument("--ray-address", default=None, metavar="ADDR",
@@ -84,7 +88,8 @@ def add_parsers(subparsers) -> None:
     p.add_argument("--out", "-o", type=Path, required=True, metavar="DIR",
                    help="output directory: cache.jsonl, result.json, history.csv")
     p.add_argument("--seed", "-S", type=int_arg(min=0), default=0,
-                   help="sampler seed of random and tpe (default: %(default)s)")
+                   help="seed of the random and tpe samplers and the rspg policy (default: "
+                        "%(default)s)")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     p.set_defaults(func=cmd_search)
 

@@ -3,14 +3,21 @@
 A :class:`Designer` is asked for up to k new canonical classes (:meth:`~Designer.ask`), the
 caller evaluates them, and tells it the evaluations (:meth:`~Designer.tell`); ``ask`` returns
 None once the designer has nothing more to propose, and ``note`` then says why it stopped
-before its budget, if it did. :func:`swarm_chem_env.design.search.search` drives the three
-designers here with one loop (the budget is theirs: each is built for ``n_classes``):
+before its budget, if it did. :func:`swarm_chem_env.design.search.search` drives the
+designers with one loop (the budget is theirs: each is built for ``n_classes``); three are
+here:
 
 - :class:`ExhaustiveDesigner`: every class of the space, in class-id order;
 - :class:`RandomDesigner`: classes drawn uniformly (raw actions canonicalised, repeats
   skipped), fixed before any episode runs;
 - :class:`TPEDesigner`: Optuna's TPE sampler, asked a batch at a time; a class already
   evaluated is told its value at once without spending budget.
+
+The learners are designers too: the risk-seeking learner
+(:class:`~.learners.rspg.Learner`, the search's ``rspg``) and the per-species learners
+(:class:`~.learners.per_species.IndependentLearners`) sample a batch from their policy per
+``ask`` and take their update step on ``tell``; :class:`SampleLedger` is the bookkeeping they
+share (which class each sample fell in, what was told, the class budget).
 
 Every method ranks what it evaluated by the one rule of :mod:`.tally`.
 """
@@ -26,8 +33,8 @@ import numpy as np
 from ..physics.constraints import Constraints
 from .canonical import action_constraints, action_id, action_nvec, canonical, enumerate_classes
 
-__all__ = ["MAX_DUPLICATES", "Designer", "ExhaustiveDesigner", "RandomDesigner", "TPEDesigner",
-           "class_of_action"]
+__all__ = ["MAX_DUPLICATES", "Candidate", "Designer", "ExhaustiveDesigner", "RandomDesigner",
+           "SampleLedger", "TPEDesigner", "class_of_action"]
 
 #: TPE stops after this many consecutive suggestions of already evaluated classes (random
 #: after 100 times as many draws)
@@ -191,3 +198,65 @@ class TPEDesigner:
         elif (self.total is not None and len(self.values) == self.total
               and self.n_classes > self.total):
             self.note = f"tpe: every class ({self.total}) evaluated before the budget ran out"
+
+
+class SampleLedger:
+    """The designer's side of a learner that samples a batch per round (:mod:`.learners`).
+
+    :meth:`offer` takes the class of every sample of a batch, in sample order, and returns the
+    distinct classes not evaluated yet (trimmed to what the budget still pays for): what
+    ``ask`` returns. A sample in a class already evaluated is free: it is told that class's
+    value. :meth:`told` stores the evaluations of what was offered and returns, per sample with
+    a value, ``(sample index, evaluation)``: what the learner's update takes. With
+    ``n_classes`` (the search's budget in classes; None: no limit) and ``total`` (classes in
+    the space, None: unknown) it stops like :class:`TPEDesigner`: once the budget or the space
+    is spent, or after :data:`MAX_DUPLICATES` samples in a row of evaluated classes, with a
+    ``note`` naming ``name``.
+    """
+
+    def __init__(self, name: str, n_classes: int | None = None, total: int | None = None):
+        self.name, self.n_classes, self.total = name, n_classes, total
+        self.remaining = (None if n_classes is None
+                          else n_classes if total is None else min(n_classes, total))
+        self.values: dict[int, Any] = {}  # class id -> its evaluation, every class told
+        self.note: str | None = None
+        self._samples: list[int] = []
+        self._streak = 0
+        self._stuck = False
+
+    def done(self) -> bool:
+        """Nothing more to ask: the budget (or the space) is spent, or the sampler is stuck."""
+        return self._stuck or (self.remaining is not None and self.remaining <= 0)
+
+    def offer(self, classes: Sequence[Candidate]) -> list[Candidate]:
+        """The distinct new classes of a batch whose samples fell in ``classes``."""
+        self._samples = [cid for cid, _ in classes]
+        new: dict[int, Constraints] = {}
+        for cid, setting in classes:
+            if cid in self.values or cid in new:
+                continue
+            if self.remaining is not None and len(new) >= self.remaining:
+                continue  # the budget is spent: the sample gets no value, no update
+            new[cid] = setting
+        self._streak = 0 if new else self._streak + len(classes)
+        self._stuck = self._streak >= MAX_DUPLICATES
+        return list(new.items())
+
+    def told(self, evaluations: Sequence[Any]) -> tuple[list[Any], list[tuple[int, Any]]]:
+        """``(the evaluations of classes not told before, [(sample index, evaluation), ...]
+        for every sample of the last batch whose class has a value)``."""
+        fresh = [ev for ev in evaluations if ev.class_id not in self.values]
+        for ev in fresh:
+            self.values[ev.class_id] = ev
+        if self.remaining is not None:
+            self.remaining -= len(fresh)
+        if self._stuck:
+            self.note = (f"{self.name}: {MAX_DUPLICATES} samples in a row were classes already "
+                         f"evaluated; stopped after {len(self.values)} classes")
+        elif (self.total is not None and self.n_classes is not None
+              and len(self.values) == self.total and self.n_classes > self.total):
+            self.note = (f"{self.name}: every class ({self.total}) evaluated before the budget "
+                         f"ran out")
+        samples = [(i, self.values[cid]) for i, cid in enumerate(self._samples)
+                   if cid in self.values]
+        return fresh, samples

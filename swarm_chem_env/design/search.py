@@ -1,4 +1,4 @@
-"""Search baselines for inverse design: exhaustive, random and TPE search over canonical classes.
+"""Search for inverse design: exhaustive, random, TPE or risk-seeking over the canonical classes.
 
 The unit of work is one **episode**: the design swarm run under one canonical bond-constraint
 setting (a *class*, :mod:`.canonical`) from one seed, scored on the target
@@ -29,6 +29,14 @@ driven by one loop:
     without spending budget. Trials are asked ``batch`` (default: ``workers``) at a time,
     evaluated in parallel, then told; the result is deterministic for a given seed and batch.
     It stops early if the sampler proposes only evaluated classes 2000 times in a row.
+``rspg``
+    the risk-seeking policy-gradient learner (:func:`.learners.rspg.search_designer`, its
+    default options, ``--reward graded``) as a designer: each round samples ``batch`` settings
+    from its policy (default: max(8, ``workers``); at least 2, the top quantile of a batch is
+    what it reinforces), the distinct new classes are evaluated here (cache, executor,
+    budget), and every sample is rewarded with its class's mean graded score (a class
+    evaluated before: its value again, free) for the policy's update; the entropy bonus falls
+    over the budget. Deterministic for a given seed and batch. Needs torch (the ``rl`` extra).
 
 Budget and cache
 ----------------
@@ -92,6 +100,7 @@ __all__ = [
     "CHECK_EVERY",
     "MAX_EXHAUSTIVE_CLASSES",
     "METHODS",
+    "RSPG_BATCH",
     "EpisodeCache",
     "Evaluation",
     "SearchError",
@@ -102,7 +111,9 @@ __all__ = [
     "search",
 ]
 
-METHODS = ("exhaustive", "random", "tpe")
+METHODS = ("exhaustive", "random", "tpe", "rspg")
+#: the rspg method's default batch (the learner's own default), or ``workers`` if larger
+RSPG_BATCH = 8
 #: exhaustive search refuses spaces with more classes than this
 MAX_EXHAUSTIVE_CLASSES = 20_000
 _CACHE_FORMAT = 1
@@ -559,9 +570,11 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
         A target of :func:`.targets.parse_target` (``"H2O"``, ``"ring:6[C2O4]"``, ...).
     species : mapping or str, optional
         The swarm (``"hydrogen=24,oxygen=12"``); default from the target (:func:`design_swarm`).
-    method : ``"exhaustive"``, ``"random"`` or ``"tpe"`` (see the module docstring).
+    method : ``"exhaustive"``, ``"random"``, ``"tpe"`` or ``"rspg"`` (see the module
+        docstring).
     budget : int
-        Episodes (classes × seeds); required for random and tpe, optional for exhaustive.
+        Episodes (classes × seeds); required for random, tpe and rspg, optional for
+        exhaustive.
     seeds : int or sequence of int
         k (seeds 0..k−1) or the episode seeds themselves.
     iterations : int
@@ -573,13 +586,14 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
         before any work). Without it, nothing is written and the cache lives in memory
         (or pass ``cache=``).
     seed : int
-        Seed of the random and TPE samplers (exhaustive ignores it).
+        Seed of the random and TPE samplers and of the rspg policy (exhaustive ignores it).
     early_stop : int, optional
         :func:`.swarm.run_episode` window (checked every :data:`CHECK_EVERY` iterations).
     progress : bool or None
         tqdm bar on stderr (None: only on a terminal with ``CI`` unset).
     batch : int, optional
-        TPE trials asked per round (default ``workers``).
+        TPE trials or rspg samples asked per round (default ``workers``; rspg: max(8,
+        ``workers``)).
     max_classes : int
         Exhaustive search refuses spaces with more classes.
     """
@@ -608,6 +622,7 @@ class _Plan(NamedTuple):
     total: int | None  # classes in the space (None: too many to count)
     n_classes: int  # classes the budget pays for
     out_dir: Path | None
+    preset: str | None = None
 
 
 def _plan(target, species, method, budget, seeds, iterations, workers, backend, out, seed,
@@ -625,7 +640,7 @@ def _plan(target, species, method, budget, seeds, iterations, workers, backend, 
     _check_optional_deps(method, backend)
     out_dir = None if out is None else check_writable_dir(out, "--out")
     return _Plan(method, config, spec, seed_t, iterations, early_stop, workers, backend,
-                 ray_address, seed, batch, budget, total, budget // k, out_dir)
+                 ray_address, seed, batch, budget, total, budget // k, out_dir, preset)
 
 
 def _execute(plan: _Plan, cache: EpisodeCache | None, progress) -> tuple[_Search, str | None]:
@@ -649,8 +664,7 @@ def _execute(plan: _Plan, cache: EpisodeCache | None, progress) -> tuple[_Search
                                       plan.early_stop)
             st = _Search(plan.config, plan.spec, plan.seeds, plan.iterations, plan.early_stop,
                          cache, batches, bar)
-            note = _run_method(st, plan.method, plan.config, plan.n_classes, total, plan.seed,
-                               plan.batch, plan.workers)
+            note = _run_method(st, plan, total)
     finally:
         if bar is not None:
             bar.close()
@@ -698,7 +712,7 @@ def _check_search_args(target, species, method, backend, ray_address, seeds, ite
         seed = check_int("seed", seed, min=0)
         early_stop = _check_early_stop(early_stop)
         max_classes = check_int("max_classes", max_classes, min=1)
-        batch = workers if batch is None else check_int("batch", batch, min=1)
+        batch = _check_batch(method, batch, workers)
         if budget is not None:
             budget = check_int("budget", budget, min=1)
         config = design_swarm(target, species, preset=preset, max_bond=max_bond)
@@ -711,16 +725,30 @@ def _check_search_args(target, species, method, backend, ray_address, seeds, ite
             spec)
 
 
+def _check_batch(method: str, batch, workers: int) -> int:
+    """Proposals asked per round: ``batch``, by default ``workers`` (rspg: max(8, workers));
+    rspg needs two (it reinforces the top quantile of a batch)."""
+    if batch is None:
+        return max(RSPG_BATCH, workers) if method == "rspg" else workers
+    batch = check_int("batch", batch, min=1)
+    if method == "rspg" and batch < 2:
+        raise SearchError(f"batch: expected at least 2 for method rspg (it reinforces the top "
+                          f"quantile of a batch), found {batch}; fix: --batch 8 (or leave it "
+                          f"out)")
+    return batch
+
+
 def _check_budget(method, budget, total, k, max_classes, S, mb) -> int:
     """The episode budget: all classes × seeds for exhaustive (refused past ``max_classes``
-    or above the given budget); required for random and tpe; at least one class's seeds."""
+    or above the given budget); required for random, tpe and rspg; at least one class's
+    seeds."""
     if method == "exhaustive":
         if total is None or total > max_classes:
             how_many = "too many classes to count" if total is None else f"{total:,} classes"
             raise SearchError(
                 f"exhaustive: the space has {how_many} (S = {S}, max_bond = {mb}), more than "
-                f"the limit of {max_classes:,}; use method random or tpe with a budget, or a "
-                f"smaller max_bond")
+                f"the limit of {max_classes:,}; use method random or tpe (or rspg) with a "
+                f"budget, or a smaller max_bond")
         need = total * k
         if budget is None:
             budget = need
@@ -728,7 +756,7 @@ def _check_budget(method, budget, total, k, max_classes, S, mb) -> int:
             raise SearchError(
                 f"exhaustive: evaluating all {total:,} classes on {k} seed(s) takes {need:,} "
                 f"episodes, more than the budget of {budget:,}; raise the budget (or leave it "
-                f"out), or use method random or tpe")
+                f"out), or use method random or tpe (or rspg)")
     elif budget is None:
         raise SearchError(f"budget: method {method} needs a budget of episodes (classes × "
                           f"seeds), e.g. {50 * k}")
@@ -739,32 +767,50 @@ def _check_budget(method, budget, total, k, max_classes, S, mb) -> int:
 
 
 def _check_optional_deps(method: str, backend: str) -> None:
-    """Optuna for tpe, Ray for the ray backend: one line naming the install, before any work."""
+    """Optuna for tpe, torch for rspg, Ray for the ray backend: one line naming the install,
+    before any work."""
     if method == "tpe":
         try:
             import optuna  # noqa: F401
         except ImportError:
             raise SearchError("method tpe needs Optuna, which is not installed: "
                               "pip install optuna") from None
+    if method == "rspg":
+        try:
+            import torch  # noqa: F401
+        except ImportError:
+            raise SearchError("method rspg: expected torch (the risk-seeking learner's policy), "
+                              "found it not installed; fix: pip install 'swarm_chem_env[rl]'"
+                              ) from None
     if backend == "ray" and not ray_available():
         raise SearchError(f"backend ray needs Ray, which is not installed: {RAY_HINT}")
 
 
-def _run_method(st, method, config, n_classes, total, seed, batch, workers):
-    """Drive the method's :class:`~.designers.Designer` on ``st`` until it has nothing more
-    to propose; returns why it stopped early, if it did."""
-    designer, k = make_designer(method, config, n_classes, total, seed, batch, workers)
+def _run_method(st: _Search, plan: _Plan, total: int | None) -> str | None:
+    """Drive the planned method's :class:`~.designers.Designer` on ``st`` until it has nothing
+    more to propose; returns why it stopped early, if it did."""
+    designer, k = make_designer(plan.method, plan.config, plan.n_classes, total, plan.seed,
+                                plan.batch, plan.workers, target=plan.spec,
+                                budget=plan.n_classes * len(plan.seeds),
+                                iterations=plan.iterations, early_stop=plan.early_stop,
+                                preset=plan.preset)
     while (todo := designer.ask(k)) is not None:
         designer.tell(st.evaluate_many(todo) if todo else [])
     return designer.note
 
 
 def make_designer(method: str, config, n_classes: int, total: int | None, seed: int,
-                  batch: int, workers: int) -> tuple[Designer, int]:
+                  batch: int, workers: int, *, target: str | None = None,
+                  budget: int | None = None, iterations: int = DEFAULT_ITERATIONS,
+                  early_stop: int | None = None, preset: str | None = None
+                  ) -> tuple[Designer, int]:
     """The :class:`~.designers.Designer` of ``method`` on ``config``'s space for
     ``n_classes`` classes (``total`` in the space, None: too many to count) and the classes to
-    ask it for at a time: TPE's ``batch``, else chunks of max(64, 8 · workers), so that the
-    cache file grows as the search goes."""
+    ask it for at a time: TPE's and rspg's ``batch``, else chunks of max(64, 8 · workers), so
+    that the cache file grows as the search goes. rspg (:func:`.learners.rspg.search_designer`)
+    also needs the ``target`` spec; its entropy schedule runs over ``budget`` episodes
+    (default ``n_classes``), its env is built with ``iterations``, ``early_stop`` and
+    ``preset``."""
     S, mb = config.n_species, config.max_bond
     counts = [s.count for s in config.species]
     chunk = max(64, 8 * workers)
@@ -772,6 +818,19 @@ def make_designer(method: str, config, n_classes: int, total: int | None, seed: 
         return ExhaustiveDesigner(S, mb, counts), chunk
     if method == "random":
         return RandomDesigner(S, mb, counts, n_classes, total, seed), chunk
+    if method == "rspg":
+        if target is None:
+            raise SearchError("make_designer: expected target= (the spec the rspg policy "
+                              "designs for), found None; fix: pass target='H2O' or the like")
+        from .learners.rspg import search_designer
+
+        learner = search_designer(config, target, n_classes=n_classes, total=total,
+                                  batch=batch, seed=seed,
+                                  budget=n_classes if budget is None else budget,
+                                  iterations=iterations, early_stop=early_stop, preset=preset)
+        return learner, batch
+    if method != "tpe":
+        raise SearchError(f"method: expected one of {', '.join(METHODS)}, found {method!r}")
     names = [s.name for s in config.species]
     return TPEDesigner(S, mb, counts, n_classes, total, seed, names), batch
 
@@ -786,7 +845,7 @@ def _write_outputs(res: SearchResult, rows: Iterable[tuple], config, batch: int)
         "iterations_per_episode": res.iterations, "early_stop": res.early_stop,
         "check_every": CHECK_EVERY if res.early_stop is not None else None,
         "max_bond": config.max_bond, "budget": res.budget,
-        "batch": batch if res.method == "tpe" else None,
+        "batch": batch if res.method in ("tpe", "rspg") else None,
         **{k: v for k, v in res.summary().items() if k not in ("out",)},
         "best": res.best.summary(),
         "budget_used": res.budget_used, "classes_evaluated": res.classes_evaluated,

@@ -12,7 +12,8 @@ class id), per schedule (a tuple of class ids, one per decision) or per composit
 (:func:`design_key`), added to episode by episode with :func:`record`. The best entry of each
 target is its :class:`Proposal` (:func:`best_proposals`; :func:`best_classes` gives them as the
 JSON objects of the learners' ``summary.json``). A search's
-:class:`~.search.Evaluation` gives the same record (:meth:`~.search.Evaluation.proposal`).
+:class:`~.search.Evaluation` gives the same record (:meth:`~.search.Evaluation.proposal`), and
+:func:`record_evaluation` tallies one (a learner driven by a search, episode by episode).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 __all__ = ["CLASS_SPAN", "Proposal", "TallyEntry", "TallyKey", "best_classes", "best_proposals",
-           "design_key", "ranked_keys", "ranking_key", "record"]
+           "design_key", "ranked_keys", "ranking_key", "record", "record_evaluation"]
 
 #: a tally key: (target spec, class id | schedule's class ids | composition design key)
 TallyKey = tuple[str, int | tuple[int, ...]]
@@ -172,6 +173,16 @@ def record(classes: dict, info: dict, schedule: list[dict] | None = None) -> Non
     if entry is None:
         entry = classes[key] = TallyEntry(0, 0.0, 0.0, b, o, design)
     entry.add(info["graded"], info["exact"])
+
+
+def record_evaluation(classes: dict, target: str, evaluation) -> int:
+    """Add a search's :class:`~.search.Evaluation` (one class on k seeds) to the tally
+    ``classes`` under ``target``: one episode per seed, as :func:`record` adds an episode.
+    Returns the episodes added (k)."""
+    for r in evaluation.results:
+        record(classes, {"target": target, "class_id": r.class_id, "bound": r.bound,
+                         "orbitals": r.orbitals, "graded": r.graded, "exact": r.exact})
+    return len(evaluation.results)
 
 
 def design_key(info: dict) -> int:

@@ -10,5 +10,8 @@
 
 Each has ``main(argv) -> summary``, the script's command line as a function. What a learner has
 seen is a tally of :mod:`swarm_chem_env.design.tally`, ranked by the same rule as the searches.
+The risk-seeking and per-species learners are also
+:class:`~swarm_chem_env.design.designers.Designer` objects (``ask(k)`` / ``tell(evaluations)``):
+``swarm-chem design search --method rspg`` drives the first on the search's evaluation.
 Importing this package needs neither torch nor Stable-Baselines3; training does.
 """

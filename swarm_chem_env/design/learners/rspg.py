@@ -53,6 +53,20 @@ Ablations kept as options (``docs/results/design_learners/``): ``--policy paired
 bond" coin per species pair, then capacities), ``--credit class`` (equivalent values of an
 entry share the reinforcement), ``--explore`` (a fraction of uniform draws per batch).
 
+**As a designer** (:class:`~swarm_chem_env.design.designers.Designer`): ``ask(k)`` draws k
+samples of the policy for its one target and returns the distinct canonical classes among them
+not evaluated yet (the latent choices stay inside); ``tell(evaluations)`` tallies the
+:class:`~swarm_chem_env.design.search.Evaluation` objects of those classes and takes the
+risk-seeking update (and the restart rule) on every sample of the batch, each rewarded with its
+class's mean score (a sample in a class evaluated before gets that value again, free). This is
+how ``swarm-chem design search --method rspg`` drives it (:func:`search_designer`: the search's
+cache, executor and budget evaluate). The learner's own training loop
+(:meth:`Learner.generation`) is the same round with the evaluation done on its vector env: the
+same sampling step (:meth:`Learner.sample_batch`) and the same learning step
+(:meth:`Learner.learn`). Schedules (``--decisions`` > 1), hindsight relabeling and composition
+designs only train through ``generation``: ``ask`` proposes one decision's classes of one
+target and refuses them.
+
 Every episode is simulated and charged (no cache); ``--budget`` counts episodes of
 ``--iterations`` iterations, so ``budget × iterations`` is the run's simulated cost, the same
 unit as ``swarm-chem design search --budget``.
@@ -80,18 +94,22 @@ from __future__ import annotations
 import csv
 import json
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..._checks import check_int
 from ...experiments.cache import portable
-from ..tally import TallyEntry, TallyKey, best_classes, ranked_keys, record
+from ..canonical import action_id
+from ..designers import Candidate, SampleLedger
+from ..tally import TallyEntry, TallyKey, best_classes, ranked_keys, record, record_evaluation
 from .options import DesignEnvArgs, env_kwargs, parse_args
 
 __all__ = ["TRAIN_SEED_BASE", "Args", "Learner", "Policy", "entropy_coef", "greedy_episodes",
            "load_outcomes", "load_policy", "main", "policy_inputs", "relabeled_classes",
-           "risk_seeking_update", "run", "save_outcomes"]
+           "risk_seeking_update", "run", "save_outcomes", "search_designer"]
 
 #: training episodes are seeded from here on (fresh-seed evaluations use 10 000 + k)
 TRAIN_SEED_BASE = 1_000_000
@@ -375,7 +393,9 @@ def greedy_episodes(policy, env, seeds, inputs: str) -> list[dict]:
 
 class Learner:
     """The risk-seeking policy-gradient learner over a :class:`BondDesignVectorEnv` (or, for
-    bridge targets, a :class:`~swarm_chem_env.design.bridge_env.BridgeDesignVectorEnv`)."""
+    bridge targets, a :class:`~swarm_chem_env.design.bridge_env.BridgeDesignVectorEnv`); a
+    :class:`~swarm_chem_env.design.designers.Designer` (:meth:`ask`, :meth:`tell`, ``note``)
+    whose budget is its :attr:`ledger`'s (none unless :func:`search_designer` built it)."""
 
     def __init__(self, args: Args, kwargs: dict):
         import torch
@@ -400,8 +420,12 @@ class Learner:
         self.episodes = 0
         self.iterations = 0
         self.config, self.targets = first.config, first.targets
+        self.prefix = prefix
         self._converged = 0
         self.restarts = 0
+        self.ledger = SampleLedger("rspg")  # the Designer's bookkeeping (ask / tell)
+        self._asked = None  # the last batch asked: (inputs, latent choices)
+        self._decision_obs: dict[str, np.ndarray] = {}
         # re-scoring at another length: its own env, its own tallies (the proposal's ranking)
         self.rescore_env, self.rescored = self.env, None
         longer = args.rescore_iterations
@@ -427,22 +451,25 @@ class Learner:
         self.relabel = list(dict.fromkeys(t.spec for t in self.targets))
         # one decision: the observation is the target's descriptor and the swarm's counts
         # before any bond, the same for every swarm (checked at each generation)
-        self.target_obs = {t: first.reset(seed=0, options={"target": t})[0]
-                           for t in self.relabel}
+        self.target_obs = {t: self.decision_obs(t) for t in self.relabel}
         self.outcomes = []
 
     def state_dict(self) -> dict:
         return self.policy.net.state_dict()
 
     def generation(self, g: int) -> dict:
-        """Sample, run and score one batch (every decision of its episodes); one policy update
-        (or a restart). Returns the batch's figures."""
+        """One batch on the learner's own env: the Designer's round with the evaluation done
+        here — :meth:`sample_batch` (the draw :meth:`ask` makes) at every decision, the episodes
+        run on the vector env and tallied, then :meth:`learn` (what :meth:`tell` does: the
+        risk-seeking update and the restart rule). Schedules (several decisions) and hindsight
+        relabeling (its relabeled update, then the same restart rule) are this loop's own.
+        Returns the batch's figures."""
         obs = self.reset(g)
         xs, zs, steps = [], [], []
         for d in range(self.decisions):
             x = policy_inputs(obs, d, self.decisions, self.args.inputs, self.torch)
-            z = self.draw(x)
-            res = self.env.decide(self.policy.actions(z))
+            z, acts = self.sample_batch(x)
+            res = self.env.decide(acts)
             obs = np.stack([r[0] for r in res])
             xs.append(x)
             zs.append(z)
@@ -451,24 +478,123 @@ class Learner:
         rewards = self.torch.tensor([self._score(s) for s in zip(*steps, strict=True)],
                                     dtype=self.torch.float32)
         if self.relabel is None:
-            self.update(xs, zs, rewards, [i["target"] for i in steps[-1]])
+            restart = self.learn(xs, zs, rewards, [i["target"] for i in steps[-1]], keys)
         else:
-            self._check_obs(xs[0], steps[-1])
-            R = self._hindsight(self.env, steps[-1], self.classes)
-            torch, B = self.torch, len(keys)
-            x = torch.cat([torch.as_tensor(np.repeat(self.target_obs[t][None], B, 0))
-                           for t in self.relabel])
-            self.update([x], [zs[0].repeat(len(self.relabel), 1)],
-                        torch.as_tensor(R.ravel(), dtype=torch.float32),
-                        [t for t in self.relabel for _ in range(B)])
-        distinct = len(set(keys))
-        self._converged = self._converged + 1 if distinct <= 2 else 0
+            self._relabeled_update(xs[0], zs[0], steps[-1])
+            restart = self._restart_rule(keys)
+        return {"mean": float(rewards.mean()), "max": float(rewards.max()),
+                "restart": restart}
+
+    def _relabeled_update(self, x, z, infos: list[dict]) -> None:
+        """Hindsight: every episode (inputs ``x``, choices ``z``, last infos ``infos``) scored
+        against every training target, tallied, and reinforced for each with that target's
+        observation and relabeled reward."""
+        self._check_obs(x, infos)
+        R = self._hindsight(self.env, infos, self.classes)
+        torch, B = self.torch, len(infos)
+        xr = torch.cat([torch.as_tensor(np.repeat(self.target_obs[t][None], B, 0))
+                        for t in self.relabel])
+        self.update([xr], [z.repeat(len(self.relabel), 1)],
+                    torch.as_tensor(R.ravel(), dtype=torch.float32),
+                    [t for t in self.relabel for _ in range(B)])
+
+    def sample_batch(self, x):
+        """The policy's draw for the inputs ``x`` (one row per episode): ``(latent choices, env
+        actions)``. The one sampling step, of :meth:`generation` and of :meth:`ask`."""
+        z = self.draw(x)
+        return z, self.policy.actions(z)
+
+    def learn(self, xs, zs, rewards, targets, keys) -> bool:
+        """The one learning step of a batch, of :meth:`generation` and of :meth:`tell`: the
+        risk-seeking update on the inputs ``xs`` and latent choices ``zs`` (one tensor per
+        decision) with ``rewards`` (per episode, ``targets`` its target), then the restart rule
+        on the episodes' classes ``keys``. Returns whether the policy restarted."""
+        self.update(xs, zs, rewards, targets)
+        return self._restart_rule(keys)
+
+    def _restart_rule(self, keys) -> bool:
+        """Restart after ``restart_patience`` batches in a row with at most 2 distinct classes
+        (``keys``: the batch's classes or schedules)."""
+        self._converged = self._converged + 1 if len(set(keys)) <= 2 else 0
         restart = bool(self.args.restart_patience) and \
             self._converged >= self.args.restart_patience
         if restart:
             self.restart()
-        return {"mean": float(rewards.mean()), "max": float(rewards.max()),
-                "restart": restart}
+        return restart
+
+    # ---- the Designer interface (swarm_chem_env.design.designers) -------------------------
+    @property
+    def note(self) -> str | None:
+        """Why :meth:`ask` stopped before the ledger's budget, if it did."""
+        return self.ledger.note
+
+    def ask(self, k: int) -> list[Candidate] | None:
+        """``k`` samples of the policy for its one target (:meth:`decision_obs`), each as
+        ``(class id, canonical Constraints)``; returns the distinct classes among them not
+        evaluated yet (:class:`~swarm_chem_env.design.designers.SampleLedger`; ``[]``: every
+        sample fell in an evaluated class), None once the budget is spent. Needs one decision,
+        one target, no composition part and no relabeling (one ``ValueError`` otherwise)."""
+        k = check_int("k", k, min=1)
+        if self.ledger.done():
+            return None
+        x = self._designer_inputs(k)
+        z, acts = self.sample_batch(x)
+        self._asked = (x, z)
+        return self.ledger.offer([self.class_of(a) for a in acts])
+
+    def tell(self, evaluations: Sequence) -> None:
+        """The evaluations (:class:`~swarm_chem_env.design.search.Evaluation`) of the classes
+        last asked for: tallied (:func:`~swarm_chem_env.design.tally.record_evaluation`, one
+        episode per seed, charged to :attr:`episodes`), then :meth:`learn` on every sample of
+        the batch whose class has a value, each rewarded with its class's mean score (the
+        ``reward`` option: graded or exact)."""
+        if self._asked is None:
+            raise RuntimeError("tell(): expected a batch asked for, found none; fix: call "
+                               "ask(k) first")
+        x, z = self._asked
+        self._asked = None
+        fresh, samples = self.ledger.told(evaluations)
+        spec = self.targets[0].spec
+        for ev in fresh:
+            self.episodes += record_evaluation(self.classes, spec, ev)
+            self.iterations += sum(int(r.iterations) for r in ev.results)
+        if not samples:
+            return
+        torch = self.torch
+        idx = torch.tensor([i for i, _ in samples])
+        rewards = torch.tensor([float(getattr(ev, self.args.reward)) for _, ev in samples],
+                               dtype=torch.float32)
+        self.learn([x[idx]], [z[idx]], rewards, [spec] * len(samples),
+                   [ev.class_id for _, ev in samples])
+
+    def _designer_inputs(self, k: int):
+        """The policy's inputs for ``k`` samples of the one target (checked: a designer
+        proposes one decision's classes of one target)."""
+        if self.decisions != 1 or self.prefix or self.relabel is not None or \
+                len(self.targets) != 1:
+            raise ValueError(
+                f"ask: expected one decision, one target, no composition part and no "
+                f"relabeling, found decisions={self.decisions}, targets "
+                f"{[t.spec for t in self.targets]}{', a composition' if self.prefix else ''}"
+                f"{', relabel' if self.relabel is not None else ''}; fix: train it with "
+                f"generation(g) instead")
+        obs = self.decision_obs(self.targets[0].spec)
+        return policy_inputs(np.repeat(obs[None], k, 0), 0, 1, self.args.inputs, self.torch)
+
+    def decision_obs(self, target: str) -> np.ndarray:
+        """The observation at an episode's one decision for ``target`` (sub-env 0 reset with
+        seed 0): the target's descriptor and the swarm's counts before any bond, the same for
+        every swarm."""
+        if target not in self._decision_obs:
+            first = self.env.envs[0]
+            self._decision_obs[target] = first.reset(seed=0, options={"target": target})[0]
+        return self._decision_obs[target]
+
+    def class_of(self, action) -> Candidate:
+        """``(class id, canonical Constraints)`` of an env action, as the env applies it."""
+        first = self.env.envs[0]
+        c = first.constraints_of(action, checked=True)
+        return action_id(c, first.max_bond), c
 
     def restart(self) -> None:
         """Back to the uniform policy and a fresh optimiser; the tallies (and with them the
@@ -498,7 +624,7 @@ class Learner:
         """The policy's latent choices for inputs ``x`` (with ``--explore``, some uniform)."""
         a = self.args
         z = self.policy.sample(x, self.gen)
-        n = int(round(a.explore * a.batch))
+        n = int(round(a.explore * len(x)))
         if n:  # off-policy exploration: uniform draws (reinforced like any other episode)
             hi = self.torch.tensor(self.policy.sizes)
             u = self.torch.rand((n, len(hi)), generator=self.gen)
@@ -615,6 +741,34 @@ class Learner:
         if self.rescored:
             best.update(best_classes(self.rescored, self.args.reward))
         return best
+
+
+def search_designer(config, target: str, *, n_classes: int, total: int | None, batch: int,
+                    seed: int, budget: int, iterations: int, early_stop: int | None = None,
+                    preset: str | None = None) -> Learner:
+    """The risk-seeking learner as a search's designer (``search(method="rspg")``): a
+    :class:`Learner` with the default options on the search's swarm ``config`` and ``target``
+    (a spec), ``batch`` samples per ask, seeded with ``seed``, its entropy schedule over the
+    search's ``budget`` (episodes) and its ledger sized for ``n_classes`` of the ``total``
+    classes. Its vector env is only asked for the decision observation and the classes of the
+    actions; the search evaluates. Needs torch."""
+    from ..swarm import swarm_key
+    from ..targets import objective_class
+
+    bridge = objective_class(target).scored_on == "run"  # a bridge fixes its swarm
+    species = None if bridge else ",".join(f"{s.name}={s.count}" for s in config.species)
+    args = Args(target=target, species=species, iterations=iterations, batch=batch, seed=seed,
+                budget=budget, max_bond=config.max_bond, early_stop=early_stop)
+    kwargs = env_kwargs(args)
+    if preset is not None and not bridge:
+        kwargs["preset"] = preset
+    learner = Learner(args, kwargs)
+    if swarm_key(learner.config) != swarm_key(config):
+        raise ValueError(f"rspg: expected the learner's swarm to be the search's "
+                         f"{swarm_key(config)}, found {swarm_key(learner.config)}; fix: pass "
+                         f"the search's preset")
+    learner.ledger = SampleLedger("rspg", n_classes, total)
+    return learner
 
 
 def save_outcomes(path, outcomes: list[dict]) -> None:
