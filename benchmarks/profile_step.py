@@ -34,6 +34,7 @@ from swarm_chem_env.physics.bonds import bond_partition_kernel  # noqa: E402
 from swarm_chem_env.physics.neighbours import neighbour_lists  # noqa: E402
 from swarm_chem_env.physics.observation import build_observations  # noqa: E402
 from swarm_chem_env.physics.potential import phi  # noqa: E402
+from swarm_chem_env.physics.records import Motion, Partition, Sampler, Sensed, Walls  # noqa: E402
 from swarm_chem_env.physics.sampler import gibbs_velocities  # noqa: E402
 from swarm_chem_env.physics.step import advance, integrate  # noqa: E402
 
@@ -106,24 +107,27 @@ def profile(sim: Simulator, reps: int) -> dict:
     kmax = int(np.max(np.diff(start)))
     obs = np.empty((sim.n, sim.obs_layout(kmax).size), np.float32)
 
+    records = sim.step_records()
+    part, sensed = Partition(nb, nc, nbd), Sensed(start, index, kmax)
+    walls = Walls(kind, ap, sim.arena.n_features)
+
     def build():
-        build_observations(st.positions, st.velocities, st.species, t.orbitals, nb, nc, nbd,
-                           st.bounded, start, index, kmax, kind, ap, sim.arena.n_features, obs)
+        build_observations(records[0], t.orbitals, part, sensed, walls, obs)
 
     build()
     step = np.int64(st.step)
     seed = np.uint64(st.seed)
 
+    tables = Sampler(f, i, t.mass, t.pair, ap)
+
     def sample(o=obs):
-        return gibbs_velocities(o, k.ids, step, seed, f, i, t.mass, t.pair, ap)
+        return gibbs_velocities(o, k.ids, step, seed, tables)
 
     v = sample()
     lone = obs.copy()
     nbase = 3 + 3 * c.n_species + sim.arena.n_features
     lone[:, nbase:] = 0.0  # no neighbour slots: the sampler without its pair terms
     pos, vel, hd = st.positions.copy(), st.velocities.copy(), st.heading.copy()
-
-    records = sim.step_records()
 
     def fused():
         p, q, h = pos.copy(), vel.copy(), hd.copy()
@@ -137,8 +141,9 @@ def profile(sim: Simulator, reps: int) -> dict:
                                                         start, index),
         "observation rows": build,
         "sampler": sample,
-        "move": lambda: integrate(k.kinds, k.kinematics_params, pos.copy(), vel.copy(),
-                                  hd.copy(), v, st.anchor, c.world.dt, c.world.v_max, False),
+        "move": lambda: integrate(records[0]._replace(pos=pos.copy(), vel=vel.copy(),
+                                                      heading=hd.copy()),
+                                  records[3], v, Motion(c.world.dt, c.world.v_max, False)),
         "metrics": lambda: swarm_metrics_kernel(vel, nb, nc, nbd, k.bound),
     }
     us = {k: _median_us(fn, reps) for k, fn in stages.items()}
@@ -165,7 +170,7 @@ def main() -> None:
     out["water (steady)"] = profile(water, args.reps)
     small = Simulator(design_swarm("H2O"), seed=1)
     orb = np.array([[0, 1], [2, 0]])
-    small.set_constraints(orb, np.array([1, 2]))
+    small.set_constraints(bound=np.array([1, 2]), orbitals=orb)
     small.advance(500)
     out["design H2O (36 robots)"] = profile(small, args.reps * 5)
     out["pair loop alone, ns per term"] = round(pair_loop_ns(), 2)

@@ -50,7 +50,8 @@ env's infos. :func:`register_metric` adds a column (e.g. a design target's score
 the simulator after every step; that one call is the whole change.
 
 The wrappers validate their inputs (the layout of :class:`~swarm_chem_env.state.SwarmState`:
-bonds ``(n, S, M)`` padded with -1, bond_counts ``(n, S)``, bounded ``(n,)`` bool, bound ``(n,)``, velocities ``(n, 2)``)
+bonds ``(n, S, M)`` padded with -1, bond_counts ``(n, S)``, bounded ``(n,)`` bool, bound
+``(n,)``, velocities ``(n, 2)``)
 and raise one ``ValueError`` saying what was expected, what was found and how to fix it. The
 ``*_kernel`` functions skip validation; callers in a hot loop may use them with contiguous
 arrays of the exact dtypes (float64 velocities, int32 bonds/bond_counts/bound, bool bounded).
@@ -204,20 +205,43 @@ class MetricTable:
         """The registered (computed, not built-in) columns."""
         return tuple(c for c in self._cols.values() if c.compute is not None and not c.builtin)
 
-    def for_config(self, config) -> tuple[MetricColumn, ...]:
+    def for_config(self, config, extra: Sequence[MetricColumn] | None = None
+                   ) -> tuple[MetricColumn, ...]:
         """The columns that apply to a swarm (a config, or anything ``load_config`` takes; the
-        bridge metrics need two anchors)."""
+        bridge metrics need two anchors). ``extra``: the added columns to use instead of the
+        ones registered in this process (the built-in columns always come first); each is
+        checked to be a :class:`MetricColumn` with a new name."""
         from .configs import SwarmConfig, load_config
 
         if not isinstance(config, SwarmConfig):
             config = load_config(config)
-        return tuple(c for c in self._cols.values() if c.applies is None or c.applies(config))
+        cols = self._cols.values() if extra is None else \
+            [c for c in self._cols.values() if c.compute is None or c.builtin] + \
+            _checked_extra(extra, self._cols)
+        return tuple(c for c in cols if c.applies is None or c.applies(config))
 
     def row_dict(self, row, columns=None) -> dict:
         """One row of a metrics array as ``{name: value}`` with each column's type; ``columns``:
         the row's column names (default: every column of the table)."""
         cols = self if columns is None else [self[c] for c in columns]
-        return {c.name: c.cast(v) for c, v in zip(cols, row)}
+        return {c.name: c.cast(v) for c, v in zip(cols, row, strict=False)}
+
+
+def _checked_extra(extra, table: dict) -> list[MetricColumn]:
+    """``extra`` added columns as a list, or one clear error."""
+    out, seen = [], set()
+    for c in extra:
+        if not isinstance(c, MetricColumn) or c.compute is None:
+            raise TypeError(f"metrics: expected MetricColumn values with a compute, found {c!r}; "
+                            "fix: build them with MetricColumn(..., compute=f)")
+        builtin = table.get(c.name)
+        if c.name in seen or (builtin is not None and (builtin.compute is None or
+                                                       builtin.builtin)):
+            raise ValueError(f"metrics: the column name {c.name!r} is taken (built in or given "
+                             "twice); fix: choose another name")
+        seen.add(c.name)
+        out.append(c)
+    return out
 
 
 METRICS = MetricTable([

@@ -22,7 +22,7 @@ Example
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -31,7 +31,7 @@ import numpy as np
 
 from ._checks import check_int
 from .configs import SwarmConfig, load_config
-from .metrics import METRICS, swarm_metrics_kernel
+from .metrics import METRICS, MetricColumn, swarm_metrics_kernel
 from .metrics import census as _census
 from .physics.arena import arena_for, visible_neighbours
 from .physics.bonds import bond_partition_kernel, empty_bonds
@@ -45,6 +45,7 @@ from .physics.kinematics import (
 )
 from .physics.neighbours import neighbour_lists
 from .physics.observation import ObsLayout, build_observations
+from .physics.records import Motion, Partition, Sampler, Sensed, Walls
 from .physics.rng import STREAM_HEADING, STREAM_INIT, uniforms
 from .physics.sampler import controller_params, gibbs_velocities
 from .physics.step import (
@@ -99,12 +100,14 @@ class RunResult:
     config: SwarmConfig
     wall_time: float = 0.0  # seconds
     columns: tuple = field(default_factory=lambda: METRICS.names)
+    specs: tuple = ()  # the columns' MetricColumn declarations (the simulator's own)
 
     @property
     def final(self) -> dict:
         """The last iteration's metrics, ``{name: value}`` with each column's type."""
-        return {c: METRICS[c].cast(v) if c in METRICS else float(v)
-                for c, v in zip(self.columns, self.metrics[-1])}
+        own = {c.name: c for c in self.specs}
+        return {c: own[c].cast(v) if c in own else METRICS[c].cast(v) if c in METRICS
+                else float(v) for c, v in zip(self.columns, self.metrics[-1], strict=True)}
 
 
 @dataclass
@@ -193,10 +196,16 @@ class Simulator:
         bit.
     initial_state : optional ``callable(config, seed) -> SwarmState`` (default
         :func:`initial_state`), e.g. to place anchors for the bridge experiment.
+    metrics : the added metric columns (:class:`~swarm_chem_env.metrics.MetricColumn` with a
+        ``compute``) this simulator computes after every step, after the built-in ones; the
+        default is those registered in this process (:func:`~swarm_chem_env.register_metric`).
+        The columns are the simulator's own (:attr:`metric_columns`): a worker process given
+        them needs nothing registered.
     """
 
     def __init__(self, config, seed: int | None = None, *,
-                 initial_state: Callable[[SwarmConfig, int], SwarmState] | None = None):
+                 initial_state: Callable[[SwarmConfig, int], SwarmState] | None = None,
+                 metrics: Sequence[MetricColumn] | None = None):
         self.config = load_config(config)
         self._init_fn = initial_state or globals()["initial_state"]
         c = self.config
@@ -206,7 +215,7 @@ class Simulator:
         self._arena_params = self.arena.params
         self._kparams = kinematics_params()
         self._schedule = self._compile_schedule()
-        self.metric_columns = METRICS.for_config(c)
+        self.metric_columns = METRICS.for_config(c, metrics)
         self._computed = tuple(m for m in self.metric_columns if m.compute is not None)
         self.reset(seed)
 
@@ -272,11 +281,16 @@ class Simulator:
         arena and kinematics."""
         st, t = self.state, self.tables
         f, i = self._params
-        return (StepState(st.positions, st.velocities, st.heading, st.species, st.anchor,
-                          st.bonds, st.bond_counts, st.bounded),
+        return (self._state_record(),
                 StepTables(self._bound, t.orbitals, t.bound, t.precedence, t.mass, t.pair),
                 StepControl(self.config.world.sensing, f, i, self._ids, np.uint64(st.seed)),
                 StepArena(self._arena_params, self._kinds, self._kparams))
+
+    def _state_record(self) -> StepState:
+        """The state now as the kernels' :data:`~.physics.records.StepState` (views)."""
+        st = self.state
+        return StepState(st.positions, st.velocities, st.heading, st.species, st.anchor,
+                         st.bonds, st.bond_counts, st.bounded)
 
     # ---- anchors --------------------------------------------------------------------------
     @property
@@ -336,29 +350,29 @@ class Simulator:
 
     # ---- bond constraints -----------------------------------------------------------------
     @property
-    def constraints(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(orbitals (S, S), bound (S,))`` in force (read-only int64 arrays); the same as one
-        value: :attr:`bond_constraints`."""
-        return self.tables.constraints()
+    def constraints(self) -> Constraints:
+        """The bond constraints in force as one :class:`~swarm_chem_env.Constraints` value
+        (``.bound`` (S,), ``.orbitals`` (S, S), read-only int64 arrays): what
+        :meth:`set_constraints` takes back."""
+        return self.tables.bond_constraints
 
     @property
     def bond_constraints(self) -> Constraints:
-        """The bond constraints in force as one :class:`~swarm_chem_env.Constraints` value
-        (``bound``, ``orbitals``): what :meth:`set_constraints` takes back."""
+        """The same value as :attr:`constraints` (its earlier name)."""
         return self.tables.bond_constraints
 
-    def set_constraints(self, orbitals=None, bound=None) -> None:
+    def set_constraints(self, constraints=None, *, bound=None, orbitals=None) -> None:
         """Swap the bond constraints between two steps (the other species tables are kept).
 
         Either one :class:`~swarm_chem_env.Constraints` (``sim.set_constraints(c)``: checked
-        when it was built, here only against ``config.max_bond``), or ``orbitals`` (S, S)
-        capacities in [0, ``config.max_bond``] and ``bound`` (S,) totals >= 1, either omitted
-        (kept as is). Nothing is rebuilt or recompiled and the state keeps its shape. Bonds the
-        new constraints no longer allow are dropped by the next step's partition, as the rule
-        does (existing bonds persist only within the new capacities); robots' saturation flags
-        are those of the last partition until then.
+        when it was built, here only against ``config.max_bond``), or, by name, ``bound`` (S,)
+        totals >= 1 and ``orbitals`` (S, S) capacities in [0, ``config.max_bond``], either
+        omitted (kept as is). Nothing is rebuilt or recompiled and the state keeps its shape.
+        Bonds the new constraints no longer allow are dropped by the next step's partition, as
+        the rule does (existing bonds persist only within the new capacities); robots'
+        saturation flags are those of the last partition until then.
         """
-        self.tables = self.tables.with_constraints(orbitals, bound)
+        self.tables = self.tables.with_constraints(constraints, bound=bound, orbitals=orbitals)
         self._bound = self.tables.bound[self.state.species].astype(np.int32)
         self._sensing = None
 
@@ -368,14 +382,16 @@ class Simulator:
         return save_state(self.state, path, self.config, constraints=self.bond_constraints)
 
     @classmethod
-    def load(cls, path: str | Path, config=None) -> Simulator:
-        """A simulator resumed from a state file (config from the file unless given)."""
+    def load(cls, path: str | Path, config=None, *,
+             metrics: Sequence[MetricColumn] | None = None) -> Simulator:
+        """A simulator resumed from a state file (config from the file unless given;
+        ``metrics`` as in :class:`Simulator`)."""
         state, cfg = load_state(path)
         if config is None:
             if cfg is None:
                 raise ValueError(f"state file {str(path)!r} holds no config; pass config=")
             config = SwarmConfig.from_dict(cfg)
-        sim = cls(config, seed=state.seed)
+        sim = cls(config, seed=state.seed, metrics=metrics)
         sim.set_state(state)
         cons = load_constraints(path)
         if cons is not None:
@@ -422,12 +438,12 @@ class Simulator:
         cached = s._obs_k.get(k)
         if cached is not None:
             return cached
-        st = self.state
         a = self.arena
         out = np.empty((self.n, self.obs_layout(k).size), np.float32)
-        build_observations(st.positions, st.velocities, st.species, self.tables.orbitals,
-                           s.bonds, s.bond_counts, s.bounded, st.bounded, s.nbr_start,
-                           s.nbr_index, k, a.kind, self._arena_params, a.n_features, out)
+        build_observations(self._state_record(), self.tables.orbitals,
+                           Partition(s.bonds, s.bond_counts, s.bounded),
+                           Sensed(s.nbr_start, s.nbr_index, k),
+                           Walls(a.kind, self._arena_params, a.n_features), out)
         s._obs_k[k] = out
         return out
 
@@ -435,8 +451,9 @@ class Simulator:
         """The built-in controller's new velocities (n, 2) for the current step."""
         f, i = self._params
         return gibbs_velocities(self.observations(None), self._ids, self.state.step,
-                                np.uint64(self.state.seed), f, i, self.tables.mass,
-                                self.tables.pair, self._arena_params)
+                                np.uint64(self.state.seed),
+                                Sampler(f, i, self.tables.mass, self.tables.pair,
+                                        self._arena_params))
 
     def step(self, velocities: np.ndarray | None = None) -> StepMetrics:
         """Advance one iteration; ``velocities`` (n, 2) replaces the built-in controller.
@@ -478,12 +495,10 @@ class Simulator:
         st.bonds, st.bond_counts, st.bounded = s.bonds, s.bond_counts, s.bounded
         w = self.config.world
         l2 = self.config.controller.velocity_bound == "l2"
-        if native:
-            move_native(self._kinds, st.positions, st.velocities, st.heading, v, st.anchor, w.dt,
-                        w.v_max, l2)
-        else:
-            integrate(self._kinds, self._kparams, st.positions, st.velocities, st.heading, v,
-                      st.anchor, w.dt, w.v_max, l2)
+        state = self._state_record()
+        arena = StepArena(self._arena_params, self._kinds, self._kparams)
+        motion = Motion(float(w.dt), float(w.v_max), bool(l2))
+        (move_native if native else integrate)(state, arena, v, motion)
         ve, rb, mo = swarm_metrics_kernel(st.velocities, st.bonds, st.bond_counts, st.bounded,
                                           self._bound)
         it = st.step
@@ -550,7 +565,7 @@ class Simulator:
         if bar is not None:
             bar.close()
         return RunResult(out, self.census(), self.state.copy(), self.config,
-                         time.perf_counter() - t0, columns)
+                         time.perf_counter() - t0, columns, self.metric_columns)
 
     def advance(self, steps: int, *, python_metrics: bool = True) -> StepMetrics:
         """Run ``steps`` iterations of the built-in controller in compiled chunks, keeping only
@@ -613,11 +628,13 @@ class Simulator:
         return _census(st.species, st.bonds, st.bond_counts, st.bounded, self.config.symbols)
 
 
-def run_swarm(config, seed: int | None = None, steps: int = PAPER_ITERATIONS, *, progress: bool = False,
-              load_state_path: str | Path | None = None) -> RunResult:
-    """Run one swarm with the built-in controller (``steps`` more iterations)."""
+def run_swarm(config, seed: int | None = None, steps: int = PAPER_ITERATIONS, *,
+              progress: bool = False, load_state_path: str | Path | None = None,
+              metrics: Sequence[MetricColumn] | None = None) -> RunResult:
+    """Run one swarm with the built-in controller (``steps`` more iterations); ``metrics``: its
+    added metric columns (as :class:`Simulator`'s)."""
     if load_state_path is not None:
-        sim = Simulator.load(load_state_path, load_config(config))
+        sim = Simulator.load(load_state_path, load_config(config), metrics=metrics)
     else:
-        sim = Simulator(config, seed)
+        sim = Simulator(config, seed, metrics=metrics)
     return sim.run(steps, progress=progress)

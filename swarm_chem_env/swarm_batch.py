@@ -103,7 +103,7 @@ class SwarmBatch:
     # ---- per swarm ------------------------------------------------------------------------
     def reset(self, b: int, seed: int, constraints=None) -> None:
         """Swarm ``b`` back to the initial state of ``seed`` under ``constraints``
-        (a :class:`~swarm_chem_env.Constraints` or ``(orbitals, bound)``; default the
+        (a :class:`~swarm_chem_env.Constraints` or ``(bound, orbitals)``; default the
         config's)."""
         b = self._index(b)
         sim = self._sim
@@ -119,21 +119,24 @@ class SwarmBatch:
         if isinstance(constraints, Constraints):
             self.set_constraints(b, constraints)
         else:
-            self.set_constraints(b, *constraints)
+            bound, orbitals = constraints
+            self.set_constraints(b, bound=bound, orbitals=orbitals)
 
-    def set_constraints(self, b: int, orbitals=None, bound=None) -> None:
+    def set_constraints(self, b: int, constraints=None, *, bound=None, orbitals=None) -> None:
         """Swap swarm ``b``'s bond constraints between two steps (as
         :meth:`Simulator.set_constraints`: one :class:`~swarm_chem_env.Constraints`, or the
-        arrays, either omitted to keep swarm ``b``'s; validated, nothing recompiled)."""
+        arrays by name, either omitted to keep swarm ``b``'s; validated, nothing
+        recompiled)."""
         b = self._index(b)
-        c = constraints_arg(orbitals, bound, self.bond_constraints(b), self.config.max_bond)
+        c = constraints_arg(constraints, bound, orbitals, self.bond_constraints(b),
+                            self.config.max_bond)
         self.orbitals[b], self.bound[b] = c.orbitals, c.bound
         self._bound_r[b] = c.bound[self._sim.state.species]
 
-    def constraints(self, b: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(orbitals, bound)`` in force in swarm ``b`` (copies)."""
-        b = self._index(b)
-        return self.orbitals[b].copy(), self.bound[b].copy()
+    def constraints(self, b: int) -> Constraints:
+        """Swarm ``b``'s bond constraints in force (the same value as
+        :meth:`bond_constraints`)."""
+        return self.bond_constraints(b)
 
     def bond_constraints(self, b: int) -> Constraints:
         """Swarm ``b``'s bond constraints in force as one :class:`~swarm_chem_env.Constraints`
@@ -208,14 +211,14 @@ class OneSwarm(Protocol):
     def n(self) -> int: ...
 
     @property
-    def constraints(self) -> tuple[np.ndarray, np.ndarray]: ...
+    def constraints(self) -> Constraints: ...
 
     @property
     def bond_constraints(self) -> Constraints: ...
 
     def reset(self, seed: int) -> SwarmState: ...
 
-    def set_constraints(self, orbitals=None, bound=None) -> None: ...
+    def set_constraints(self, constraints=None, *, bound=None, orbitals=None) -> None: ...
 
     def census(self) -> dict: ...
 
@@ -241,7 +244,7 @@ class SwarmSlot:
         return self.batch.n
 
     @property
-    def constraints(self) -> tuple[np.ndarray, np.ndarray]:
+    def constraints(self) -> Constraints:
         return self.batch.constraints(self.b)
 
     @property
@@ -254,8 +257,8 @@ class SwarmSlot:
         self.batch.reset(self.b, seed, self.batch.bond_constraints(self.b))
         return self.state
 
-    def set_constraints(self, orbitals=None, bound=None) -> None:
-        self.batch.set_constraints(self.b, orbitals, bound)
+    def set_constraints(self, constraints=None, *, bound=None, orbitals=None) -> None:
+        self.batch.set_constraints(self.b, constraints, bound=bound, orbitals=orbitals)
 
     def census(self) -> dict:
         return self.batch.census(self.b)

@@ -14,10 +14,10 @@ REFERENCE = SHARED / "reference-configs"
 _WARM_UP = (  # two halves of the compiled step's call tree, compiled side by side
     # the sampler alone, on rows of the types the fused step passes it
     "import numpy as np; from swarm_chem_env import Simulator; "
-    "from swarm_chem_env.physics.sampler import gibbs_velocities; s = Simulator('water', seed=1); "
-    "f, i = s._params; t = s.tables; "
+    "from swarm_chem_env.physics.sampler import gibbs_velocities, sampler_tables; "
+    "s = Simulator('water', seed=1); "
     "gibbs_velocities(np.zeros((s.n, s.obs_layout(0).size), np.float32), s._ids, s.state.step, "
-    "np.uint64(s.state.seed), f, i, t.mass, t.pair, s._arena_params)",
+    "np.uint64(s.state.seed), sampler_tables(s.config, s.tables, s.arena.params))",
     # sensing, bond partition, move, metrics; then the fused step (the sampler from the cache)
     "import numpy as np; from swarm_chem_env import Simulator; s = Simulator('water', seed=1); "
     "s.step(np.zeros((s.n, 2))); Simulator('water', seed=1).run(2)",

@@ -16,8 +16,8 @@ with warnings.catch_warnings():  # PettingZoo's example envs warn on import (not
     warnings.filterwarnings("ignore", "The old environment creation API", DeprecationWarning)
     from pettingzoo.test import parallel_api_test
 
-from swarm_chem_env.agents import GibbsPolicy
 from swarm_chem_env import Simulator, load_config
+from swarm_chem_env.agents import GibbsPolicy
 from swarm_chem_env.configs.schema import AnchorMove
 from swarm_chem_env.envs import parallel as P
 from swarm_chem_env.metrics import anchor_path_kernel
@@ -41,6 +41,7 @@ from swarm_chem_env.physics.kinematics import (
 )
 from swarm_chem_env.physics.neighbours import neighbour_lists
 from swarm_chem_env.physics.observation import ObsLayout
+from swarm_chem_env.physics.records import Motion, StepArena, StepState
 from swarm_chem_env.reproduce import bridge as B
 
 KP = kinematics_params()
@@ -87,35 +88,42 @@ def test_real_controller_limits():
 
 
 def _one_robot(kind, theta=0.3, anchor=False):
-    return (np.array([kind], np.int64), np.array([[0.1, -0.2]]), np.zeros((1, 2)),
-            np.array([theta]), np.array([anchor]))
+    """One robot's (state, arena) records (:mod:`swarm_chem_env.physics.records`)."""
+    z = np.zeros((1, 1, 1), np.int32)
+    state = StepState(np.array([[0.1, -0.2]]), np.zeros((1, 2)), np.array([theta]),
+                      np.zeros(1, np.int64), np.array([anchor]), z, z[0], np.zeros(1, bool))
+    return state, StepArena(np.zeros(1), np.array([kind], np.int64), KP)
+
+
+MOTION = Motion(0.01, 0.12, False)
 
 
 def test_unicycle_step_zero_command_and_anchor():
     for kind in (UNICYCLE_GAZEBO, UNICYCLE_REAL):
-        kinds, pos, vel, head, anc = _one_robot(kind)
-        move(kinds, KP, pos, vel, head, np.zeros((1, 2)), anc, 0.01, 0.12, False)
+        st, arena = _one_robot(kind)
+        move(st, arena, np.zeros((1, 2)), MOTION)
         # the heading is re-wrapped (θ + 0), which may round it by an ulp or two
-        assert head[0] == pytest.approx(0.3, abs=1e-15)
-        assert np.array_equal(pos, [[0.1, -0.2]]) and not vel.any()
+        assert st.heading[0] == pytest.approx(0.3, abs=1e-15)
+        assert np.array_equal(st.pos, [[0.1, -0.2]]) and not st.vel.any()
     # one Gazebo step: the bound sat(v, v_max) first (per-axis, 0.12), then the controller
-    kinds, pos, vel, head, anc = _one_robot(UNICYCLE_GAZEBO, theta=0.0)
-    move(kinds, KP, pos, vel, head, np.array([[1.0, 1.0]]), anc, 0.01, 0.12, False)
+    st, arena = _one_robot(UNICYCLE_GAZEBO, theta=0.0)
+    move(st, arena, np.array([[1.0, 1.0]]), MOTION)
     err = math.pi / 4  # sat keeps the direction
-    np.testing.assert_allclose(pos, [[0.1 + 0.08 * 0.01, -0.2]])
-    np.testing.assert_allclose(vel, [[0.08, 0.0]])
-    assert head[0] == pytest.approx(4.5 * err * 0.01)
+    np.testing.assert_allclose(st.pos, [[0.1 + 0.08 * 0.01, -0.2]])
+    np.testing.assert_allclose(st.vel, [[0.08, 0.0]])
+    assert st.heading[0] == pytest.approx(4.5 * err * 0.01)
     # native (linear, angular), as given; the heading wraps across ±π
-    kinds, pos, vel, head, anc = _one_robot(UNICYCLE_GAZEBO, theta=math.pi - 0.01)
-    move_native(kinds, pos, vel, head, np.array([[0.05, 2.0]]), anc, 0.01, 0.12, False)
-    assert head[0] == pytest.approx(-math.pi + 0.01)
-    np.testing.assert_allclose(vel[0], 0.05 * np.array([math.cos(math.pi - 0.01),
-                                                        math.sin(math.pi - 0.01)]))
+    st, arena = _one_robot(UNICYCLE_GAZEBO, theta=math.pi - 0.01)
+    move_native(st, arena, np.array([[0.05, 2.0]]), MOTION)
+    assert st.heading[0] == pytest.approx(-math.pi + 0.01)
+    np.testing.assert_allclose(st.vel[0], 0.05 * np.array([math.cos(math.pi - 0.01),
+                                                           math.sin(math.pi - 0.01)]))
     # anchors keep position, velocity and heading whatever they are commanded
-    for fn, args in ((move, (KP,)), (move_native, ())):
-        kinds, pos, vel, head, anc = _one_robot(UNICYCLE_GAZEBO, anchor=True)
-        fn(kinds, *args, pos, vel, head, np.array([[0.05, 1.0]]), anc, 0.01, 0.12, False)
-        assert np.array_equal(pos, [[0.1, -0.2]]) and not vel.any() and head[0] == 0.3
+    for fn in (move, move_native):
+        st, arena = _one_robot(UNICYCLE_GAZEBO, anchor=True)
+        fn(st, arena, np.array([[0.05, 1.0]]), MOTION)
+        assert np.array_equal(st.pos, [[0.1, -0.2]]) and not st.vel.any() and \
+            st.heading[0] == 0.3
 
 
 # ---- walls: rays and line of sight -------------------------------------------------------------

@@ -197,7 +197,7 @@ def test_decisions_at_the_moves_run_the_bridge_report_windows():
     assert [i["iterations"] for i in infos] == windows
     sim, probe = Simulator(cfg, seed=seed), None
     for (b, o), n in zip(plan, windows, strict=True):
-        sim.set_constraints(o, b)
+        sim.set_constraints(bound=b, orbitals=o)
         probe = run_bridge(sim, n, CHECK, probe)
     assert infos[-1]["run_exact"] == score_checks(probe)[0]
     assert np.array_equal(env.sim.state.positions, sim.state.positions)

@@ -61,9 +61,9 @@ def test_lowered_capacity_drops_the_extra_bond_by_the_rule():
     sim = _triad()
     _hold(sim)
     assert _list(sim, 0, H) == [1, 2] and sim.state.bounded.all()  # one H2O
-    orb = np.array(sim.constraints[0])
+    orb = np.array(sim.constraints.orbitals)
     orb[O, H] = 1
-    bound = np.array(sim.constraints[1])
+    bound = np.array(sim.constraints.bound)
     bound[O] = 1
     sim.set_constraints(orbitals=orb, bound=bound)
     _hold(sim)
@@ -82,9 +82,9 @@ def test_raised_capacity_mid_run_changes_the_census_without_recompiling():
     before = sim.census()
     assert before.get("H2O", 0) >= 50
     n_sigs = len(advance.signatures)
-    orb = np.array(sim.constraints[0])
+    orb = np.array(sim.constraints.orbitals)
     orb[O, H] = 3
-    bound = np.array(sim.constraints[1])
+    bound = np.array(sim.constraints.bound)
     bound[O] = 3
     sim.set_constraints(orbitals=orb, bound=bound)
     sim.run(1500)
@@ -123,10 +123,10 @@ def test_set_constraints_keeps_the_others_and_runs_like_a_fresh_config():
 ])
 def test_bad_constraints_raise_one_clear_error_and_change_nothing(kw, match):
     sim = Simulator("water", seed=1)
-    before = [a.copy() for a in sim.constraints]
+    before = sim.constraints
     with pytest.raises(ValueError, match=match):
         sim.set_constraints(**kw)
-    assert all(np.array_equal(a, b) for a, b in zip(before, sim.constraints, strict=True))
+    assert sim.constraints == before
 
 
 def test_max_bond_is_a_config_field_with_a_checked_default():
@@ -134,7 +134,7 @@ def test_max_bond_is_a_config_field_with_a_checked_default():
     wide = WATER.replace(max_bond=6)
     sim = Simulator(wide, seed=1)
     assert sim.state.bonds.shape == (180, 4, 6)
-    orb = np.array(sim.constraints[0])
+    orb = np.array(sim.constraints.orbitals)
     orb[O, H] = 6
     sim.set_constraints(orbitals=orb)  # fits the wider slots
     with pytest.raises(ConfigError, match=r"max_bond: expected an integer >= 4"):
@@ -158,24 +158,24 @@ def test_env_constraints_by_reset_option_and_mid_episode():
 
     small = WATER.with_counts(hydrogen=16, oxygen=8).replace(half_width=1.5)
     env = swarm_chem_env.parallel_env(small, k_neighbours=23, max_cycles=400)  # nothing cut
-    orb = np.array(env.constraints[0])
+    orb = np.array(env.constraints.orbitals)
     orb[O, H], orb[O, O], orb[H, O] = 3, 1, 1
-    bound = np.array(env.constraints[1])
+    bound = np.array(env.constraints.bound)
     bound[O] = 3
     obs, _ = env.reset(seed=5, options={"constraints": {"orbitals": orb, "bound": bound}})
-    assert env.constraints[0][O, H] == 3 and env.constraints[1][O] == 3
+    assert env.constraints.orbitals[O, H] == 3 and env.constraints.bound[O] == 3
     # the same episode as a simulator with those constraints from the start
     sim = Simulator(small, seed=5)
-    sim.set_constraints(orb, bound)
+    sim.set_constraints(bound=bound, orbitals=orb)
     policy = GibbsPolicy(env.config, seed=5)
     for _ in range(200):
         obs, *_ = env.step(policy(obs))
         sim.step()
     assert env.sim.state.equals(sim.state)
     env.set_constraints(bound=np.array([1, 2, 3, 4]))  # mid-episode
-    assert env.constraints[1][O] == 2
+    assert env.constraints.bound[O] == 2
     env.reset(seed=5)  # no option: back to the config's constraints
-    assert np.array_equal(env.constraints[0], SpeciesTables.from_config(small).orbitals)
+    assert np.array_equal(env.constraints.orbitals, SpeciesTables.from_config(small).orbitals)
     with pytest.raises(ValueError, match="expected a mapping with keys 'orbitals'"):
         env.reset(seed=5, options={"constraints": {"orbital": orb}})
     with pytest.raises(ValueError, match=r"orbitals: expected capacities in \[0, 4\]"):
@@ -190,17 +190,17 @@ def test_saved_state_resumes_exactly_across_a_constraint_change(tmp_path):
 
     straight = Simulator(small, seed=6)
     straight.run(100)
-    straight.set_constraints(orb, bound)
+    straight.set_constraints(bound=bound, orbitals=orb)
     straight.run(300)
 
     first = Simulator(small, seed=6)
     first.run(100)
-    first.set_constraints(orb, bound)
+    first.set_constraints(bound=bound, orbitals=orb)
     first.run(120)
     path = first.save(tmp_path / "changed.npz")
     resumed = Simulator.load(path)
-    assert np.array_equal(resumed.constraints[0], orb)
-    assert np.array_equal(resumed.constraints[1], bound)
+    assert np.array_equal(resumed.constraints.orbitals, orb)
+    assert np.array_equal(resumed.constraints.bound, bound)
     resumed.run(180)
     assert resumed.state.equals(straight.state)
 
@@ -271,15 +271,19 @@ def test_set_constraints_takes_a_value_bit_for_bit_as_the_keywords():
     c = Constraints(bound, orb)
     by_value.set_constraints(c)
     assert by_value.bond_constraints == c
-    assert all(np.array_equal(a, b) for a, b in zip(by_value.constraints, (orb, bound),
-                                                    strict=True))
+    assert by_value.constraints == c  # one value, (bound, orbitals)
+    assert np.array_equal(by_value.constraints.bound, bound)
+    assert np.array_equal(by_value.constraints.orbitals, orb)
     by_kw.run(60)
     by_value.run(60)
     assert by_kw.state.equals(by_value.state)
-    # positional (orbitals, bound) still works, and the tables take the value as well
+    # the tables take the value or the arrays by name; positional arrays get one clear error
     t = SpeciesTables.from_config(WATER)
-    assert t.with_constraints(c).bond_constraints == t.with_constraints(orb, bound)\
-        .bond_constraints == c
+    assert t.with_constraints(c).bond_constraints == t.with_constraints(
+        bound=bound, orbitals=orb).bond_constraints == c
+    with pytest.raises(TypeError, match=r"expected a Constraints as the first argument, found "
+                                        r"ndarray; fix: pass arrays by name"):
+        by_kw.set_constraints(orb)
 
 
 def test_a_value_is_checked_against_the_swarm_only():
@@ -362,7 +366,7 @@ def test_a_swarm_batch_takes_values():
     small = WATER.with_counts(hydrogen=8, oxygen=4).replace(half_width=1.0)
     c = Constraints([1, 3, 3, 4], [[1, 1, 1, 1], [3, 1, 0, 0], [3, 0, 0, 1], [4, 0, 0, 0]])
     by_value = SwarmBatch(small, [1, 2], [c, None])
-    by_tuple = SwarmBatch(small, [1, 2], [(c.orbitals, c.bound), None])
+    by_tuple = SwarmBatch(small, [1, 2], [(c.bound, c.orbitals), None])
     assert by_value.bond_constraints(0) == c == by_value.slot(0).bond_constraints
     by_value.advance(30)
     by_tuple.advance(30)

@@ -307,3 +307,20 @@ def test_bridge_columns_share_the_anchor_path_without_touching_the_simulator():
     sim = Simulator(load_config("bridge"), 0)
     sim.run(20)
     assert not hasattr(sim, "metric_pass") and not hasattr(sim, "_anchor_path_memo")
+
+
+def test_a_simulators_own_columns_need_no_registration(tmp_path):
+    col = MetricColumn(NAME, "float", ".3f", "saturated fraction", "", compute=saturated_fraction)
+    own = Simulator(SMALL, seed=3, metrics=[col])
+    assert NAME not in METRICS and own.metric_columns[-1] is col
+    res = own.run(20)
+    assert res.columns == BUILT_IN + (NAME,) and res.final[NAME] == saturated_fraction(own)
+    # a sweep hands its simulators the registered columns: a worker re-registers nothing
+    run = execute_run("w", SMALL, 3, 20, tmp_path / "w" / "run_000", metrics=[col])
+    assert run["final"][NAME] == res.final[NAME] and NAME not in METRICS
+    assert Simulator(SMALL, seed=3, metrics=()).metric_columns == METRICS.for_config(SMALL)
+    with pytest.raises(TypeError, match="expected MetricColumn values with a compute"):
+        Simulator(SMALL, metrics=[METRICS["molecules"]])
+    with pytest.raises(ValueError, match="'molecules' is taken"):
+        Simulator(SMALL, metrics=[MetricColumn("molecules", "int", "d", "m", "",
+                                               compute=saturated_fraction)])

@@ -35,6 +35,12 @@ from swarm_chem_env.play.bindings import (  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 
 
+def orbitals_bound(sim):
+    """(orbitals, bound) of the constraints in force, the order these tests compare in."""
+    c = sim.constraints
+    return c.orbitals, c.bound
+
+
 def small_water():
     cfg = load_config("water")
     return cfg.with_counts(hydrogen=12, oxygen=6).replace(half_width=1.6)
@@ -98,15 +104,15 @@ def test_a_dragged_robot_is_held_then_released():
 def test_constraint_keys_change_the_constraints_and_the_census():
     app = App("water", seed=1, speed=10, background=False)
     base = Simulator("water", seed=1)
-    orb0, bound0 = (np.array(a) for a in app.sim.constraints)
+    orb0, bound0 = (np.array(a) for a in orbitals_bound(app.sim))
     press(app, "2", "]")  # oxygen's bound 2 -> 3
-    orb, bound = app.sim.constraints
+    orb, bound = orbitals_bound(app.sim)
     assert app.selected == 1 and bound[1] == 3 and bound0[1] == 2
     press(app, "shift+1", "u")  # oxygen's capacity towards hydrogen 2 -> 3
-    orb, bound = app.sim.constraints
+    orb, bound = orbitals_bound(app.sim)
     assert app.partner == 0 and orb[1, 0] == 3 and orb0[1, 0] == 2
     press(app, "down", "up")  # and back up: arrows work too
-    assert app.sim.constraints[1][1] == 3
+    assert app.sim.constraints.bound[1] == 3
     for _ in range(30):
         app.tick()
     base.run(300)
@@ -116,7 +122,7 @@ def test_constraint_keys_change_the_constraints_and_the_census():
     lines = [ln.text for ln in app.panel_lines()]
     assert any(t.startswith("2 O") and t.endswith("3") for t in lines)  # the matrix shows it
     press(app, "c")
-    np.testing.assert_array_equal(app.sim.constraints[0], orb0)
+    np.testing.assert_array_equal(app.sim.constraints.orbitals, orb0)
 
 
 def test_speed_pause_and_single_step():
@@ -155,7 +161,7 @@ def test_save_then_simulate_load_state_resumes(tmp_path, raise_capacity, capsys)
     yaml_path, npz_path = tmp_path / "saved.yaml", tmp_path / "saved.npz"
     assert yaml_path.is_file() and npz_path.is_file()
     saved = load_config(yaml_path)
-    rules_in_yaml = [s.bound for s in saved.species] == list(app.sim.constraints[1])
+    rules_in_yaml = [s.bound for s in saved.species] == list(app.sim.constraints.bound)
     assert rules_in_yaml == raise_capacity
     step = app.sim.state.step
     app.sim.run(5)  # the in-process continuation
@@ -376,12 +382,12 @@ def test_adding_and_removing_anchors_keeps_the_config_valid():
 def test_app_mouse_adds_and_removes_robots_keeping_the_constraints():
     app = App("water", seed=1, speed=2, background=False)
     press(app, "2", "]")
-    cons = [np.array(a) for a in app.sim.constraints]
+    cons = [np.array(a) for a in orbitals_bound(app.sim)]
     press(app, "4")  # carbon
     app.handle(mouse_event(app.pg, "down", app.world_to_screen((0.1, 0.1)), 3))
     assert app.sim.n == 181 and app.sim.state.species[-1] == 3
     assert app.sim.config.species[3].count == 1
-    for a, b in zip(app.sim.constraints, cons, strict=True):
+    for a, b in zip(orbitals_bound(app.sim), cons, strict=True):
         np.testing.assert_array_equal(a, b)
     app.tick()
     pos = app.world_to_screen(app.sim.state.positions[180])
@@ -419,7 +425,7 @@ def test_a_typed_target_gets_the_search_constraints(tmp_path):
     app = App("water", seed=1, speed=5, background=False, search_fn=fake_search,
               search_options=SearchOptions(budget=5, iterations=50))
     press(app, "1", "u", "2", "d")  # H -> H 2, O -> H 1: no water any more
-    orb0, bound0 = (np.array(a) for a in app.sim.constraints)
+    orb0, bound0 = (np.array(a) for a in orbitals_bound(app.sim))
     press(app, "t")
     for e in text_events(app.pg, "H2O"):
         app.handle(e)
@@ -428,7 +434,7 @@ def test_a_typed_target_gets_the_search_constraints(tmp_path):
     target, kw = calls[0]
     assert target == "H2O" and kw["species"] == {"hydrogen": 120, "oxygen": 60}
     assert kw["budget"] == 5 and kw["iterations"] == 50
-    orb, bound = app.sim.constraints
+    orb, bound = orbitals_bound(app.sim)
     assert list(bound[:2]) == [1, 2] and bound[2:].tolist() == bound0[2:].tolist()
     np.testing.assert_array_equal(orb[:2, :2], [[1, 1], [2, 0]])
     np.testing.assert_array_equal(orb[2:], orb0[2:])
@@ -449,7 +455,7 @@ def test_a_target_search_in_the_background():
     assert app.request_target("H2O")
     assert app.job.join(30)
     app.tick()
-    assert list(app.sim.constraints[1][:2]) == [2, 1]
+    assert list(app.sim.constraints.bound[:2]) == [2, 1]
     assert not app.request_target("Xy3")  # does not parse: a message, no new request
     assert "target" in app.message
     assert not app.request_target("CH4")  # no carbon robots on screen
@@ -467,7 +473,7 @@ def test_a_typed_target_runs_the_real_search():
     job = app.job
     assert job.state == "done", job.error
     assert job.done == 2 and job.names == ["hydrogen", "oxygen"]
-    orb, bound = app.sim.constraints
+    orb, bound = orbitals_bound(app.sim)
     res = job._result
     np.testing.assert_array_equal(orb[:2, :2], res.best_orbitals)
     np.testing.assert_array_equal(bound[:2], res.best_bound)
@@ -535,15 +541,15 @@ def test_a_policy_is_asked_for_the_constraints(tmp_path):
     obs, _ = env.reset(seed=0)
     action, _ = model.predict(obs, deterministic=True)
     bound, orb = env.canonical(action)
-    np.testing.assert_array_equal(app.sim.constraints[1][:2], bound)
-    np.testing.assert_array_equal(app.sim.constraints[0][:2, :2], orb)
+    np.testing.assert_array_equal(app.sim.constraints.bound[:2], bound)
+    np.testing.assert_array_equal(app.sim.constraints.orbitals[:2, :2], orb)
     assert not isinstance(app.policy, (str, Path))  # the loaded model is kept
     other = App("bridge-numerical", background=False, policy=app.policy)
-    cons = [np.array(a) for a in other.sim.constraints]
+    cons = [np.array(a) for a in orbitals_bound(other.sim)]
     assert other.request_target("O2")
     assert other.job.state == "failed" and "trained on the species" in other.job.error
     assert "trained on the species" in other.message
-    np.testing.assert_array_equal(other.sim.constraints[0], cons[0])  # nothing applied
+    np.testing.assert_array_equal(other.sim.constraints.orbitals, cons[0])  # nothing applied
 
 
 def test_species_outside_the_design_set_are_searched_on_the_swarm_itself():
@@ -554,7 +560,7 @@ def test_species_outside_the_design_set_are_searched_on_the_swarm_itself():
     assert job.state == "done", job.error
     assert job.method == "random" and job.done == 2
     assert job.names == list(app.sim.config.species_names)
-    orb, bound = app.sim.constraints
+    orb, bound = orbitals_bound(app.sim)
     np.testing.assert_array_equal(orb, job._result.best_orbitals)
     np.testing.assert_array_equal(bound, job._result.best_bound)
 
@@ -614,7 +620,7 @@ def test_a_bridge_on_demand_follows_the_dragged_anchor(tmp_path, capsys):
     near = min(DESIGNED_RULES["bridge-real"], key=lambda x: (abs(x - d), x))
     assert app.target.spec == f"bridge-real:{near:g}"
     bound, orbitals = designed_rules("bridge-real", d)
-    orb_now, bound_now = app.sim.constraints
+    orb_now, bound_now = orbitals_bound(app.sim)
     from swarm_chem_env.design.canonical import canonical
 
     counts = [s.count for s in app.sim.config.species]
@@ -671,7 +677,7 @@ def test_a_schedule_switches_phases_at_their_iterations(tmp_path):
 
     path = write_schedule(tmp_path)
     s = Session(Simulator(small_oxocarbon(), seed=1), speed=1, background=False)
-    base = [np.array(a) for a in s.sim.constraints]
+    base = [np.array(a) for a in orbitals_bound(s.sim)]
     for _ in range(3):
         s.step()  # the schedule starts at iteration 3, not 0
     assert s.request_schedule(path)
@@ -683,9 +689,10 @@ def test_a_schedule_switches_phases_at_their_iterations(tmp_path):
     while s.sim.state.step < 3 + 16 + 6:
         step = s.sim.state.step
         if step in starts:
-            ref.set_constraints(*want[starts[step]])
+            orb, bound = want[starts[step]]
+            ref.set_constraints(bound=bound, orbitals=orb)
         k = max(v for t, v in starts.items() if t <= step)
-        for got, exp in zip(s.sim.constraints, want[k], strict=True):
+        for got, exp in zip(orbitals_bound(s.sim), want[k], strict=True):
             np.testing.assert_array_equal(got, exp, err_msg=f"iteration {step}")
         s.step()
         ref.step()
@@ -698,7 +705,7 @@ def test_a_schedule_switches_phases_at_their_iterations(tmp_path):
     s.tick()
     s.tick()
     assert s.sim.state.step == 10
-    np.testing.assert_array_equal(s.sim.constraints[1], want[1][1])
+    np.testing.assert_array_equal(s.sim.constraints.bound, want[1][1])
     assert s.schedule.status(10) == "phase 2/3, next change in 2 it"
     s.update_score()
     lines = [ln.text for ln in panel_of(s)]
@@ -729,8 +736,8 @@ def test_a_bridge_schedule_runs_on_the_bridge_swarm_and_scores_the_bridge(tmp_pa
     ref = Simulator(load_config("bridge-real"), seed=2)  # switched by hand
     for step, phase in ((0, paper), (6, none), (10, paper)):
         assert s.sim.state.step == step
-        ref.set_constraints(phase["orbitals"], phase["bound"])
-        np.testing.assert_array_equal(s.sim.constraints[1], ref.constraints[1])
+        ref.set_constraints(bound=phase["bound"], orbitals=phase["orbitals"])
+        np.testing.assert_array_equal(s.sim.constraints.bound, ref.constraints.bound)
         n = 6 if step == 0 else 4 if step == 6 else 3
         for _ in range(n):
             s.step()
@@ -758,7 +765,7 @@ def test_a_design_schedules_job_file_is_read_in_the_design_order(tmp_path):
     assert d.species == ["oxygen", "carbon"]  # the design swarm's type order
     assert [p.iterations for p in d.phases] == [10, 10]
     sim = Simulator(small_oxocarbon(), seed=1)
-    base = sim.constraints
+    base = orbitals_bound(sim)
     d.start(sim)
     k, cons = d.update(0)
     want = mapped_phase(base, job["proposal"]["schedule"][0])
@@ -780,11 +787,11 @@ def test_a_typed_target_or_an_edit_stops_the_schedule(tmp_path):
                           {"frame": 4, "type": "target", "text": "CO2"}])
     assert app.schedule is None and app.target.spec == "CO2"
     assert app.message.startswith("schedule stopped (new target CO2); CO2: constraints")
-    np.testing.assert_array_equal(app.sim.constraints[1][[1, 3]], [1, 1])
+    np.testing.assert_array_equal(app.sim.constraints.bound[[1, 3]], [1, 1])
     assert app.sim.state.step == 10
     for _ in range(5):  # no phase comes back
         app.tick()
-    np.testing.assert_array_equal(app.sim.constraints[1][[1, 3]], [1, 1])
+    np.testing.assert_array_equal(app.sim.constraints.bound[[1, 3]], [1, 1])
     # a bond-rule key stops it too, the target (and its score) kept
     assert app.request_schedule(path) and app.schedule is not None
     press(app, "2", "]")
@@ -827,10 +834,10 @@ def test_a_bad_schedule_file_is_one_clear_line(tmp_path, data, match):
     msg = str(info.value)
     assert "\n" not in msg and msg.startswith("schedule sched.json") and "fix: " in msg
     s = Session(sim, background=False)
-    cons = [np.array(a) for a in sim.constraints]
+    cons = [np.array(a) for a in orbitals_bound(sim)]
     assert not s.request_schedule(path)
     assert s.message == msg[:300] and s.schedule is None and s.target is None
-    np.testing.assert_array_equal(sim.constraints[0], cons[0])  # nothing applied
+    np.testing.assert_array_equal(sim.constraints.orbitals, cons[0])  # nothing applied
 
 
 def test_a_schedule_file_that_is_not_there_or_not_json(tmp_path):

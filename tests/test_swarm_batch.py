@@ -66,25 +66,25 @@ def test_chunks_are_cut_where_an_anchor_move_is_due():
 
 def test_batch_swarms_equal_their_simulators_with_other_seeds_and_constraints():
     cfg = design_swarm("H2O")
-    cons = [None, (np.array([[0, 3], [3, 0]]), np.array([1, 3])),
-            (np.array([[1, 1], [2, 1]]), np.array([1, 2]))]
+    cons = [None, (np.array([1, 3]), np.array([[0, 3], [3, 0]])),
+            (np.array([1, 2]), np.array([[1, 1], [2, 1]]))]  # (bound, orbitals)
     seeds = [5, 6, 7]
     batch = SwarmBatch(cfg, seeds, cons)
     rows = batch.advance(400)
-    new = (np.array([[0, 2], [1, 0]]), np.array([1, 2]))
-    batch.set_constraints(1, *new)  # a change mid-run in one swarm only
+    new = (np.array([1, 2]), np.array([[0, 2], [1, 0]]))
+    batch.set_constraints(1, bound=new[0], orbitals=new[1])  # a change mid-run in one swarm only
     active = np.array([True, True, False])
     rows2 = batch.advance(300, active)
     assert np.isnan(rows2[2]).all()
     for b, (seed, c) in enumerate(zip(seeds, cons, strict=True)):
         sim = Simulator(cfg, seed=seed)
         if c is not None:
-            sim.set_constraints(*c)
+            sim.set_constraints(bound=c[0], orbitals=c[1])
         r = sim.run(400)
         assert np.array_equal(r.metrics, rows[b])
         if active[b]:
             if b == 1:
-                sim.set_constraints(*new)
+                sim.set_constraints(bound=new[0], orbitals=new[1])
             assert np.array_equal(sim.run(300).metrics, rows2[b])
         assert same_state(sim.state, batch.state(b))
         assert sim.census() == batch.census(b)
@@ -111,7 +111,7 @@ def test_batch_refuses_an_anchor_schedule_and_bad_masks():
     with pytest.raises(ValueError, match=r"active: expected a bool array of shape \(2,\)"):
         batch.advance(5, [1, 0])
     with pytest.raises(ValueError, match="orbitals"):
-        batch.set_constraints(0, np.full((2, 2), 9), np.array([1, 1]))
+        batch.set_constraints(0, bound=np.array([1, 1]), orbitals=np.full((2, 2), 9))
 
 
 KW = dict(target="H2O", iterations=150, decisions=2)

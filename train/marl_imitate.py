@@ -7,13 +7,8 @@ by nothing::
 """
 
 import os
-import sys
-from pathlib import Path
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # before numba is imported (it reads it then)
-
-if __package__ in (None, ""):  # run as a file: make the repository root importable
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from swarm_chem_env.marl.imitation import main  # noqa: E402
 

@@ -8,13 +8,8 @@ outputs and determinism); this script is its command line, imported by nothing::
 """
 
 import os
-import sys
-from pathlib import Path
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # before numba is imported (it reads it then)
-
-if __package__ in (None, ""):  # run as a file: make the repository root importable
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from swarm_chem_env.design.learners.ppo import main  # noqa: E402
 

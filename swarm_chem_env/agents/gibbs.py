@@ -31,8 +31,7 @@ from swarm_chem_env.batch import BatchedDict, batch_of
 from swarm_chem_env.configs import load_config
 from swarm_chem_env.physics.arena import arena_for
 from swarm_chem_env.physics.observation import ObsLayout
-from swarm_chem_env.physics.sampler import controller_params, gibbs_velocities
-from swarm_chem_env.physics.tables import SpeciesTables
+from swarm_chem_env.physics.sampler import gibbs_velocities, sampler_tables
 
 __all__ = ["GibbsPolicy", "RandomPolicy"]
 
@@ -50,11 +49,8 @@ class GibbsPolicy:
 
     def __init__(self, config, seed: int | None = None, agents: Sequence[str] | None = None):
         self.config = load_config(config)
-        self._params = controller_params(self.config)
-        self._tables = SpeciesTables.from_config(self.config)
-        arena = arena_for(self.config)
-        self._n_wall = arena.n_features
-        self._arena_params = arena.params
+        self._sampler = sampler_tables(self.config)  # the kernel's tables, built once
+        self._n_wall = arena_for(self.config).n_features
         self.agents = list(agents) if agents is not None else list(self.config.robot_names)
         self._index = {a: i for i, a in enumerate(self.agents)}
         self._ids = np.arange(len(self.agents), dtype=np.int64)
@@ -74,10 +70,8 @@ class GibbsPolicy:
         if obs.ndim != 2 or obs.shape[1] < lay.size or (obs.shape[1] - lay.size) % lay.nbr_stride:
             raise ValueError(f"GibbsPolicy: observation rows of an env with {S} species "
                              f"expected, found shape {obs.shape}")
-        f, i = self._params
         return gibbs_velocities(obs, np.ascontiguousarray(robot_ids, np.int64), int(step),
-                                np.uint64(self.seed), f, i, self._tables.mass,
-                                self._tables.pair, self._arena_params)
+                                np.uint64(self.seed), self._sampler)
 
     def __call__(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """``{agent: observation}`` (any subset of agents, any order) -> ``{agent: velocity}``.

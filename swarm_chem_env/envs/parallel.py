@@ -149,7 +149,7 @@ generator seeded by the last explicit seed. ``env.episode_seed`` is the seed of 
 episode (pass it to ``GibbsPolicy``). ``reset(options={"constraints": {"orbitals": (S, S),
 "bound": (S,)}})`` (or a :class:`~swarm_chem_env.Constraints`) starts the episode under other
 bond constraints (either key may be left out);
-``env.set_constraints(orbitals=..., bound=...)`` (or ``env.set_constraints(c)`` with one
+``env.set_constraints(bound=..., orbitals=...)`` (or ``env.set_constraints(c)`` with one
 :class:`~swarm_chem_env.Constraints`) changes them mid-episode (from the next step's
 bond partition on); a reset without that option returns to the config's constraints.
 ``reset(options={"anchors": [[x, y], ...]})`` places the anchors (see "Anchors").
@@ -471,19 +471,20 @@ class SwarmChemParallelEnv(ParallelEnv):
                              f"'orbitals' and/or 'bound', found {cons!r}")
         # validated now, before the episode starts (same checks as set_constraints); a key
         # left out keeps the config's
-        return constraints_arg(cons.get("orbitals"), cons.get("bound"),
+        return constraints_arg(None, cons.get("bound"), cons.get("orbitals"),
                                self._config_constraints, self.config.max_bond)
 
-    def set_constraints(self, orbitals=None, bound=None) -> None:
+    def set_constraints(self, constraints=None, *, bound=None, orbitals=None) -> None:
         """Change the bond constraints mid-episode (``Simulator.set_constraints``: one
-        :class:`~swarm_chem_env.Constraints`, or the arrays): the next ``step``'s bond
+        :class:`~swarm_chem_env.Constraints`, or the arrays by name): the next ``step``'s bond
         partition uses them. ``reset()`` goes back to the config's constraints unless
         ``options={"constraints": {...}}`` is given."""
-        self.sim.set_constraints(orbitals, bound)
+        self.sim.set_constraints(constraints, bound=bound, orbitals=orbitals)
 
     @property
-    def constraints(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(orbitals (S, S), bound (S,))`` in force."""
+    def constraints(self) -> Constraints:
+        """The bond constraints in force (one :class:`~swarm_chem_env.Constraints`:
+        ``.bound`` (S,), ``.orbitals`` (S, S))."""
         return self.sim.constraints
 
     def _info(self, m: StepMetrics) -> dict[str, Any]:

@@ -39,12 +39,12 @@ def moves_sim(cfg, seed: int, events, phases: Sequence[dict], dissolve_s: float)
         if e.is_move and dissolve_s > 0:
             k = min(n, round(dissolve_s / dt))
             b, o = canonical(NONE["bound"], NONE["orbitals"], counts)
-            sim.set_constraints(o, b)
+            sim.set_constraints(bound=b, orbitals=o)
             probe = run_bridge(sim, k, CHECK, probe)
             n -= k
         if n:
             b, o = canonical(phase["bound"], phase["orbitals"], counts)
-            sim.set_constraints(o, b)
+            sim.set_constraints(bound=b, orbitals=o)
             probe = run_bridge(sim, n, CHECK, probe)
         ends.append(sim.state.copy())
     return probe, ends

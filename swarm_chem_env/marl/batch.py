@@ -30,6 +30,7 @@ restart independently (TorchRL's ``_reset``). Numpy/numba only: no torch, gymnas
 
 from __future__ import annotations
 
+from collections import namedtuple
 from collections.abc import Sequence
 
 import numba
@@ -41,6 +42,7 @@ from ..physics.bonds import bond_partition_kernel
 from ..physics.kinematics import HOLONOMIC
 from ..physics.neighbours import neighbour_lists
 from ..physics.observation import build_observations
+from ..physics.records import Motion, Partition, Sensed, StepArena, StepState, StepTables, Walls
 from ..physics.step import integrate
 from ..simulator import Simulator
 from .tasks import REWARDS, Task, get_task, target_counts
@@ -80,58 +82,83 @@ def _target_census(species, bonds, counts, bounded, target, in_target):
     return found
 
 
-@numba.njit(cache=True)
-def _observe(b, pos, vel, species, bonds, counts, bounded, nxt_b, nxt_c, nxt_d, orbitals,
-             bound_t, prec, lam, arena_kind, arena_params, n_wall, k_slots, obs):
-    """Swarm b's sensing for its current step: neighbours, the new partition (kept in nxt_*)
-    and the observation rows — ``Simulator.sense`` + ``observations(K)``."""
-    start, index, _ = neighbour_lists(pos[b], lam)
-    start, index = visible_neighbours(arena_kind, arena_params, pos[b], start, index)
-    nb, nc, nd = bond_partition_kernel(species, orbitals[b], bound_t[b], prec, bonds[b],
-                                       counts[b], start, index)
-    nxt_b[b] = nb
-    nxt_c[b] = nc
-    nxt_d[b] = nd
-    build_observations(pos[b], vel[b], species, orbitals[b], nb, nc, nd, bounded[b], start,
-                       index, k_slots, arena_kind, arena_params, n_wall, obs[b])
+#: What a batched step reads besides the state, the next partitions and the tables: the
+#: sensing range λ, the arena as a row sees it (:data:`~..physics.records.Walls`), the
+#: rows' K slots, the move's constants (:data:`~..physics.records.Motion`), the target's
+#: per-type composition (S,) and the reward's code (:data:`_REWARD_CODE`).
+Rules = namedtuple("Rules", "lam walls k_slots motion target reward_code")
+#: What it writes: the rows (B, n, D), rewards (B, n), in-target flags (B, n), complete
+#: targets (B,), metrics (B, 3: velocity error, remaining bonds, molecules), steps (B,).
+Outputs = namedtuple("Outputs", "obs reward in_target complete mets t")
 
 
 @numba.njit(cache=True)
-def _step_batch(v, pos, vel, heading, species, anchor, kinds, kparams, bonds, counts,
-                bounded, nxt_b, nxt_c, nxt_d, orbitals, bound_t, bound_r, prec, lam,
-                arena_kind, arena_params, n_wall, k_slots, dt, vmax, l2, target, reward_code,
-                obs, reward, in_target, complete, mets, t):
-    """One env step of every swarm (see the module docstring); mets (B, 3): velocity
-    error, remaining bonds, molecules (the previous row is read for the delta rewards)."""
-    for b in range(pos.shape[0]):
-        bonds[b] = nxt_b[b]
-        counts[b] = nxt_c[b]
-        bounded[b] = nxt_d[b]
-        integrate(kinds, kparams, pos[b], vel[b], heading[b], v[b], anchor, dt, vmax, l2)
-        ve, rb, mo = swarm_metrics_kernel(vel[b], bonds[b], counts[b], bounded[b], bound_r[b])
-        prev_mo = mets[b, 2]
-        prev_done = complete[b]
-        complete[b] = _target_census(species, bonds[b], counts[b], bounded[b], target,
-                                     in_target[b])
-        mets[b, 0] = ve
-        mets[b, 1] = rb
-        mets[b, 2] = mo
-        n = pos.shape[1]
-        for i in range(n):
-            if reward_code == 0:
-                reward[b, i] = 1.0 if in_target[b, i] else 0.0
-            elif reward_code == 1:
-                reward[b, i] = complete[b] - prev_done
-            elif reward_code == 2:
-                reward[b, i] = mo - prev_mo
-            else:
-                held = 0
-                for k in range(counts.shape[2]):
-                    held += counts[b, i, k]
-                reward[b, i] = held / bound_r[b, i]
-        t[b] += 1
-        _observe(b, pos, vel, species, bonds, counts, bounded, nxt_b, nxt_c, nxt_d, orbitals,
-                 bound_t, prec, lam, arena_kind, arena_params, n_wall, k_slots, obs)
+def _swarm(state, b):
+    """Swarm b's view of the batched state (every per-swarm array at index b)."""
+    return StepState(state.pos[b], state.vel[b], state.heading[b], state.species, state.anchor,
+                     state.bonds[b], state.counts[b], state.bounded[b])
+
+
+@numba.njit(cache=True)
+def _observe(b, state, nxt, tables, rules, obs):
+    """Swarm b's sensing for its current step: neighbours, the new partition (kept in
+    ``nxt``, :data:`~..physics.records.Partition` (B, ...)) and the observation rows —
+    ``Simulator.sense`` + ``observations(K)``."""
+    one = _swarm(state, b)
+    w = rules.walls
+    start, index, _ = neighbour_lists(one.pos, rules.lam)
+    start, index = visible_neighbours(w.kind, w.params, one.pos, start, index)
+    nb, nc, nd = bond_partition_kernel(one.species, tables.orbitals[b], tables.bound_t[b],
+                                       tables.prec, one.bonds, one.counts, start, index)
+    nxt.bonds[b] = nb
+    nxt.counts[b] = nc
+    nxt.bounded[b] = nd
+    build_observations(one, tables.orbitals[b], Partition(nb, nc, nd),
+                       Sensed(start, index, rules.k_slots), w, obs[b])
+
+
+@numba.njit(cache=True)
+def _rewards(b, code, counts, bound_r, out, prev_done, prev_mo):
+    """Swarm b's per-robot rewards of the task's reward ``code`` (after its metrics)."""
+    for i in range(out.reward.shape[1]):
+        if code == 0:
+            out.reward[b, i] = 1.0 if out.in_target[b, i] else 0.0
+        elif code == 1:
+            out.reward[b, i] = out.complete[b] - prev_done
+        elif code == 2:
+            out.reward[b, i] = out.mets[b, 2] - prev_mo
+        else:
+            held = 0
+            for k in range(counts.shape[1]):
+                held += counts[i, k]
+            out.reward[b, i] = held / bound_r[i]
+
+
+@numba.njit(cache=True)
+def _step_batch(v, state, nxt, tables, arena, rules, out):
+    """One env step of every swarm (see the module docstring): records ``state``
+    (:data:`~..physics.records.StepState`, (B, ...)), ``nxt`` (the partitions sensed at the
+    last step), ``tables`` (:data:`~..physics.records.StepTables`, (B, ...) where per swarm),
+    ``arena`` (:data:`~..physics.records.StepArena`), ``rules`` (:data:`Rules`), ``out``
+    (:data:`Outputs`; the previous metrics row is read for the delta rewards)."""
+    for b in range(state.pos.shape[0]):
+        state.bonds[b] = nxt.bonds[b]
+        state.counts[b] = nxt.counts[b]
+        state.bounded[b] = nxt.bounded[b]
+        one = _swarm(state, b)
+        integrate(one, arena, v[b], rules.motion)
+        ve, rb, mo = swarm_metrics_kernel(one.vel, one.bonds, one.counts, one.bounded,
+                                          tables.bound_r[b])
+        prev_mo = out.mets[b, 2]
+        prev_done = out.complete[b]
+        out.complete[b] = _target_census(one.species, one.bonds, one.counts, one.bounded,
+                                         rules.target, out.in_target[b])
+        out.mets[b, 0] = ve
+        out.mets[b, 1] = rb
+        out.mets[b, 2] = mo
+        _rewards(b, rules.reward_code, one.counts, tables.bound_r[b], out, prev_done, prev_mo)
+        out.t[b] += 1
+        _observe(b, state, nxt, tables, rules, out.obs)
 
 
 class SwarmBatchEnv:
@@ -178,8 +205,8 @@ class SwarmBatchEnv:
         self.bonds = np.zeros((B, n, S, M), np.int32)
         self.counts = np.zeros((B, n, S), np.int32)
         self.bounded = np.zeros((B, n), bool)
-        self._nxt = (np.zeros((B, n, S, M), np.int32), np.zeros((B, n, S), np.int32),
-                     np.zeros((B, n), bool))
+        self._nxt = Partition(np.zeros((B, n, S, M), np.int32), np.zeros((B, n, S), np.int32),
+                              np.zeros((B, n), bool))
         t = sim.tables
         self._orbitals = np.repeat(t.orbitals[None], B, axis=0)
         self._bound = np.repeat(t.bound[None], B, axis=0)
@@ -190,9 +217,25 @@ class SwarmBatchEnv:
         self.complete = np.zeros(B, np.int64)
         self.metrics = np.zeros((B, 3))
         self.t = np.zeros(B, np.int64)
+        self._records(sim)
         self.episode_seeds = np.zeros(B, np.int64)
         self._next_seed = int(seed)
         self._all = np.ones(B, bool)
+
+    def _records(self, sim) -> None:
+        """The compiled step's records over this env's arrays (views: they see every reset)."""
+        c, a, k, t = self.config, sim.arena, sim.kernel_inputs, sim.tables
+        w = c.world
+        self._state = StepState(self.pos, self.vel, self.heading, self.species,
+                                sim.state.anchor, self.bonds, self.counts, self.bounded)
+        self._tables = StepTables(self._bound_r, self._orbitals, self._bound, t.precedence,
+                                  t.mass, t.pair)
+        self._arena = StepArena(a.params, k.kinds, k.kinematics_params)
+        motion = Motion(float(w.dt), float(w.v_max), c.controller.velocity_bound == "l2")
+        self._rules = Rules(float(w.sensing), Walls(a.kind, a.params, a.n_features),
+                            self.k_neighbours, motion, self._target, self._reward_code)
+        self._out = Outputs(self.obs, self.reward, self.in_target, self.complete, self.metrics,
+                            self.t)
 
     # ---- reset ------------------------------------------------------------------------------
     def seed_episodes(self, first: int) -> None:
@@ -229,13 +272,8 @@ class SwarmBatchEnv:
         return self.obs
 
     def _observe(self, idx: np.ndarray) -> None:
-        c, a = self.config, self._sim.arena
-        nb, nc, nd = self._nxt
         for b in idx:
-            _observe(b, self.pos, self.vel, self.species, self.bonds, self.counts, self.bounded,
-                     nb, nc, nd, self._orbitals, self._bound, self._sim.tables.precedence,
-                     c.world.sensing, a.kind, a.params, a.n_features, self.k_neighbours,
-                     self.obs)
+            _observe(int(b), self._state, self._nxt, self._tables, self._rules, self.obs)
 
     # ---- step -------------------------------------------------------------------------------
     def check_actions(self, actions) -> np.ndarray:
@@ -264,16 +302,8 @@ class SwarmBatchEnv:
 
     def step_checked(self, v: np.ndarray) -> None:
         """:meth:`step` for commands the caller has checked (C-contiguous float64)."""
-        c, a, k = self.config, self._sim.arena, self._sim.kernel_inputs
-        nb, nc, nd = self._nxt
-        w = c.world
-        _step_batch(v, self.pos, self.vel, self.heading, self.species,
-                    self._sim.state.anchor, k.kinds, k.kinematics_params, self.bonds,
-                    self.counts, self.bounded, nb, nc, nd, self._orbitals, self._bound,
-                    self._bound_r, self._sim.tables.precedence, w.sensing, a.kind, a.params,
-                    a.n_features, self.k_neighbours, w.dt, w.v_max,
-                    c.controller.velocity_bound == "l2", self._target, self._reward_code,
-                    self.obs, self.reward, self.in_target, self.complete, self.metrics, self.t)
+        _step_batch(v, self._state, self._nxt, self._tables, self._arena, self._rules,
+                    self._out)
 
     @property
     def done(self) -> np.ndarray:

@@ -16,6 +16,8 @@ module              what
                     drive with the Gazebo and real-robot heading controllers)
 ``fixedmath``       exp, log, sin, cos, atan2 from IEEE arithmetic: the same bits everywhere
 ``rng``             counter-based random draws keyed by (seed, stream, step, robot)
+``records``         the kernels' inputs as a few typed records (state, tables, controller,
+                    arena, ...): no kernel takes more than eight arguments
 ``step``            one whole iteration as a single compiled call; n iterations, B swarms
 ==================  ========================================================================
 """

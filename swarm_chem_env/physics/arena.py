@@ -33,6 +33,7 @@ vector.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numba
@@ -41,8 +42,9 @@ import numpy as np
 from . import fixedmath
 from .potential import phi
 
-__all__ = ["SQUARE", "POLYGON", "SquareArena", "PolygonArena", "arena_for", "wall_features",
-           "wall_energy", "wall_range", "visible_neighbours", "cast_ray", "segments_cross"]
+__all__ = ["SQUARE", "POLYGON", "WallTerm", "SquareArena", "PolygonArena", "arena_for",
+           "wall_features", "wall_energy", "wall_range", "visible_neighbours", "cast_ray",
+           "segments_cross"]
 
 SQUARE = 0
 POLYGON = 1
@@ -116,7 +118,7 @@ def polygon_edges(polygons) -> tuple[tuple[float, float, float, float], ...]:
     out = []
     for poly in polygons:
         pts = [(float(x), float(y)) for x, y in poly]
-        for a, b in zip(pts, pts[1:] + pts[:1]):
+        for a, b in zip(pts, pts[1:] + pts[:1], strict=True):
             out.append((a[0], a[1], b[0], b[1]))
     return tuple(out)
 
@@ -213,12 +215,20 @@ def wall_features(kind, params, x, y, out, base):
                                      params, e0, n_edges)
 
 
+#: The wall term's constants (one record, built per robot by the sampler): the time step,
+#: the radius and spacing of the wall points around p, the Coulomb–Buckingham coefficients,
+#: the wall charge times K, and the distance scale.
+WallTerm = namedtuple("WallTerm", "dt r step A B C qk wscale")
+
+
 @numba.njit(cache=True, error_model="numpy")
-def _chord_energy(off, ux_or_uy, dt, r, step, A, B, C, qk, wscale, E):
-    """Add the energy of one straight wall (signed offset ``off`` along its normal) to E[k]."""
+def _chord_energy(off, u, w, E):
+    """Add the energy of one straight wall (signed offset ``off`` along its normal) to E[k];
+    ``u``: the candidates' velocity component along that normal; ``w``: :data:`WallTerm`."""
+    dt, r, step, A, B, C, qk, wscale = w
     r2 = r * r
     for k in range(E.shape[0]):
-        h = off - ux_or_uy[k] * dt
+        h = off - u[k] * dt
         h2 = h * h
         if h2 < r2:
             s = math.sqrt(r2 - h2)
@@ -233,8 +243,9 @@ def _chord_energy(off, ux_or_uy, dt, r, step, A, B, C, qk, wscale, E):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _ray_energy(row, base, params, ux, uy, dt, A, B, C, qk, wscale, E):
+def _ray_energy(row, base, params, ux, uy, w, E):
     """Add Φ(wscale·‖p − o_r‖; +16) of every ray point o_r within the cutoff of p to E[k]."""
+    dt, _, _, A, B, C, qk, wscale = w
     n_rays = int(params[3])
     cut = params[2]
     for r in range(n_rays):
@@ -250,13 +261,12 @@ def _ray_energy(row, base, params, ux, uy, dt, A, B, C, qk, wscale, E):
 
 
 @numba.njit(cache=True, inline="always")
-def wall_energy(kind, params, row, base, ux, uy, dt, r, step, A, B, C, qk, wscale, E):
-    """Add the wall term of every candidate velocity (ux[k], uy[k]) to E[k], from the wall
-    features the robot observed (``row[base:]``)."""
+def wall_energy(kind, params, row, base, ux, uy, w, E):
+    """Add the wall term (constants ``w``, :data:`WallTerm`) of every candidate velocity
+    (ux[k], uy[k]) to E[k], from the wall features the robot observed (``row[base:]``)."""
     if kind == SQUARE:
-        for w in range(4):
-            if row[base + 4 + w] > 0.5:
-                _chord_energy(np.float64(row[base + w]), ux if w < 2 else uy, dt, r, step, A, B,
-                              C, qk, wscale, E)
+        for j in range(4):
+            if row[base + 4 + j] > 0.5:
+                _chord_energy(np.float64(row[base + j]), ux if j < 2 else uy, w, E)
     elif kind == POLYGON:
-        _ray_energy(row, base, params, ux, uy, dt, A, B, C, qk, wscale, E)
+        _ray_energy(row, base, params, ux, uy, w, E)

@@ -195,21 +195,27 @@ class Constraints:
         return cls(d["bound"], d["orbitals"])
 
 
-def constraints_arg(orbitals, bound, current: Constraints, max_bond: int) -> Constraints:
-    """What a ``set_constraints(orbitals=None, bound=None)`` call asks for, checked once.
+def constraints_arg(constraints, bound, orbitals, current: Constraints,
+                    max_bond: int) -> Constraints:
+    """What a ``set_constraints(constraints=None, *, bound=None, orbitals=None)`` call asks
+    for, checked once.
 
-    ``orbitals`` may be a :class:`Constraints` (then ``bound`` must be None; only its fit to
-    ``current``'s species count and ``max_bond`` is checked); otherwise either array may be
-    None, meaning ``current``'s.
+    ``constraints``: one :class:`Constraints` (then ``bound`` and ``orbitals`` must be None;
+    only its fit to ``current``'s species count and ``max_bond`` is checked); otherwise the
+    arrays, either one None meaning ``current``'s.
     """
-    if isinstance(orbitals, Constraints):
-        if bound is not None:
-            raise TypeError("set_constraints: pass a Constraints alone, or orbitals=/bound= "
+    if constraints is not None:
+        if not isinstance(constraints, Constraints):
+            raise TypeError(f"set_constraints: expected a Constraints as the first argument, "
+                            f"found {type(constraints).__name__}; fix: pass arrays by name, "
+                            f"set_constraints(bound=..., orbitals=...)")
+        if bound is not None or orbitals is not None:
+            raise TypeError("set_constraints: pass a Constraints alone, or bound=/orbitals= "
                             "arrays, not both")
-        return orbitals.check(current.n_species, max_bond)
-    if isinstance(bound, Constraints):
+        return constraints.check(current.n_species, max_bond)
+    if isinstance(bound, Constraints) or isinstance(orbitals, Constraints):
         raise TypeError("set_constraints: a Constraints goes first (set_constraints(c)), not as "
-                        "bound=")
+                        "bound= or orbitals=")
     return Constraints.of(current.bound if bound is None else bound,
                           current.orbitals if orbitals is None else orbitals,
                           n_species=current.n_species, max_bond=max_bond)

@@ -22,9 +22,9 @@ kind        name                   motion
 A unicycle robot's state is (q, θ): it moves q ← q + linear·(cos θ, sin θ)·dt, then turns
 θ ← wrap(θ + angular·dt), and its velocity (what it and its neighbours sense) is
 linear·(cos θ, sin θ) of that step. A command of zero length gives linear = angular = 0 (no
-direction to turn to; the heading is only re-wrapped). The holonomic velocity that the sampler proposes is the *command*; its
-bound sat(v, v_max) applies first, as for holonomic robots. Direct (linear, angular) commands go
-through :func:`move_unicycle`. Anchors keep their position, velocity and heading whatever they
+direction to turn to; the heading is only re-wrapped). The holonomic velocity that the sampler
+proposes is the *command*; its bound sat(v, v_max) applies first, as for holonomic robots.
+Direct (linear, angular) commands go through :func:`move_native`. Anchors keep their position, velocity and heading whatever they
 are commanded. :func:`saturate` is the velocity bound shared with the sampler.
 """
 
@@ -136,13 +136,18 @@ def _unicycle(i, lin, ang, pos, vel, heading, dt):
 
 
 @numba.njit(cache=True)
-def move(kinds, kparams, pos, vel, heading, v, anchor, dt, vmax, l2):
-    """Apply the commanded velocities ``v`` (n, 2) in place for one step, each robot by its
-    kinematics ``kinds[i]`` (gains ``kparams``, :func:`kinematics_params`)."""
+def move(state, arena, v, motion):
+    """Apply the commanded velocities ``v`` (n, 2) in place on ``state``'s pos/vel/heading
+    (:data:`.records.StepState`) for one step, each robot by its kinematics
+    ``arena.kinds[i]`` (gains ``arena.kparams``, :func:`kinematics_params`), with the bound
+    and time step of ``motion`` (:data:`.records.Motion`)."""
+    pos, vel, heading, anchor = state.pos, state.vel, state.heading, state.anchor
+    kinds, kparams = arena.kinds, arena.kparams
+    dt = motion.dt
     for i in range(pos.shape[0]):
         if anchor[i]:
             continue
-        x, y = saturate(v[i, 0], v[i, 1], vmax, l2)
+        x, y = saturate(v[i, 0], v[i, 1], motion.vmax, motion.l2)
         k = kinds[i]
         if k == HOLONOMIC:
             vel[i, 0] = x
@@ -155,14 +160,18 @@ def move(kinds, kparams, pos, vel, heading, v, anchor, dt, vmax, l2):
 
 
 @numba.njit(cache=True)
-def move_native(kinds, pos, vel, heading, cmd, anchor, dt, vmax, l2):
-    """Each robot's own commands ``cmd`` (n, 2), in place: a velocity (bounded by sat) for a
-    holonomic robot, (linear, angular) for a unicycle one (applied as given)."""
+def move_native(state, arena, cmd, motion):
+    """Each robot's own commands ``cmd`` (n, 2), in place (records as :func:`move`): a
+    velocity (bounded by sat) for a holonomic robot, (linear, angular) for a unicycle one
+    (applied as given)."""
+    pos, vel, heading, anchor = state.pos, state.vel, state.heading, state.anchor
+    kinds = arena.kinds
+    dt = motion.dt
     for i in range(pos.shape[0]):
         if anchor[i]:
             continue
         if kinds[i] == HOLONOMIC:
-            x, y = saturate(cmd[i, 0], cmd[i, 1], vmax, l2)
+            x, y = saturate(cmd[i, 0], cmd[i, 1], motion.vmax, motion.l2)
             vel[i, 0] = x
             vel[i, 1] = y
             pos[i, 0] += x * dt

@@ -117,9 +117,17 @@ class ObsLayout:
 
 
 @numba.njit(cache=True)
-def build_observations(pos, vel, species, orbitals, bonds, counts, bounded_new, bounded_prev,
-                       nbr_start, nbr_index, k_slots, arena_kind, arena_params, n_wall, out):
-    """Fill ``out`` (n, layout.size) float32 with every robot's observation row."""
+def build_observations(state, orbitals, part, sensed, walls, out):
+    """Fill ``out`` (n, layout.size) float32 with every robot's observation row.
+
+    ``state`` (:data:`.records.StepState`): positions, velocities, species and the previous
+    step's saturated flags (what the neighbours broadcast); ``orbitals`` (S, S); ``part``
+    (:data:`.records.Partition`): the new partition; ``sensed`` (:data:`.records.Sensed`):
+    the neighbour lists and the K slots to fill; ``walls`` (:data:`.records.Walls`)."""
+    pos, vel, species, bounded_prev = state.pos, state.vel, state.species, state.bounded
+    bonds, counts, bounded_new = part.bonds, part.counts, part.bounded
+    nbr_start, nbr_index, k_slots = sensed.start, sensed.index, sensed.k_slots
+    arena_kind, arena_params, n_wall = walls.kind, walls.params, walls.n_wall
     n = pos.shape[0]
     S = orbitals.shape[0]
     nb = own_size(S) + n_wall

@@ -17,8 +17,8 @@ import numpy as np
 
 from . import fixedmath
 
-__all__ = ["STREAM_INIT", "STREAM_MH", "STREAM_HEADING", "robot_key", "uniform", "uniforms", "normal", "normals",
-           "fill_neg_log_uniforms"]
+__all__ = ["STREAM_INIT", "STREAM_MH", "STREAM_HEADING", "robot_key", "uniform", "uniforms",
+           "normal", "normals", "fill_neg_log_uniforms"]
 
 STREAM_INIT = 1  # initial positions and velocities
 STREAM_MH = 2  # Metropolis–Hastings proposals and accept tests

@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .arena import arena_for, wall_energy
+from .arena import WallTerm, arena_for, wall_energy
 from .kinematics import saturate
 from .observation import (
     NBR_DVX,
@@ -55,11 +55,12 @@ from .potential import (
     buckingham_coefficients,
     phi,
 )
+from .records import Sampler
 from .rng import STREAM_MH, fill_neg_log_uniforms, fill_normals, robot_key
 from .tables import SpeciesTables
 
 __all__ = ["Controller", "ControllerParams", "controller_params", "controller_record",
-           "gibbs_velocities", "proposal_energies"]
+           "gibbs_velocities", "proposal_energies", "sampler_tables"]
 
 # float parameter vector
 (F_DT, F_VMAX, F_SIGMA, F_TEMP, F_A, F_B, F_C, F_K, F_PHI_SCALE, F_WALL_SCALE, F_WALL_R,
@@ -173,6 +174,15 @@ def controller_params(config) -> ControllerParams:
     return ControllerParams((f, i))
 
 
+def sampler_tables(config, tables: SpeciesTables | None = None, arena_params=None) -> Sampler:
+    """The :data:`.records.Sampler` record of a config (its species ``tables`` and arena
+    parameters where the caller holds them already)."""
+    f, i = controller_params(config)
+    t = SpeciesTables.from_config(config) if tables is None else tables
+    ap = arena_for(config).params if arena_params is None else arena_params
+    return Sampler(f, i, t.mass, t.pair, ap)
+
+
 # ---- the energy of a robot's candidate velocities, in small inlined pieces ------------------
 
 @numba.njit(cache=True, inline="always")
@@ -207,9 +217,10 @@ class _Lanes(NamedTuple):
 
 
 @numba.njit(cache=True, inline="always")
-def _pair_terms(cx, cy, qk, pscale, code, attracting, udx, udy, E, pen, n1, ln):
-    """Φ(phs·d; Q) with d = pscale·(‖c + u·dt‖ + eps) of one neighbour for every candidate, in
-    the precision of the arrays and of ``ln`` (:class:`_Lanes`), vectorised over candidates;
+def _pair_terms(nbr, attracting, s, n1, ln):
+    """Φ(phs·d; Q) with d = pscale·(‖c + u·dt‖ + eps) of one neighbour ``nbr`` = (cx, cy, Q,
+    pscale, penalty code) for every candidate (the float64 arrays of :class:`_Scratch`
+    ``s``), in the precision of ``ln`` (:class:`_Lanes`), vectorised over candidates;
     candidates that would leave an attracting neighbour beyond λ (d > λ) get its penalty code.
 
     Used for float64 pair terms. The float32 ones (the default) are a written-out copy of it in
@@ -218,6 +229,8 @@ def _pair_terms(cx, cy, qk, pscale, code, attracting, udx, udy, E, pen, n1, ln):
     with the copy, 0.77-0.79 ms through this function, 0.74-0.75 ms with the copy as a helper
     of its own), so the copy stays.
     """
+    cx, cy, qk, pscale, code = nbr
+    udx, udy, E, pen = s.udx, s.udy, s.E, s.pen
     if attracting:  # two loops, so that neither tests `attracting` per candidate
         for k in range(n1):
             dx = cx + udx[k]
@@ -234,18 +247,23 @@ def _pair_terms(cx, cy, qk, pscale, code, attracting, udx, udy, E, pen, n1, ln):
 
 
 @numba.njit(cache=True, inline="always")
-def _consensus_all(vjx, vjy, mj, ux, uy, vrx, vry, msum, n1):
-    """A bonded neighbour in the consensus ("bonded" kinetic rule): for every candidate."""
+def _consensus_all(vjx, vjy, mj, s, n1):
+    """A bonded neighbour (velocity (vjx, vjy), mass mj) in the consensus ("bonded" kinetic
+    rule): for every candidate."""
     for k in range(n1):
-        vrx[k] += vjx - ux[k]
-        vry[k] += vjy - uy[k]
-        msum[k] += mj
+        s.vrx[k] += vjx - s.ux[k]
+        s.vry[k] += vjy - s.uy[k]
+        s.msum[k] += mj
 
 
 @numba.njit(cache=True, inline="always")
-def _consensus_band(cx, cy, vjx, vjy, mj, s, n1, pscale, lam, safez):
-    """An attracting neighbour in the consensus for the candidates that leave it in the band
-    safezone < d < λ (the code's kinetic rule)."""
+def _consensus_band(rel, vj, mj, pscale, s, c, n1):
+    """An attracting neighbour (relative position ``rel`` = (cx, cy), velocity ``vj``, mass
+    ``mj``, distance scale ``pscale``) in the consensus for the candidates that leave it in the
+    band safezone < d < λ (the code's kinetic rule)."""
+    cx, cy = rel
+    vjx, vjy = vj
+    lam, safez = c.lam, c.safezone
     for k in range(n1):
         dx = cx + s.udx[k]
         dy = cy + s.udy[k]
@@ -257,8 +275,10 @@ def _consensus_band(cx, cy, vjx, vjy, mj, s, n1, pscale, lam, safez):
 
 
 @numba.njit(cache=True, inline="always")
-def _kinetic_term(E, ux, uy, vrx, vry, msum, consensus, m_i, vmax, l2, n1):
-    """½M(‖sat(V_rel, 1)‖² + 1e-9) + ½M(v_max − ‖u‖²) for every candidate."""
+def _kinetic_term(s, c, consensus, m_i, n1):
+    """½M(‖sat(V_rel, 1)‖² + 1e-9) + ½M(v_max − ‖u‖²) for every candidate, into ``s.E``."""
+    E, ux, uy, vrx, vry, msum = s.E, s.ux, s.uy, s.vrx, s.vry, s.msum
+    vmax, l2 = c.vmax, c.l2
     if consensus:
         for k in range(n1):
             gx, gy = saturate(vrx[k], vry[k], 1.0, l2)
@@ -294,16 +314,17 @@ def _start(s, c, n1, m_i):
 
 
 @numba.njit(cache=True, inline="always")
-def _finish(row, s, c, mass, arena_params, ti, consensus, penalised, n1):
+def _finish(row, s, c, sp, ti, consensus, penalised, n1):
     """Fold the float32 pair sums into ``s.E``, then add the kinetic term, apply the penalty
-    codes and add the wall term."""
+    codes and add the wall term (``sp``: the :data:`.records.Sampler` tables)."""
+    mass = sp.mass
     S = mass.shape[0]
     E = s.E
     if c.single:
         for k in range(n1):
             E[k] += np.float64(s.E32[k])
             s.pen[k] = max(s.pen[k], np.float64(s.pen32[k]))
-    _kinetic_term(E, s.ux, s.uy, s.vrx, s.vry, s.msum, consensus, mass[ti], c.vmax, c.l2, n1)
+    _kinetic_term(s, c, consensus, mass[ti], n1)
     if penalised:  # pen[k]: 0 none, 1 the out-of-range penalty, 2 the anchor penalty
         for k in range(n1):
             if s.pen[k] > 1.5:
@@ -311,20 +332,22 @@ def _finish(row, s, c, mass, arena_params, ti, consensus, penalised, n1):
             elif s.pen[k] > 0.0:
                 E[k] = c.penalty
     # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
-    wall_energy(c.arena, arena_params, row, own_size(S), s.ux, s.uy, c.dt, c.wall_r, c.wall_step,
-                c.A, c.B, c.C, c.wall_q * c.K, c.wall_scale, E)
+    w = WallTerm(c.dt, c.wall_r, c.wall_step, c.A, c.B, c.C, c.wall_q * c.K, c.wall_scale)
+    wall_energy(c.arena, sp.arena_params, row, own_size(S), s.ux, s.uy, w, E)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _energies(row, s, c, mass, pair, arena_params):
+def _energies(row, s, c, sp):
     """H_i(u) into ``s.E`` for every candidate velocity (s.ux[k], s.uy[k]) of the robot whose
     row is ``row``.
 
     ``s``: :func:`_scratch` arrays of the candidates' length (no robot allocates); ``c``: the
-    :class:`Controller` record; ``mass``, ``pair``: the species tables'; ``arena_params``: the
-    arena's. The loop over the neighbours stays here, with the float32 pair loop written out
+    :class:`Controller` record; ``sp``: the :data:`.records.Sampler` tables (masses, the pair
+    table, the arena's parameters). The loop over the neighbours stays here, with the float32
+    pair loop written out
     (see :func:`_pair_terms`): in helpers of their own it measured 5-15 % slower.
     """
+    mass, pair = sp.mass, sp.pair
     S = mass.shape[0]
     nb = own_size(S) + c.n_wall
     stride = nbr_stride(S)
@@ -377,17 +400,16 @@ def _energies(row, s, c, mass, pair, arena_params):
                     d = ps32 * (math.sqrt(dx * dx + dy * dy) + l32.eps)
                     s.E32[k] += phi(l32.phs * d, qk32, l32.A, l32.B, l32.C, l32.one)
         else:
-            _pair_terms(cx, cy, -I * c.K, pscale, code, attracting, s.udx, s.udy, s.E, s.pen,
-                        n1, l64)
+            _pair_terms((cx, cy, -I * c.K, pscale, code), attracting, s, n1, l64)
         penalised = penalised or attracting
         if c.kin_bonded:
             if bonded:
                 consensus = True
-                _consensus_all(vjx, vjy, mass[tj], s.ux, s.uy, s.vrx, s.vry, s.msum, n1)
+                _consensus_all(vjx, vjy, mass[tj], s, n1)
         elif band_possible and attracting:
             consensus = True
-            _consensus_band(cx, cy, vjx, vjy, mass[tj], s, n1, pscale, c.lam, c.safezone)
-    _finish(row, s, c, mass, arena_params, ti, consensus, penalised, n1)
+            _consensus_band((cx, cy), (vjx, vjy), mass[tj], pscale, s, c, n1)
+    _finish(row, s, c, sp, ti, consensus, penalised, n1)
 
 
 @numba.njit(cache=True, inline="always")
@@ -436,17 +458,17 @@ def _chain(ux, uy, E, thr, c, n1):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def gibbs_velocities(obs, robot_ids, step, seed, fparams, iparams, mass, pair, arena_params):
+def gibbs_velocities(obs, robot_ids, step, seed, sp):
     """New velocities (n, 2) float64 from observation rows (n, obs_size) float32.
 
-    ``fparams``/``iparams``: :func:`controller_params`; ``mass`` (S,) and ``pair`` (P, S, S):
-    the species tables' masses and pair table; ``arena_params``: the arena's
-    (:mod:`.arena`).
+    ``sp`` (:data:`.records.Sampler`, :func:`sampler_tables`): the float/int parameters of
+    :func:`controller_params`, the species tables' masses (S,) and pair table (P, S, S), and
+    the arena's parameters (:mod:`.arena`).
 
     ``robot_ids`` and ``step`` key each robot's random draws (with ``seed``), so a robot's new
     velocity depends only on its own row, its id, the step and the seed.
     """
-    c = controller_record(fparams, iparams)
+    c = controller_record(sp.fparams, sp.iparams)
     n = obs.shape[0]
     n1 = c.n_iter + 1
     # energies are computed for a multiple of 8 candidates (the extra ones copy candidate 0 and
@@ -462,7 +484,7 @@ def gibbs_velocities(obs, robot_ids, step, seed, fparams, iparams, mass, pair, a
         row = obs[i]
         key = robot_key(seed, STREAM_MH, step, robot_ids[i])
         _proposals(row, key, c, s, z, zbits, n1)
-        _energies(row, s, c, mass, pair, arena_params)
+        _energies(row, s, c, sp)
         fill_neg_log_uniforms(key, thr, fbits, expo)
         nx, ny = _chain(s.ux, s.uy, s.E, thr, c, n1)
         out[i, 0] = nx
@@ -481,10 +503,8 @@ def proposal_energies(obs_row, velocities, config) -> np.ndarray:
     if u.ndim != 2 or u.shape[1] != 2 or u.shape[0] < 1:
         raise ValueError(f"proposal_energies: velocities must be (m, 2), found {u.shape}; "
                          "fix: pass one (vx, vy) row per candidate")
-    tables = SpeciesTables.from_config(config)
     s = _scratch(u.shape[0])
     s.ux[:] = u[:, 0]
     s.uy[:] = u[:, 1]
-    _energies(row, s, controller_record(*controller_params(config)), tables.mass, tables.pair,
-              arena_for(config).params)
+    _energies(row, s, controller_record(*controller_params(config)), sampler_tables(config))
     return s.E

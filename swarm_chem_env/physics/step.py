@@ -9,8 +9,6 @@ exactly the same kernels as the step-by-step path (sense → partition → obser
 
 from __future__ import annotations
 
-from collections import namedtuple
-
 import numba
 import numpy as np
 
@@ -20,25 +18,21 @@ from .bonds import bond_partition_kernel
 from .kinematics import move
 from .neighbours import neighbour_lists
 from .observation import build_observations, row_size
+from .records import (
+    Motion,
+    Partition,
+    Sampler,
+    Sensed,
+    StepArena,
+    StepControl,
+    StepState,
+    StepTables,
+    Walls,
+)
 from .sampler import controller_record, gibbs_velocities
 
-__all__ = ["StepArena", "StepControl", "StepState", "StepTables", "advance", "advance_batch",
-           "advance_many", "integrate"]
-
-
-#: The kernels' inputs as four records (numba takes namedtuples of arrays as arguments):
-#: the swarm's arrays a step reads and changes (positions, velocities, headings in place; the
-#: bond lists replaced, :func:`advance` returns a new record with them), ...
-StepState = namedtuple("StepState", "pos vel heading species anchor bonds counts bounded")
-#: ... the species tables (each robot's bound, int32; orbitals (S, S); the types' bounds (S,);
-#: the bond precedence; masses; the pair table), ...
-StepTables = namedtuple("StepTables", "bound_r orbitals bound_t prec mass pair")
-#: ... the controller (sensing range, float and int parameters, robot ids: the draws' streams;
-#: the run seed, uint64) ...
-StepControl = namedtuple("StepControl", "lam fparams iparams ids seed")
-#: ... and the arena and kinematics (the arena's parameters, each robot's kinematics kind, the
-#: kinematics parameters).
-StepArena = namedtuple("StepArena", "params kinds kparams")
+__all__ = ["Motion", "StepArena", "StepControl", "StepState", "StepTables", "advance",
+           "advance_batch", "advance_many", "integrate"]
 
 
 @numba.njit(cache=True)
@@ -58,22 +52,22 @@ def advance(state, tables, control, arena, step):
     for i in range(n):
         kmax = max(kmax, start[i + 1] - start[i])
     obs = np.empty((n, row_size(S, c.n_wall, kmax)), np.float32)
-    build_observations(pos, vel, species, orbitals, nb, nc, nbd, state.bounded, start, index,
-                       kmax, c.arena, ap, c.n_wall, obs)
-    v = gibbs_velocities(obs, control.ids, step, control.seed, control.fparams,
-                         control.iparams, tables.mass, tables.pair, ap)
+    build_observations(state, orbitals, Partition(nb, nc, nbd), Sensed(start, index, kmax),
+                       Walls(c.arena, ap, c.n_wall), obs)
+    v = gibbs_velocities(obs, control.ids, step, control.seed,
+                         Sampler(control.fparams, control.iparams, tables.mass, tables.pair, ap))
     # the controller's velocities are already within the bound (sat is exact and idempotent)
-    integrate(arena.kinds, arena.kparams, pos, vel, heading, v, state.anchor, c.dt, c.vmax,
-              c.l2)
+    integrate(state, arena, v, Motion(c.dt, c.vmax, c.l2))
     ve, rb, mo = swarm_metrics_kernel(vel, nb, nc, nbd, tables.bound_r)
     return StepState(pos, vel, heading, species, state.anchor, nb, nc, nbd), ve, rb, mo
 
 
 @numba.njit(cache=True)
-def integrate(kinds, kparams, pos, vel, heading, v, anchor, dt, vmax, l2):
-    """Externally commanded velocities ``v`` (n, 2) moved in place on pos/vel/heading by the
-    robots' kinematics (:func:`.kinematics.move`; anchors keep theirs)."""
-    move(kinds, kparams, pos, vel, heading, v, anchor, dt, vmax, l2)
+def integrate(state, arena, v, motion):
+    """Externally commanded velocities ``v`` (n, 2) moved in place on the state's
+    pos/vel/heading by the robots' kinematics (:func:`.kinematics.move`; anchors keep theirs;
+    ``motion``: :data:`.records.Motion`)."""
+    move(state, arena, v, motion)
 
 
 @numba.njit(cache=True)

@@ -91,17 +91,16 @@ class SpeciesTables:
     def n_species(self) -> int:
         return int(self.bound.shape[0])
 
-    def with_constraints(self, orbitals=None, bound=None) -> SpeciesTables:
+    def with_constraints(self, constraints=None, *, bound=None, orbitals=None) -> SpeciesTables:
         """A copy with new bond constraints; the others (masses, charges, precedence,
         interaction strengths) are kept.
 
-        ``orbitals`` may be a :class:`~.constraints.Constraints` (``bound`` then None): it was
-        checked when built, so only its fit (species count, capacities <= ``max_bond``) is
-        checked here. Otherwise ``orbitals`` (S, S) and/or ``bound`` (S,) arrays, either
-        omitted to keep the one in force, checked as :meth:`Constraints.of
-        <.constraints.Constraints.of>` does.
+        ``constraints``: one :class:`~.constraints.Constraints`: it was checked when built, so
+        only its fit (species count, capacities <= ``max_bond``) is checked here. Otherwise
+        ``bound`` (S,) and/or ``orbitals`` (S, S) arrays, either omitted to keep the one in
+        force, checked as :meth:`Constraints.of <.constraints.Constraints.of>` does.
         """
-        c = constraints_arg(orbitals, bound, self.bond_constraints, self.max_bond)
+        c = constraints_arg(constraints, bound, orbitals, self.bond_constraints, self.max_bond)
         return replace(self, orbitals=c.orbitals, bound=c.bound)
 
     @property
@@ -109,6 +108,3 @@ class SpeciesTables:
         """The bond constraints in force, as one :class:`~.constraints.Constraints` value."""
         return Constraints._trusted(self.bound, self.orbitals)
 
-    def constraints(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(orbitals, bound)`` in force (read-only views)."""
-        return self.orbitals, self.bound

@@ -340,7 +340,7 @@ class Session:
                             "arrays, not both")
         try:
             if constraints is None:
-                self.sim.set_constraints(orbitals, bound)
+                self.sim.set_constraints(bound=bound, orbitals=orbitals)
             else:
                 self.sim.set_constraints(constraints)
         except ValueError as exc:

@@ -22,8 +22,9 @@ Every run goes through one pure function, :func:`execute_run`, whatever the back
 Both give byte-identical run files, because a run depends only on (config, seed, steps).
 
 Every run stores every column of :data:`swarm_chem_env.metrics.METRICS`, including those added
-with :func:`~swarm_chem_env.metrics.register_metric` in the calling process: the pool's workers
-and Ray's tasks register them too before they run (their ``compute`` must then be picklable, a
+with :func:`~swarm_chem_env.metrics.register_metric` in the calling process: each run's
+:class:`~swarm_chem_env.Simulator` is given those columns as its own (``metrics=``), so the
+pool's workers and Ray's tasks register nothing (the columns' ``compute`` must be picklable, a
 module-level function, for the local pool; Ray's cloudpickle also takes lambdas).
 """
 
@@ -152,9 +153,10 @@ def resolve_experiments(specs: Sequence[Any]) -> list[Experiment]:
 
 
 # ---- one run ---------------------------------------------------------------------------
-def _final_value(name: str, v: float) -> int | float:
-    """A last-iteration value for ``final.json``: an ``int`` column's integral value as int."""
-    col = METRICS[name] if name in METRICS else None
+def _final_value(name: str, v: float, specs: dict) -> int | float:
+    """A last-iteration value for ``final.json``: an ``int`` column's integral value as int
+    (``specs``: the run's own column declarations, by name)."""
+    col = specs.get(name) or (METRICS[name] if name in METRICS else None)
     if name == "iteration" or (col is not None and col.dtype == "int" and float(v).is_integer()):
         return int(v)
     return float(v)
@@ -213,6 +215,7 @@ def execute_run(
     out_dir: str | Path,
     *,
     run_fn: Callable[..., Any] | None = None,
+    metrics: Sequence[MetricColumn] | None = None,
 ) -> dict[str, Any]:
     """Simulate one seeded swarm and store it atomically in ``out_dir``; return its summary.
 
@@ -223,22 +226,28 @@ def execute_run(
     steps)``; it returns an object with ``metrics`` (steps, len(columns)), ``columns`` (the names,
     ``iteration`` first; default :data:`~swarm_chem_env.metrics.METRICS`' names), ``census``,
     ``state`` and ``wall_time``. The returned dict is ``final.json`` (whose ``final`` holds the
-    last row, every column) plus ``wall_time`` and ``path``.
+    last row, every column) plus ``wall_time`` and ``path``. ``metrics``: the added metric
+    columns the default ``run_fn`` computes (the simulator's own; default those registered in
+    this process).
     """
     from ..configs import load_config
 
     out_dir = Path(out_dir)
     cfg = load_config(config)
     if run_fn is None:
-        from ..simulator import run_swarm as run_fn
+        from ..simulator import run_swarm
+
+        def run_fn(c, s, n):
+            return run_swarm(c, s, n, metrics=metrics)
     started = _now()
     t0 = time.perf_counter()
     res = run_fn(cfg, int(seed), int(steps))
     wall = time.perf_counter() - t0
 
-    metrics, columns = _checked_metrics(res, steps)
-    final = {name: _final_value(name, v) for name, v in zip(columns, metrics[-1].tolist(),
-                                                              strict=True)}
+    rows, columns = _checked_metrics(res, steps)
+    specs = {c.name: c for c in getattr(res, "specs", ())}
+    final = {name: _final_value(name, v, specs)
+             for name, v in zip(columns, rows[-1].tolist(), strict=True)}
     summary = {
         "experiment": experiment,
         "run": _run_index(out_dir),
@@ -258,7 +267,7 @@ def execute_run(
         "finished_at": _now(),
         **store.host_info(),
     }
-    store.write_run(out_dir, metrics=metrics, summary=summary, state=state, timing=timing,
+    store.write_run(out_dir, metrics=rows, summary=summary, state=state, timing=timing,
                     config=cfg, state_extra=drawing, columns=columns)
     return {**summary, "wall_time": wall, "path": str(out_dir)}
 
@@ -293,10 +302,11 @@ class SweepResult:
         return self.steps[experiment] if isinstance(self.steps, Mapping) else self.steps
 
 
-def _extra_metrics(backend: str) -> tuple[MetricColumn, ...]:
-    """The metrics registered in this process, checked to reach a spawned worker."""
+def _extra_metrics(backend: str, workers: int) -> tuple[MetricColumn, ...]:
+    """The metrics registered in this process (each run's simulator is given them: a worker
+    registers nothing), checked to reach a spawned worker."""
     extra = METRICS.extra
-    if extra and backend == "local":
+    if extra and workers and backend == "local":
         for c in extra:
             try:
                 pickle.dumps(c)
@@ -309,18 +319,11 @@ def _extra_metrics(backend: str) -> tuple[MetricColumn, ...]:
     return extra
 
 
-def _register_extra(extra: Sequence[MetricColumn]) -> None:
-    """In a worker: register the parent's added metrics (once per process)."""
-    for c in extra:
-        if c.name not in METRICS:
-            METRICS.register(c)
-
-
 def _execute_task(extra: Sequence[MetricColumn], run_fn, t: RunTask) -> dict[str, Any]:
-    """:func:`execute_run` of one task, in a worker or inline, after registering the parent's
-    added metrics (a no-op where they are registered already)."""
-    _register_extra(extra)
-    return execute_run(t.experiment, t.config, t.seed, t.steps, t.out_dir, run_fn=run_fn)
+    """:func:`execute_run` of one task, in a worker or inline, its simulator given the parent's
+    added metrics."""
+    return execute_run(t.experiment, t.config, t.seed, t.steps, t.out_dir, run_fn=run_fn,
+                       metrics=extra)
 
 
 def _run_tasks(tasks, workers, backend, address, run_fn, on_done, extra=()) -> None:
@@ -390,7 +393,7 @@ def run_sweep(
     store.clean_stale_tmp(out, [e.name for e in exps])
     tasks, skipped = _plan(exps, runs, seed, steps_of, steps, out, overwrite)
     # metrics added with register_metric go to the workers too: fail now if they cannot
-    extra = _extra_metrics(backend) if workers and tasks else ()
+    extra = _extra_metrics(backend, workers) if tasks else ()
     manifest, invocation = _begin_manifest(out, exps, runs, steps, steps_of, seed, workers,
                                            backend, ray_address, len(tasks), len(skipped))
     if skipped:
