@@ -38,7 +38,7 @@ def trace(target: str, species: str, schedule: list[dict], seed: int, per: int, 
     sim = Simulator(cfg, seed=seed)
     ts, xs, snaps = [0], [0.0], []
     for d, step in enumerate(schedule):
-        sim.set_constraints(np.array(step["orbitals"]), np.array(step["bound"]))
+        sim.set_constraints(bound=np.array(step["bound"]), orbitals=np.array(step["orbitals"]))
         for j in range(per // every):
             sim.advance(every)
             st = sim.state

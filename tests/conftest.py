@@ -2,6 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
+import importlib
+import io
+import os
+import runpy
+import sys
+import traceback
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -52,3 +60,45 @@ def reference_dir() -> Path:
         pytest.skip(f"the authors' YAML files are not here ({REFERENCE}); they ship in the "
                     "project's ../shared directory, absent from a user's clone")
     return REFERENCE
+
+
+@dataclass
+class ScriptRun:
+    """What :func:`run_script` returns: the fields of ``subprocess.CompletedProcess`` tests read."""
+
+    args: list
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def run_script(script, *args, module: bool = False, cwd: Path = REPO) -> ScriptRun:
+    """``python SCRIPT ARGS`` (``python -m MODULE ARGS`` with ``module=True``: its
+    ``main(argv)``) run in this test process as ``__main__``, from ``cwd`` (default the
+    repository root; a relative SCRIPT is found there), its output captured: the same code path
+    as a new interpreter, without paying its start (torch, TorchRL and SB3 imports, the compiled
+    kernels' loading) once per script. Exit codes as the interpreter's: ``SystemExit(n)`` gives
+    n, an uncaught exception 1 with its traceback on stderr. Scripts whose figures depend on
+    the process (thread counts, timings) keep running in their own process."""
+    out, err = io.StringIO(), io.StringIO()
+    argv, cwd, code = sys.argv, os.getcwd(), 0
+    sys.argv = [str(script), *map(str, args)]
+    os.chdir(cwd)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                if module:  # its `if __name__ == "__main__": raise SystemExit(main())`
+                    raise SystemExit(importlib.import_module(str(script)).main(list(sys.argv[1:])))
+                else:
+                    runpy.run_path(str(Path(cwd) / script), run_name="__main__")
+            except SystemExit as exc:
+                if isinstance(exc.code, str):
+                    print(exc.code, file=sys.stderr)
+                code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
+            except Exception:  # noqa: BLE001 - reported as the interpreter would, exit code 1
+                traceback.print_exc()
+                code = 1
+    finally:
+        sys.argv = argv
+        os.chdir(cwd)
+    return ScriptRun([str(script), *map(str, args)], code, out.getvalue(), err.getvalue())

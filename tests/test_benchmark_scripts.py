@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import run_script
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -23,9 +24,8 @@ def _last_json(out: str) -> dict:
 
 @pytest.mark.heavy
 def test_design_benchmark_tiny_writes_its_tables_and_curves(tmp_path):
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_benchmark.py"),
-                           "--tiny", "--out", str(tmp_path)], capture_output=True, text=True,
-                          timeout=900, cwd=REPO)
+    proc = run_script("benchmarks/design_benchmark.py",
+                      "--tiny", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["targets"] == 2 and last["rows"] >= 8
@@ -49,9 +49,8 @@ def test_bench_design_quick_prints_its_figures():
 
 @pytest.mark.heavy
 def test_design_learners_tiny_writes_its_tables_and_curves(tmp_path):
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_learners.py"),
-                           "--tiny", "--rspg-iterations", "30", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=900, cwd=REPO)
+    proc = run_script("benchmarks/design_learners.py",
+                      "--tiny", "--rspg-iterations", "30", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["targets"] == 2 and last["runs"] == 7  # + the per-species learners on C2H8N2
@@ -70,10 +69,9 @@ def test_design_learners_tiny_writes_its_tables_and_curves(tmp_path):
             assert r["episodes"] == (32 if learner else 16)
     # the learner alone, its searches read from the run above (the same protocol)
     again = tmp_path / "again"
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_learners.py"),
-                           "--tiny", "--methods", "rspg", "--marl-targets", "", "--targets",
-                           "H2O", "--baseline", str(tmp_path), "--out", str(again)],
-                          capture_output=True, text=True, timeout=900, cwd=REPO)
+    proc = run_script("benchmarks/design_learners.py",
+                      "--tiny", "--methods", "rspg", "--marl-targets", "", "--targets",
+                      "H2O", "--baseline", str(tmp_path), "--out", str(again))
     assert proc.returncode == 0, proc.stderr[-2000:]
     both = json.loads((again / "results.json").read_text())
     base = [r for r in res["rows"] if r["method"] in ("random", "tpe") and r["target"] == "H2O"]
@@ -81,27 +79,25 @@ def test_design_learners_tiny_writes_its_tables_and_curves(tmp_path):
     assert {k for k in both["curves"] if "|rspg|" not in k} == {
         k for k in res["curves"] if k.startswith("H2O|") and "|rspg|" not in k}
     assert "TPE" in (again / "table.md").read_text()
-    bad = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_learners.py"),
-                          "--tiny", "--early", "2", "--baseline", str(tmp_path), "--out",
-                          str(tmp_path / "bad")], capture_output=True, text=True, cwd=REPO)
+    bad = run_script("benchmarks/design_learners.py",
+                     "--tiny", "--early", "2", "--baseline", str(tmp_path), "--out",
+                     str(tmp_path / "bad"))
     assert bad.returncode == 2 and "--baseline: expected the same protocol" in bad.stderr
 
 
 def test_design_full_size_scores_the_paper_water_rules():
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_full_size.py"),
-                           "--target", "H2O", "--species", "hydrogen=8,oxygen=4",
-                           "--iterations", "400", "--seeds", "2", "--workers", "1",
-                           "--bound", "[1, 2]", "--orbitals", "[[1, 1], [2, 0]]"],
-                          capture_output=True, text=True, timeout=600, cwd=REPO)
+    proc = run_script("benchmarks/design_full_size.py",
+                      "--target", "H2O", "--species", "hydrogen=8,oxygen=4",
+                      "--iterations", "400", "--seeds", "2", "--workers", "1",
+                      "--bound", "[1, 2]", "--orbitals", "[[1, 1], [2, 0]]")
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["seeds"] == [10_000, 10_001] and last["molecules_possible"] == 4
     assert last["molecules"] == pytest.approx(last["exact"] * 12 / 3)
     assert 0.0 <= last["exact"] <= last["graded"] <= 1.0
-    bad = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_full_size.py"),
-                          "--target", "H2O", "--species", "hydrogen=8,oxygen=4",
-                          "--bound", "[1, 2", "--orbitals", "[[1, 1], [2, 0]]"],
-                         capture_output=True, text=True, timeout=600, cwd=REPO)
+    bad = run_script("benchmarks/design_full_size.py",
+                     "--target", "H2O", "--species", "hydrogen=8,oxygen=4",
+                     "--bound", "[1, 2", "--orbitals", "[[1, 1], [2, 0]]")
     assert bad.returncode == 2 and "error:" in bad.stderr and "Traceback" not in bad.stderr
 
 
@@ -136,9 +132,8 @@ def test_amortised_split_holds_out_every_kind_disjointly():
 def amortised_tiny(tmp_path_factory):
     """One tiny design_amortised.py run, shared by the tests below (its folder, its process)."""
     out = tmp_path_factory.mktemp("amortised") / "a"
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_amortised.py"),
-                           "--tiny", "--out", str(out)], capture_output=True, text=True,
-                          timeout=900, cwd=REPO)
+    proc = run_script("benchmarks/design_amortised.py",
+                      "--tiny", "--out", str(out))
     return out, proc
 
 
@@ -170,11 +165,8 @@ def test_design_amortised_tiny_scores_one_shot_fine_tuned_and_tpe(amortised_tiny
 @pytest.mark.heavy
 def test_design_amortised_reads_another_runs_searches_and_refuses_a_mismatch(tmp_path,
                                                                            amortised_tiny):
-    script = str(REPO / "benchmarks" / "design_amortised.py")
-
     def run(out, *extra):
-        return subprocess.run([sys.executable, script, "--tiny", "--out", str(out), *extra],
-                              capture_output=True, text=True, timeout=900, cwd=REPO)
+        return run_script("benchmarks/design_amortised.py", "--tiny", "--out", out, *extra)
 
     a, proc = amortised_tiny  # the tiny run of the test above (run once for both)
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -208,9 +200,8 @@ def test_profile_step_prints_every_stage_and_the_pair_loop_alone():
 
 @pytest.mark.heavy
 def test_design_schedules_tiny_scores_static_open_and_closed_loop(tmp_path):
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_schedules.py"),
-                           "--tiny", "--workers", "1", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=900, cwd=REPO)
+    proc = run_script("benchmarks/design_schedules.py",
+                      "--tiny", "--workers", "1", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr[-2000:]
     last = _last_json(proc.stdout)
     assert last["target"] == "chain:3" and "static optimum" in last
@@ -226,18 +217,16 @@ def test_design_schedules_tiny_scores_static_open_and_closed_loop(tmp_path):
     static = [r for r in res["rows"] if r["method"] == "static"]
     assert last["static optimum"]["exact"] == max(r["exact"] for r in static)
     fig = tmp_path / "schedule.png"
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "schedule_figure.py"),
-                           "--results", str(tmp_path), "--out", str(fig), "--seeds", "2",
-                           "--every", "20"], capture_output=True, text=True, timeout=600,
-                          cwd=REPO)
+    proc = run_script("benchmarks/schedule_figure.py",
+                      "--results", str(tmp_path), "--out", str(fig), "--seeds", "2",
+                      "--every", "20")
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert fig.stat().st_size > 0 and "static optimum" in _last_json(proc.stdout)
 
 
 def test_design_composition_tiny_scores_the_fixed_and_the_designed_swarms(tmp_path):
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "design_composition.py"),
-                           "--tiny", "--workers", "1", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=900, cwd=REPO)
+    proc = run_script("benchmarks/design_composition.py",
+                      "--tiny", "--workers", "1", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr[-2000:]
     summary = _last_json(proc.stdout)["summary"]["chain:3"]
     res = json.loads((tmp_path / "results.json").read_text())
@@ -253,9 +242,8 @@ def test_design_composition_tiny_scores_the_fixed_and_the_designed_swarms(tmp_pa
 
 
 def test_bridge_design_tiny_writes_the_distance_and_moves_tables(tmp_path):
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "bridge_design.py"),
-                           "--tiny", "--workers", "1", "--out", str(tmp_path)],
-                          capture_output=True, text=True, timeout=900, cwd=REPO)
+    proc = run_script("benchmarks/bridge_design.py",
+                      "--tiny", "--workers", "1", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr[-2000:]
     res = json.loads((tmp_path / "results.json").read_text())
     rules = {(r["preset"], r["distance_m"], r["rules"]) for r in res["distance"]}
@@ -283,9 +271,8 @@ def test_bridge_design_tiny_writes_the_distance_and_moves_tables(tmp_path):
     from swarm_chem_env.play.schedule_demand import ScheduleDemand
 
     # reconnection against the distance anchor 1 is moved to, from the rules designed above
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "bridge_reconnect.py"),
-                           "--tiny", "--out", str(tmp_path)], capture_output=True, text=True,
-                          timeout=900, cwd=REPO)
+    proc = run_script("benchmarks/bridge_reconnect.py",
+                      "--tiny", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr[-2000:]
     rows = list(csv.DictReader(open(tmp_path / "reconnect.csv")))
     assert {(r["distance_m"], r["rules"]) for r in rows} == {

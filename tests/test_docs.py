@@ -4,7 +4,9 @@ The rules, for whoever writes a page (also in CONTRIBUTING.md):
 
 - a ```` ```python ```` block is executed; the blocks of one file share one namespace, in order;
 - a ```` ```bash ```` block is run by bash (``set -euo pipefail``), ``swarm-chem`` and ``python``
-  being this environment's;
+  being this environment's; one made only of ``python SCRIPT …``, ``python -m MODULE …`` and
+  ``swarm-chem …`` commands (each optionally ``| tail -1``) runs them in the test process
+  instead, the same code without an interpreter start per command (:func:`plain_commands`);
 - a ```` ```text ```` block right after one of those (only blank lines between) is the output
   that block must print, compared as doctest does (``...`` matches anything, whitespace
   normalised);
@@ -27,6 +29,7 @@ import doctest
 import io
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -141,6 +144,48 @@ def _check(block: Block, got: str, where: str) -> None:
         pytest.fail(f"{where}: the block printed\n{got}\nbut the page says\n{block.expected}")
 
 
+_SHELL = re.compile(r"[;&<>$`(){}*?!~]|\|(?! tail -1$)")
+
+
+def plain_commands(code: str) -> list[tuple[list[str], bool]] | None:
+    """A bash block made only of ``python SCRIPT ...``, ``python -m MODULE ...`` and
+    ``swarm-chem ...`` commands (each optionally ``| tail -1``) as ``[(argv, tail)]``; None for
+    anything else (bash runs it)."""
+    out = []
+    for line in code.replace("\\\n", " ").splitlines():
+        line = line.split(" #")[0].strip()
+        if not line or line.startswith("#"):
+            continue
+        tail = line.endswith("| tail -1")
+        cmd = line[:-len("| tail -1")].strip() if tail else line
+        if _SHELL.search(cmd) or not re.match(r"(python|swarm-chem) ", cmd):
+            return None
+        out.append((shlex.split(cmd), tail))
+    return out or None
+
+
+def run_commands(commands, work: Path, where: str) -> str:
+    """``plain_commands`` run in this process (:func:`conftest.run_script`: the same code as
+    the interpreter would run, without starting one per command), from ``work``; their stdout,
+    each ``| tail -1`` command's last line only."""
+    from conftest import run_script
+
+    got = []
+    for argv, tail in commands:
+        if argv[0] == "swarm-chem":
+            run = run_script("swarm_chem_env.cli", *argv[1:], module=True, cwd=work)
+        elif argv[1] == "-m":
+            run = run_script(argv[2], *argv[3:], module=True, cwd=work)
+        else:
+            run = run_script(argv[1], *argv[2:], cwd=work)
+        if run.returncode != 0:
+            pytest.fail(f"{where}: {' '.join(argv)}: exit {run.returncode}\n{run.stdout}\n"
+                        f"{run.stderr}")
+        lines = run.stdout.splitlines()
+        got.append((lines[-1] + "\n" if lines else "") if tail else run.stdout)
+    return "".join(got)
+
+
 def run_file(path: Path, tmp_path: Path) -> tuple[int, int]:
     """Run every block of ``path``; (blocks run, blocks skipped)."""
     blocks = [b for b in parse_blocks(path.read_text()) if b.lang in RUN_LANGS]
@@ -162,6 +207,8 @@ def run_file(path: Path, tmp_path: Path) -> tuple[int, int]:
                 with redirect_stdout(buf):
                     exec(compile(code, where, "exec"), namespace)  # noqa: S102
                 got = buf.getvalue()
+            elif (commands := plain_commands(code)) is not None:
+                got = run_commands(commands, work, where)
             else:
                 proc = subprocess.run(["bash", "-c", "set -euo pipefail\n" + code], cwd=work,
                                       env=_env(), capture_output=True, text=True, timeout=120)

@@ -4,11 +4,10 @@ leaf training scripts' command lines."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import run_script
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -17,8 +16,9 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_protocol_tiny_writes_every_table(tmp_path):
     pytest.importorskip("torchrl")
     out = tmp_path / "marl"
-    cmd = [sys.executable, "benchmarks/marl_protocol.py", "--plan", "tiny", "--out", str(out)]
-    subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True)
+    args = ["--plan", "tiny", "--out", out]
+    run = run_script("benchmarks/marl_protocol.py", *args)
+    assert run.returncode == 0, run.stderr[-2000:]
     for f in ("iqm.md", "iqm.csv", "curves.png", "transfer.md", "transfer.csv"):
         assert (out / f).is_file(), f
     rows = (out / "iqm.csv").read_text().splitlines()
@@ -30,20 +30,20 @@ def test_protocol_tiny_writes_every_table(tmp_path):
     assert curve["curve"][0]["frames"] == 0  # the warm start's own score comes first
     # resumable: a second run trains nothing and rewrites the same table
     before = (out / "iqm.md").read_text()
-    subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True)
+    again = run_script("benchmarks/marl_protocol.py", *args)
+    assert again.returncode == 0, again.stderr[-2000:]
     assert (out / "iqm.md").read_text() == before
 
 
 @pytest.mark.parametrize("script", ["train/marl_ppo.py", "train/marl_imitate.py"])
 def test_training_scripts_have_typed_options(script):
     pytest.importorskip("tyro")
-    r = subprocess.run([sys.executable, script, "--help"], cwd=ROOT, capture_output=True,
-                       text=True, check=True)
+    r = run_script(script, "--help")
+    assert r.returncode == 0, r.stderr[-2000:]
     assert "--task" in r.stdout and "--encoder" in r.stdout and "--seed" in r.stdout
 
 
 def test_evaluate_command_rejects_an_unknown_policy(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "swarm_chem_env.marl.evaluate", "--policy",
-                        str(tmp_path / "nope.pt"), "--seeds", "1", "--steps", "2"], cwd=ROOT,
-                       capture_output=True, text=True)
+    r = run_script("swarm_chem_env.marl.evaluate", "--policy", tmp_path / "nope.pt", "--seeds",
+                   "1", "--steps", "2", module=True)
     assert r.returncode != 0 and "expected 'gibbs', 'random', 'still' or a checkpoint" in r.stderr
