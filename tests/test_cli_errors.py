@@ -1,10 +1,12 @@
 """Bad input and bad output paths fail with one clear line, exit status 2, and before any work.
 
-Every case runs the real command line in a subprocess (``python -m swarm_chem_env.cli``) and
-checks: exit status 2, nothing on stdout (a finished ``simulate`` prints its metrics as JSON
-there, so an empty stdout proves nothing was simulated), exactly one line on stderr, naming the
-path. The output-path cases ask for the paper's 20000 iterations (or 100 x 20000 for
-``reproduce``), which would take minutes, so a pass also shows that the check came first.
+Every case runs the command line's ``main`` in the test process (:func:`conftest.run_script`,
+what ``python -m swarm_chem_env.cli`` runs, without an interpreter start per case; the first
+test runs the real console script and ``python -m`` in subprocesses) and checks: exit status
+2, nothing on stdout (a finished ``simulate`` prints its metrics as JSON there, so an empty
+stdout proves nothing was simulated), exactly one line on stderr, naming the path. The
+output-path cases ask for the paper's 20000 iterations (or 100 x 20000 for ``reproduce``),
+which would take minutes, so a pass also shows that the check came first.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_script
 
 from swarm_chem_env import StateFileError, load_config, load_state, save_state
 from swarm_chem_env._checks import check_int, int_arg
@@ -25,6 +28,7 @@ from swarm_chem_env._io import OutputPathError, check_writable_dir, check_writab
 from swarm_chem_env.simulator import Simulator
 
 ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
 
 
 def _env() -> dict[str, str]:
@@ -34,12 +38,11 @@ def _env() -> dict[str, str]:
     return env
 
 
-def cli(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "swarm_chem_env.cli", *map(str, args)],
-                          cwd=cwd, env=_env(), capture_output=True, text=True, timeout=120)
+def cli(*args: str, cwd: Path = ROOT):
+    return run_script("swarm_chem_env.cli", *args, module=True, cwd=cwd)
 
 
-def assert_one_line_error(p: subprocess.CompletedProcess, path, *words: str) -> str:
+def assert_one_line_error(p, path, *words: str) -> str:
     """Exit 2, no stdout, stderr exactly one ``error: ...`` line naming ``path``."""
     lines = p.stderr.splitlines()
     assert p.returncode == 2, (p.returncode, p.stdout, p.stderr)
@@ -51,6 +54,19 @@ def assert_one_line_error(p: subprocess.CompletedProcess, path, *words: str) -> 
     for w in words:
         assert w in line, (w, line)
     return line
+
+
+@pytest.mark.parametrize("cmd", [[str(BIN / "swarm-chem")],
+                                 [sys.executable, "-m", "swarm_chem_env.cli"]],
+                         ids=["console-script", "python-m"])
+def test_the_real_command_line_fails_in_one_line(cmd, tmp_path):
+    """The installed entry point and ``python -m`` themselves: a file where the output folder
+    should be is one line, exit 2, before anything runs."""
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    p = subprocess.run([*cmd, "simulate", "water", "--csv", str(blocker / "m.csv")], cwd=ROOT,
+                       env=_env(), capture_output=True, text=True, timeout=120)
+    assert_one_line_error(p, blocker)
 
 
 # ---- simulate --load-state: anything that is not a state file ------------------------------

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_script
 from scipy import stats as sps
 
 from swarm_chem_env.configs import load_config
@@ -49,9 +50,10 @@ def _cmd(*args: str) -> list[str]:
     return [sys.executable, "-m", CLI, *args]
 
 
-def cli(*args: str, check: bool = True, timeout: float = 300) -> subprocess.CompletedProcess:
-    p = subprocess.run(_cmd(*args), cwd=ROOT, env=_env(), capture_output=True, text=True,
-                       timeout=timeout)
+def cli(*args: str, check: bool = True):
+    """The command line's ``main`` in this process (:func:`conftest.run_script`); the
+    interrupted sweep below runs the real one in a subprocess (it is killed)."""
+    p = run_script(CLI, *args, module=True)
     if check and p.returncode != 0:
         raise AssertionError(f"{args} exited {p.returncode}\n{p.stdout}\n{p.stderr}")
     return p

@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import run_script
 
 from swarm_chem_env import Simulator, load_config, run_swarm
 from swarm_chem_env.physics.rng import normals, uniforms
@@ -141,12 +142,18 @@ def test_water_forms_molecules():
 
 @pytest.mark.heavy
 def test_cli_is_deterministic_and_resumes(tmp_path):
-    def cli(*args):
-        out = subprocess.run([sys.executable, "-m", "swarm_chem_env.cli", "simulate", *args],
-                             capture_output=True, text=True, check=True)
-        return json.loads(out.stdout.strip().splitlines()[-1])
+    def cli(*args, own_process=False):  # the first in a new interpreter, the others here
+        if own_process:
+            out = subprocess.run([sys.executable, "-m", "swarm_chem_env.cli", "simulate", *args],
+                                 capture_output=True, text=True, check=True).stdout
+        else:
+            run = run_script("swarm_chem_env.cli", "simulate", *args, module=True)
+            assert run.returncode == 0, run.stderr
+            out = run.stdout
+        return json.loads(out.strip().splitlines()[-1])
 
-    a = cli("water", "--steps", "300", "--seed", "4", "--csv", str(tmp_path / "m.csv"))
+    a = cli("water", "--steps", "300", "--seed", "4", "--csv", str(tmp_path / "m.csv"),
+            own_process=True)
     b = cli("water", "--steps", "300", "--seed", "4")
     assert a == b and set(a) == {"preset", "steps", "seed", "molecules", "remaining_bonds",
                                  "velocity_error", "census"}
