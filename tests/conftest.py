@@ -18,6 +18,13 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
 REFERENCE = SHARED / "reference-configs"
 
+# Bytecode is cached (``__pycache__``, git-ignored) even where the environment turns it off
+# (PYTHONDONTWRITEBYTECODE=1 on some CI machines): otherwise every test worker re-rewrites the
+# test modules' assertions and every process it starts (the process pools, Ray's workers, the
+# CLI subprocesses) recompiles the package from source, ~10 s per worker per run.
+sys.dont_write_bytecode = False
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+
 
 _WARM_UP = (  # two halves of the compiled step's call tree, compiled side by side
     # the sampler alone, on rows of the types the fused step passes it
@@ -31,19 +38,33 @@ _WARM_UP = (  # two halves of the compiled step's call tree, compiled side by si
     "s.step(np.zeros((s.n, 2))); Simulator('water', seed=1).run(2)",
 )
 
+#: the test modules collected once (only where their rewritten assertions are not cached yet,
+#: as on a fresh clone), so that the workers load them instead of each rewriting them
+_COLLECT = ("import sys, pytest; sys.exit(pytest.main(['--collect-only', '-q', '-p', "
+            "'no:xdist', '-p', 'no:cacheprovider', 'tests']) not in (0, 5))")
+
+
+def _rewrites_cached() -> bool:
+    cache = REPO / "tests" / "__pycache__"
+    return all(any(cache.glob(f"{t.stem}.*-pytest-*.pyc"))
+               for t in (REPO / "tests").glob("test_*.py"))
+
 
 def pytest_configure(config):
     """Compile the main kernels into numba's on-disk cache before pytest-xdist starts its
     workers: on a fresh clone every worker and every CLI subprocess would otherwise compile
     them at the same time. Two processes compile the two halves of the step's call tree side by
     side (the sampler; the sensing, bond partition and move, then the fused step, which loads
-    the sampler from the cache); with a warm cache this takes a second."""
+    the sampler from the cache), a third collects the tests once where their rewritten
+    assertions are not cached yet; with warm caches this takes a second."""
     if hasattr(config, "workerinput") or config.getoption("collectonly", False):
         return
     import subprocess
     import sys
 
-    procs = [subprocess.Popen([sys.executable, "-c", code], cwd=REPO) for code in _WARM_UP]
+    codes = _WARM_UP if _rewrites_cached() else (*_WARM_UP, _COLLECT)
+    procs = [subprocess.Popen([sys.executable, "-c", code], cwd=REPO,
+                              stdout=subprocess.DEVNULL) for code in codes]
     for p in procs:
         p.wait()
 
