@@ -24,8 +24,9 @@ A unicycle robot's state is (q, θ): it moves q ← q + linear·(cos θ, sin θ)
 linear·(cos θ, sin θ) of that step. A command of zero length gives linear = angular = 0 (no
 direction to turn to; the heading is only re-wrapped). The holonomic velocity that the sampler
 proposes is the *command*; its bound sat(v, v_max) applies first, as for holonomic robots.
-Direct (linear, angular) commands go through :func:`move_native`. Anchors keep their position, velocity and heading whatever they
-are commanded. :func:`saturate` is the velocity bound shared with the sampler.
+Direct (linear, angular) commands go through :func:`move_native`. Anchors keep their position,
+velocity and heading whatever they are commanded. :func:`saturate` is the velocity bound shared
+with the sampler.
 """
 
 from __future__ import annotations
