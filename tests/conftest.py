@@ -36,6 +36,11 @@ _WARM_UP = (  # two halves of the compiled step's call tree, compiled side by si
     # sensing, bond partition, move, metrics; then the fused step (the sampler from the cache)
     "import numpy as np; from swarm_chem_env import Simulator; s = Simulator('water', seed=1); "
     "s.step(np.zeros((s.n, 2))); Simulator('water', seed=1).run(2)",
+    # the batched paths: design episodes (SwarmBatch) and the MARL batch env
+    "import numpy as np; from swarm_chem_env.design.swarm import design_swarm, run_episodes; "
+    "run_episodes(design_swarm('H2O'), 'H2O', [((1, 2), ((0, 1), (2, 0)), 3)], iterations=20, "
+    "early_stop=10); from swarm_chem_env.marl.batch import SwarmBatchEnv; "
+    "e = SwarmBatchEnv('water-mini', 2); e.reset(); e.step(np.zeros((2, e.n_agents, 2)))",
 )
 
 #: the test modules collected once (only where their rewritten assertions are not cached yet,
@@ -55,7 +60,8 @@ def pytest_configure(config):
     workers: on a fresh clone every worker and every CLI subprocess would otherwise compile
     them at the same time. Two processes compile the two halves of the step's call tree side by
     side (the sampler; the sensing, bond partition and move, then the fused step, which loads
-    the sampler from the cache), a third collects the tests once where their rewritten
+    the sampler from the cache), one the batched paths (design episodes, the MARL batch env),
+    and one collects the tests once where their rewritten
     assertions are not cached yet; with warm caches this takes a second."""
     if hasattr(config, "workerinput") or config.getoption("collectonly", False):
         return
