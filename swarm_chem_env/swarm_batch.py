@@ -142,7 +142,7 @@ class SwarmBatch:
         """Swarm ``b``'s bond constraints in force as one :class:`~swarm_chem_env.Constraints`
         (a copy)."""
         b = self._index(b)
-        return Constraints._trusted(self.bound[b], self.orbitals[b])
+        return Constraints.unchecked(self.bound[b], self.orbitals[b])
 
     def state(self, b: int, copy: bool = True) -> SwarmState:
         """Swarm ``b``'s state (a copy; ``copy=False``: views into the batch, valid until the

@@ -1,7 +1,8 @@
 """The code's layout rules (docs/architecture.md), read from the source with ``ast``: no function
 over 80 lines, no compiled function over eight parameters, no private name imported across
-modules, nothing in the package importing ``train/`` or ``benchmarks/``, no script editing
-``sys.path``, and no import circle inside the package (function-local imports included)."""
+modules (nor another module's private attribute used), nothing in the package importing
+``train/`` or ``benchmarks/``, no script editing ``sys.path``, and no import circle inside the
+package (function-local imports included)."""
 
 from __future__ import annotations
 
@@ -74,6 +75,32 @@ def test_no_private_name_is_imported_across_modules():
     found = [f"{p.relative_to(REPO)}:{line} {mod}.{n}" for p in _files(*CODE)
              for line, mod, names in _imports(p) for n in names
              if n.startswith("_") and not n.startswith("__")]
+    assert not found, found
+
+
+def _package_names(tree) -> set[str]:
+    """Names a module binds by importing from the package (modules, classes, functions)."""
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.asname or a.name.split(".")[0] for a in node.names
+                      if a.name.startswith("swarm_chem_env")}
+        elif isinstance(node, ast.ImportFrom) and (node.level or
+                                                    (node.module or "").startswith("swarm_")):
+            names |= {a.asname or a.name for a in node.names}
+    return names
+
+
+def test_no_private_attribute_of_another_module_is_used():
+    """``other._x`` where ``other`` came from another module of the package (a module, a class)."""
+    found = []
+    for p in _files(*CODE):
+        tree = ast.parse(p.read_text())
+        names = _package_names(tree)
+        found += [f"{p.relative_to(REPO)}:{n.lineno} {n.value.id}.{n.attr}"
+                  for n in ast.walk(tree) if isinstance(n, ast.Attribute)
+                  and n.attr.startswith("_") and not n.attr.startswith("__")
+                  and isinstance(n.value, ast.Name) and n.value.id in names]
     assert not found, found
 
 

@@ -234,7 +234,7 @@ def canonical(bound, orbitals=None, counts=None):
     b_arr = np.array(cb, dtype=np.int64)
     o_arr = np.array(co, dtype=np.int64).reshape(c.orbitals.shape)
     if as_value:  # only lowered from a checked setting: still valid
-        return Constraints._trusted(b_arr, o_arr)
+        return Constraints.unchecked(b_arr, o_arr)
     return b_arr, o_arr
 
 
@@ -393,8 +393,8 @@ def action_constraints(action, S: int, max_bond: int | None = None, *,
     """
     if checked:
         rows = np.asarray(action, np.int64).reshape(S, S + 1)
-        return Constraints._trusted(rows[:, 0] + 1, rows[:, 1:])
-    return Constraints._trusted(*_decode(action, S, max_bond))
+        return Constraints.unchecked(rows[:, 0] + 1, rows[:, 1:])
+    return Constraints.unchecked(*_decode(action, S, max_bond))
 
 
 def encode_action(bound, orbitals=None, max_bond: int | None = None) -> np.ndarray:

@@ -127,10 +127,10 @@ class Constraints:
         b, o = _int_array("bound", bound), _int_array("orbitals", orbitals)
         _check_shapes(b, o, None if n_species is None else int(n_species))
         _check_values(b, o, None if max_bond is None else int(max_bond))
-        return cls._trusted(b, o)
+        return cls.unchecked(b, o)
 
     @classmethod
-    def _trusted(cls, bound, orbitals) -> Constraints:
+    def unchecked(cls, bound, orbitals) -> Constraints:
         """Wrap arrays already known valid (no checks): for values derived from a checked one
         (the canonical form only lowers entries) or from a checked action."""
         self = object.__new__(cls)

@@ -106,5 +106,5 @@ class SpeciesTables:
     @property
     def bond_constraints(self) -> Constraints:
         """The bond constraints in force, as one :class:`~.constraints.Constraints` value."""
-        return Constraints._trusted(self.bound, self.orbitals)
+        return Constraints.unchecked(self.bound, self.orbitals)
 
