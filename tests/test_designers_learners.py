@@ -1,7 +1,7 @@
 """The learners as designers: the risk-seeking learner and the per-species learners implement
 :class:`~swarm_chem_env.design.designers.Designer` (``ask(k)`` / ``tell(evaluations)``), their
-training loop shares the draw and the update with it, and ``search(method="rspg")`` drives the
-risk-seeking one on the search's own evaluation."""
+training loop shares the draw and the update with it, and ``search(method="rspg")`` /
+``search(method="per-species")`` drive them on the search's own evaluation."""
 
 from __future__ import annotations
 
@@ -176,3 +176,20 @@ def test_search_rspg_bad_input_is_one_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "torch", None)  # as if torch were not installed
     with pytest.raises(SearchError, match=r"method rspg: expected torch .* fix: pip install"):
         search("H2O", TINY, method="rspg", budget=8, progress=False)
+
+
+def test_search_drives_the_per_species_learners(tmp_path):
+    res = search("H2O", TINY, method="per-species", budget=8, seeds=1, iterations=30,
+                 max_bond=2, batch=4, progress=False, out=tmp_path)
+    assert res.method == "per-species" and 1 <= res.classes_evaluated <= res.budget == 8
+    keys = [ranking_key(e.graded, e.exact, len(e.results), e.class_id) for e in res.ranking()]
+    assert keys == sorted(keys) and res.best_class_id == res.ranking()[0].class_id
+    assert json.loads((tmp_path / "result.json").read_text())["batch"] == 4
+    again = search("H2O", TINY, method="per-species", budget=8, seeds=1, iterations=30,
+                   max_bond=2, batch=4, progress=False)
+    assert [e.class_id for e in again.evaluations] == [e.class_id for e in res.evaluations]
+    cfg = design_swarm("H2O", TINY, max_bond=2)
+    d, k = make_designer("per-species", cfg, 4, None, 0, 4, 1, target="H2O", iterations=30)
+    assert isinstance(d, per_species.IndependentLearners) and k == 4
+    with pytest.raises(SearchError, match="batch: expected at least 2 for method per-species"):
+        search("H2O", TINY, method="per-species", budget=8, batch=1, progress=False)

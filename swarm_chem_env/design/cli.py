@@ -47,8 +47,8 @@ def add_parsers(subparsers) -> None:
                     "(swarm_chem_env.design) for the constraints that make a target.")
     dsub = d.add_subparsers(dest="design_command", required=True, parser_class=_OneLineParser)
     p = dsub.add_parser(
-        "search", help="exhaustive, random, TPE or risk-seeking (rspg) search over the canonical "
-                       "classes, cached",
+        "search", help="exhaustive, random, TPE or learned (rspg, per-species) search over the "
+                       "canonical classes, cached",
         description="Evaluate canonical bond-constraint classes on K seeds each (mean graded "
                     "score) and report the best. Episodes are cached in DIR/cache.jsonl, so "
                     "repeating a search costs nothing. The last stdout line is one JSON object.")
@@ -60,8 +60,8 @@ def add_parsers(subparsers) -> None:
     p.add_argument("--method", "-m", choices=METHODS, default="tpe",
                    help="search method (default: %(default)s)")
     p.add_argument("--budget", "-b", type=int_arg(min=1), default=None,
-                   help="episodes (classes x seeds); required for random, tpe and rspg "
-                        "(exhaustive: all classes)")
+                   help="episodes (classes x seeds); required for random, tpe, rspg and "
+                        "per-species (exhaustive: all classes)")
     p.add_argument("--seeds", "-k", type=int_arg(min=1), default=2,
                    help="seeds per class, 0..K-1 (default: %(default)s)")
     p.add_argument("--iterations", "-i", type=int_arg(min=1), default=DEFAULT_ITERATIONS,
@@ -70,9 +70,9 @@ def add_parsers(subparsers) -> None:
                    help="parallel single-threaded workers (default: the CPUs available, "
                         "%(default)s)")
     p.add_argument("--batch", type=int_arg(min=1), default=None,
-                   help="tpe: trials, rspg: policy samples asked per round (default: "
-                        "--workers; rspg: max(8, --workers), at least 2); fix it to make a "
-                        "search independent of the worker count")
+                   help="tpe: trials, rspg / per-species: policy samples asked per round "
+                        "(default: --workers; the learners: max(8, --workers), at least 2); fix "
+                        "it to make a search independent of the worker count")
     p.add_argument("--backend", choices=("local", "ray"), default="local",
                    help="local process pool (default) or Ray tasks")
     p.add_argument("--ray-address", default=None, metavar="ADDR",
@@ -88,8 +88,8 @@ def add_parsers(subparsers) -> None:
     p.add_argument("--out", "-o", type=Path, required=True, metavar="DIR",
                    help="output directory: cache.jsonl, result.json, history.csv")
     p.add_argument("--seed", "-S", type=int_arg(min=0), default=0,
-                   help="seed of the random and tpe samplers and the rspg policy (default: "
-                        "%(default)s)")
+                   help="seed of the random and tpe samplers and the learners' policies "
+                        "(default: %(default)s)")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     p.set_defaults(func=cmd_search)
 

@@ -37,6 +37,10 @@ driven by one loop:
     budget), and every sample is rewarded with its class's mean graded score (a class
     evaluated before: its value again, free) for the policy's update; the entropy bonus falls
     over the budget. Deterministic for a given seed and batch. Needs torch (the ``rl`` extra).
+``per-species``
+    the independent per-species learners (:class:`.learners.per_species.IndependentLearners`:
+    one policy per species over its own row of the constraints, the team's reward), driven as
+    ``rspg`` is (the same batch rule, reward, budget and entropy schedule). Molecule targets.
 
 Budget and cache
 ----------------
@@ -111,7 +115,9 @@ __all__ = [
     "search",
 ]
 
-METHODS = ("exhaustive", "random", "tpe", "rspg")
+METHODS = ("exhaustive", "random", "tpe", "rspg", "per-species")
+#: the methods that are learners (:mod:`.learners`): a batch of at least 2, torch
+LEARNERS = ("rspg", "per-species")
 #: the rspg method's default batch (the learner's own default), or ``workers`` if larger
 RSPG_BATCH = 8
 #: exhaustive search refuses spaces with more classes than this
@@ -570,8 +576,8 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
         A target of :func:`.targets.parse_target` (``"H2O"``, ``"ring:6[C2O4]"``, ...).
     species : mapping or str, optional
         The swarm (``"hydrogen=24,oxygen=12"``); default from the target (:func:`design_swarm`).
-    method : ``"exhaustive"``, ``"random"``, ``"tpe"`` or ``"rspg"`` (see the module
-        docstring).
+    method : ``"exhaustive"``, ``"random"``, ``"tpe"``, ``"rspg"`` or ``"per-species"`` (see
+        the module docstring).
     budget : int
         Episodes (classes × seeds); required for random, tpe and rspg, optional for
         exhaustive.
@@ -729,12 +735,12 @@ def _check_batch(method: str, batch, workers: int) -> int:
     """Proposals asked per round: ``batch``, by default ``workers`` (rspg: max(8, workers));
     rspg needs two (it reinforces the top quantile of a batch)."""
     if batch is None:
-        return max(RSPG_BATCH, workers) if method == "rspg" else workers
+        return max(RSPG_BATCH, workers) if method in LEARNERS else workers
     batch = check_int("batch", batch, min=1)
-    if method == "rspg" and batch < 2:
-        raise SearchError(f"batch: expected at least 2 for method rspg (it reinforces the top "
-                          f"quantile of a batch), found {batch}; fix: --batch 8 (or leave it "
-                          f"out)")
+    if method in LEARNERS and batch < 2:
+        raise SearchError(f"batch: expected at least 2 for method {method} (it reinforces the "
+                          f"top quantile of a batch), found {batch}; fix: --batch 8 (or leave "
+                          f"it out)")
     return batch
 
 
@@ -775,13 +781,13 @@ def _check_optional_deps(method: str, backend: str) -> None:
         except ImportError:
             raise SearchError("method tpe needs Optuna, which is not installed: "
                               "pip install optuna") from None
-    if method == "rspg":
+    if method in LEARNERS:
         try:
             import torch  # noqa: F401
         except ImportError:
-            raise SearchError("method rspg: expected torch (the risk-seeking learner's policy), "
-                              "found it not installed; fix: pip install 'swarm_chem_env[rl]'"
-                              ) from None
+            raise SearchError(f"method {method}: expected torch (the risk-seeking learner's "
+                              f"policy), found it not installed; fix: pip install "
+                              f"'swarm_chem_env[rl]'") from None
     if backend == "ray" and not ray_available():
         raise SearchError(f"backend ray needs Ray, which is not installed: {RAY_HINT}")
 
@@ -818,16 +824,19 @@ def make_designer(method: str, config, n_classes: int, total: int | None, seed: 
         return ExhaustiveDesigner(S, mb, counts), chunk
     if method == "random":
         return RandomDesigner(S, mb, counts, n_classes, total, seed), chunk
-    if method == "rspg":
+    if method in LEARNERS:
         if target is None:
-            raise SearchError("make_designer: expected target= (the spec the rspg policy "
+            raise SearchError(f"make_designer: expected target= (the spec the {method} policy "
                               "designs for), found None; fix: pass target='H2O' or the like")
+        from .learners.per_species import IndependentLearners
         from .learners.rspg import search_designer
 
         learner = search_designer(config, target, n_classes=n_classes, total=total,
                                   batch=batch, seed=seed,
                                   budget=n_classes if budget is None else budget,
-                                  iterations=iterations, early_stop=early_stop, preset=preset)
+                                  iterations=iterations, early_stop=early_stop, preset=preset,
+                                  learner=IndependentLearners if method == "per-species"
+                                  else None, name=method)
         return learner, batch
     if method != "tpe":
         raise SearchError(f"method: expected one of {', '.join(METHODS)}, found {method!r}")
@@ -845,7 +854,7 @@ def _write_outputs(res: SearchResult, rows: Iterable[tuple], config, batch: int)
         "iterations_per_episode": res.iterations, "early_stop": res.early_stop,
         "check_every": CHECK_EVERY if res.early_stop is not None else None,
         "max_bond": config.max_bond, "budget": res.budget,
-        "batch": batch if res.method in ("tpe", "rspg") else None,
+        "batch": batch if res.method in ("tpe", *LEARNERS) else None,
         **{k: v for k, v in res.summary().items() if k not in ("out",)},
         "best": res.best.summary(),
         "budget_used": res.budget_used, "classes_evaluated": res.classes_evaluated,

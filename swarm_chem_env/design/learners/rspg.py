@@ -745,16 +745,18 @@ class Learner:
 
 def search_designer(config, target: str, *, n_classes: int, total: int | None, batch: int,
                     seed: int, budget: int, iterations: int, early_stop: int | None = None,
-                    preset: str | None = None) -> Learner:
+                    preset: str | None = None, learner=None, name: str = "rspg"):
     """The risk-seeking learner as a search's designer (``search(method="rspg")``): a
-    :class:`Learner` with the default options on the search's swarm ``config`` and ``target``
-    (a spec), ``batch`` samples per ask, seeded with ``seed``, its entropy schedule over the
-    search's ``budget`` (episodes) and its ledger sized for ``n_classes`` of the ``total``
-    classes. Its vector env is only asked for the decision observation and the classes of the
-    actions; the search evaluates. Needs torch."""
+    :class:`Learner` (or ``learner``, the class of another one with its signature, e.g. the
+    per-species :class:`~.per_species.IndependentLearners`, method ``name``) with the default
+    options on the search's swarm ``config`` and ``target`` (a spec), ``batch`` samples per
+    ask, seeded with ``seed``, its entropy schedule over the search's ``budget`` (episodes) and
+    its ledger sized for ``n_classes`` of the ``total`` classes. Its env is only asked for the
+    decision observation and the classes of the actions; the search evaluates. Needs torch."""
     from ..swarm import swarm_key
     from ..targets import objective_class
 
+    learner = Learner if learner is None else learner
     bridge = objective_class(target).scored_on == "run"  # a bridge fixes its swarm
     species = None if bridge else ",".join(f"{s.name}={s.count}" for s in config.species)
     args = Args(target=target, species=species, iterations=iterations, batch=batch, seed=seed,
@@ -762,13 +764,13 @@ def search_designer(config, target: str, *, n_classes: int, total: int | None, b
     kwargs = env_kwargs(args)
     if preset is not None and not bridge:
         kwargs["preset"] = preset
-    learner = Learner(args, kwargs)
-    if swarm_key(learner.config) != swarm_key(config):
-        raise ValueError(f"rspg: expected the learner's swarm to be the search's "
-                         f"{swarm_key(config)}, found {swarm_key(learner.config)}; fix: pass "
+    designer = learner(args, kwargs)
+    if swarm_key(designer.config) != swarm_key(config):
+        raise ValueError(f"{name}: expected the learner's swarm to be the search's "
+                         f"{swarm_key(config)}, found {swarm_key(designer.config)}; fix: pass "
                          f"the search's preset")
-    learner.ledger = SampleLedger("rspg", n_classes, total)
-    return learner
+    designer.ledger = SampleLedger(name, n_classes, total)
+    return designer
 
 
 def save_outcomes(path, outcomes: list[dict]) -> None:
