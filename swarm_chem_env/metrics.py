@@ -81,6 +81,7 @@ __all__ = [
     "metrics_csv",
     "code_formula",
     "formula",
+    "group_compositions",
     "molecule_labels",
     "molecule_labels_kernel",
     "molecule_codes",
@@ -401,6 +402,18 @@ def molecule_labels_kernel(bonds, bond_counts, bounded):
 
 
 @numba.njit(cache=True)
+def group_compositions(species, bonds, bond_counts, bounded, n_types):
+    """Unvalidated: the groups of :func:`molecule_labels_kernel` and each group's composition,
+    ``(labels (n,), is_molecule (g,), composition (g, n_types) int64)``: robots of each type
+    per group."""
+    labels, is_mol = molecule_labels_kernel(bonds, bond_counts, bounded)
+    comp = np.zeros((is_mol.shape[0], n_types), np.int64)
+    for i in range(species.shape[0]):
+        comp[labels[i], species[i]] += 1
+    return labels, is_mol, comp
+
+
+@numba.njit(cache=True)
 def swarm_metrics_kernel(velocities, bonds, bond_counts, bounded, bound):
     """Unvalidated core of :func:`swarm_metrics`: ``(velocity_error, remaining, molecules)``."""
     n = bonds.shape[0]
@@ -457,12 +470,8 @@ def molecule_codes(species, bonds, bond_counts, bounded, n_types, base):
     (every c[k] <= n) the code is unique, and it fits int64 while base**S < 2**62 (see
     :func:`census_codes_fit`). Returns ``(codes (u,) int64 ascending, counts (u,) int64)``.
     """
-    n = species.shape[0]
-    labels, is_mol = molecule_labels_kernel(bonds, bond_counts, bounded)
+    _, is_mol, comp = group_compositions(species, bonds, bond_counts, bounded, n_types)
     g = is_mol.shape[0]
-    comp = np.zeros((g, n_types), np.int64)
-    for i in range(n):
-        comp[labels[i], species[i]] += 1
     m = 0
     for j in range(g):
         if is_mol[j]:

@@ -36,7 +36,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from ..metrics import molecule_labels_kernel, swarm_metrics_kernel
+from ..metrics import group_compositions, swarm_metrics_kernel
 from ..physics.arena import visible_neighbours
 from ..physics.bonds import bond_partition_kernel
 from ..physics.kinematics import HOLONOMIC
@@ -60,11 +60,8 @@ def _target_census(species, bonds, counts, bounded, target, in_target):
     saturated), so the count equals ``census()[formula]``."""
     n = species.shape[0]
     S = target.shape[0]
-    labels, is_mol = molecule_labels_kernel(bonds, counts, bounded)
+    labels, is_mol, comp = group_compositions(species, bonds, counts, bounded, S)
     g = is_mol.shape[0]
-    comp = np.zeros((g, S), np.int64)
-    for i in range(n):
-        comp[labels[i], species[i]] += 1
     match = np.zeros(g, np.bool_)
     found = 0
     for j in range(g):
