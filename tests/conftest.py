@@ -81,6 +81,21 @@ def pytest_collection_modifyitems(config, items):
     items.sort(key=lambda item: item.get_closest_marker("heavy") is None)
 
 
+@pytest.fixture(scope="session")
+def ray_executor():
+    """One Ray per test worker, started by an :class:`~swarm_chem_env.executor.Executor`
+    (``kind="ray"``, 2 CPUs) and shared by the Ray tests: each start costs 5-10 s and its
+    worker processes' imports. The executor test maps on it; the search and sweep tests ask for
+    it so that their own executors find Ray running and use it (an executor stops only the Ray
+    it started). Stopped, by the executor, when the session ends."""
+    pytest.importorskip("ray")
+    from swarm_chem_env.executor import Executor
+
+    with Executor("ray", workers=2) as ex:
+        ex.map(abs, [-1])  # starts Ray
+        yield ex
+
+
 @pytest.fixture
 def reference_dir() -> Path:
     if not (REFERENCE / "water.yaml").is_file():

@@ -174,8 +174,7 @@ def test_workers_do_not_change_exhaustive_or_random():
 
 
 @pytest.mark.heavy
-def test_ray_backend_gives_the_same_search():
-    pytest.importorskip("ray")
+def test_ray_backend_gives_the_same_search(ray_executor):
     kw = dict(seeds=1, iterations=40, max_bond=2, progress=False, method="random", budget=10,
               seed=1)
     one = search("H2O", TINY, workers=1, **kw)

@@ -34,24 +34,34 @@ def _kinds():
         not ray_available(), reason="needs Ray: pip install 'swarm_chem_env[ray]'")])
 
 
-@pytest.mark.parametrize("kind", list(_kinds()))
-def test_every_kind_gives_ordered_results_and_reports_each_job_once(kind):
-    seen = []
+@pytest.fixture
+def executor(request, kind):
+    """A 2-worker executor of ``kind``; for Ray the session's (its start is the slow part)."""
+    if kind == "ray":
+        yield request.getfixturevalue("ray_executor")
+        return
     with Executor(kind, workers=2) as ex:
-        got = ex.map(scaled, range(7), shared=(3,), on_done=lambda i, r: seen.append((i, r)))
-        assert got == [3 * x for x in range(7)]
-        assert sorted(seen) == [(i, 3 * i) for i in range(7)]
-        # a second map reuses the executor (the pool / the Ray it started)
-        assert ex.map(scaled, [5], shared=(2,)) == [10]
-        # errors="return": the failed job is a JobFailed, the others go on
-        out = ex.map(divided, [1, 0, 2], shared=(6,), errors="return")
-        assert out[0] == 6.0 and out[2] == 3.0
-        assert isinstance(out[1], JobFailed) and out[1].index == 1
-        assert "ZeroDivisionError" in out[1].message
-        # errors="raise" (the default): the job's own exception type propagates
-        with pytest.raises(ZeroDivisionError):
-            ex.map(divided, [2, 0], shared=(6,))
-        assert ex.map(scaled, [1], shared=(4,)) == [4]  # and the executor still works
+        yield ex
+
+
+@pytest.mark.parametrize("kind", list(_kinds()))
+def test_every_kind_gives_ordered_results_and_reports_each_job_once(kind, executor):
+    seen = []
+    ex = executor
+    got = ex.map(scaled, range(7), shared=(3,), on_done=lambda i, r: seen.append((i, r)))
+    assert got == [3 * x for x in range(7)]
+    assert sorted(seen) == [(i, 3 * i) for i in range(7)]
+    # a second map reuses the executor (the pool / the Ray it started)
+    assert ex.map(scaled, [5], shared=(2,)) == [10]
+    # errors="return": the failed job is a JobFailed, the others go on
+    out = ex.map(divided, [1, 0, 2], shared=(6,), errors="return")
+    assert out[0] == 6.0 and out[2] == 3.0
+    assert isinstance(out[1], JobFailed) and out[1].index == 1
+    assert "ZeroDivisionError" in out[1].message
+    # errors="raise" (the default): the job's own exception type propagates
+    with pytest.raises(ZeroDivisionError):
+        ex.map(divided, [2, 0], shared=(6,))
+    assert ex.map(scaled, [1], shared=(4,)) == [4]  # and the executor still works
 
 
 @pytest.mark.parametrize("kind", ["inline", "process"])

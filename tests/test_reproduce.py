@@ -264,8 +264,7 @@ def test_two_workers_give_identical_runs(reference, tmp_path):
 
 
 @pytest.mark.heavy
-def test_ray_backend_gives_identical_runs(reference, tmp_path):
-    pytest.importorskip("ray")
+def test_ray_backend_gives_identical_runs(reference, tmp_path, ray_executor):
     out = tmp_path / "ray"
     sweep(out, "--backend", "ray", runs=2, workers=2)
     assert_same_runs(reference, out, runs=range(2))
