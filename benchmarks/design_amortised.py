@@ -2,7 +2,7 @@
 for targets it never saw — one-shot, and after a few fine-tuning episodes — against a TPE search
 per held-out target.
 
-One swarm (``--species``, default 24 H + 12 O) and a generated target set
+One swarm (``--species``, default 24 H + 12 O; ``--tiny``: 8 H + 4 O) and a generated target set
 (:func:`generate_targets`: formulas HₐOᵦ of 2–5 robots, chains, rings and stars of 3–6 robots,
 two-formula mixtures); a seeded, per-kind split holds ``--holdout`` of them out. The
 risk-seeking policy-gradient learner (``train/rspg_bond_design.py``) with a tanh-MLP policy over
@@ -61,6 +61,7 @@ from swarm_chem_env.experiments.scoring import evaluate_setting  # noqa: E402
 from swarm_chem_env.experiments.seeds import FINETUNE_SEED0  # noqa: E402
 
 SPECIES = "hydrogen=24,oxygen=12"
+TINY_SPECIES = "hydrogen=8,oxygen=4"  # --tiny's default swarm
 
 
 def _formula(a: int, b: int) -> str:
@@ -216,7 +217,8 @@ def _evaluate(job: dict) -> dict:
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--species", default=SPECIES)
+    ap.add_argument("--species", default=None,
+                    help=f"the swarm (default {SPECIES}; --tiny: {TINY_SPECIES})")
     ap.add_argument("--holdout", type=int, default=10)
     ap.add_argument("--split-seed", type=int, default=0)
     ap.add_argument("--budget", type=int, default=3200, help="training episodes (all targets)")
@@ -238,7 +240,7 @@ def _parser() -> argparse.ArgumentParser:
                          "learner seed against the same searches)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tiny", action="store_true",
-                    help="CI smoke size: 4 targets, 2 held out, tiny budgets")
+                    help="CI smoke size: 4 targets, 2 held out, 12 robots, tiny budgets")
     return ap
 
 
@@ -306,6 +308,8 @@ def _score_rows(args, syms, amort: dict, tpe: dict, props: list) -> list[dict]:
 def main(argv=None) -> dict:
     ap = _parser()
     args = ap.parse_args(argv)
+    if args.species is None:
+        args.species = TINY_SPECIES if args.tiny else SPECIES
     if args.tiny:
         args.budget, args.finetune, args.tpe_budget, args.holdout = 16, 2, 4, 2
         args.iterations, args.eval_seeds, args.eval_iterations, args.hidden = 60, 2, 60, 8

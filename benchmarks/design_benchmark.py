@@ -12,7 +12,7 @@ zero-shot on targets left out, with the number of TPE episodes needed to match i
 proposal; and the polyamine unit at the paper's full size (120 H + 30 N + 30 C).
 
     python benchmarks/design_benchmark.py --out docs/results/design       # full (~30 min)
-    python benchmarks/design_benchmark.py --tiny --out runs/design_tiny   # CI smoke (~1 min)
+    python benchmarks/design_benchmark.py --tiny --out runs/design_tiny   # CI smoke (~15 s)
 
 Writes ``table.md``, ``table.csv``, ``curves.png`` (best graded score so far against simulated
 iterations, per target and method), ``goal_conditioned.md`` and ``results.json`` into
@@ -43,6 +43,8 @@ from swarm_chem_env.experiments.seeds import DESIGN_EVAL  # noqa: E402
 GOAL_TRAIN = ["H2O", "H2O2", "H2"]
 GOAL_TEST = ["HO", "H2O:0.5,H2:0.5"]
 GOAL_SPECIES = "hydrogen=24,oxygen=12"
+TINY_WATER = "hydrogen=2,oxygen=1"  # --tiny: one molecule's robots
+TINY_GOAL_SPECIES = "hydrogen=4,oxygen=2"  # --tiny: the goal-conditioned swarm
 
 
 def _fmt_setting(config, bound, orbitals) -> str:
@@ -154,7 +156,7 @@ def _goal_conditioned(args) -> dict:
     """Goal-conditioned PPO: train on GOAL_TRAIN, evaluate zero-shot on GOAL_TEST (and how
     many TPE episodes match the policy there)."""
     gdir = args.out / "runs" / "goal_conditioned"
-    species = GOAL_SPECIES if not args.tiny else "hydrogen=8,oxygen=4"
+    species = GOAL_SPECIES if not args.tiny else TINY_GOAL_SPECIES
     summary = _ppo(None, species, args.goal_budget, args.iterations, args.seed, gdir,
                    args.workers, targets=GOAL_TRAIN)
     from swarm_chem_env.design.learners.evaluate import main as eval_main
@@ -206,10 +208,12 @@ def main(argv=None) -> dict:
         return _replot(args.out, args.iterations)
     targets = TARGETS
     if args.tiny:
-        args.budget, args.iterations, args.eval_seeds, args.eval_iterations = 32, 60, 1, 150
+        # water on 3 robots: the exhaustive search is most of the tiny run's cost, and it
+        # has 260 classes there (1 360 on 8 H + 4 O)
+        args.budget, args.iterations, args.eval_seeds, args.eval_iterations = 32, 40, 1, 150
         args.goal_budget, args.workers = 64, 1
         args.skip_full_size = True
-        targets = [("H2O", "H2O", "hydrogen=8,oxygen=4", TARGETS[0][3]),
+        targets = [("H2O", "H2O", TINY_WATER, TARGETS[0][3]),
                    ("C2H8N2", "C2H8N2", "hydrogen=8,nitrogen=2,carbon=2", TARGETS[4][3])]
     out = args.out
     out.mkdir(parents=True, exist_ok=True)

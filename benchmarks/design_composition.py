@@ -109,7 +109,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--tiny", action="store_true", help="CI smoke size")
     args = ap.parse_args(argv)
     if args.tiny:
-        args.targets, args.fixed, args.iterations = "chain:3", "oxygen=4,carbon=2", 60
+        # one chain's worth of robots (3): the exhaustive search on the fixed side has 260
+        # classes (1 360 on 4 O + 2 C) and is most of the tiny run's cost
+        args.targets, args.fixed, args.iterations = "chain:3", "oxygen=2,carbon=1", 60
         args.budget, args.seeds, args.rescore = 16, 1, 1
         args.static_seeds, args.static_top, args.eval_seeds = 1, 2, 2
     from swarm_chem_env.design.swarm import parse_species

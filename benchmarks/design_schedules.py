@@ -157,7 +157,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--tiny", action="store_true", help="CI smoke size")
     args = ap.parse_args(argv)
     if args.tiny:
-        args.target, args.species, args.total = "chain:3", "oxygen=4,carbon=2", 80
+        # one chain's worth of robots: the exhaustive static search has 260 classes (1 360
+        # on 4 O + 2 C) and is most of the tiny run's cost
+        args.target, args.species, args.total = "chain:3", "oxygen=2,carbon=1", 80
         args.budget, args.seeds, args.static_seeds, args.static_top, args.eval_seeds = \
             16, 1, 1, 2, 2
         args.rescore = 1

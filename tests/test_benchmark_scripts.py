@@ -130,10 +130,11 @@ def test_amortised_split_holds_out_every_kind_disjointly():
 
 @pytest.fixture(scope="module")
 def amortised_tiny(tmp_path_factory):
-    """One tiny design_amortised.py run, shared by the tests below (its folder, its process)."""
+    """One tiny design_amortised.py run, shared by the tests below (its folder, its process);
+    inline (``--workers 1``): spawned workers would each load torch and the kernels again."""
     out = tmp_path_factory.mktemp("amortised") / "a"
     proc = run_script("benchmarks/design_amortised.py",
-                      "--tiny", "--out", str(out))
+                      "--tiny", "--workers", "1", "--out", str(out))
     return out, proc
 
 
@@ -166,7 +167,8 @@ def test_design_amortised_tiny_scores_one_shot_fine_tuned_and_tpe(amortised_tiny
 def test_design_amortised_reads_another_runs_searches_and_refuses_a_mismatch(tmp_path,
                                                                            amortised_tiny):
     def run(out, *extra):
-        return run_script("benchmarks/design_amortised.py", "--tiny", "--out", out, *extra)
+        return run_script("benchmarks/design_amortised.py", "--tiny", "--workers", "1", "--out",
+                          out, *extra)
 
     a, proc = amortised_tiny  # the tiny run of the test above (run once for both)
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -233,9 +235,9 @@ def test_design_composition_tiny_scores_the_fixed_and_the_designed_swarms(tmp_pa
     fixed = [r for r in res["rows"] if r["method"] == "fixed by hand"]
     designed = [r for r in res["rows"] if r["method"] != "fixed by hand"]
     assert len(fixed) == 1 and len(designed) == 1  # the best of the fixed side's top, one run
-    assert fixed[0]["composition"] == "oxygen=4,carbon=2"
+    assert fixed[0]["composition"] == "oxygen=2,carbon=1"  # tiny: the robots of one chain
     counts = dict(x.split("=") for x in designed[0]["composition"].split(","))
-    assert sum(int(v) for v in counts.values()) == 6 and min(int(v) for v in counts.values()) >= 1
+    assert sum(int(v) for v in counts.values()) == 3 and min(int(v) for v in counts.values()) >= 1
     assert summary["fixed_exact"] == fixed[0]["exact"]
     for r in res["rows"]:
         assert 0.0 <= r["exact"] <= r["graded"] <= 1.0 and r["cost_iterations"] > 0
