@@ -303,7 +303,7 @@ def main(argv=None) -> dict:
     presets = [p for p in args.presets.split(",") if p]
     its = 200 if args.tiny else ITERATIONS
     dists = {p: DISTANCES[p][:2] if args.tiny else DISTANCES[p] for p in presets}
-    budget, mbudget, fresh = ((24, 4, 2) if args.tiny else
+    budget, mbudget, fresh = ((12, 4, 2) if args.tiny else
                               (args.budget, args.moves_budget, args.fresh))
     t0 = time.perf_counter()
 
@@ -372,8 +372,9 @@ def _design_jobs(args, presets, dists, its, budget, mbudget, out, job) -> list:
     design = []
     for p in presets:
         targets = [f"{p}:{d:g}" for d in dists[p]]
+        # tiny: batches of 4, one generation and the re-scoring one (12 episodes)
         design.append(job(f"rspg_{p}", kind="rspg", targets=targets, budget=budget,
-                          iterations=its, batch=8, rescore=1, seed=args.seed,
+                          iterations=its, batch=4 if args.tiny else 8, rescore=1, seed=args.seed,
                           dir=portable(out / "train" / p)))
         per = budget // len(targets)
         design += [job(f"tpe_{t}", kind="tpe", target=t, budget=per, iterations=its,

@@ -44,10 +44,10 @@ SEED0 = BRIDGE_RECONNECT.start  # 4·10⁶
 REACT_S = 60.0
 
 
-def moved_config(preset: str, distance: float, settle_s: float):
-    """The ``<preset>:moves`` swarm with one move: anchor 1 at the first move's time, to
-    ``distance`` from anchor 0 along the direction of the preset's first move; the run ends
-    ``settle_s`` after it."""
+def moved_config(preset: str, distance: float, settle_s: float, move_s: float | None = None):
+    """The ``<preset>:moves`` swarm with one move: anchor 1 at the first move's time (or at
+    ``move_s``), to ``distance`` from anchor 0 along the direction of the preset's first move;
+    the run ends ``settle_s`` after it."""
     from swarm_chem_env.configs.schema import AnchorMove
     from swarm_chem_env.design.swarm import design_swarm
 
@@ -56,8 +56,9 @@ def moved_config(preset: str, distance: float, settle_s: float):
     a0 = np.array(cfg.anchor_positions[0], float)
     u = np.array(first.position, float) - a0
     p = a0 + distance * u / np.linalg.norm(u)
-    move = AnchorMove(t=first.t, anchor=1, position=(float(p[0]), float(p[1])))
-    return dataclasses.replace(cfg, anchor_schedule=(move,)), first.t + settle_s
+    t = first.t if move_s is None else move_s
+    move = AnchorMove(t=t, anchor=1, position=(float(p[0]), float(p[1])))
+    return dataclasses.replace(cfg, anchor_schedule=(move,)), t + settle_s
 
 
 def _run(job: dict) -> dict:
@@ -65,7 +66,7 @@ def _run(job: dict) -> dict:
     from swarm_chem_env.design.bridge import CHECK
     from swarm_chem_env.reproduce.bridge import analyse_run, bridge_events
 
-    cfg, end_s = moved_config(job["preset"], job["distance"], job["react_s"])
+    cfg, end_s = moved_config(job["preset"], job["distance"], job["react_s"], job.get("move_s"))
     dt = cfg.world.dt
     steps = round(end_s / dt)
     events = bridge_events(cfg, steps)
@@ -88,7 +89,8 @@ def main(argv=None) -> dict:
                     help="comma-separated metres (default: 0.8 up to the preset's first move)")
     ap.add_argument("--fresh", type=int, default=20)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--tiny", action="store_true", help="CI size: 2 distances, 2 seeds, 1 s")
+    ap.add_argument("--tiny", action="store_true",
+                    help="CI size: 2 distances, 2 seeds, the move at 2 s, 1 s after it")
     args = ap.parse_args(argv)
     out = Path(args.out)
     rspg = out / "jobs" / f"rspg_{args.preset}.json"
@@ -116,7 +118,9 @@ def main(argv=None) -> dict:
 
     jobs = [{"preset": args.preset, "distance": d, "rules": name, "react_s": react,
              "phases": [{"bound": r["bound"], "orbitals": r["orbitals"]} for r in phases],
-             "seeds": [SEED0 + k for k in range(fresh)]}
+             "seeds": [SEED0 + k for k in range(fresh)],
+             # tiny: the move at 2 s, not after the preset's whole connect window (120 s)
+             **({"move_s": 2.0} if args.tiny else {})}
             for d in ds for name, phases in (("switch", (rules(launch), rules(d))),
                                              ("paper", (PAPER, PAPER)))]
     t0 = time.perf_counter()
