@@ -83,10 +83,12 @@ PLANS = {
                  bc=BCConfig(num_envs=16, steps=500, epochs=3, dagger_rounds=2)),
     "tiny": Plan(specs=tuple(dataclasses.replace(s, seeds=s.seeds[:2])
                              for s in (_FULL[0], _FULL[4], _FULL[5])),
-                 ppo=PPOConfig(total_frames=400, num_envs=4, rollout_steps=50,
+                 # one PPO rollout per run (200 frames); the transfer runs one training
+                 # seed's policies (the 180-robot swarms are most of its cost)
+                 ppo=PPOConfig(total_frames=200, num_envs=4, rollout_steps=50,
                                minibatch_frames=100, epochs=1, eval_every=1, eval_seeds=2),
                  bc=BCConfig(num_envs=2, steps=40, epochs=1, dagger_rounds=1, eval_seeds=2),
-                 eval_seeds=3, transfer_seeds=2, transfer_steps=30,
+                 eval_seeds=3, transfer_seeds=2, transfer_steps=30, transfer_policies=1,
                  task=get_task("water-mini").with_options(horizon=60)),
 }
 
