@@ -397,8 +397,13 @@ def test_analyse_run_on_a_synthetic_column():
 
 
 @pytest.mark.heavy
-def test_reproduce_bridge_writes_the_bridge_report(tmp_path):
+def test_reproduce_bridge_writes_the_bridge_report(tmp_path, monkeypatch):
+    import functools
+
     from swarm_chem_env.reproduce import run_sweep, store, summarize
+
+    # the report's gif at 25 frames instead of 250 (encoding them was most of this test)
+    monkeypatch.setattr(B, "write_bridge_gif", functools.partial(B.write_bridge_gif, frames=25))
 
     cfg = load_config("bridge").replace(
         name="bridge-short", anchor_schedule=(AnchorMove(t=15.0, anchor=1,
@@ -424,3 +429,7 @@ def test_reproduce_bridge_writes_the_bridge_report(tmp_path):
     for name in ("bridge_summary.md", "bridge_runs.csv", "fig_bridge.png",
                  "fig_bridge_connected.png", "bridge_run0.gif", "fig_metrics.png"):
         assert (out / name).is_file(), name
+    import imageio.v3 as iio
+
+    # run 0 re-simulated: its first state, then one frame every 2500 / 25 iterations
+    assert iio.imread(out / "bridge_run0.gif", index=None).shape[:3] == (26, 480, 480)
