@@ -25,6 +25,13 @@ REFERENCE = SHARED / "reference-configs"
 sys.dont_write_bytecode = False
 os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 
+# One BLAS / OpenMP thread per test process (set before numpy and torch are imported, which read
+# these then): pytest-xdist already runs one worker per core, and two-thread BLAS and torch
+# pools in each worker only contend for the same cores (measured on 2 cores: 180.6 s -> 163.4 s
+# of test time for `make test`). The processes tests start inherit it. An explicit setting wins.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 
 _WARM_UP = (  # two halves of the compiled step's call tree, compiled side by side
     # the sampler alone, on rows of the types the fused step passes it
