@@ -10,8 +10,10 @@ square arena), bond partition, observation rows, the GRF–MH sampler (200 norma
 energies of 101 candidates, the chain), the move, the metrics. Each is called on the same
 snapshot state repeatedly (the median of ``--reps``), and the fused step is timed on the same
 state for the total (its difference from the stages' sum is the per-call overhead). The
-sampler's own split (draws, pair terms) is measured by running it with the pair terms turned off
-(no neighbours in the rows).
+sampler's own split is measured by running it with the pair terms turned off (no neighbours in
+the rows) and by running its random draws alone (200 normals and 100 −ln U per robot, as the
+sampler makes them). Last, per swarm: how much faster the fused step would be if the draws, or
+the whole sampler without its pair terms, took no time (the ceiling of any work on them).
 """
 
 from __future__ import annotations
@@ -71,6 +73,41 @@ def _pair_loop_kernel():
         return E[0] + pen[0]
 
     return loop
+
+
+def _draws_kernel():
+    import numba
+
+    from swarm_chem_env.physics.rng import (
+        STREAM_MH,
+        fill_neg_log_uniforms,
+        fill_normals,
+        robot_key,
+    )
+
+    @numba.njit
+    def draws(ids, step, seed, n1):
+        # the sampler's random draws alone, as it makes them: per robot 2(n1 − 1) normals and
+        # n1 − 1 thresholds −ln U
+        z = np.empty(2 * (n1 - 1))
+        bits = np.empty(2 * (n1 - 1), np.uint64)
+        thr, fbits, expo = np.empty(n1), np.empty(n1), np.empty(n1, np.int64)
+        acc = 0.0
+        for i in range(ids.shape[0]):
+            key = robot_key(seed, STREAM_MH, step, ids[i])
+            fill_normals(key, z, bits)
+            fill_neg_log_uniforms(key, thr, fbits, expo)
+            acc += z[0] + thr[1]
+        return acc
+
+    return draws
+
+
+def ceilings(us: dict) -> dict:
+    """How much faster the fused step could get if a part of the sampler took no time."""
+    total = us["fused step"]
+    return {part: round(total / max(total - us[part], 1e-9), 2)
+            for part in ("sampler draws", "sampler without pair terms")}
 
 
 def pair_loop_ns(n1: int = 104, reps: int = 20000) -> float:
@@ -148,6 +185,8 @@ def profile(sim: Simulator, reps: int) -> dict:
     }
     us = {k: _median_us(fn, reps) for k, fn in stages.items()}
     us["sampler without pair terms"] = _median_us(lambda: sample(lone), reps)
+    draws, n1 = _draws_kernel(), c.controller.mh_iterations + 1
+    us["sampler draws"] = _median_us(lambda: draws(k.ids, step, seed, n1), reps)
     us["fused step"] = _median_us(fused, reps)
     pairs = int(np.sum(np.diff(start)))
     n1 = c.controller.mh_iterations + 1
@@ -155,7 +194,8 @@ def profile(sim: Simulator, reps: int) -> dict:
     per_term = (us["sampler"] - us["sampler without pair terms"]) * 1e3 / max(terms, 1)
     return {"robots": sim.n, "neighbours per robot": pairs / sim.n, "pair terms": terms,
             "ns per pair term in the sampler": round(per_term, 2),
-            "us": {k: round(x, 1) for k, x in us.items()}}
+            "us": {k: round(x, 1) for k, x in us.items()},
+            "step speed-up if it took no time": ceilings(us)}
 
 
 def main() -> None:
@@ -183,6 +223,8 @@ def main() -> None:
               f"{r['ns per pair term in the sampler']:.2f} ns per pair term (with set-up)")
         for k, x in r["us"].items():
             print(f"  {k:28s} {x:9.1f} µs  {100 * x / total:5.1f} %")
+        print("  the fused step, if this took no time: " + ", ".join(
+            f"{part} {x:.2f}x" for part, x in r["step speed-up if it took no time"].items()))
     print(f"the float32 pair loop alone (one neighbour, 104 candidates, hot caches): "
           f"{out['pair loop alone, ns per term']:.2f} ns per term")
     if args.json:

@@ -196,8 +196,11 @@ def test_profile_step_prints_every_stage_and_the_pair_loop_alone():
         # a difference of two timings: finite, but its sign is noise at this tiny size under
         # load (speed is shown by the script's figures, never asserted)
         assert r["pair terms"] > 0 and math.isfinite(r["ns per pair term in the sampler"])
-        for stage in ("neighbour lists", "bond partition", "sampler", "fused step"):
+        for stage in ("neighbour lists", "bond partition", "sampler", "fused step",
+                      "sampler draws"):
             assert r["us"][stage] > 0.0
+        for part, x in r["step speed-up if it took no time"].items():
+            assert x > 1.0, (part, x)  # the step minus a part that takes time is faster
 
 
 @pytest.mark.heavy

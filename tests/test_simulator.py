@@ -80,7 +80,7 @@ def test_vectorised_neg_log_uniforms_match_libm():
     worst = 0.0
     for key in np.arange(1, 400, dtype=np.uint64) * np.uint64(0x9E3779B97F4A7C15):
         out = np.empty(101)
-        fill_neg_log_uniforms(key, out)
+        fill_neg_log_uniforms(key, out, np.empty(101), np.empty(101, np.int64))
         ref = -np.log([uniform(key, d) for d in range(1, 101)])
         worst = max(worst, float(np.max(np.abs(out[1:] - ref) / ref)))
         assert np.all(out[1:] > 0.0)

@@ -9,10 +9,9 @@ One such bit in a ziggurat table or a heading is enough to send a chaotic swarm 
 
 Every function here is built from IEEE-754 basic arithmetic (+ − × ÷, which are correctly
 rounded, hence identical everywhere), ``math.floor``, and the exact bit operations
-``math.frexp`` / ``math.ldexp`` / ``math.copysign`` and bit casts — nothing whose result may
-depend on who computes it. numba compiles them without FMA contraction (no ``fastmath``
-anywhere in this package), and the pure-Python ``.py_func`` of each gives the same bits as
-the compiled one.
+``math.frexp`` / ``math.ldexp`` / ``math.copysign`` — nothing whose result may depend on who
+computes it. numba compiles them without FMA contraction (no ``fastmath`` anywhere in this
+package), and the pure-Python ``.py_func`` of each gives the same bits as the compiled one.
 
 ======================  ========================================================  ==========
 function                method                                                    accuracy
@@ -24,9 +23,6 @@ function                method                                                  
                         vectorised −ln U of :mod:`.rng`)
 :func:`sin`/:func:`cos`  x = k·π/2 + r (π/2 in three parts of 33 bits: exact for    ≤ 2 ulp
                         \\|x\\| < 2²⁰), Taylor polynomials on \\|r\\| ≤ π/4
-:func:`neg_log_unit`    −ln u for u in (0, 1], as :func:`log` but branch-free: the    ≤ 2 ulp
-                        exponent and mantissa by bit casts (:func:`float_bits`,
-                        :func:`bits_float`), so loops over it vectorise
 :func:`atan2`           t = min/max of \\|y\\|, \\|x\\| in [0, 1], t = c + δ with c =  ≤ 2 ulp
                         j/8, atan t = atan c + atan((t − c)/(1 + t·c)), series
                         to the 15th power; then the octant
@@ -42,16 +38,12 @@ literals. Not covered: sin/cos beyond \\|x\\| ≥ 2²⁰ (the simulator's angles
 from __future__ import annotations
 
 import math
-import struct
 
 import numba
 import numpy as np
-from llvmlite import ir
-from numba.core import types
-from numba.extending import intrinsic, overload
 
-__all__ = ["exp", "log", "log_py", "log_reduced", "neg_log_unit", "sin", "cos", "sincos",
-           "sincos_array", "atan2", "PI", "float_bits", "bits_float"]
+__all__ = ["exp", "log", "log_py", "log_reduced", "sin", "cos", "sincos", "sincos_array", "atan2",
+           "PI"]
 
 # ---- constants: hex literals (exact) and exactly rounded quotients -----------------------------
 PI = float.fromhex("0x1.921fb54442d18p+1")
@@ -69,7 +61,6 @@ _LN2_HI = float.fromhex("0x1.62e42fee00000p-1")
 _LN2_LO = float.fromhex("0x1.a39ef35793c76p-33")
 _INV_LN2 = float.fromhex("0x1.71547652b82fep+0")
 _SQRT_HALF = float.fromhex("0x1.6a09e667f3bcdp-1")  # nearest double to √½
-_SQRT2_F = 1.4142135623730951  # nearest double to √2
 _EXP_MAX = 709.782712893384  # above: overflow to inf
 _EXP_MIN = -745.1332191019412  # below: underflow to 0
 # atan(j/8) for j = 0..8, each as hi + lo
@@ -261,68 +252,3 @@ def sincos_array(x):
     for i in range(x.shape[0]):
         s[i], c[i] = sincos(x[i])
     return s, c
-
-
-# ---- bit casts: the IEEE-754 pattern of a float64 as an int64 and back (exact; SIMD-friendly,
-# where int64 ↔ float64 conversions have no AVX2 instruction and keep loops scalar) ------------
-def float_bits(x: float) -> int:
-    """The int64 bit pattern of a float64 (compiled: an LLVM bitcast)."""
-    return struct.unpack("<q", struct.pack("<d", x))[0]
-
-
-def bits_float(b: int) -> float:
-    """The float64 whose bit pattern is the int64 ``b`` (compiled: an LLVM bitcast)."""
-    return struct.unpack("<d", struct.pack("<q", b))[0]
-
-
-@intrinsic
-def _bitcast_to_int64(typingctx, x):
-    if x != types.float64:
-        return None
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-
-    return types.int64(types.float64), codegen
-
-
-@intrinsic
-def _bitcast_to_float64(typingctx, b):
-    if b != types.int64:
-        return None
-
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], ir.DoubleType())
-
-    return types.float64(types.int64), codegen
-
-
-@overload(float_bits, inline="always")
-def _float_bits_compiled(x):
-    return lambda x: _bitcast_to_int64(x)
-
-
-@overload(bits_float, inline="always")
-def _bits_float_compiled(b):
-    return lambda b: _bitcast_to_float64(b)
-
-
-_MANT_BITS = 0x000FFFFFFFFFFFFF
-_ONE_BITS = 0x3FF0000000000000
-_MAGIC_BITS = 0x4330000000000000  # 2⁵²: bits_float(_MAGIC_BITS + k) − 2⁵² == k for 0 ≤ k < 2⁵²
-_TWO52 = 4503599627370496.0
-
-
-@numba.njit(cache=True, inline="always")
-def neg_log_unit(u):
-    """−ln u for a normal float64 u in (0, 1], branch-free (bit casts and selects only, so loops
-    over it vectorise): u = 2ᵉ·m by bit manipulation, m in [√½, √2), then
-    :func:`log_reduced`; the exponent reaches float64 by the 2⁵² trick, not by an int64
-    conversion. Same bits as the array form :func:`.rng.neg_log_inplace`."""
-    b = float_bits(u)
-    m = bits_float((b & _MANT_BITS) | _ONE_BITS)
-    big = m > _SQRT2_F
-    m = m * 0.5 if big else m
-    k = (b >> 52) + (1 if big else 0)  # e + 1023, in [1, 1024]
-    e = (bits_float(_MAGIC_BITS + k) - _TWO52) - 1023.0
-    return -log_reduced(m, e)

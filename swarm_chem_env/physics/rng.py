@@ -32,9 +32,6 @@ _S27 = np.uint64(27)
 _S31 = np.uint64(31)
 _S11 = np.uint64(11)
 _INV53 = 1.0 / 9007199254740992.0  # 2**-53
-_S38 = np.uint64(38)
-_M27 = np.uint64((1 << 27) - 1)
-_TWO27 = 134217728.0  # 2**27
 
 
 @numba.njit(cache=True, inline="always")
@@ -54,19 +51,10 @@ def robot_key(seed, stream, step, robot):
 
 
 @numba.njit(cache=True, inline="always")
-def _u53(x):
-    """(x >> 11)·2⁻⁵³ for a uint64 x: float64(x >> 11) built from two int32 halves (26 and 27
-    bits, each converted exactly, their sum exact below 2⁵³), the same value as the direct
-    conversion, which AVX2 has no vector instruction for (so loops over this one vectorise)."""
-    hi = np.int32(x >> _S38)
-    lo = np.int32((x >> _S11) & _M27)
-    return (np.float64(hi) * _TWO27 + np.float64(lo)) * _INV53
-
-
-@numba.njit(cache=True, inline="always")
 def uniform(key, draw):
     """Uniform in [0, 1) with 53 random bits: draw number ``draw`` under ``key``."""
-    return _u53(_mix(key + (np.uint64(draw) + np.uint64(1)) * _GAMMA))
+    x = _mix(key + (np.uint64(draw) + np.uint64(1)) * _GAMMA)
+    return np.float64(x >> _S11) * _INV53
 
 
 @numba.njit(cache=True)
@@ -81,8 +69,8 @@ def uniforms(seed, stream, step, robots, n_draws):
 
 
 # ---- standard normal variates: Marsaglia–Tsang ziggurat (Doornik's ZIGNOR layout, 128 layers).
-# One hash per variate in ~97.2 % of cases (measured; no log/cos/sin), which matters: the
-# sampler draws 200 normals per robot per step.
+# One hash per variate in ~97.2 % of cases (measured; no log/cos/sin): the sampler draws
+# 200 normals per robot per step.
 _ZIG_C = 128
 _ZIG_R = 3.442619855899
 _ZIG_V = 9.91256303526217e-3
@@ -150,25 +138,24 @@ def normal(key, idx):
     return _normal_from(key, idx, _nbits(key, idx, 0))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True)
 def fill_normals(key, out, bits):
     """out[d] = normal(key, d) for every d; ``bits`` (uint64, same size) is scratch space.
 
-    The ziggurat's fast path (~97.2 % of the variates: one hash, one table look-up) runs for
-    every variate in one branch-free loop, flagging (in ``bits``) those it rejects; these
-    rare variates are then finished one by one (:func:`_normal_from`), with the same bits
-    as :func:`normal`.
+    The first attempt's hashes are computed in a separate, vectorisable loop; ~97.2 % of the
+    variates are then finished by one table look-up.
     """
     m = out.shape[0]
-    for d in range(m):  # every variate's fast path, and a flag where it rejects
-        x = _nbits(key, d, 0)
-        u = 2.0 * _u53(x) - 1.0
-        i = x & _M7F
-        bits[d] = np.uint64(0) if abs(u) < _ZR[i] else np.uint64(1)
-        out[d] = u * _ZX[i]
-    for d in range(m):  # the rejected ones (~2.8 %): the ziggurat from the same first bits
-        if bits[d] != np.uint64(0):
-            out[d] = _normal_from(key, d, _nbits(key, d, 0))
+    for d in range(m):
+        bits[d] = _nbits(key, d, 0)
+    for d in range(m):
+        x = bits[d]
+        u = 2.0 * (np.float64(x >> _S11) * _INV53) - 1.0
+        i = np.int64(x & _M7F)
+        if abs(u) < _ZR[i]:
+            out[d] = u * _ZX[i]
+        else:
+            out[d] = _normal_from(key, d, x)
 
 
 @numba.njit(cache=True)
@@ -188,21 +175,19 @@ _ONE_EXP = np.int64(0x3FF0000000000000)
 _S52 = np.int64(52)
 
 
-@numba.njit(cache=True, error_model="numpy")
-def fill_neg_log_uniforms(key, out):
+@numba.njit(cache=True)
+def fill_neg_log_uniforms(key, out, fbits, expo):
     """out[d] = −ln(uniform(key, d)) for d ≥ 1 (+inf where the uniform is 0); out[0] unused.
 
     The test ``U < exp(−ΔE/T)`` of the sampler is ``ΔE < T·(−ln U)``: with −ln U precomputed
     here for all draws at once, the chain itself needs no exp. The log is computed without
-    libm, in one loop that vectorises, and the bits are the same on every machine:
-    :func:`.fixedmath.neg_log_unit` (U = 2^e·m with m in [√½, √2) by bit casts, then
-    :func:`.fixedmath.log_reduced`); :func:`neg_log_inplace` is the same log over an array,
-    written with array views (the form before the bit casts, kept as the tests' reference).
+    libm, so the loops vectorise and the bits are the same on every machine: U = 2^e·m with m in
+    [√½, √2) by bit manipulation, then :func:`.fixedmath.log_reduced`.
+    ``fbits`` (float64) and ``expo`` (int64) are scratch arrays of out's size.
     """
     for d in range(1, out.shape[0]):
-        u = uniform(key, d)
-        v = fixedmath.neg_log_unit(u if u > 0.0 else 1.0)
-        out[d] = v if u > 0.0 else np.inf
+        fbits[d] = uniform(key, d)
+    neg_log_inplace(fbits, out, expo, 1)
 
 
 @numba.njit(cache=True, inline="always")

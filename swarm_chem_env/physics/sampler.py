@@ -475,6 +475,8 @@ def gibbs_velocities(obs, robot_ids, step, seed, sp):
     # are never used): the SIMD loops then have no scalar remainder
     s = _scratch((n1 + 7) // 8 * 8)
     thr = np.empty(n1)
+    fbits = np.empty(n1)
+    expo = np.empty(n1, np.int64)
     z = np.empty(2 * (n1 - 1))
     zbits = np.empty(2 * (n1 - 1), np.uint64)
     out = np.empty((n, 2))
@@ -483,7 +485,7 @@ def gibbs_velocities(obs, robot_ids, step, seed, sp):
         key = robot_key(seed, STREAM_MH, step, robot_ids[i])
         _proposals(row, key, c, s, z, zbits, n1)
         _energies(row, s, c, sp)
-        fill_neg_log_uniforms(key, thr)
+        fill_neg_log_uniforms(key, thr, fbits, expo)
         nx, ny = _chain(s.ux, s.uy, s.E, thr, c, n1)
         out[i, 0] = nx
         out[i, 1] = ny
