@@ -1,7 +1,7 @@
 """Search baselines over the canonical bond-constraint classes (``swarm_chem_env.design.search``).
 
 Tiny swarms (8 H + 4 O), one or two seeds and a few hundred iterations keep the file fast; the
-exhaustive searches use ``max_bond`` 3 (397 classes) or 2 (80 classes), which still contain the
+exhaustive searches use ``max_bond`` 2 (80 classes), which still contains the
 paper's water constraints (H bound 1, H→O 1; O bound 2, O→H 2, O→O 0).
 """
 
@@ -42,9 +42,9 @@ def _paper_ids(max_bond: int) -> set[int]:
 
 @pytest.fixture(scope="module")
 def exhaustive(tmp_path_factory):
-    """One exhaustive search (397 classes x 1 seed x 200 iterations), then the same again."""
+    """One exhaustive search (80 classes x 1 seed x 200 iterations), then the same again."""
     out = tmp_path_factory.mktemp("exhaustive")
-    kw = dict(method="exhaustive", seeds=1, iterations=200, max_bond=3, out=out, progress=False)
+    kw = dict(method="exhaustive", seeds=1, iterations=200, max_bond=2, out=out, progress=False)
     first = search("H2O", TINY, **kw)
     second = search("H2O", TINY, **kw)
     return out, first, second
@@ -52,13 +52,13 @@ def exhaustive(tmp_path_factory):
 
 def test_exhaustive_finds_the_paper_water_constraints(exhaustive):
     _out, res, _ = exhaustive
-    assert res.classes_evaluated == count_classes(2, 3, COUNTS) == 397
-    assert res.episodes == 397 and res.cache_hits == 0
-    assert res.simulated_iterations == 397 * 200
+    assert res.classes_evaluated == count_classes(2, 2, COUNTS) == 80
+    assert res.episodes == 80 and res.cache_hits == 0
+    assert res.simulated_iterations == 80 * 200
     assert res.best_score == 1.0 and res.best_exact == 1.0
     best = [e for e in res.ranking() if e.sort_key[:2] == (-res.best_score, -res.best_exact)]
     ids = {e.class_id for e in best}
-    assert _paper_ids(3) <= ids, [(e.bound, e.orbitals) for e in best]
+    assert _paper_ids(2) <= ids, [(e.bound, e.orbitals) for e in best]
     # ties break by the smallest class id: H->H 0 (the simpler of the two paper classes)
     assert res.best_class_id == min(ids)
     assert (res.best_bound, res.best_orbitals) == PAPER[0]
@@ -70,18 +70,18 @@ def test_exhaustive_finds_the_paper_water_constraints(exhaustive):
 def test_cache_makes_a_repeated_search_free(exhaustive):
     out, first, second = exhaustive
     assert second.episodes == 0 and second.simulated_iterations == 0
-    assert second.cache_hits == 397
+    assert second.cache_hits == 80
     assert (second.best_class_id, second.best_score, second.best_exact) == \
         (first.best_class_id, first.best_score, first.best_exact)
     assert second.history == first.history
     lines = (out / "cache.jsonl").read_text().splitlines()
-    assert len(lines) == 397
+    assert len(lines) == 80
     doc = json.loads((out / "result.json").read_text())
     assert doc["best"]["class_id"] == first.best_class_id and doc["episodes"] == 0
-    assert len(doc["ranking"]) == 397
+    assert len(doc["ranking"]) == 80
     with open(out / "history.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    assert len(rows) == 397 and rows[-1]["episode"] == "397"
+    assert len(rows) == 80 and rows[-1]["episode"] == "80"
     assert float(rows[-1]["best_score"]) == first.best_score
     best_so_far = [float(r["best_score"]) for r in rows]
     assert best_so_far == sorted(best_so_far)

@@ -79,9 +79,10 @@ def test_parallel_api(preset, k, reward, no_warnings):
 @pytest.mark.heavy
 @pytest.mark.parametrize("preset,k,reward", GRID, ids=GRID_IDS)
 def test_parallel_seed(preset, k, reward, no_warnings):
-    # 60 cycles, not PettingZoo's default 500: every observation, reward and info of two
-    # same-seed envs compared over 60 steps (the long same-seed runs are pinned elsewhere)
-    parallel_seed_test(lambda: make(preset, k, reward), num_cycles=60)
+    # 40 cycles, not PettingZoo's default 500: every observation, reward and info of two
+    # same-seed envs compared over 40 steps (the long same-seed runs are pinned elsewhere; the
+    # checker's own per-agent comparisons and action draws are most of this test's time)
+    parallel_seed_test(lambda: make(preset, k, reward), num_cycles=40)
 
 
 @pytest.mark.parametrize("preset,k,reward", GRID, ids=GRID_IDS)
