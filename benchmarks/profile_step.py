@@ -23,6 +23,7 @@ import os
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import functools  # noqa: E402
 import json  # noqa: E402
 import time  # noqa: E402
 
@@ -75,6 +76,7 @@ def _pair_loop_kernel():
     return loop
 
 
+@functools.cache
 def _draws_kernel():
     import numba
 
@@ -185,11 +187,11 @@ def profile(sim: Simulator, reps: int) -> dict:
     }
     us = {k: _median_us(fn, reps) for k, fn in stages.items()}
     us["sampler without pair terms"] = _median_us(lambda: sample(lone), reps)
-    draws, n1 = _draws_kernel(), c.controller.mh_iterations + 1
+    n1 = c.controller.mh_iterations + 1
+    draws = _draws_kernel()
     us["sampler draws"] = _median_us(lambda: draws(k.ids, step, seed, n1), reps)
     us["fused step"] = _median_us(fused, reps)
     pairs = int(np.sum(np.diff(start)))
-    n1 = c.controller.mh_iterations + 1
     terms = pairs * ((n1 + 7) // 8 * 8)
     per_term = (us["sampler"] - us["sampler without pair terms"]) * 1e3 / max(terms, 1)
     return {"robots": sim.n, "neighbours per robot": pairs / sim.n, "pair terms": terms,
