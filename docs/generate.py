@@ -37,7 +37,8 @@ MEANINGS = {
     "Species.radius": "drawing radius, figures only [m]",
     "Species.anchor": "an anchor robot: never moves (the bridge experiment)",
     "Species.symbol": "chemical symbol used in formulas (default: from the name)",
-    "WorldConfig.dim": "spatial dimensions (2)",
+    "WorldConfig.dim": "spatial dimensions: 2 (the plane) or 3 (the cube [−W, W]³; square "
+                       "arena and holonomic robots only)",
     "WorldConfig.arena": '`"square"` (four wall offsets) or `"polygon"` (ray-cast walls)',
     "WorldConfig.walls": "polygon arena: closed polygons of (x, y) vertices [m]; "
                          "default the square of half_width",

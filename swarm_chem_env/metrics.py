@@ -51,7 +51,7 @@ the simulator after every step; that one call is the whole change.
 
 The wrappers validate their inputs (the layout of :class:`~swarm_chem_env.state.SwarmState`:
 bonds ``(n, S, M)`` padded with -1, bond_counts ``(n, S)``, bounded ``(n,)`` bool, bound
-``(n,)``, velocities ``(n, 2)``)
+``(n,)``, velocities ``(n, 2)`` or ``(n, 3)``)
 and raise one ``ValueError`` saying what was expected, what was found and how to fix it. The
 ``*_kernel`` functions skip validation; callers in a hot loop may use them with contiguous
 arrays of the exact dtypes (float64 velocities, int32 bonds/bond_counts/bound, bool bounded).
@@ -420,24 +420,32 @@ def swarm_metrics_kernel(velocities, bonds, bond_counts, bounded, bound):
     n_types = bonds.shape[1]
 
     # 1. Average velocity error over bond groups G_i = [i] + B_i (duplicates kept, as the code).
+    # In 3-D the z term is added to the squared norm (in 2-D it is +0.0: the same bits).
+    three = velocities.shape[1] == 3
     error_sum = 0.0
     for i in range(n):
         size = 1
         mx = velocities[i, 0]
         my = velocities[i, 1]
+        mz = velocities[i, 2] if three else 0.0
         for k in range(n_types):
             for m in range(bond_counts[i, k]):
                 j = bonds[i, k, m]
                 mx += velocities[j, 0]
                 my += velocities[j, 1]
+                if three:
+                    mz += velocities[j, 2]
                 size += 1
         mx /= size
         my /= size
-        e = np.sqrt((velocities[i, 0] - mx) ** 2 + (velocities[i, 1] - my) ** 2)
+        mz /= size
+        dz2 = (velocities[i, 2] - mz) ** 2 if three else 0.0
+        e = np.sqrt((velocities[i, 0] - mx) ** 2 + (velocities[i, 1] - my) ** 2 + dz2)
         for k in range(n_types):
             for m in range(bond_counts[i, k]):
                 j = bonds[i, k, m]
-                e += np.sqrt((velocities[j, 0] - mx) ** 2 + (velocities[j, 1] - my) ** 2)
+                dz2 = (velocities[j, 2] - mz) ** 2 if three else 0.0
+                e += np.sqrt((velocities[j, 0] - mx) ** 2 + (velocities[j, 1] - my) ** 2 + dz2)
         error_sum += e / size
     velocity_error = error_sum / n if n > 0 else 0.0
 
@@ -545,10 +553,10 @@ def _check_per_robot(name: str, a, n: int, kind: str) -> np.ndarray:
 
 def _check_velocities(velocities, n: int) -> np.ndarray:
     v = np.asarray(velocities)
-    if v.shape != (n, 2):
+    if v.ndim != 2 or v.shape[0] != n or v.shape[1] not in (2, 3):
         raise ValueError(
-            f"velocities: expected shape (n, 2) = ({n}, 2) (n from bonds), found {v.shape}; "
-            f"fix: pass one 2-D velocity row per robot, in robot-id order."
+            f"velocities: expected shape (n, 2) or (n, 3) with n = {n} (n from bonds), found "
+            f"{v.shape}; fix: pass one 2-D (or 3-D) velocity row per robot, in robot-id order."
         )
     if v.dtype.kind not in "fiu":
         raise ValueError(
@@ -578,7 +586,7 @@ def swarm_metrics(velocities, bonds, bond_counts, bounded, bound) -> tuple[float
     """The paper's three per-iteration metrics, exactly as the authors' code (spec §4).
 
     Args:
-        velocities: ``(n, 2)`` float, m/s.
+        velocities: ``(n, 2)`` (or ``(n, 3)`` in 3-D) float, m/s.
         bonds: ``(n, S, M)`` int, bond lists per partner type, padded with -1.
         bond_counts: ``(n, S)`` int, valid entries per list.
         bounded: ``(n,)`` bool, saturated flags.

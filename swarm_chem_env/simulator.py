@@ -142,10 +142,11 @@ def initial_state(config: SwarmConfig, seed: int) -> SwarmState:
     species = np.concatenate([np.full(config.species[k].count, k, np.int32)
                               for k in config.spawn_blocks])
     n = species.size
-    u = uniforms(np.uint64(seed), STREAM_INIT, 0, np.arange(n, dtype=np.int64), 4)
+    D = w.dim
+    u = uniforms(np.uint64(seed), STREAM_INIT, 0, np.arange(n, dtype=np.int64), 2 * D)
     vs = w.velocity_spread
-    pos = 2.0 * w.init_spread * w.half_width * (u[:, 0:2] - 0.5)
-    vel = 2.0 * vs * w.half_width * (u[:, 2:4] - 0.5)
+    pos = 2.0 * w.init_spread * w.half_width * (u[:, 0:D] - 0.5)
+    vel = 2.0 * vs * w.half_width * (u[:, D:2 * D] - 0.5)
     bonds, counts = empty_bonds(n, config.n_species, config.max_bond)
     anchor = np.array([config.species[t].anchor for t in species], bool)
     if config.anchor_positions:
@@ -232,7 +233,8 @@ class Simulator:
         c = self.config
         n = state.positions.shape[0]
         M = c.max_bond
-        expect = {"positions": (n, 2), "velocities": (n, 2), "species": (n,),
+        D = c.world.dim
+        expect = {"positions": (n, D), "velocities": (n, D), "species": (n,),
                   "bonds": (n, c.n_species, M), "bond_counts": (n, c.n_species),
                   "bounded": (n,), "anchor": (n,), "heading": (n,)}
         bonds = np.asarray(state.bonds)
@@ -298,19 +300,21 @@ class Simulator:
         """Robot ids of the anchors, in order (anchor k is ``anchor_ids[k]``)."""
         return self._anchor_ids
 
-    def move_anchor(self, k: int, position, velocity=(0.0, 0.0)) -> None:
-        """Put anchor ``k`` (index among the anchors) at ``position`` (x, y) metres, with the
-        velocity its neighbours will sense (default at rest), as the paper's experimenters did
-        by hand; takes effect at the next step (its sensing is redone)."""
+    def move_anchor(self, k: int, position, velocity=None) -> None:
+        """Put anchor ``k`` (index among the anchors) at ``position`` (x, y) metres ((x, y, z)
+        in 3-D), with the velocity its neighbours will sense (default at rest), as the paper's
+        experimenters did by hand; takes effect at the next step (its sensing is redone)."""
         na = self._anchor_ids.size
         k = check_int("anchor", k, min=0, max=na - 1) if na else None
         if k is None:
             raise ValueError("move_anchor: this swarm has no anchor robots")
+        D = self.config.world.dim
         p = np.asarray(position, np.float64)
-        v = np.asarray(velocity, np.float64)
-        if p.shape != (2,) or not np.all(np.isfinite(p)) or v.shape != (2,) or not np.all(
+        v = np.zeros(D) if velocity is None else np.asarray(velocity, np.float64)
+        if p.shape != (D,) or not np.all(np.isfinite(p)) or v.shape != (D,) or not np.all(
                 np.isfinite(v)):
-            raise ValueError(f"move_anchor: expected finite (x, y) position and velocity, found "
+            what = "(x, y)" if D == 2 else "(x, y, z)"
+            raise ValueError(f"move_anchor: expected finite {what} position and velocity, found "
                              f"{position!r}, {velocity!r}")
         i = self._anchor_ids[k]
         self.state.positions[i] = p
@@ -426,7 +430,8 @@ class Simulator:
 
     def obs_layout(self, k_neighbours: int) -> ObsLayout:
         """The layout of observation rows with ``k_neighbours`` neighbour slots."""
-        return ObsLayout(self.config.n_species, int(k_neighbours), self.arena.n_features)
+        return ObsLayout(self.config.n_species, int(k_neighbours), self.arena.n_features,
+                         self.config.world.dim)
 
     def observations(self, k_neighbours: int | None = None) -> np.ndarray:
         """Observation rows (n, ObsLayout(S, K).size) float32 for the current step.
@@ -448,7 +453,7 @@ class Simulator:
         return out
 
     def controller_velocities(self) -> np.ndarray:
-        """The built-in controller's new velocities (n, 2) for the current step."""
+        """The built-in controller's new velocities (n, D) for the current step."""
         f, i = self._params
         return gibbs_velocities(self.observations(None), self._ids, self.state.step,
                                 np.uint64(self.state.seed),
@@ -456,7 +461,8 @@ class Simulator:
                                         self._arena_params))
 
     def step(self, velocities: np.ndarray | None = None) -> StepMetrics:
-        """Advance one iteration; ``velocities`` (n, 2) replaces the built-in controller.
+        """Advance one iteration; ``velocities`` (n, D) replaces the built-in controller
+        (D = ``world.dim``: 2, or 3 in 3-D).
 
         Velocities are holonomic commands for every robot (differential-drive robots follow
         them through their heading controller); :meth:`step_native` takes (linear, angular)
@@ -477,15 +483,17 @@ class Simulator:
 
     def _commands(self, a, name: str) -> np.ndarray:
         v = np.array(a, dtype=np.float64)
-        if v.shape != (self.n, 2):
-            raise ValueError(f"{name}: expected shape ({self.n}, 2), found {v.shape}")
+        D = self.config.world.dim
+        if v.shape != (self.n, D):
+            raise ValueError(f"{name}: expected shape ({self.n}, {D}) (one {D}-D command per "
+                             f"robot), found {v.shape}")
         if not np.all(np.isfinite(v)):
             raise ValueError(f"{name}: contain NaN or inf")
         return v
 
     def apply_commands(self, v: np.ndarray, native: bool = False) -> StepMetrics:
         """Advance one iteration with commands ``v`` that the caller has already checked:
-        (n, 2) float64, C-contiguous, finite (:meth:`step` / :meth:`step_native` check and copy
+        (n, D) float64, C-contiguous, finite (:meth:`step` / :meth:`step_native` check and copy
         them; an adapter that validates its own actions, such as the PettingZoo env, calls this
         to avoid doing it twice). ``native``: (linear, angular) for differential-drive robots,
         as :meth:`step_native`. Steps 5–6: the velocity bound, the move (anchors fixed), the
@@ -525,7 +533,7 @@ class Simulator:
                            {c.name: c.evaluate(self, cache) for c in extra})
 
     def bound_velocities(self, v: np.ndarray) -> np.ndarray:
-        """The robots' velocity bound (config ``velocity_bound``) applied to commands (n, 2);
+        """The robots' velocity bound (config ``velocity_bound``) applied to commands (n, D);
         the identity on commands already within it."""
         return saturate_rows(np.ascontiguousarray(v, np.float64), self.config.world.v_max,
                              self.config.controller.velocity_bound == "l2")

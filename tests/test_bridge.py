@@ -134,7 +134,7 @@ OBSTACLE = ((0.4, -0.5), (0.6, -0.5), (0.6, -0.1), (0.4, -0.1))
 def _rays(polys, x, y, n_rays=4, step=math.pi / 2, rng=5.0):
     arena = PolygonArena(polygon_edges(polys), rng, 0.3, n_rays, step)
     out = np.zeros(n_rays)
-    wall_features(POLYGON, arena.params, x, y, out, 0)
+    wall_features(POLYGON, arena.params, np.array([x, y]), out, 0)
     return out, arena
 
 

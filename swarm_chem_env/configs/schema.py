@@ -221,8 +221,14 @@ class WorldConfig:
             object.__setattr__(self, "init_velocity_spread", number(
                 "world.init_velocity_spread", self.init_velocity_spread, nonneg=True))
         object.__setattr__(self, "dim", number("world.dim", self.dim, integer=True))
-        if self.dim != 2:
-            raise fail("world.dim", "2 (the simulator is planar)", self.dim)
+        if self.dim not in (2, 3):
+            raise fail("world.dim", "2 (the plane) or 3 (a cubic arena)", self.dim)
+        if self.dim == 3 and self.arena != "square":
+            raise fail("world.arena", "'square' in 3-D (the cube [-W, W]^3)", self.arena,
+                        "polygon arenas are 2-D only: set dim: 2, or arena: square")
+        if self.dim == 3 and self.kinematics != "holonomic":
+            raise fail("world.kinematics", "'holonomic' in 3-D", self.kinematics,
+                        "differential drive is 2-D only: set dim: 2, or kinematics: holonomic")
 
     @property
     def velocity_spread(self) -> float:
@@ -432,10 +438,14 @@ class SwarmConfig:
         n_anchor = sum(s.count for s in sp if s.anchor)
         ap = tuple(tuple(number(f"anchor_positions[{i}]", c) for c in p)
                    for i, p in enumerate(self.anchor_positions))
-        if ap and (len(ap) != n_anchor or any(len(p) != 2 for p in ap)):
-            raise fail("anchor_positions", f"{n_anchor} (x, y) pairs, one per anchor robot",
+        D = self.world.dim
+        if ap and (len(ap) != n_anchor or any(len(p) != D for p in ap)):
+            what = "(x, y) pairs" if D == 2 else "(x, y, z) triples"
+            raise fail("anchor_positions", f"{n_anchor} {what}, one per anchor robot",
                         self.anchor_positions, "or leave it empty for random anchor positions")
         object.__setattr__(self, "anchor_positions", ap)
+        if D == 3:
+            self._check_3d()
         moves = []
         for i, m in enumerate(self.anchor_schedule):
             if isinstance(m, Mapping):
@@ -460,6 +470,17 @@ class SwarmConfig:
         h = self.controller.hydrogen_type
         if h is not None and not 0 <= h < S:
             raise fail("controller.hydrogen_type", f"a type index in [0, {S}) or null", h)
+
+    def _check_3d(self) -> None:
+        """What a 3-D swarm cannot have: differential drive, anchor moves (they are (x, y))."""
+        for s in self.species:
+            if s.kinematics not in (None, "holonomic"):
+                raise fail(f"species {s.name!r}: kinematics", "'holonomic' or null in 3-D",
+                            s.kinematics, "differential drive is 2-D only: set world.dim: 2, "
+                            "or drop the species' kinematics")
+        if self.anchor_schedule:
+            raise fail("anchor_schedule", "no anchor moves in 3-D (moves are (x, y))",
+                        "a schedule", "set world.dim: 2, or drop anchor_schedule")
 
     # ---- derived values -------------------------------------------------------------------
     @property

@@ -43,7 +43,7 @@ from . import fixedmath
 from .potential import phi
 
 __all__ = ["SQUARE", "POLYGON", "WallTerm", "SquareArena", "PolygonArena", "arena_for",
-           "wall_features", "wall_energy", "wall_range", "visible_neighbours", "cast_ray",
+           "wall_features", "wall_energy", "wall_energy3", "wall_range", "visible_neighbours", "cast_ray",
            "segments_cross"]
 
 SQUARE = 0
@@ -55,18 +55,22 @@ _PH = 5  # polygon params header: n_edges, ray_range, wall_cutoff, n_rays, line_
 def wall_range(config) -> float:
     """Walls are sensed within max(λ, wall radius + the largest one-step displacement)."""
     w, c = config.world, config.controller
-    vmax_any = max(w.v_max, w.velocity_spread * w.half_width) * math.sqrt(2.0)
+    vmax_any = max(w.v_max, w.velocity_spread * w.half_width) * math.sqrt(float(w.dim))
     return max(w.sensing, c.wall_radius_factor * w.safezone + vmax_any * w.dt + 1e-6)
 
 
 @dataclass(frozen=True)
 class SquareArena:
-    """The square [−W, W]² of the paper's numerical model."""
+    """The square [−W, W]² of the paper's numerical model; with ``dim`` 3 the cube [−W, W]³."""
 
     half_width: float
     sensing_range: float
     kind: int = SQUARE
-    n_features: int = SQUARE_FEATURES
+    dim: int = 2
+
+    @property
+    def n_features(self) -> int:
+        return 4 * self.dim  # an offset and a mask per wall, two walls per axis
 
     @property
     def params(self) -> np.ndarray:
@@ -74,12 +78,13 @@ class SquareArena:
 
     def feature_slices(self, base: int) -> dict[str, slice]:
         """Named slices of the wall features in an observation row starting at ``base``."""
-        return {"wall_offset": slice(base, base + 4), "wall_mask": slice(base + 4, base + 8)}
+        m = 2 * self.dim
+        return {"wall_offset": slice(base, base + m), "wall_mask": slice(base + m, base + 2 * m)}
 
     def feature_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """``(low, high)`` of the wall features."""
-        r = self.sensing_range
-        return (np.array([-r] * 4 + [0.0] * 4), np.array([r] * 4 + [1.0] * 4))
+        r, m = self.sensing_range, 2 * self.dim
+        return (np.array([-r] * m + [0.0] * m), np.array([r] * m + [1.0] * m))
 
 
 @dataclass(frozen=True)
@@ -127,7 +132,7 @@ def arena_for(config) -> SquareArena | PolygonArena:
     """The arena of a config (``world.arena``: ``"square"`` or ``"polygon"``)."""
     w = config.world
     if w.arena == "square":
-        return SquareArena(float(w.half_width), float(wall_range(config)))
+        return SquareArena(float(w.half_width), float(wall_range(config)), dim=int(w.dim))
     hw = w.half_width
     polys = w.walls or (((-hw, -hw), (hw, -hw), (hw, hw), (-hw, hw)),)
     return PolygonArena(polygon_edges(polys), float(w.ray_range or w.sensing),
@@ -196,17 +201,22 @@ def visible_neighbours(kind, params, pos, start, index):
 
 
 @numba.njit(cache=True, inline="always")
-def wall_features(kind, params, x, y, out, base):
-    """Write the wall features of a robot at (x, y) into ``out[base:base + n_features]``."""
+def wall_features(kind, params, q, out, base):
+    """Write the wall features of a robot at ``q`` (its D coordinates) into
+    ``out[base:base + n_features]``."""
     if kind == SQUARE:
         hw = params[0]
         rng = params[1]
-        offs = (-hw - x, hw - x, -hw - y, hw - y)
-        for w in range(4):
-            if abs(offs[w]) <= rng:
-                out[base + w] = offs[w]
-                out[base + 4 + w] = 1.0
+        D = q.shape[0]
+        for a in range(D):  # walls x=−W, x=+W, y=−W, y=+W[, z=−W, z=+W]
+            for side in range(2):
+                off = (-hw - q[a]) if side == 0 else (hw - q[a])
+                if abs(off) <= rng:
+                    out[base + 2 * a + side] = off
+                    out[base + 2 * D + 2 * a + side] = 1.0
     elif kind == POLYGON:
+        x = q[0]
+        y = q[1]
         n_edges = int(params[0])
         n_rays = int(params[3])
         e0 = _PH + 2 * n_rays
@@ -221,10 +231,42 @@ def wall_features(kind, params, x, y, out, base):
 WallTerm = namedtuple("WallTerm", "dt r step A B C qk wscale")
 
 
+@numba.njit(cache=True, inline="always")
+def _chord(h2, s, w):
+    """Σ Φ(wscale·(‖p − o‖ + 1e-9); qk) over the points o of one chord of half-length ``s`` at
+    squared distance ``h2`` from p: its two ends, then every ``step`` from −s + step while < s
+    (the authors' 2-D wall sampling)."""
+    _, _, step, A, B, C, qk, wscale = w
+    dc = math.sqrt(h2 + s * s) + 1.0e-9  # the two chord ends
+    acc = 2.0 * phi(dc * wscale, qk, A, B, C, 1.0)
+    t = -s + step
+    while t < s:
+        dd = math.sqrt(h2 + t * t) + 1.0e-9
+        acc += phi(dd * wscale, qk, A, B, C, 1.0)
+        t += step
+    return acc
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _chord_energy(off, u, w, E):
     """Add the energy of one straight wall (signed offset ``off`` along its normal) to E[k];
     ``u``: the candidates' velocity component along that normal; ``w``: :data:`WallTerm`."""
+    dt, r = w[0], w[1]
+    r2 = r * r
+    for k in range(E.shape[0]):
+        h = off - u[k] * dt
+        h2 = h * h
+        if h2 < r2:
+            E[k] += _chord(h2, math.sqrt(r2 - h2), w)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _disc_energy(off, u, w, E):
+    """Add the energy of one plane wall of the cube (signed offset ``off`` along its normal) to
+    E[k]: its points inside the sphere of radius r around p form a disc of radius
+    s = √(r² − h²); the disc is cut into chords by the 2-D rule across it (the rows at
+    t = ±s, each a single point at distance r, and every ``step`` from −s + step while < s),
+    and every chord of half-length √(s² − t²) is sampled by the 2-D rule (:func:`_chord`)."""
     dt, r, step, A, B, C, qk, wscale = w
     r2 = r * r
     for k in range(E.shape[0]):
@@ -232,12 +274,12 @@ def _chord_energy(off, u, w, E):
         h2 = h * h
         if h2 < r2:
             s = math.sqrt(r2 - h2)
-            dc = math.sqrt(h2 + s * s) + 1.0e-9  # the two chord ends
+            dc = math.sqrt(h2 + s * s) + 1.0e-9  # the rows t = ±s: one point each
             acc = 2.0 * phi(dc * wscale, qk, A, B, C, 1.0)
             t = -s + step
             while t < s:
-                dd = math.sqrt(h2 + t * t) + 1.0e-9
-                acc += phi(dd * wscale, qk, A, B, C, 1.0)
+                c2 = h2 + t * t
+                acc += _chord(c2, math.sqrt(s * s - t * t), w)
                 t += step
             E[k] += acc
 
@@ -270,3 +312,18 @@ def wall_energy(kind, params, row, base, ux, uy, w, E):
                 _chord_energy(np.float64(row[base + j]), ux if j < 2 else uy, w, E)
     elif kind == POLYGON:
         _ray_energy(row, base, params, ux, uy, w, E)
+
+
+@numba.njit(cache=True, inline="always")
+def wall_energy3(row, base, ux, uy, uz, w, E):
+    """The cube's wall term (3-D, arena kind ``SQUARE``): for each of the six walls the robot
+    senses (features ``row[base:base + 12]``), :func:`_disc_energy` of every candidate."""
+    for j in range(6):
+        if row[base + 6 + j] > 0.5:
+            off = np.float64(row[base + j])
+            if j < 2:
+                _disc_energy(off, ux, w, E)
+            elif j < 4:
+                _disc_energy(off, uy, w, E)
+            else:
+                _disc_energy(off, uz, w, E)

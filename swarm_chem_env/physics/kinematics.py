@@ -39,8 +39,8 @@ import numpy as np
 from . import fixedmath
 
 __all__ = ["KINEMATICS", "HOLONOMIC", "UNICYCLE_GAZEBO", "UNICYCLE_REAL", "kinematics_kind",
-           "kinematics_params", "move", "move_native", "saturate", "saturate_rows", "wrap",
-           "heading_command"]
+           "kinematics_params", "move", "move_native", "saturate", "saturate3", "saturate_rows",
+           "wrap", "heading_command"]
 
 HOLONOMIC = 0
 UNICYCLE_GAZEBO = 1
@@ -94,10 +94,40 @@ def saturate(x, y, a, l2):
     return (cx if big else x), (cy if big else y)
 
 
+@numba.njit(cache=True, inline="always")
+def saturate3(x, y, z, a, l2):
+    """sat(v, a) of a 3-D velocity, the same rule as :func:`saturate`: the dominant axis (the
+    first of x, y, z with the largest magnitude) lands exactly on ±a, the others are scaled by
+    the same factor and kept within a (idempotent bit for bit); or the Euclidean clip (l2)."""
+    if l2:
+        nrm = math.sqrt(x * x + y * y + z * z)
+        if nrm > a:
+            s = a / nrm
+            return x * s, y * s, z * s
+        return x, y, z
+    ax = abs(x)
+    ay = abs(y)
+    az = abs(z)
+    if not (ax > a or ay > a or az > a):
+        return x, y, z
+    xdom = ax >= ay and ax >= az
+    ydom = (not xdom) and ay >= az
+    zdom = not (xdom or ydom)
+    r = a / (ax if xdom else (ay if ydom else az))
+    cx = math.copysign(a if xdom else min(ax * r, a), x)
+    cy = math.copysign(a if ydom else min(ay * r, a), y)
+    cz = math.copysign(a if zdom else min(az * r, a), z)
+    return cx, cy, cz
+
+
 @numba.njit(cache=True)
 def saturate_rows(v, a, l2):
-    """sat() applied to every row of v (n, 2); returns a new array."""
+    """sat() applied to every row of v (n, 2) or (n, 3); returns a new array."""
     out = np.empty_like(v)
+    if v.shape[1] == 3:
+        for i in range(v.shape[0]):
+            out[i, 0], out[i, 1], out[i, 2] = saturate3(v[i, 0], v[i, 1], v[i, 2], a, l2)
+        return out
     for i in range(v.shape[0]):
         out[i, 0], out[i, 1] = saturate(v[i, 0], v[i, 1], a, l2)
     return out
@@ -136,6 +166,22 @@ def _unicycle(i, lin, ang, pos, vel, heading, dt):
     heading[i] = wrap(th + ang * dt)
 
 
+@numba.njit(cache=True, inline="always")
+def _move3(pos, vel, anchor, v, motion):
+    """Holonomic Euler in 3-D: vel ← sat(v), q ← q + vel·dt (anchors keep theirs)."""
+    dt = motion.dt
+    for i in range(pos.shape[0]):
+        if anchor[i]:
+            continue
+        x, y, z = saturate3(v[i, 0], v[i, 1], v[i, 2], motion.vmax, motion.l2)
+        vel[i, 0] = x
+        vel[i, 1] = y
+        vel[i, 2] = z
+        pos[i, 0] += x * dt
+        pos[i, 1] += y * dt
+        pos[i, 2] += z * dt
+
+
 @numba.njit(cache=True)
 def move(state, arena, v, motion):
     """Apply the commanded velocities ``v`` (n, 2) in place on ``state``'s pos/vel/heading
@@ -145,6 +191,9 @@ def move(state, arena, v, motion):
     pos, vel, heading, anchor = state.pos, state.vel, state.heading, state.anchor
     kinds, kparams = arena.kinds, arena.kparams
     dt = motion.dt
+    if pos.shape[1] == 3:  # 3-D robots are holonomic (the config checks it)
+        _move3(pos, vel, anchor, v, motion)
+        return
     for i in range(pos.shape[0]):
         if anchor[i]:
             continue
@@ -168,6 +217,9 @@ def move_native(state, arena, cmd, motion):
     pos, vel, heading, anchor = state.pos, state.vel, state.heading, state.anchor
     kinds = arena.kinds
     dt = motion.dt
+    if pos.shape[1] == 3:  # holonomic: the command is the velocity
+        _move3(pos, vel, anchor, cmd, motion)
+        return
     for i in range(pos.shape[0]):
         if anchor[i]:
             continue

@@ -32,15 +32,23 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .arena import WallTerm, arena_for, wall_energy
-from .kinematics import saturate
+from .arena import WallTerm, arena_for, wall_energy, wall_energy3
+from .kinematics import saturate, saturate3
 from .observation import (
+    NBR3_DVX,
+    NBR3_DVY,
+    NBR3_DVZ,
+    NBR3_DX,
+    NBR3_DY,
+    NBR3_DZ,
+    NBR3_TYPE,
     NBR_DVX,
     NBR_DVY,
     NBR_DX,
     NBR_DY,
     NBR_MASK,
     NBR_TYPE,
+    OWN3_TYPE,
     OWN_TYPE,
     nbr_stride,
     own_size,
@@ -66,7 +74,7 @@ __all__ = ["Controller", "ControllerParams", "controller_params", "controller_re
 (F_DT, F_VMAX, F_SIGMA, F_TEMP, F_A, F_B, F_C, F_K, F_PHI_SCALE, F_WALL_SCALE, F_WALL_R,
  F_WALL_STEP, F_WALL_Q, F_PENALTY, F_ANCHOR_PENALTY, F_LAMBDA, F_SAFEZONE, F_SIZE) = range(18)
 # int parameter vector
-I_ITER, I_BURN, I_KINETIC, I_VBOUND, I_PRECISION, I_ARENA, I_NWALL, I_SIZE = range(8)
+I_ITER, I_BURN, I_KINETIC, I_VBOUND, I_PRECISION, I_ARENA, I_NWALL, I_DIM, I_SIZE = range(9)
 
 
 class ControllerParams(tuple):
@@ -107,6 +115,7 @@ class Controller(NamedTuple):
     single: bool  # float32 pair terms
     arena: int  # arena kind (:mod:`.arena`)
     n_wall: int  # wall features in an observation row
+    dim: int  # the space's dimension (2 or 3)
 
 
 @numba.njit(cache=True)
@@ -119,13 +128,14 @@ def controller_record(fparams, iparams):
                       fparams[F_ANCHOR_PENALTY], fparams[F_LAMBDA], fparams[F_SAFEZONE],
                       iparams[I_ITER], iparams[I_BURN], iparams[I_KINETIC] == 1,
                       iparams[I_VBOUND] == 1, iparams[I_PRECISION] == 1, iparams[I_ARENA],
-                      iparams[I_NWALL])
+                      iparams[I_NWALL], iparams[I_DIM])
 
 
 class _Scratch(NamedTuple):
     """Per-candidate arrays of :func:`_energies`: the candidates (ux, uy), the energies and
     penalty codes, the consensus sums, the displacements u·dt, and float32 copies (``*32``)
-    for float32 pair terms."""
+    for float32 pair terms; the z components (``uz``, ``vrz``, ``udz``, ``udz32``) are used
+    in 3-D only."""
 
     ux: np.ndarray
     uy: np.ndarray
@@ -140,6 +150,10 @@ class _Scratch(NamedTuple):
     udy32: np.ndarray
     E32: np.ndarray
     pen32: np.ndarray
+    uz: np.ndarray
+    vrz: np.ndarray
+    udz: np.ndarray
+    udz32: np.ndarray
 
 
 @numba.njit(cache=True)
@@ -147,7 +161,8 @@ def _scratch(m):
     """:class:`_Scratch` arrays for ``m`` candidates."""
     return _Scratch(np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m),
                     np.empty(m), np.empty(m), np.empty(m), np.empty(m, np.float32),
-                    np.empty(m, np.float32), np.empty(m, np.float32), np.empty(m, np.float32))
+                    np.empty(m, np.float32), np.empty(m, np.float32), np.empty(m, np.float32),
+                    np.empty(m), np.empty(m), np.empty(m), np.empty(m, np.float32))
 
 
 def controller_params(config) -> ControllerParams:
@@ -171,6 +186,7 @@ def controller_params(config) -> ControllerParams:
     i[I_VBOUND] = 1 if c.velocity_bound == "l2" else 0
     i[I_PRECISION] = 1 if c.precision == "float32" else 0
     i[I_ARENA], i[I_NWALL] = arena.kind, arena.n_features
+    i[I_DIM] = w.dim
     return ControllerParams((f, i))
 
 
@@ -311,6 +327,13 @@ def _start(s, c, n1, m_i):
             s.udy32[k] = np.float32(s.udy[k])
             s.E32[k] = 0.0
             s.pen32[k] = 0.0
+    if c.dim == 3:
+        s.vrz[:] = 0.0
+        for k in range(n1):
+            s.udz[k] = s.uz[k] * c.dt
+        if c.single:
+            for k in range(n1):
+                s.udz32[k] = np.float32(s.udz[k])
 
 
 @numba.njit(cache=True, inline="always")
@@ -324,7 +347,10 @@ def _finish(row, s, c, sp, ti, consensus, penalised, n1):
         for k in range(n1):
             E[k] += np.float64(s.E32[k])
             s.pen[k] = max(s.pen[k], np.float64(s.pen32[k]))
-    _kinetic_term(s, c, consensus, mass[ti], n1)
+    if c.dim == 3:
+        _kinetic_term3(s, c, consensus, mass[ti], n1)
+    else:
+        _kinetic_term(s, c, consensus, mass[ti], n1)
     if penalised:  # pen[k]: 0 none, 1 the out-of-range penalty, 2 the anchor penalty
         for k in range(n1):
             if s.pen[k] > 1.5:
@@ -333,7 +359,10 @@ def _finish(row, s, c, sp, ti, consensus, penalised, n1):
                 E[k] = c.penalty
     # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
     w = WallTerm(c.dt, c.wall_r, c.wall_step, c.A, c.B, c.C, c.wall_q * c.K, c.wall_scale)
-    wall_energy(c.arena, sp.arena_params, row, own_size(S), s.ux, s.uy, w, E)
+    if c.dim == 3:
+        wall_energy3(row, own_size(S, 3), s.ux, s.uy, s.uz, w, E)
+    else:
+        wall_energy(c.arena, sp.arena_params, row, own_size(S), s.ux, s.uy, w, E)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -457,9 +486,176 @@ def _chain(ux, uy, E, thr, c, n1):
     return saturate(sx / cnt, sy / cnt, c.vmax, c.l2)
 
 
+# ---- the same energy in 3-D (world.dim 3): the z components added, the rules unchanged -----
+
+@numba.njit(cache=True, inline="always")
+def _pair_terms3(nbr, attracting, ud, E, pen, n1, ln):
+    """:func:`_pair_terms` in 3-D: ``nbr`` = (cx, cy, cz, Q·K, pscale, penalty code) in the
+    lanes' precision (``ln``), ``ud`` = the candidates' displacements (x, y, z) and ``E``,
+    ``pen`` the sums, all arrays of that precision."""
+    cx, cy, cz, qk, pscale, code = nbr
+    udx, udy, udz = ud
+    if attracting:
+        for k in range(n1):
+            dx = cx + udx[k]
+            dy = cy + udy[k]
+            dz = cz + udz[k]
+            d = pscale * (math.sqrt(dx * dx + dy * dy + dz * dz) + ln.eps)
+            E[k] += phi(ln.phs * d, qk, ln.A, ln.B, ln.C, ln.one)
+            pen[k] = max(pen[k], code if d > ln.lam else ln.zero)
+    else:
+        for k in range(n1):
+            dx = cx + udx[k]
+            dy = cy + udy[k]
+            dz = cz + udz[k]
+            d = pscale * (math.sqrt(dx * dx + dy * dy + dz * dz) + ln.eps)
+            E[k] += phi(ln.phs * d, qk, ln.A, ln.B, ln.C, ln.one)
+
+
+@numba.njit(cache=True, inline="always")
+def _consensus3(rel, vj, mj, pscale, band, s, c, n1):
+    """A neighbour in the consensus, 3-D: for every candidate (``band`` false: the "bonded"
+    rule) or for those that leave it in the band safezone < d < λ (the code's rule)."""
+    cx, cy, cz = rel
+    vjx, vjy, vjz = vj
+    for k in range(n1):
+        inband = True
+        if band:
+            dx = cx + s.udx[k]
+            dy = cy + s.udy[k]
+            dz = cz + s.udz[k]
+            d = pscale * (math.sqrt(dx * dx + dy * dy + dz * dz) + 1.0e-9)
+            inband = (d < c.lam) and (d > c.safezone)
+        s.vrx[k] += (vjx - s.ux[k]) if inband else 0.0
+        s.vry[k] += (vjy - s.uy[k]) if inband else 0.0
+        s.vrz[k] += (vjz - s.uz[k]) if inband else 0.0
+        s.msum[k] += mj if inband else 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _kinetic_term3(s, c, consensus, m_i, n1):
+    """:func:`_kinetic_term` in 3-D."""
+    E, ux, uy, uz = s.E, s.ux, s.uy, s.uz
+    vmax, l2 = c.vmax, c.l2
+    if consensus:
+        for k in range(n1):
+            gx, gy, gz = saturate3(s.vrx[k], s.vry[k], s.vrz[k], 1.0, l2)
+            m = s.msum[k]
+            E[k] += 0.5 * m * (gx * gx + gy * gy + gz * gz + 1.0e-9) + \
+                0.5 * m * (vmax - (ux[k] * ux[k] + uy[k] * uy[k] + uz[k] * uz[k]))
+    else:
+        e0 = 0.5 * m_i * (0.0 * 0.0 + 0.0 * 0.0 + 0.0 * 0.0 + 1.0e-9)
+        for k in range(n1):
+            E[k] += e0 + 0.5 * m_i * (vmax - (ux[k] * ux[k] + uy[k] * uy[k] + uz[k] * uz[k]))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _energies3(row, s, c, sp):
+    """:func:`_energies` of a 3-D row (the slot fields ``NBR3_*``): H_i(u) into ``s.E`` for
+    every candidate (s.ux[k], s.uy[k], s.uz[k])."""
+    mass, pair = sp.mass, sp.pair
+    S = mass.shape[0]
+    own = own_size(S, 3)
+    nb = own + c.n_wall
+    stride = nbr_stride(S, 3)
+    k_slots = (row.shape[0] - nb) // stride
+    n1 = s.ux.shape[0]
+    vx = np.float64(row[0])
+    vy = np.float64(row[1])
+    vz = np.float64(row[2])
+    ti = _one_hot_type(row, OWN3_TYPE, S)
+    sat_i = row[own - 1] > 0.5
+    band_possible = c.safezone < c.lam
+    _start(s, c, n1, mass[ti])
+    f = np.float32
+    l32 = _Lanes(f(c.A), f(c.B), f(c.C), f(c.phi_scale), f(c.lam), f(1.0), f(1.0e-9), f(0.0))
+    l64 = _Lanes(c.A, c.B, c.C, c.phi_scale, c.lam, 1.0, 1.0e-9, 0.0)
+    consensus = False
+    penalised = False
+    for sl in range(k_slots):
+        b = nb + sl * stride
+        if row[b + NBR_MASK] < 0.5:
+            break
+        tj = _one_hot_type(row, b + NBR3_TYPE, S)
+        bonded = row[b + NBR3_TYPE + S] > 0.5
+        I = _interaction(pair, ti, tj, bonded, sat_i, row[b + NBR3_TYPE + S + 1] > 0.5)
+        pscale = pair[P_SCALE_BONDED if bonded else P_SCALE_NONBONDED, ti, tj]
+        code = pair[P_PENALTY_CODE, ti, tj]
+        vjx = vx + np.float64(row[b + NBR3_DVX])
+        vjy = vy + np.float64(row[b + NBR3_DVY])
+        vjz = vz + np.float64(row[b + NBR3_DVZ])
+        cx = -np.float64(row[b + NBR3_DX]) - vjx * c.dt
+        cy = -np.float64(row[b + NBR3_DY]) - vjy * c.dt
+        cz = -np.float64(row[b + NBR3_DZ]) - vjz * c.dt
+        attracting = I > 0.0
+        if c.single:
+            _pair_terms3((f(cx), f(cy), f(cz), f(-I) * f(c.K), f(pscale), f(code)), attracting,
+                         (s.udx32, s.udy32, s.udz32), s.E32, s.pen32, n1, l32)
+        else:
+            _pair_terms3((cx, cy, cz, -I * c.K, pscale, code), attracting,
+                         (s.udx, s.udy, s.udz), s.E, s.pen, n1, l64)
+        penalised = penalised or attracting
+        if c.kin_bonded:
+            if bonded:
+                consensus = True
+                _consensus3((cx, cy, cz), (vjx, vjy, vjz), mass[tj], pscale, False, s, c, n1)
+        elif band_possible and attracting:
+            consensus = True
+            _consensus3((cx, cy, cz), (vjx, vjy, vjz), mass[tj], pscale, True, s, c, n1)
+    _finish(row, s, c, sp, ti, consensus, penalised, n1)
+
+
+@numba.njit(cache=True, inline="always")
+def _proposals3(row, key, c, s, z, zbits, n1):
+    """:func:`_proposals` in 3-D: proposal k takes the normals z[3k − 3 .. 3k − 1]."""
+    vx = np.float64(row[0])
+    vy = np.float64(row[1])
+    vz = np.float64(row[2])
+    s.ux[0] = vx
+    s.uy[0] = vy
+    s.uz[0] = vz
+    fill_normals(key, z, zbits)
+    sg = c.sigma
+    for k in range(1, n1):
+        px, py, pz = saturate3(vx + sg * z[3 * k - 3], vy + sg * z[3 * k - 2],
+                               vz + sg * z[3 * k - 1], c.vmax, c.l2)
+        s.ux[k] = px
+        s.uy[k] = py
+        s.uz[k] = pz
+    for k in range(n1, s.ux.shape[0]):
+        s.ux[k] = vx
+        s.uy[k] = vy
+        s.uz[k] = vz
+
+
+@numba.njit(cache=True, inline="always")
+def _chain3(s, thr, c, n1):
+    """:func:`_chain` in 3-D: sat(mean of the chain states from ``c.burn`` on, v_max)."""
+    ux, uy, uz, E = s.ux, s.uy, s.uz, s.E
+    cur = 0
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    if c.burn == 0:
+        sx += ux[0]
+        sy += uy[0]
+        sz += uz[0]
+    for k in range(1, n1):
+        if E[k] - E[cur] < c.temp * thr[k]:
+            cur = k
+        if k >= c.burn:
+            sx += ux[cur]
+            sy += uy[cur]
+            sz += uz[cur]
+    cnt = n1 - c.burn
+    return saturate3(sx / cnt, sy / cnt, sz / cnt, c.vmax, c.l2)
+
+
+
 @numba.njit(cache=True, error_model="numpy")
 def gibbs_velocities(obs, robot_ids, step, seed, sp):
-    """New velocities (n, 2) float64 from observation rows (n, obs_size) float32.
+    """New velocities (n, D) float64 from observation rows (n, obs_size) float32 (D: the
+    controller's ``dim``, 2 or 3).
 
     ``sp`` (:data:`.records.Sampler`, :func:`sampler_tables`): the float/int parameters of
     :func:`controller_params`, the species tables' masses (S,) and pair table (P, S, S), and
@@ -477,12 +673,19 @@ def gibbs_velocities(obs, robot_ids, step, seed, sp):
     thr = np.empty(n1)
     fbits = np.empty(n1)
     expo = np.empty(n1, np.int64)
-    z = np.empty(2 * (n1 - 1))
-    zbits = np.empty(2 * (n1 - 1), np.uint64)
-    out = np.empty((n, 2))
+    D = c.dim
+    z = np.empty(D * (n1 - 1))
+    zbits = np.empty(D * (n1 - 1), np.uint64)
+    out = np.empty((n, D))
     for i in range(n):
         row = obs[i]
         key = robot_key(seed, STREAM_MH, step, robot_ids[i])
+        if D == 3:
+            _proposals3(row, key, c, s, z, zbits, n1)
+            _energies3(row, s, c, sp)
+            fill_neg_log_uniforms(key, thr, fbits, expo)
+            out[i, 0], out[i, 1], out[i, 2] = _chain3(s, thr, c, n1)
+            continue
         _proposals(row, key, c, s, z, zbits, n1)
         _energies(row, s, c, sp)
         fill_neg_log_uniforms(key, thr, fbits, expo)
@@ -493,18 +696,25 @@ def gibbs_velocities(obs, robot_ids, step, seed, sp):
 
 
 def proposal_energies(obs_row, velocities, config) -> np.ndarray:
-    """H_i(u) for candidate velocities ``velocities`` (m, 2) of the robot observing ``obs_row``.
+    """H_i(u) for candidate velocities ``velocities`` (m, D) of the robot observing ``obs_row``
+    (D = the config's ``world.dim``).
 
     The energy the sampler minimises, exposed for study and testing: ``obs_row`` is one row of
     :meth:`Simulator.observations`; the result has one energy per candidate.
     """
     row = np.ascontiguousarray(obs_row, dtype=np.float32)
     u = np.ascontiguousarray(velocities, dtype=np.float64)
-    if u.ndim != 2 or u.shape[1] != 2 or u.shape[0] < 1:
-        raise ValueError(f"proposal_energies: velocities must be (m, 2), found {u.shape}; "
-                         "fix: pass one (vx, vy) row per candidate")
+    D = config.world.dim
+    if u.ndim != 2 or u.shape[1] != D or u.shape[0] < 1:
+        raise ValueError(f"proposal_energies: velocities must be (m, {D}), found {u.shape}; "
+                         f"fix: pass one velocity row of {D} components per candidate")
     s = _scratch(u.shape[0])
     s.ux[:] = u[:, 0]
     s.uy[:] = u[:, 1]
-    _energies(row, s, controller_record(*controller_params(config)), sampler_tables(config))
+    c = controller_record(*controller_params(config))
+    if D == 3:
+        s.uz[:] = u[:, 2]
+        _energies3(row, s, c, sampler_tables(config))
+    else:
+        _energies(row, s, c, sampler_tables(config))
     return s.E

@@ -51,7 +51,7 @@ def advance(state, tables, control, arena, step):
     kmax = 0
     for i in range(n):
         kmax = max(kmax, start[i + 1] - start[i])
-    obs = np.empty((n, row_size(S, c.n_wall, kmax)), np.float32)
+    obs = np.empty((n, row_size(S, c.n_wall, kmax, pos.shape[1])), np.float32)
     build_observations(state, orbitals, Partition(nb, nc, nbd), Sensed(start, index, kmax),
                        Walls(c.arena, ap, c.n_wall), obs)
     v = gibbs_velocities(obs, control.ids, step, control.seed,
