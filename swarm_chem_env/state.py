@@ -29,8 +29,8 @@ class SwarmState:
     the neighbours will read as "previous" at the next step).
     """
 
-    positions: np.ndarray  # (n, 2) float64, metres
-    velocities: np.ndarray  # (n, 2) float64, m/s (as stored; initial ones are not clipped)
+    positions: np.ndarray  # (n, D) float64, metres (D = world.dim: 2, or 3)
+    velocities: np.ndarray  # (n, D) float64, m/s (as stored; initial ones are not clipped)
     species: np.ndarray  # (n,) int32, type index into config.species
     bonds: np.ndarray  # (n, S, M) int32, bond lists per partner type, padded with -1
     bond_counts: np.ndarray  # (n, S) int32, valid entries per list
@@ -210,13 +210,14 @@ def load_constraints(path: str | Path) -> Constraints | None:
 def _check_shapes(path: Path, st: SwarmState) -> None:
     """Every field's shape consistent with n robots, S types and M bond slots."""
     pos, bonds = st.positions, st.bonds
-    if pos.ndim != 2 or pos.shape[1] != 2 or bonds.ndim != 3:
-        bad = "positions" if pos.ndim != 2 or pos.shape[1] != 2 else "bonds"
-        want = "(n, 2)" if bad == "positions" else "(n, S, M)"
+    bad_pos = pos.ndim != 2 or pos.shape[1] not in (2, 3)
+    if bad_pos or bonds.ndim != 3:
+        bad = "positions" if bad_pos else "bonds"
+        want = "(n, 2) or (n, 3)" if bad == "positions" else "(n, S, M)"
         raise _fail(path, f"field {bad} has shape {getattr(st, bad).shape}, expected {want}",
                     "the file is damaged; save the state again")
     n, s = pos.shape[0], bonds.shape[1]
-    expect = {"velocities": (n, 2), "species": (n,), "bonds": (n, s, bonds.shape[2]),
+    expect = {"velocities": pos.shape, "species": (n,), "bonds": (n, s, bonds.shape[2]),
               "bond_counts": (n, s), "bounded": (n,), "anchor": (n,), "heading": (n,)}
     for f, shp in expect.items():
         if getattr(st, f).shape != shp:

@@ -73,8 +73,9 @@ class SwarmBatch:
         B, n = len(seeds), self._sim.n
         c = self.config
         S, M = c.n_species, c.max_bond
-        self.positions = np.empty((B, n, 2))
-        self.velocities = np.empty((B, n, 2))
+        D = c.world.dim
+        self.positions = np.empty((B, n, D))
+        self.velocities = np.empty((B, n, D))
         self.heading = np.empty((B, n))
         self.bonds = np.empty((B, n, S, M), np.int32)
         self.bond_counts = np.empty((B, n, S), np.int32)

@@ -102,8 +102,8 @@ def test_oxygen_claims_a_hydrogen_bonded_to_hydrogen():
 
 def test_bad_inputs_raise_before_compiled_code():
     pb, pc = empty_bonds(2, 4, 4)
-    with pytest.raises(ValueError, match=r"positions must have shape \(n, 2\)"):
-        update_bonds(np.zeros((2, 3)), np.array([0, 0]), pb, pc, WATER)
+    with pytest.raises(ValueError, match=r"positions must have shape \(n, 2\) or \(n, 3\)"):
+        update_bonds(np.zeros((2, 4)), np.array([0, 0]), pb, pc, WATER)
     with pytest.raises(ValueError, match=r"species must be type indices in \[0, 4\)"):
         update_bonds(np.zeros((2, 2)), np.array([0, 7]), pb, pc, WATER)
     pc[0, 0] = 1

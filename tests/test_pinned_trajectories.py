@@ -7,7 +7,7 @@ counter. The hashes were re-pinned once, when the transcendentals moved to
 held there only, because numpy's AVX-512 exp/log built other ziggurat tables). They hold under
 every CPU-dispatch switch: ``python tests/dispatch_knobs.py`` runs this file under each.
 The Gazebo and real-robot bridges (differential drive: atan2, sin, cos; polygon walls sensed by
-rays) are pinned too.
+rays) are pinned too, and so are the three 3-D presets (the cube's disc wall term, the 3-D grid).
 """
 
 from __future__ import annotations
@@ -28,6 +28,10 @@ GOLDEN_1500 = {  # preset -> state hash after 1500 iterations with seed 1
     "oxocarbon": "6b997c00018ead0a730a856fc4a0b7047daa6979bda33d1ca3f09c3d13766fb7",
     "polyamines": "4694bdf44bbb52c682d70d42728ef6bd4cb132f90736cc16732b3492c1991079",
     "water": "fe6025bba158f06446a024bc973043c364b372d24bfa4165cdd4daddd36633b4",
+    # 3-D (world.dim 3, issue 30): pinned when added; the 2-D pins above did not move
+    "methane-3d": "2d29ba569d43d4df82d57cbbe19bfed59d0a1d9e2f50569062aa1a8898352d7c",
+    "polyamines-3d": "7411c76abbdc6b6ad8df36ce9988efdc7ad0ed7597d003d25f1cbdcfc9ee13b0",
+    "water-3d": "93870dad9c4d6c40b575279624f6092e94aaa7c22404b86b92bf4e751011ff1e",
 }
 WATER_20000 = {
     "hash": "84998bf0fd2b157489a8542b4c1d2eafd8269c05dd4fd3d3b98c5ad856ffb280",

@@ -63,10 +63,10 @@ class GibbsPolicy:
         self.step = 0
 
     def act(self, obs: np.ndarray, robot_ids: np.ndarray, step: int) -> np.ndarray:
-        """Batched form: observation rows (m, obs_size) -> velocities (m, 2) float64."""
+        """Batched form: observation rows (m, obs_size) -> velocities (m, D) float64."""
         obs = np.ascontiguousarray(obs, dtype=np.float32)
         S = self.config.n_species
-        lay = ObsLayout(S, 0, self._n_wall)
+        lay = ObsLayout(S, 0, self._n_wall, self.config.world.dim)
         if obs.ndim != 2 or obs.shape[1] < lay.size or (obs.shape[1] - lay.size) % lay.nbr_stride:
             raise ValueError(f"GibbsPolicy: observation rows of an env with {S} species "
                              f"expected, found shape {obs.shape}")
@@ -90,7 +90,8 @@ class GibbsPolicy:
                 raise KeyError(f"GibbsPolicy: unknown agent {exc.args[0]!r}; expected names "
                                f"like {self.agents[:2]}") from None
             rows = np.stack([observations[a] for a in names]) if names else np.zeros((0, 1))
-        v = self.act(rows, ids, self.step) if len(names) else np.zeros((0, 2))
+        v = self.act(rows, ids, self.step) if len(names) else \
+            np.zeros((0, self.config.world.dim))
         self.step += 1
         return BatchedDict(names, v)
 
@@ -107,5 +108,6 @@ class RandomPolicy:
 
     def __call__(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         vmax = self.config.world.v_max
-        v = self.rng.uniform(-vmax, vmax, size=(len(observations), 2)).astype(np.float32)
+        D = self.config.world.dim
+        v = self.rng.uniform(-vmax, vmax, size=(len(observations), D)).astype(np.float32)
         return BatchedDict(list(observations), v)

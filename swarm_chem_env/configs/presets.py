@@ -24,7 +24,8 @@ from .schema import (
 )
 
 __all__ = ["PRESETS", "get", "water", "methane", "polyamines", "oxocarbon", "bridge",
-           "bridge_real", "bridge_numerical", "BRIDGE_MOVES", "BRIDGE_DURATION"]
+           "bridge_real", "bridge_numerical", "BRIDGE_MOVES", "BRIDGE_DURATION", "water_3d",
+           "methane_3d", "polyamines_3d", "in_3d", "half_width_3d"]
 
 _R = AUTHORS_RADIUS_TO_METRES  # the authors' drawing radii 53/60/65/70 -> metres
 
@@ -186,8 +187,47 @@ def bridge_numerical() -> SwarmConfig:
                        spawn_order="index", anchor_positions=((-0.6, 0.0), (0.6, 0.0)))
 
 
+# ---- 3-D: the same swarms in the cube [-W, W]^3 ---------------------------------------------
+
+def half_width_3d(n_robots: int, area_density: float = 1.8, sensing: float = 0.8) -> float:
+    """The cube's half-width W that carries the 2-D presets' density over to a volume.
+
+    What a robot meets is its neighbourhood, so the carried-over quantity is the mean number of
+    robots within λ: ρ₂·πλ² in the plane (180 robots on 10 m × 10 m: ρ₂ = 1.8 m⁻², 3.62
+    neighbours) equals ρ₃·(4/3)πλ³ in the volume, so ρ₃ = 3ρ₂/(4λ) = 1.6875 m⁻³ with λ = 0.8
+    (kept: it is also the bond and penalty range). 180 robots then fill (2W)³ = 180/ρ₃
+    = 106.7 m³: W = 2.37 m (rounded to cm).
+    """
+    rho3 = 3.0 * area_density / (4.0 * sensing)
+    return round(0.5 * (n_robots / rho3) ** (1.0 / 3.0), 2)
+
+
+def in_3d(config: SwarmConfig, name: str | None = None) -> SwarmConfig:
+    """A 2-D preset carried over to 3-D: the same species, λ, v_max, dt and controller, in the
+    cube of :func:`half_width_3d` (``world.dim`` 3)."""
+    w = dataclasses.replace(config.world, dim=3, half_width=half_width_3d(config.n_robots))
+    return dataclasses.replace(config, world=w, name=name or f"{config.name}-3d")
+
+
+def water_3d() -> SwarmConfig:
+    """:func:`water` in 3-D: 120 H + 60 O in the cube of W = 2.37 m (:func:`half_width_3d`)."""
+    return in_3d(water())
+
+
+def methane_3d() -> SwarmConfig:
+    """:func:`methane` in 3-D: 144 H + 36 C in the cube of W = 2.37 m."""
+    return in_3d(methane())
+
+
+def polyamines_3d() -> SwarmConfig:
+    """:func:`polyamines` in 3-D (three species): 120 H + 30 N + 30 C in the cube of
+    W = 2.37 m."""
+    return in_3d(polyamines())
+
+
 PRESETS = {"water": water, "methane": methane, "polyamines": polyamines, "oxocarbon": oxocarbon,
-           "bridge": bridge, "bridge-real": bridge_real, "bridge-numerical": bridge_numerical}
+           "bridge": bridge, "bridge-real": bridge_real, "bridge-numerical": bridge_numerical,
+           "water-3d": water_3d, "methane-3d": methane_3d, "polyamines-3d": polyamines_3d}
 
 
 def get(name: str) -> SwarmConfig:

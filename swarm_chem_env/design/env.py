@@ -32,6 +32,8 @@ Option               Meaning
                      (its counts are then ignored) the swarm has, N in all, at least one each;
                      the action grows a composition part (below) and the swarm is built per
                      episode, in an arena of the paper's density for N robots
+``dim``              2 (default), or 3: the swarm in the cube of the 3-D presets' density
+                     (:func:`.swarm.design_swarm`); everything else is the same
 ===================  ============================================================================
 
 **Composition part** (with ``composition=N``): S more entries *in front of* the constraints,
@@ -158,7 +160,8 @@ class BondDesignEnv(ConstraintActions, gym.Env):
     def __init__(self, target="H2O", species=None, *, iterations: int = DEFAULT_ITERATIONS,
                  decisions: int = 1, max_bond: int = 4, reward: str = "graded",
                  early_stop: int | None = None, preset: str | None = None,
-                 composition: int | None = None, render_mode: str | None = None):
+                 composition: int | None = None, render_mode: str | None = None,
+                 dim: int = 2):
         targets = list(target) if isinstance(target, (list, tuple)) else [target]
         if not targets:
             raise ValueError("target: expected a target or a non-empty list of targets")
@@ -188,7 +191,9 @@ class BondDesignEnv(ConstraintActions, gym.Env):
             species = dict(zip(names, composition_counts([0] * len(names),
                                                          self.composition), strict=True))
         self._preset = preset
-        self.config = design_swarm(targets[0], species, preset=preset, max_bond=self.max_bond)
+        self._dim = dim
+        self.config = design_swarm(targets[0], species, preset=preset, max_bond=self.max_bond,
+                                   dim=dim)
         self._configs = {tuple(s.count for s in self.config.species): self.config}
         c = self.config
         self.symbols = c.symbols
@@ -234,7 +239,8 @@ class BondDesignEnv(ConstraintActions, gym.Env):
             names = [s.name for s in self.config.species]
             self._configs[counts] = design_swarm(self.targets[0], dict(zip(names, counts,
                                                                            strict=True)),
-                                                 preset=self._preset, max_bond=self.max_bond)
+                                                 preset=self._preset, max_bond=self.max_bond,
+                                                 dim=self._dim)
         cfg = self._configs[counts]
         if cfg is not self.sim.config:
             seed = self.sim.state.seed

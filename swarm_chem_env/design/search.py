@@ -567,7 +567,7 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
            early_stop: int | None = None, progress: bool | None = True, max_bond: int = 4,
            preset: str | None = None, batch: int | None = None, ray_address: str | None = None,
            max_classes: int = MAX_EXHAUSTIVE_CLASSES, cache: EpisodeCache | None = None,
-           ) -> SearchResult:
+           dim: int = 2) -> SearchResult:
     """Search the canonical bond-constraint classes for the best one on ``target``.
 
     Parameters
@@ -602,10 +602,12 @@ def search(target, species=None, *, method: str = "tpe", budget: int | None = No
         ``workers``)).
     max_classes : int
         Exhaustive search refuses spaces with more classes.
+    dim : int
+        2, or 3 for the swarm in the cube (:func:`.swarm.design_swarm`).
     """
     t0 = time.perf_counter()
     plan = _plan(target, species, method, budget, seeds, iterations, workers, backend, out,
-                 seed, early_stop, max_bond, preset, batch, ray_address, max_classes)
+                 seed, early_stop, (max_bond, dim), preset, batch, ray_address, max_classes)
     st, note = _execute(plan, cache, progress)
     return _report(plan, st, note, time.perf_counter() - t0)
 
@@ -632,13 +634,14 @@ class _Plan(NamedTuple):
 
 
 def _plan(target, species, method, budget, seeds, iterations, workers, backend, out, seed,
-          early_stop, max_bond, preset, batch, ray_address, max_classes) -> _Plan:
+          early_stop, swarm, preset, batch, ray_address, max_classes) -> _Plan:
     """Every argument of :func:`search` checked (one :class:`SearchError` each), the swarm
-    built, the space counted and the budget sized; ``out`` checked writable."""
+    built (``swarm``: its max_bond and dimension), the space counted and the budget sized;
+    ``out`` checked writable."""
     (seed_t, iterations, workers, seed, early_stop, max_classes, batch, budget, config,
      spec) = _check_search_args(target, species, method, backend, ray_address, seeds,
                                 iterations, workers, seed, early_stop, max_classes, batch,
-                                budget, preset, max_bond)
+                                budget, preset, swarm)
     k = len(seed_t)
     S, mb = config.n_species, config.max_bond
     total = _total_classes(S, mb, [s.count for s in config.species])
@@ -701,7 +704,7 @@ def _report(plan: _Plan, st: _Search, note: str | None, wall_time: float) -> Sea
 
 def _check_search_args(target, species, method, backend, ray_address, seeds, iterations,
                        workers, seed, early_stop, max_classes, batch, budget, preset,
-                       max_bond):
+                       swarm):
     """Every argument of :func:`search` checked (one :class:`SearchError` each) and the swarm
     built: ``(seeds, iterations, workers, seed, early_stop, max_classes, batch, budget,
     config, target spec)``."""
@@ -721,7 +724,8 @@ def _check_search_args(target, species, method, backend, ray_address, seeds, ite
         batch = _check_batch(method, batch, workers)
         if budget is not None:
             budget = check_int("budget", budget, min=1)
-        config = design_swarm(target, species, preset=preset, max_bond=max_bond)
+        max_bond, dim = swarm
+        config = design_swarm(target, species, preset=preset, max_bond=max_bond, dim=dim)
         spec = parse_target(target, config.symbols).spec
     except SearchError:
         raise

@@ -30,7 +30,7 @@ from collections.abc import Mapping
 
 from .._checks import check_int
 from ..configs import ConfigError, SwarmConfig, load_config
-from ..configs.presets import PRESETS
+from ..configs.presets import PRESETS, half_width_3d
 from ..configs.schema import ControllerConfig, WorldConfig
 from ..physics.constraints import Constraints
 from .canonical import action_id
@@ -96,14 +96,16 @@ def _default_counts(target: Objective) -> dict[str, int]:
 
 
 def design_swarm(target=None, species=None, *, preset: str | None = None, max_bond: int = 4,
-                 seed: int = 1) -> SwarmConfig:
-    """The swarm of a design problem (see the module docstring for every choice)."""
+                 seed: int = 1, dim: int = 2) -> SwarmConfig:
+    """The swarm of a design problem (see the module docstring for every choice); ``dim`` 3
+    puts it in the cube of :func:`~swarm_chem_env.configs.presets.half_width_3d` (the 3-D
+    presets' density)."""
     if target is not None and objective_class(target).scored_on == "run":
         from .bridge import bridge_swarm  # the one objective scored on a run: a bridge
 
-        if species is not None or preset is not None:
-            raise ValueError("design_swarm: a bridge target fixes its swarm (the bridge preset "
-                             "its spec names); drop species= and preset=")
+        if species is not None or preset is not None or dim != 2:
+            raise ValueError("design_swarm: a bridge target fixes its swarm (the 2-D bridge "
+                             "preset its spec names); drop species=, preset= and dim=")
         return bridge_swarm(parse_target(target, BRIDGE_SYMBOLS), max_bond=max_bond)
     if species is None:
         if target is None:
@@ -132,10 +134,13 @@ def design_swarm(target=None, species=None, *, preset: str | None = None, max_bo
         for name in names)
     n = sum(counts.values())
     h = names.index("hydrogen") if "hydrogen" in names else None
+    if dim not in (2, 3):
+        raise ValueError(f"design_swarm: dim: expected 2 or 3, found {dim!r}")
+    hw = 5.0 * math.sqrt(n / 180.0) if dim == 2 else half_width_3d(n)
     try:
         return SwarmConfig(
             species=species_t,
-            world=WorldConfig(half_width=5.0 * math.sqrt(n / 180.0)),
+            world=WorldConfig(half_width=hw, dim=dim),
             controller=ControllerConfig(hydrogen_type=h),
             seed=seed, name="design:" + ",".join(f"{k}={v}" for k, v in counts.items()),
             max_bond=max_bond)
@@ -146,7 +151,8 @@ def design_swarm(target=None, species=None, *, preset: str | None = None, max_bo
 def swarm_key(config: SwarmConfig) -> str:
     """A short stable identifier of a design swarm (species counts, arena, charges)."""
     sp = ",".join(f"{s.symbol}{s.count}q{s.charge:g}" for s in config.species)
-    return f"{sp};W{config.world.half_width:.6g};M{config.max_bond}"
+    key = f"{sp};W{config.world.half_width:.6g};M{config.max_bond}"
+    return key if config.world.dim == 2 else f"{key};D{config.world.dim}"
 
 
 def run_episode(config: SwarmConfig, target, bound, orbitals=None, *, seed: int,

@@ -17,16 +17,19 @@ Agents                       ``n_robots`` (water: 180), fixed; all alive the who
 Agents names                 ``"<species>_<k>"``, k counting within the species, in robot-id
                              order: water ``carbon``/``nitrogen`` absent, then ``hydrogen_0`` …
                              ``hydrogen_119``, ``oxygen_0`` … ``oxygen_59``
-Action shape                 ``(2,)``
-Action values                ``Box(-v_max, v_max, (2,), float32)``: velocity command (m/s);
+Action shape                 ``(D,)``: D = ``world.dim``, 2 (the paper's plane) or 3 (the cube;
+                             presets ``water-3d``, ``methane-3d``, ``polyamines-3d``)
+Action values                ``Box(-v_max, v_max, (D,), float32)``: velocity command (m/s);
                              differential-drive robots under ``action_mode="native"``:
                              ``Box([0, -w_max], [lin_max, w_max])`` (linear m/s, angular
                              rad/s; see "Differential-drive robots" below)
-Observation shape            ``(3 + 3·S + F + K·(7 + S),)`` (F wall features: 8 in the square
-                             arena, ``n_rays`` in a polygon one), + 2 with ``observe_heading``;
-                             water/methane (S = 4), K = 48: ``(551,)``
+Observation shape            ``(D + 1 + 3·S + F + K·(3 + 2D + S),)`` (F wall features: 4D in
+                             the square/cube arena, ``n_rays`` in a polygon one), + 2 with
+                             ``observe_heading``; S = 4 and the default K: 2-D (K = 48)
+                             ``(551,)``, 3-D (K = 192) ``(2524,)``
 Observation values           float32, finite bounds (see "Observation" below)
-State shape                  ``(n·(4 + S + S·M),)``; water: ``(180·24,) = (4320,)``
+State shape                  ``(n·(2D + S + S·M),)``; water: ``(180·24,) = (4320,)``,
+                             water-3d: ``(180·26,) = (4680,)``
 ===========================  ===================================================================
 
 Action
@@ -70,22 +73,26 @@ Observation
 -----------
 Robot i's row of ``sim.observations(K)`` (layout:
 :class:`swarm_chem_env.physics.observation.ObsLayout`):
-own velocity (2), own species one-hot (S), own bonds used / free per partner species (S each),
-own saturated flag (1), signed wall offsets + mask (4 + 4, offsets within ``wall_range``), then
-K neighbour slots, nearest first, each [mask, Δx, Δy, Δvx, Δvy, species one-hot (S),
-in-my-partition, saturated]. Bounds (one Box for all agents): velocities ±max(v_max,
+own velocity (D), own species one-hot (S), own bonds used / free per partner species (S each),
+own saturated flag (1), signed wall offsets + mask (2D + 2D: x=−W, x=+W, y=−W, y=+W[, z=−W,
+z=+W], offsets within ``wall_range``), then K neighbour slots, nearest first, each [mask, Δx,
+Δy[, Δz], Δvx, Δvy[, Δvz], species one-hot (S), in-my-partition, saturated] (the bracketed
+entries in 3-D only). Bounds (one Box for all agents): velocities ±max(v_max,
 init_velocity_spread·W) per axis (the initial velocities are not clipped), relative velocities
 twice that, Δpos ±λ, wall offsets ±``wall_range(config)``, bond counts [0, M], flags [0, 1].
 
-``k_neighbours`` (K, default 48): the number of neighbour slots. A robot senses every robot
-within λ = 0.8 m; in the paper's presets molecule blobs hold ≈ 17–30 neighbours on average and at
-most the mid-30s (measured over 20000-step runs of water, methane, oxocarbon, polyamines), so
-48 leaves margin and nothing is cut. Beyond K a robot observes only its K nearest neighbours (the
+``k_neighbours`` (K, default 48 in 2-D, 192 in 3-D): the number of neighbour slots. A robot
+senses every robot within λ = 0.8 m; in the paper's presets molecule blobs hold ≈ 17–30
+neighbours on average and at most the mid-30s (measured over 20000-step runs of water, methane,
+oxocarbon, polyamines), so 48 leaves margin and nothing is cut. A 3-D blob packs a ball instead
+of a disc: ≈ 80 neighbours on average and up to 157–172 (measured at iterations 100 … 4000 of
+water-3d, methane-3d, polyamines-3d, seed 3), hence 192. Beyond K a robot observes only its K nearest neighbours (the
 built-in controller always sees them all, so a GibbsPolicy with a too-small K diverges from it).
 
 State
 -----
-``state()``: per robot, in id order, [x, y, vx, vy, species one-hot (S), bond partner ids by
+``state()``: per robot, in id order, [x, y[, z], vx, vy[, vz], species one-hot (S), bond
+partner ids by
 partner type and slot (S·M, −1 padded)], flattened, float32. Positions are unbounded in the
 ``state_space`` (walls act only through the controller's potential, so another policy may drive
 robots out of the arena).
@@ -132,7 +139,7 @@ Construction
 ------------
 ::
 
-    parallel_env(config="water", *, k_neighbours=48, max_cycles=20000, reward_fn=None,
+    parallel_env(config="water", *, k_neighbours=None, max_cycles=20000, reward_fn=None,
                  render_mode=None, render_size=(600, 600), initial_state=None,
                  info_census=None, action_mode=None, observe_heading=None)
 
@@ -190,9 +197,10 @@ from .rewards import MoleculeCountReward
 
 __all__ = ["SwarmChemParallelEnv", "parallel_env", "raw_env", "env", "agent_names",
            "observation_bounds", "native_action_bounds", "record_episode",
-           "DEFAULT_K_NEIGHBOURS", "ACTION_MODES"]
+           "DEFAULT_K_NEIGHBOURS", "DEFAULT_K_NEIGHBOURS_3D", "ACTION_MODES"]
 
 DEFAULT_K_NEIGHBOURS = 48
+DEFAULT_K_NEIGHBOURS_3D = 192
 DEFAULT_MAX_CYCLES = PAPER_ITERATIONS
 _ACTION_TOL = 1.0e-6  # relative to v_max: float32 Box samples / float64 policy outputs at ±v_max
 ACTION_MODES = ("native", "holonomic")
@@ -215,7 +223,8 @@ def observation_bounds(config, k_neighbours: int) -> tuple[np.ndarray, np.ndarra
     """``(low, high)`` float64 of one observation row (see the module docstring)."""
     c = load_config(config)
     arena = arena_for(c)
-    lay = ObsLayout(c.n_species, int(k_neighbours), arena.n_features)
+    D = c.world.dim
+    lay = ObsLayout(c.n_species, int(k_neighbours), arena.n_features, D)
     sl = lay.slices()
     vb = _velocity_bound(c)
     low = np.zeros(lay.size)
@@ -224,10 +233,11 @@ def observation_bounds(config, k_neighbours: int) -> tuple[np.ndarray, np.ndarra
     high[sl["bonds_used"]] = c.max_bond
     high[sl["bonds_free"]] = c.max_bond
     low[sl["walls"]], high[sl["walls"]] = arena.feature_bounds()
-    nl, nh = lay.neighbours(low), lay.neighbours(high)  # views (K, 7 + S)
+    nl, nh = lay.neighbours(low), lay.neighbours(high)  # views (K, 3 + 2D + S)
     lam = c.world.sensing
-    nl[:, 1:3], nh[:, 1:3] = -lam, lam
-    nl[:, 3:5], nh[:, 3:5] = -2.0 * vb, 2.0 * vb
+    slot = lay.slot_slices()
+    nl[:, slot["offset"]], nh[:, slot["offset"]] = -lam, lam
+    nl[:, slot["velocity"]], nh[:, slot["velocity"]] = -2.0 * vb, 2.0 * vb
     return low, high
 
 
@@ -262,7 +272,7 @@ class SwarmChemParallelEnv(ParallelEnv):
     metadata = {"name": "swarm_chem_v0", "render_modes": ["human", "rgb_array"],
                 "render_fps": 30, "is_parallelizable": True}
 
-    def __init__(self, config="water", *, k_neighbours: int = DEFAULT_K_NEIGHBOURS,
+    def __init__(self, config="water", *, k_neighbours: int | None = None,
                  max_cycles: int = DEFAULT_MAX_CYCLES,
                  reward_fn: Callable | None = None, render_mode: str | None = None,
                  render_size: tuple[int, int] = (600, 600),
@@ -270,6 +280,9 @@ class SwarmChemParallelEnv(ParallelEnv):
                  info_census: tuple[str, ...] | None = None,
                  action_mode: str | None = None, observe_heading: bool | None = None):
         self.config = load_config(config)
+        if k_neighbours is None:
+            k_neighbours = DEFAULT_K_NEIGHBOURS_3D if self.config.world.dim == 3 else \
+                DEFAULT_K_NEIGHBOURS
         self.k_neighbours = check_int("k_neighbours", k_neighbours, min=0)
         self.max_cycles = check_int("max_cycles", max_cycles, min=1)
         if reward_fn is None:
@@ -305,8 +318,8 @@ class SwarmChemParallelEnv(ParallelEnv):
         if self._native:
             self._act_low, self._act_high = native_action_bounds(c, kinds)
         else:
-            self._act_low = np.full((self._n, 2), -vmax)
-            self._act_high = np.full((self._n, 2), vmax)
+            self._act_low = np.full((self._n, c.world.dim), -vmax)
+            self._act_high = np.full((self._n, c.world.dim), vmax)
         tol = _ACTION_TOL * np.maximum(np.abs(self._act_low), np.abs(self._act_high))
         self._act_lo_lim, self._act_hi_lim = self._act_low - tol, self._act_high + tol
         if observe_heading is None:
@@ -323,11 +336,12 @@ class SwarmChemParallelEnv(ParallelEnv):
         self._vel_bound = _velocity_bound(c)
         self._obs_spaces: dict[str, spaces.Box] = {}
         self._act_spaces: dict[str, spaces.Box] = {}
-        S, M = c.n_species, c.max_bond
-        self._state_width = 4 + S + S * M
-        hi = np.concatenate([[np.inf, np.inf, self._vel_bound, self._vel_bound], np.ones(S),
+        S, M, D = c.n_species, c.max_bond, c.world.dim
+        self._dim = D
+        self._state_width = 2 * D + S + S * M
+        hi = np.concatenate([np.full(D, np.inf), np.full(D, self._vel_bound), np.ones(S),
                              np.full(S * M, self._n - 1.0)])
-        lo = np.concatenate([[-np.inf, -np.inf, -self._vel_bound, -self._vel_bound],
+        lo = np.concatenate([np.full(D, -np.inf), np.full(D, -self._vel_bound),
                              np.zeros(S), np.full(S * M, -1.0)])
         self.state_space = spaces.Box(np.tile(lo, self._n).astype(np.float32),
                                       np.tile(hi, self._n).astype(np.float32), dtype=np.float32)
@@ -384,9 +398,11 @@ class SwarmChemParallelEnv(ParallelEnv):
         except (TypeError, ValueError):
             places = None
         if places is None or len(places) != na or not all(
-                p is None or (p.shape == (2,) and np.all(np.isfinite(p))) for p in places):
+                p is None or (p.shape == (self._dim,) and np.all(np.isfinite(p)))
+                for p in places):
+            what = "(x, y)" if self._dim == 2 else "(x, y, z)"
             raise ValueError(f"reset(options={{'anchors': ...}}): expected {na} entries (one per "
-                             f"anchor, in anchor order), each a finite (x, y) or None, found "
+                             f"anchor, in anchor order), each a finite {what} or None, found "
                              f"{a!r}")
         return places
 
@@ -514,7 +530,7 @@ class SwarmChemParallelEnv(ParallelEnv):
                                "not started or has been truncated)")
         v = batch_of(actions, agents)  # a policy's BatchedDict: its array, no stacking
         if v is None:
-            try:  # itemgetter + one np.array call: the cheapest strict (n, 2) stacking
+            try:  # itemgetter + one np.array call: the cheapest strict (n, D) stacking
                 v = np.array(self._gather(actions), dtype=np.float64)
             except KeyError:
                 raise self._missing(actions) from None
@@ -526,7 +542,7 @@ class SwarmChemParallelEnv(ParallelEnv):
             if v.shape != (self._n, 2) or not ((v >= self._act_lo_lim).all()
                                                and (v <= self._act_hi_lim).all()):
                 raise self._bad_action(actions)  # also NaN (comparisons with NaN are False)
-        elif v.shape != (self._n, 2) or not np.abs(v).max() <= self._action_limit:
+        elif v.shape != (self._n, self._dim) or not np.abs(v).max() <= self._action_limit:
             raise self._bad_action(actions)  # also NaN (comparisons with NaN are False)
         if len(actions) != self._n:
             raise self._missing(actions)
@@ -580,7 +596,7 @@ class SwarmChemParallelEnv(ParallelEnv):
             i = self._index[a]
             try:
                 arr = np.asarray(x, dtype=np.float64)
-                ok = arr.shape == (2,) and bool(
+                ok = arr.shape == (self._dim,) and bool(
                     (arr >= self._act_lo_lim[i]).all() and (arr <= self._act_hi_lim[i]).all()
                     if self._native else np.abs(arr).max() <= self._action_limit)
             except (TypeError, ValueError):
@@ -593,21 +609,23 @@ class SwarmChemParallelEnv(ParallelEnv):
                     f"{hi[1]:g}] (action_mode='native'), found {x!r}; actions are not clipped "
                     "— clip them in the policy (np.clip(a, space.low, space.high))")
             if not ok:
+                D = self._dim
                 return ValueError(
-                    f"actions[{a!r}]: expected a finite velocity of shape (2,) inside the action "
-                    f"box [-{vmax}, {vmax}]^2 (m/s), found {x!r}; actions are not clipped — "
-                    "clip them in the policy (np.clip(a, -v_max, v_max))")
-        return ValueError("actions: expected one velocity of shape (2,) per agent")
+                    f"actions[{a!r}]: expected a finite velocity of shape ({D},) inside the "
+                    f"action box [-{vmax}, {vmax}]^{D} (m/s), found {x!r}; actions are not "
+                    "clipped — clip them in the policy (np.clip(a, -v_max, v_max))")
+        return ValueError(f"actions: expected one velocity of shape ({self._dim},) per agent")
 
     def state(self) -> np.ndarray:
         st = self.sim.state
         n, S, M = self._n, self.config.n_species, self.config.max_bond
+        D = self._dim
         out = np.empty((n, self._state_width), np.float32)
-        out[:, 0:2] = st.positions
-        out[:, 2:4] = st.velocities
-        out[:, 4:4 + S] = np.eye(S, dtype=np.float32)[st.species]
+        out[:, 0:D] = st.positions
+        out[:, D:2 * D] = st.velocities
+        out[:, 2 * D:2 * D + S] = np.eye(S, dtype=np.float32)[st.species]
         valid = np.arange(M) < st.bond_counts[:, :, None]
-        out[:, 4 + S:] = np.where(valid, st.bonds, -1).reshape(n, S * M)
+        out[:, 2 * D + S:] = np.where(valid, st.bonds, -1).reshape(n, S * M)
         return out.reshape(-1)
 
     # ---- rendering ------------------------------------------------------------------------
@@ -683,7 +701,7 @@ _OPTIONS = ("k_neighbours", "max_cycles", "reward_fn", "render_mode", "render_si
 def parallel_env(config="water", **options) -> SwarmChemParallelEnv:
     """The ``swarm_chem_v0`` ParallelEnv for ``config`` (preset name, YAML path, SwarmConfig).
 
-    Options: ``k_neighbours`` (48), ``max_cycles`` (20000), ``reward_fn``
+    Options: ``k_neighbours`` (None: 48, or 192 in 3-D), ``max_cycles`` (20000), ``reward_fn``
     (``MoleculeCountReward("delta")``), ``render_mode`` (None, "human", "rgb_array"),
     ``render_size`` ((600, 600)), ``initial_state`` (``callable(config, seed) -> SwarmState``),
     ``info_census`` (None; a tuple of formulas whose counts go into infos as ``census_counts``),

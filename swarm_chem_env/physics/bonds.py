@@ -118,8 +118,9 @@ def update_bonds(positions, species, prev_bonds, prev_counts, config):
     pos = np.ascontiguousarray(positions, dtype=np.float64)
     n = pos.shape[0] if pos.ndim == 2 else -1
     S = config.n_species
-    if pos.ndim != 2 or pos.shape[1] != 2 or n < 1:
-        raise ValueError(f"update_bonds: positions must have shape (n, 2), found {pos.shape}")
+    if pos.ndim != 2 or pos.shape[1] not in (2, 3) or n < 1:
+        raise ValueError(f"update_bonds: positions must have shape (n, 2) or (n, 3), found "
+                         f"{pos.shape}")
     if not np.all(np.isfinite(pos)):
         raise ValueError("update_bonds: positions contain NaN or inf")
     sp = np.asarray(species)

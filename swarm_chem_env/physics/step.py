@@ -64,7 +64,7 @@ def advance(state, tables, control, arena, step):
 
 @numba.njit(cache=True)
 def integrate(state, arena, v, motion):
-    """Externally commanded velocities ``v`` (n, 2) moved in place on the state's
+    """Externally commanded velocities ``v`` (n, D) moved in place on the state's
     pos/vel/heading by the robots' kinematics (:func:`.kinematics.move`; anchors keep theirs;
     ``motion``: :data:`.records.Motion`)."""
     move(state, arena, v, motion)
@@ -89,7 +89,7 @@ def advance_many(n_steps, state, tables, control, arena, step, out):
 def advance_batch(n_steps, active, state, tables, control, arena, steps, out):
     """B independent swarms of one config, each ``n_steps`` iterations of :func:`advance_many`,
     in one call. The records hold every swarm (leading axis b of every per-swarm array): state
-    pos (B, n, 2), vel, heading (B, n), bonds (B, n, S, M), counts (B, n, S), bounded (B, n);
+    pos (B, n, D), vel, heading (B, n), bonds (B, n, S, M), counts (B, n, S), bounded (B, n);
     tables bound_r (B, n), orbitals (B, S, S), bound_t (B, S); control seed (B,) uint64; steps
     (B,) int64, out (B, n_steps, 4); shared: species, anchor, ids, the other tables and the
     arena. Swarms with ``active[b]`` false are left as they are. Everything changes in place
