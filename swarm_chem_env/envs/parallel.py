@@ -86,8 +86,9 @@ senses every robot within λ = 0.8 m; in the paper's presets molecule blobs hold
 neighbours on average and at most the mid-30s (measured over 20000-step runs of water, methane,
 oxocarbon, polyamines), so 48 leaves margin and nothing is cut. A 3-D blob packs a ball instead
 of a disc: ≈ 80 neighbours on average and up to 157–172 (measured at iterations 100 … 4000 of
-water-3d, methane-3d, polyamines-3d, seed 3), hence 192. Beyond K a robot observes only its K nearest neighbours (the
-built-in controller always sees them all, so a GibbsPolicy with a too-small K diverges from it).
+water-3d, methane-3d, polyamines-3d, seed 3), hence 192. Beyond K a robot observes only its K
+nearest neighbours (the built-in controller always sees them all, so a GibbsPolicy with a
+too-small K diverges from it).
 
 State
 -----

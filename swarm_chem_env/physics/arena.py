@@ -43,8 +43,8 @@ from . import fixedmath
 from .potential import phi
 
 __all__ = ["SQUARE", "POLYGON", "WallTerm", "SquareArena", "PolygonArena", "arena_for",
-           "wall_features", "wall_energy", "wall_energy3", "wall_range", "visible_neighbours", "cast_ray",
-           "segments_cross"]
+           "wall_features", "wall_energy", "wall_energy3", "wall_range", "visible_neighbours",
+           "cast_ray", "segments_cross"]
 
 SQUARE = 0
 POLYGON = 1
