@@ -125,6 +125,11 @@ def _play(args) -> int:
     except ValueError as exc:  # ScriptError is one
         raise PlayError(str(exc)) from None
     config = load_config(args.config)
+    if config.world.dim == 3:
+        raise PlayError(f"{args.config}: expected a 2-D swarm, found world.dim 3; the play app "
+                        "edits the plane (clicks place and drag robots). Watch a 3-D swarm in "
+                        "the live window of parallel_env(config, render_mode='human') instead "
+                        "(drag to turn it)")
     if args.load_state is not None:
         try:
             sim = Simulator.load(args.load_state, config)

@@ -15,7 +15,7 @@ import numpy as np
 from .raster import BOND_COLOR, FLAG_COLOR, WALL_COLOR, bond_pairs, luminance, present_species
 from .scene import Scene
 
-__all__ = ["plot_snapshot", "plot_scene", "new_figure"]
+__all__ = ["plot_snapshot", "plot_scene", "plot_scene_3d", "new_figure"]
 
 
 def new_figure(figsize):
@@ -59,7 +59,9 @@ def plot_snapshot(
     flagged anchors).  Returns ``ax``.  :func:`plot_scene` draws the same from a
     :class:`~swarm_chem_env.render.scene.Scene`.
     """
-    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls)
+    dim = 3 if np.ndim(positions) == 2 and np.shape(positions)[1] == 3 else 2
+    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls,
+                              dim=dim)
     return plot_scene(ax, scene, positions, species, bonds, bond_counts, bounded=bounded,
                       flags=flags, title=title, margin=margin)
 
@@ -67,7 +69,11 @@ def plot_snapshot(
 def plot_scene(ax, scene: Scene, positions, species, bonds, bond_counts, *, bounded=None,
                flags=None, title: str | None = None, margin: float = 0.1):
     """:func:`plot_snapshot` with the fixed parts (arena, radii, colours, names, walls) taken
-    from ``scene``; the legend is drawn when the scene has names. Returns ``ax``."""
+    from ``scene``; the legend is drawn when the scene has names. Returns ``ax``. A 3-D scene
+    is drawn by :func:`plot_scene_3d` (``ax`` then a 3-D Axes)."""
+    if scene.dim == 3:
+        return plot_scene_3d(ax, scene, positions, species, bonds, bond_counts, bounded=bounded,
+                             flags=flags, title=title)
     s = scene.check(positions, species, bonds, bond_counts, bounded, None, flags)
     try:
         from matplotlib.patches import Polygon, Rectangle
@@ -95,6 +101,58 @@ def plot_scene(ax, scene: Scene, positions, species, bonds, bond_counts, *, boun
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])
+    if title is not None:
+        ax.set_title(title)
+    return ax
+
+
+def plot_scene_3d(ax, scene: Scene, positions, species, bonds, bond_counts, *, bounded=None,
+                  flags=None, title: str | None = None, azimuth: float = 30.0,
+                  elevation: float = 20.0):
+    """A 3-D snapshot (positions (n, 3)) into a matplotlib 3-D ``Axes``
+    (``fig.add_subplot(projection="3d")``): the cube's edges, bonds as grey lines, robots as
+    spheres' markers of their species colour, saturated robots with a dark edge; matplotlib's
+    depth shading fades the far ones. Seen from ``azimuth``/``elevation`` degrees. Returns
+    ``ax``."""
+    from matplotlib.lines import Line2D
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+    if getattr(ax, "name", "") != "3d":
+        raise ValueError("plot_scene_3d: expected a 3-D Axes, found a 2-D one; fix: "
+                         "fig.add_subplot(projection='3d')")
+    s = scene.check(positions, species, bonds, bond_counts, bounded, None, flags)
+    from .projection import cube_edges
+
+    W = scene.half_width
+    wall = np.array(WALL_COLOR) / 255.0
+    ax.add_collection3d(Line3DCollection(cube_edges(W), colors=[wall], linewidths=0.8))
+    pairs = bond_pairs(s.bonds, s.bond_counts)
+    if pairs.size:
+        segs = np.stack([s.positions[pairs[:, 0]], s.positions[pairs[:, 1]]], axis=1)
+        ax.add_collection3d(Line3DCollection(segs, colors=[np.array(BOND_COLOR) / 255.0],
+                                             linewidths=0.8))
+    rgb = scene.colors.astype(np.float64) / 255.0
+    pos = s.positions
+    finite = np.all(np.isfinite(pos), axis=1)
+    # marker area in points² from the true radius: the axes span ~2W over ~3 inches
+    size = (scene.radii[s.species] / (2.0 * W) * 3.0 * 72.0 * 2.0) ** 2
+    edge = np.where((s.bounded if s.bounded is not None else np.zeros(len(pos), bool))[:, None],
+                    np.array([[0.15, 0.15, 0.15]]), rgb[s.species] * 0.6)
+    ax.scatter(pos[finite, 0], pos[finite, 1], pos[finite, 2], s=size[finite],
+               c=rgb[s.species[finite]], edgecolors=edge[finite], linewidths=0.6,
+               depthshade=True)
+    if scene.names is not None:
+        handles = [Line2D([], [], marker="o", linestyle="", markerfacecolor=rgb[k],
+                          markeredgecolor=rgb[k] * 0.6, label=scene.names[k])
+                   for k in present_species(s.species)]
+        ax.legend(handles=handles, loc="upper right", fontsize="small", frameon=False)
+    for set_lim in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
+        set_lim(-W, W)
+    ax.set_box_aspect((1.0, 1.0, 1.0))
+    ax.view_init(elev=elevation, azim=azimuth)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_zticks([])
     if title is not None:
         ax.set_title(title)
     return ax

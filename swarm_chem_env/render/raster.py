@@ -207,8 +207,9 @@ def validate_swarm(positions, species, bonds, bond_counts, n_types: int, bounded
     """Checked arrays of one snapshot of a swarm with ``n_types`` species types:
     ``(positions, species, bonds, bond_counts, bounded or None, velocities or None)``."""
     pos = np.asarray(positions, dtype=np.float64)
-    if pos.ndim != 2 or pos.shape[1] != 2:
-        raise ValueError(f"positions must have shape (n, 2) metres, found {pos.shape}")
+    if pos.ndim != 2 or pos.shape[1] not in (2, 3):
+        raise ValueError(f"positions must have shape (n, 2) (or (n, 3), a 3-D swarm) metres, "
+                         f"found {pos.shape}")
     n = pos.shape[0]
     spc = _as_int_array(species, "species", 1)
     if spc.shape != (n,):
@@ -244,8 +245,9 @@ def validate_swarm(positions, species, bonds, bond_counts, n_types: int, bounded
         vel = None
     else:
         vel = np.asarray(velocities, dtype=np.float64)
-        if vel.shape != (n, 2):
-            raise ValueError(f"velocities must have shape (n, 2) = ({n}, 2), found {vel.shape}")
+        if vel.shape != pos.shape:
+            raise ValueError(f"velocities must have the positions' shape {pos.shape}, found "
+                             f"{vel.shape}")
     return pos, spc, bnd, cnt, sat, vel
 
 

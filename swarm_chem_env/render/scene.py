@@ -25,6 +25,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .font import blit_text
+from .projection import View3D, draw_swarm_3d
 from .raster import (
     BACKGROUND_COLOR,
     MIN_RADIUS_PX,
@@ -95,6 +96,8 @@ class Scene:
         symbols: one chemical symbol per species type, or None.
         walls: closed polygons ((k, 2) float64 arrays, metres) drawn instead of the square of
             ``half_width``, or None for the square.
+        dim: 2, or 3: the swarm lives in the cube [-W, W]^3 and is drawn through a turning
+            view (:mod:`.projection`): frames take (n, 3) positions.
     """
 
     half_width: float
@@ -103,19 +106,25 @@ class Scene:
     names: tuple[str, ...] | None = None
     symbols: tuple[str, ...] | None = None
     walls: tuple[np.ndarray, ...] | None = None
+    dim: int = 2
 
     @classmethod
     def from_arrays(cls, half_width, radii, species_names: Sequence[str] | None = None, *,
-                    colors=None, walls=None, symbols: Sequence[str] | None = None) -> Scene:
+                    colors=None, walls=None, symbols: Sequence[str] | None = None,
+                    dim: int = 2) -> Scene:
         """Checked scene from plain values (what :func:`render_frame` takes): ``radii`` one per
         species type (metres), ``colors`` (S, 3) RGB 0-255 or None for the default palette,
-        ``walls`` closed polygons or None for the square. ValueError on bad input."""
+        ``walls`` closed polygons or None for the square, ``dim`` 2 or 3 (the cube). ValueError
+        on bad input."""
         hw = check_half_width(half_width)
         r = check_radii(radii)
         col = check_colors(colors, r.shape[0])
+        if dim not in (2, 3) or (dim == 3 and walls is not None):
+            raise ValueError(f"dim: expected 2, or 3 without walls (the cube), found {dim!r}"
+                             f"{' with walls' if walls is not None else ''}")
         polys = None if walls is None else tuple(_frozen(p) for p in check_walls(walls))
         return cls(hw, _frozen(r), _frozen(col), _names(species_names, r.shape[0]),
-                   _names(symbols, r.shape[0], "symbols"), polys)
+                   _names(symbols, r.shape[0], "symbols"), polys, int(dim))
 
     @classmethod
     def from_config(cls, config: Any, *, colors=None, legend: bool = True) -> Scene:
@@ -128,15 +137,16 @@ class Scene:
         walls = world.walls if world.arena == "polygon" and world.walls else None
         return cls.from_arrays(world.half_width, config.radii,
                                config.species_names if legend else None, colors=colors,
-                               walls=walls, symbols=config.symbols)
+                               walls=walls, symbols=config.symbols, dim=world.dim)
 
     @property
     def n_types(self) -> int:
         return int(self.radii.shape[0])
 
     def layout(self, size: tuple[int, int]) -> FrameLayout:
-        """The pixel layout of a (width, height) frame of this arena."""
-        return FrameLayout(self.half_width, size)
+        """The pixel layout of a (width, height) frame of this arena (3-D: of the cube's
+        circumscribed sphere, radius √3·W, which holds every view of the cube)."""
+        return FrameLayout(self.half_width * (3.0 ** 0.5 if self.dim == 3 else 1.0), size)
 
     def radius_px(self, layout: FrameLayout) -> np.ndarray:
         """(S,) drawn radius in pixels per species type: ``max(radius * scale, 1.5)``."""
@@ -150,7 +160,10 @@ class Scene:
         return [np.array([(-hw, -hw), (hw, -hw), (hw, hw), (-hw, hw)])]
 
     def draw_walls(self, img: np.ndarray, layout: FrameLayout) -> None:
-        """The walls into ``img``: every polygon edge when ``walls`` is given, else the square."""
+        """The walls into ``img``: every polygon edge when ``walls`` is given, else the square
+        (3-D: nothing; the cube's edges depend on the view and are drawn with the swarm)."""
+        if self.dim == 3:
+            return
         if self.walls is None:
             draw_walls(img, layout)
         else:
@@ -161,6 +174,9 @@ class Scene:
         """Checked arrays of one snapshot (shapes as :func:`render_frame` documents them)."""
         pos, spc, bnd, cnt, sat, vel = validate_swarm(
             positions, species, bonds, bond_counts, self.n_types, bounded, velocities)
+        if pos.shape[1] != self.dim:
+            raise ValueError(f"positions: expected shape (n, {self.dim}) for this {self.dim}-D "
+                             f"scene, found {pos.shape}; fix: Scene.from_config(config)")
         if flags is not None:
             flags = np.asarray(flags)
             if flags.shape != (pos.shape[0],):
@@ -185,20 +201,27 @@ class Scene:
         return bg
 
     def draw(self, out: np.ndarray, bg: np.ndarray, s: SwarmArrays, *, line: str = "",
-             legend: bool = True) -> FrameLayout:
+             legend: bool = True, view: View3D | None = None) -> FrameLayout:
         """Draw snapshot ``s`` into ``out`` over ``bg`` (:meth:`background` of out's size): the
         swarm, flags, then the top band (and the legend band when ``legend``) restored from
         ``bg`` so robots pushed past the walls never hide the text, then ``line`` in the top
-        band. No input checks (see :meth:`check`). Returns the layout."""
+        band; a 3-D swarm through ``view`` (default :class:`~.projection.View3D`). No input
+        checks (see :meth:`check`). Returns the layout."""
         h, w = out.shape[:2]
         np.copyto(out, bg)
         layout = self.layout((w, h))
-        rows, cols, radius_px = draw_swarm(out, layout, s.positions, s.species, s.bonds,
-                                           s.bond_counts, s.velocities, self.radii,
-                                           self.colors, s.bounded)
+        if self.dim == 3:
+            rows, cols, robot_px = draw_swarm_3d(
+                out, layout, self.half_width, view or View3D(), s.positions, s.species,
+                s.bonds, s.bond_counts, self.radii, self.colors, s.bounded)
+        else:
+            rows, cols, radius_px = draw_swarm(out, layout, s.positions, s.species, s.bonds,
+                                               s.bond_counts, s.velocities, self.radii,
+                                               self.colors, s.bounded)
+            robot_px = radius_px[s.species]
         if s.flags is not None and np.any(s.flags):
             ok = s.flags & np.isfinite(rows) & np.isfinite(cols)
-            draw_flags(out, rows[ok], cols[ok], radius_px[s.species[ok]])
+            draw_flags(out, rows[ok], cols[ok], robot_px[ok])
         out[:TEXT_BAND] = bg[:TEXT_BAND]
         if line:
             blit_text(out, line, TEXT_BAND_PAD, SIDE_MARGIN, TEXT_COLOR)
@@ -209,16 +232,20 @@ class Scene:
     def frame(self, positions, species, bonds, bond_counts, bounded=None, *,
               step: int | None = None, text: str | None = None,
               size: tuple[int, int] = (600, 600), velocities=None, legend: bool = True,
-              flags=None) -> np.ndarray:
+              flags=None, view: View3D | None = None) -> np.ndarray:
         """:func:`render_frame` of this scene: a new (H, W, 3) uint8 frame; the legend (when
-        the scene has names and ``legend``) lists the species types present."""
+        the scene has names and ``legend``) lists the species types present. A 3-D scene draws
+        through ``view``, by default the view turning with ``step``
+        (:meth:`~.projection.View3D.at`)."""
         wh = check_size(size)
         s = self.check(positions, species, bonds, bond_counts, bounded, velocities, flags)
         legend = legend and self.names is not None
         present = present_species(s.species) if legend else None
         out = np.empty((wh[1], wh[0], 3), np.uint8)
+        if self.dim == 3 and view is None:
+            view = View3D.at(step)
         self.draw(out, self.background(wh, present), s, line=_top_line(step, text),
-                  legend=legend)
+                  legend=legend, view=view)
         return out
 
 
@@ -247,11 +274,13 @@ def render_frame(
     species_names: Sequence[str] | None = None,
     walls=None,
     flags=None,
+    view: View3D | None = None,
 ) -> np.ndarray:
     """Rasterise one swarm snapshot into an RGB image.
 
     Args:
-        positions: (n, 2) float metres.
+        positions: (n, 2) float metres; (n, 3) for a 3-D swarm in the cube [-W, W]^3, drawn
+            through ``view`` (default: the view turning with ``step``, :mod:`.projection`).
         species: (n,) int type index per robot (0..S-1).
         bonds: (n, S, M) int directed bond lists, padded with -1.
         bond_counts: (n, S) int number of valid entries of ``bonds[i, k]``.
@@ -277,6 +306,8 @@ def render_frame(
         (height, width, 3) uint8 RGB array.  White background; arena walls, bonds (grey, each
         unordered pair once), robots as filled discs, then the text band.
     """
-    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls)
+    dim = int(np.shape(positions)[1]) if np.ndim(positions) == 2 else 2
+    scene = Scene.from_arrays(half_width, radii, species_names, colors=colors, walls=walls,
+                              dim=3 if dim == 3 else 2)
     return scene.frame(positions, species, bonds, bond_counts, bounded, step=step, text=text,
-                       size=size, velocities=velocities, flags=flags)
+                       size=size, velocities=velocities, flags=flags, view=view)

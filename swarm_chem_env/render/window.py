@@ -7,12 +7,14 @@ frames (:meth:`Viewer.frame`) needs only numpy.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from .projection import View3D
 from .raster import check_frame, check_size
 from .scene import Scene
 
@@ -31,7 +33,9 @@ class Viewer:
     :meth:`frame` returns an RGB array (``render_mode="rgb_array"``); :meth:`show` displays one in
     a pygame window opened on first use (``render_mode="human"``).  The SDL video driver comes
     from the environment (``SDL_VIDEODRIVER=dummy`` runs headless).  :meth:`show` returns False
-    once the user has closed the window; later calls are then no-ops.
+    once the user has closed the window; later calls are then no-ops.  A 3-D swarm (``dim=3``)
+    turns with the step, and dragging with the left mouse button turns it further
+    (:meth:`on_drag`).
     """
 
     def __init__(
@@ -46,10 +50,12 @@ class Viewer:
         title: str = "swarm_chem_env",
         walls=None,
         flag_anchors: bool = False,
+        dim: int = 2,
     ):
         # the fixed drawing parameters, checked once
         self.scene = Scene.from_arrays(half_width, radii, species_names, colors=colors,
-                                       walls=walls)
+                                       walls=walls, dim=dim)
+        self.drag = (0.0, 0.0)  # 3-D: the view turned by mouse drag (azimuth, elevation, rad)
         self.half_width = self.scene.half_width
         self.radii = self.scene.radii
         self.species_names = self.scene.names
@@ -72,7 +78,7 @@ class Viewer:
         ``Viewer.from_scene(Scene.from_config(cfg), flag_anchors=True)``); ``kwargs``: ``fps``,
         ``title``, ``flag_anchors``."""
         return cls(scene.half_width, scene.radii, scene.names, size, colors=scene.colors,
-                   walls=scene.walls, **kwargs)
+                   walls=scene.walls, dim=scene.dim, **kwargs)
 
     def __repr__(self) -> str:
         return (
@@ -93,10 +99,15 @@ class Viewer:
         legend: bool = True,
         flags=None,
     ) -> np.ndarray:
-        """RGB frame (H, W, 3) uint8 of the given arrays (see :func:`render_frame`)."""
+        """RGB frame (H, W, 3) uint8 of the given arrays (see :func:`render_frame`); a 3-D
+        swarm through the view turning with ``step``, turned further by the window's mouse
+        drags (:attr:`drag`)."""
+        view = None
+        if self.scene.dim == 3:
+            view = View3D.at(step).turned(*self.drag)
         return self.scene.frame(positions, species, bonds, bond_counts, bounded, step=step,
                                 text=text, size=self.size, velocities=velocities,
-                                legend=legend, flags=flags)
+                                legend=legend, flags=flags, view=view)
 
     def frame_from_state(
         self, state, *, text: str | None = None, show_velocities: bool = False
@@ -143,12 +154,24 @@ class Viewer:
                 self.close()
                 self.user_closed = True
                 return False
+            if event.type == pg.MOUSEMOTION and event.buttons[0]:
+                self.on_drag(*event.rel)
         surface = pg.surfarray.make_surface(np.ascontiguousarray(img.swapaxes(0, 1)))
         self._screen.blit(surface, (0, 0))
         pg.display.flip()
         if self.fps is not None:
             self._clock.tick(self.fps)
         return True
+
+    def on_drag(self, dx: float, dy: float) -> None:
+        """A mouse drag of (dx, dy) pixels turns a 3-D view: 0.5° per pixel, right turns the
+        cube to the right, down tilts it towards the viewer (from the next frame on)."""
+        k = math.radians(0.5)
+        lim = math.radians(89.0)
+        az, el = self.drag
+        self.drag = (az + k * dx, el + k * dy)
+        base = View3D.at(0).elevation
+        self.drag = (self.drag[0], min(max(self.drag[1], -lim - base), lim - base))
 
     @property
     def is_open(self) -> bool:

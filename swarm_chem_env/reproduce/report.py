@@ -377,12 +377,17 @@ def plot_snapshots(exps: Sequence[ExperimentRuns], path: str | Path, *, dpi: int
     axes = fig.subplots(nrows, ncols, squeeze=False)
     for ax in axes.flat[k:]:
         ax.set_axis_off()
-    for ax, e in zip(axes.flat, exps, strict=False):
+    for i, (ax, e) in enumerate(zip(axes.flat, exps, strict=False)):
         st = store.read_state(e.paths[0])
         f = e.finals[0]["final"]
         view = _present_types(st)
+        dim = int(np.shape(st["positions"])[1])
+        if dim == 3:  # a 3-D swarm: a 3-D Axes in this panel's place
+            ax.remove()
+            ax = fig.add_subplot(nrows, ncols, i + 1, projection="3d")
         # no names: the legend goes under the arena, below
-        scene = Scene.from_arrays(float(st["half_width"]), view["radii"], colors=view["colors"])
+        scene = Scene.from_arrays(float(st["half_width"]), view["radii"], colors=view["colors"],
+                                  dim=dim)
         plot_scene(
             ax, scene, st["positions"], view["species"], view["bonds"], view["bond_counts"],
             bounded=st["bounded"],
