@@ -286,3 +286,38 @@ def test_design_env_and_exhaustive_search_in_3d():
     # the best class is one of the paper's (H→H 0; at 200 iterations the H→H 1 class still
     # leaves an H₂ in 3-D, so only one of them scores 1.0 here)
     assert res.best_score == 1.0 and res.best_class_id in paper
+
+
+# ---- the result scripts, at a tiny size -----------------------------------------------------
+
+def test_figure_3d_script_writes_the_gif_and_the_snapshot(tmp_path):
+    import json
+
+    from conftest import run_script
+    from PIL import Image
+
+    proc = run_script("benchmarks/figure_3d.py", "--steps", "30", "--every", "10", "--size",
+                      "96", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    last = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert last["steps"] == 30 and sum(last["census"].values()) == last["molecules"]
+    with Image.open(tmp_path / "water_3d.gif") as gif:
+        assert gif.size == (96, 96) and gif.n_frames == 4  # steps 0, 10, 20, 30
+    assert (tmp_path / "water_3d.png").stat().st_size > 0
+
+
+def test_bench_3d_script_prints_both_dimensions(tmp_path):
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    proc = subprocess.run([sys.executable, str(repo / "benchmarks" / "bench_3d.py"), "--sizes",
+                           "60", "--warmup", "20", "--steps", "10", "--json"],
+                          capture_output=True, text=True, timeout=600, cwd=repo)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    row = json.loads(proc.stdout.strip().splitlines()[-1])["sizes"]["60"]
+    assert row["2d"]["us_per_robot_step"] > 0 and row["3d"]["us_per_robot_step"] > 0
+    assert row["ratio_3d_vs_2d"] == pytest.approx(
+        row["3d"]["us_per_robot_step"] / row["2d"]["us_per_robot_step"])
