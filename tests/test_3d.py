@@ -321,3 +321,13 @@ def test_bench_3d_script_prints_both_dimensions(tmp_path):
     assert row["2d"]["us_per_robot_step"] > 0 and row["3d"]["us_per_robot_step"] > 0
     assert row["ratio_3d_vs_2d"] == pytest.approx(
         row["3d"]["us_per_robot_step"] / row["2d"]["us_per_robot_step"])
+
+
+def test_the_marl_batch_refuses_a_3d_task_with_one_line():
+    from swarm_chem_env.marl.batch import SwarmBatchEnv
+    from swarm_chem_env.marl.tasks import get_task
+
+    task = dataclasses.replace(get_task("water-mini"), name="water-3d-task", preset="water-3d",
+                               counts=())
+    with pytest.raises(ValueError, match=r"expected a 2-D swarm, found world.dim 3"):
+        SwarmBatchEnv(task, num_envs=2)

@@ -181,6 +181,11 @@ class SwarmBatchEnv:
         if c.anchor_schedule:
             raise ValueError(f"task {self.task.name!r}: its swarm has an anchor_schedule, which "
                              "the batched env does not run; use swarm_chem_v0")
+        if c.world.dim != 2:
+            raise ValueError(f"task {self.task.name!r}: expected a 2-D swarm, found world.dim "
+                             f"{c.world.dim}; the batched MARL env, its models and its TorchRL "
+                             "specs are planar: use swarm_chem_v0 (parallel_env) or SwarmBatch "
+                             "for 3-D swarms")
         self._sim = sim = Simulator(c, seed=0)
         if np.any(sim.kernel_inputs.kinds != HOLONOMIC):
             raise ValueError(f"task {self.task.name!r}: the batched env takes holonomic robots "
