@@ -13,7 +13,10 @@ kind   name        walls
                    sensed wall, Σ Φ(0.5·‖p − o‖; +16) over wall points o every 0.1 m on the
                    wall's chord inside a circle of radius 0.8·safezone around the predicted
                    position p = q + u·dt (the chord's two ends included). Every robot sees
-                   every other (the arena is convex).
+                   every other (the arena is convex). In 3-D (``world.dim`` 3) the cube
+                   [−W, W]³: 12 features (offsets to x=±W, y=±W, z=±W, then the masks), and
+                   each sensed wall adds the disc of its points inside the sphere of radius
+                   0.8·safezone, cut into chords by the same rule (:func:`_disc_energy`).
 1      polygon     walls and obstacles as closed polygons (``world.walls``; default: the square
                    of ``half_width``). Features (R = ``world.n_rays``, 32): the length of each
                    ray θ_r = r·``ray_step`` (0.2 rad, world frame) from the robot to the first
