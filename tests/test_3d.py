@@ -331,3 +331,33 @@ def test_the_marl_batch_refuses_a_3d_task_with_one_line():
                                counts=())
     with pytest.raises(ValueError, match=r"expected a 2-D swarm, found world.dim 3"):
         SwarmBatchEnv(task, num_envs=2)
+
+
+def test_three_d_results_script_compares_with_the_2d_summary(tmp_path):
+    import json
+
+    from conftest import run_script
+
+    from swarm_chem_env.cli import main as cli
+
+    store = tmp_path / "store"
+    assert cli(["reproduce", "water-3d", "--runs", "2", "--steps", "40", "--out", str(store),
+                "--workers", "1", "--no-figures"]) == 0
+    ref = tmp_path / "summary.csv"
+    ref.write_text("experiment,n_runs,velocity_error_mean,velocity_error_ci,"
+                   "remaining_bonds_mean,remaining_bonds_ci,molecules_mean,molecules_ci\n"
+                   "water,100,0.18,0.01,0.16,0.14,59.92,0.07\n")
+    proc = run_script("benchmarks/three_d_results.py", store, "--reference", ref, "--out",
+                      tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    res = json.loads((tmp_path / "out" / "results.json").read_text())
+    (row,) = res["rows"]
+    finals = [json.loads((store / "water-3d" / f"run_00{r}" / "final.json").read_text())
+              for r in (0, 1)]
+    assert row["runs"] == 2 and row["ideal"] == 60 and row["target"] == "H2O"
+    assert row["molecules"] == pytest.approx(
+        sum(f["final"]["molecules"] for f in finals) / 2)
+    assert row["target_complete"] == pytest.approx(
+        sum(f["census"].get("H2O", 0) for f in finals) / 2)
+    assert row["ref_molecules_fraction"] == pytest.approx(59.92 / 60)
+    assert "| water-3d | 2 |" in (tmp_path / "out" / "table.md").read_text()
