@@ -277,7 +277,7 @@ def test_species_colors_palette():
 @pytest.mark.parametrize(
     "change, match",
     [
-        (dict(positions=np.zeros((3, 3))), "positions"),
+        (dict(positions=np.zeros((3, 4))), "positions"),
         (dict(species=np.zeros(2, np.int32)), "species"),
         (dict(species=np.array([0, 4, 1])), "radii"),
         (dict(bonds=-np.ones((3, 4), np.int32)), "bonds"),

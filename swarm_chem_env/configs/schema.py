@@ -436,15 +436,8 @@ class SwarmConfig:
                     "give it an orbital towards a present species that has one back"
                 )
         n_anchor = sum(s.count for s in sp if s.anchor)
-        ap = tuple(tuple(number(f"anchor_positions[{i}]", c) for c in p)
-                   for i, p in enumerate(self.anchor_positions))
-        D = self.world.dim
-        if ap and (len(ap) != n_anchor or any(len(p) != D for p in ap)):
-            what = "(x, y) pairs" if D == 2 else "(x, y, z) triples"
-            raise fail("anchor_positions", f"{n_anchor} {what}, one per anchor robot",
-                        self.anchor_positions, "or leave it empty for random anchor positions")
-        object.__setattr__(self, "anchor_positions", ap)
-        if D == 3:
+        self._check_anchor_positions(n_anchor)
+        if self.world.dim == 3:
             self._check_3d()
         moves = []
         for i, m in enumerate(self.anchor_schedule):
@@ -470,6 +463,17 @@ class SwarmConfig:
         h = self.controller.hydrogen_type
         if h is not None and not 0 <= h < S:
             raise fail("controller.hydrogen_type", f"a type index in [0, {S}) or null", h)
+
+    def _check_anchor_positions(self, n_anchor: int) -> None:
+        """``anchor_positions``: empty, or one point of ``world.dim`` coordinates per anchor."""
+        ap = tuple(tuple(number(f"anchor_positions[{i}]", c) for c in p)
+                   for i, p in enumerate(self.anchor_positions))
+        D = self.world.dim
+        if ap and (len(ap) != n_anchor or any(len(p) != D for p in ap)):
+            what = "(x, y) pairs" if D == 2 else "(x, y, z) triples"
+            raise fail("anchor_positions", f"{n_anchor} {what}, one per anchor robot",
+                        self.anchor_positions, "or leave it empty for random anchor positions")
+        object.__setattr__(self, "anchor_positions", ap)
 
     def _check_3d(self) -> None:
         """What a 3-D swarm cannot have: differential drive, anchor moves (they are (x, y))."""

@@ -27,7 +27,7 @@ from .raster import (
     MIN_RADIUS_PX,
     WALL_COLOR,
     FrameLayout,
-    _draw_robots,
+    draw_robots,
     bond_pairs,
     draw_segments,
 )
@@ -130,6 +130,6 @@ def draw_swarm_3d(img, layout: FrameLayout, half_width: float, view: View3D, pos
             r_k = np.maximum(base_px * (FAR_SCALE + (1.0 - FAR_SCALE) * (k + 0.5) / LAYERS),
                              MIN_RADIUS_PX)
             faded = np.stack([_fade(c, fade) for c in colors])
-            _draw_robots(img, rows[sel], cols[sel], spc[sel], r_k, faded,
+            draw_robots(img, rows[sel], cols[sel], spc[sel], r_k, faded,
                          None if sat is None else sat[sel])
     return rows, cols, radius_px

@@ -38,7 +38,7 @@ __all__ = [
     # the drawing primitives the live window (swarm_chem_env.play) draws with
     "FrameLayout", "TEXT_BAND", "TEXT_BAND_PAD", "SIDE_MARGIN", "MIN_RADIUS_PX", "WALL_WIDTH",
     "check_colors", "disc_pixels", "draw_legend", "draw_polygons", "draw_segments",
-    "draw_swarm", "draw_walls", "stamp",
+    "draw_robots", "draw_swarm", "draw_walls", "stamp",
     # the input checks and helpers the scene, the window, the video writer and the figures share
     "check_size", "check_half_width", "check_radii", "check_walls", "check_frame",
     "validate_swarm", "present_species", "bond_pairs", "luminance", "draw_flags",
@@ -334,7 +334,9 @@ def luminance(rgb) -> float:
     return 0.299 * r + 0.587 * g + 0.114 * b
 
 
-def _draw_robots(img, rows, cols, species, radius_px, colors, bounded) -> None:
+def draw_robots(img, rows, cols, species, radius_px, colors, bounded) -> None:
+    """Robots as discs of their type's radius (pixels) and colour, a darker rim on discs of
+    2.5 px and more, a dot on saturated ones (``bounded``, or None)."""
     finite = np.isfinite(rows) & np.isfinite(cols)
     for t in range(radius_px.shape[0]):
         sel = finite & (species == t)
@@ -452,7 +454,7 @@ def draw_swarm(img, layout, pos, spc, bnd, cnt, vel, radii, colors, sat):
         tip_r, tip_c = layout.rows_cols(pos + _VELOCITY_SECONDS * vel)
         draw_segments(img, rows, cols, tip_r, tip_c, VELOCITY_COLOR, 1)
     radius_px = np.maximum(radii * layout.scale, MIN_RADIUS_PX)
-    _draw_robots(img, rows, cols, spc, radius_px, colors, sat)
+    draw_robots(img, rows, cols, spc, radius_px, colors, sat)
     return rows, cols, radius_px
 
 
