@@ -67,6 +67,17 @@ def _insert(bj, bd, k, j, d):
 
 
 @numba.njit(cache=True, inline="always")
+def _consider(d2, i, j, lam, lam2, bj, bd, k):
+    """Robot j at squared distance ``d2`` from robot i: into i's list bj/bd[:k] if it is
+    another robot within λ (‖·‖ + 1e-9 ≤ λ; ``lam2`` the loose squared pre-test); returns the
+    list's length."""
+    if d2 > lam2 or j == i:
+        return k
+    d = math.sqrt(d2) + 1.0e-9
+    return _insert(bj, bd, k, j, d) if d <= lam else k
+
+
+@numba.njit(cache=True, inline="always")
 def _append(index, dist, m, bj, bd, k):
     """Append one robot's list bj/bd[:k] to the CSR arrays (grown when full)."""
     if m + k > index.shape[0]:
@@ -147,12 +158,7 @@ def _lists3(pos, lam):
                     dx = pos[j, 0] - xi
                     dy = pos[j, 1] - yi
                     dz = pos[j, 2] - zi
-                    d2 = dx * dx + dy * dy + dz * dz
-                    if d2 > lam2 or j == i:
-                        continue
-                    d = math.sqrt(d2) + 1.0e-9
-                    if d <= lam:
-                        k = _insert(bj, bd, k, j, d)
+                    k = _consider(dx * dx + dy * dy + dz * dz, i, j, lam, lam2, bj, bd, k)
         index, dist, m = _append(index, dist, m, bj, bd, k)
         start[i + 1] = m
     return start, index[:m], dist[:m]
@@ -187,12 +193,7 @@ def neighbour_lists(pos, lam):
                 j = order[s]
                 dx = pos[j, 0] - xi
                 dy = pos[j, 1] - yi
-                d2 = dx * dx + dy * dy
-                if d2 > lam2 or j == i:
-                    continue
-                d = math.sqrt(d2) + 1.0e-9
-                if d <= lam:
-                    k = _insert(bj, bd, k, j, d)
+                k = _consider(dx * dx + dy * dy, i, j, lam, lam2, bj, bd, k)
         index, dist, m = _append(index, dist, m, bj, bd, k)
         start[i + 1] = m
     return start, index[:m], dist[:m]

@@ -233,6 +233,27 @@ class _Lanes(NamedTuple):
 
 
 @numba.njit(cache=True, inline="always")
+def _lanes(c):
+    """The pair term's constants of the :class:`Controller` ``c`` as float32 and float64
+    :class:`_Lanes`."""
+    f = np.float32
+    return (_Lanes(f(c.A), f(c.B), f(c.C), f(c.phi_scale), f(c.lam), f(1.0), f(1.0e-9), f(0.0)),
+            _Lanes(c.A, c.B, c.C, c.phi_scale, c.lam, 1.0, 1.0e-9, 0.0))
+
+
+@numba.njit(cache=True, inline="always")
+def _slot(row, t, pair, ti, sat_i, S):
+    """A neighbour slot's type tj, bonded flag, I_ij, distance scale and penalty code, from its
+    type one-hot at ``row[t:t + S]`` (then "in my partition", "saturated") and the robot's own
+    type ``ti`` and saturation flag."""
+    tj = _one_hot_type(row, t, S)
+    bonded = row[t + S] > 0.5
+    I = _interaction(pair, ti, tj, bonded, sat_i, row[t + S + 1] > 0.5)
+    pscale = pair[P_SCALE_BONDED if bonded else P_SCALE_NONBONDED, ti, tj]
+    return tj, bonded, I, pscale, pair[P_PENALTY_CODE, ti, tj]
+
+
+@numba.njit(cache=True, inline="always")
 def _pair_terms(nbr, attracting, s, n1, ln):
     """Φ(phs·d; Q) with d = pscale·(‖c + u·dt‖ + eps) of one neighbour ``nbr`` = (cx, cy, Q,
     pscale, penalty code) for every candidate (the float64 arrays of :class:`_Scratch`
@@ -389,19 +410,14 @@ def _energies(row, s, c, sp):
     band_possible = c.safezone < c.lam
     _start(s, c, n1, mass[ti])
     f = np.float32
-    l32 = _Lanes(f(c.A), f(c.B), f(c.C), f(c.phi_scale), f(c.lam), f(1.0), f(1.0e-9), f(0.0))
-    l64 = _Lanes(c.A, c.B, c.C, c.phi_scale, c.lam, 1.0, 1.0e-9, 0.0)
+    l32, l64 = _lanes(c)
     consensus = False
     penalised = False
     for sl in range(k_slots):
         b = nb + sl * stride
         if row[b + NBR_MASK] < 0.5:
             break
-        tj = _one_hot_type(row, b + NBR_TYPE, S)
-        bonded = row[b + NBR_TYPE + S] > 0.5
-        I = _interaction(pair, ti, tj, bonded, sat_i, row[b + NBR_TYPE + S + 1] > 0.5)
-        pscale = pair[P_SCALE_BONDED if bonded else P_SCALE_NONBONDED, ti, tj]
-        code = pair[P_PENALTY_CODE, ti, tj]
+        tj, bonded, I, pscale, code = _slot(row, b + NBR_TYPE, pair, ti, sat_i, S)
         # p − p_j = (q_i − q_j) + (u − v_j)·dt, with q_j − q_i and v_j − v_i observed
         vjx = vx + np.float64(row[b + NBR_DVX])
         vjy = vy + np.float64(row[b + NBR_DVY])
@@ -568,19 +584,14 @@ def _energies3(row, s, c, sp):
     band_possible = c.safezone < c.lam
     _start(s, c, n1, mass[ti])
     f = np.float32
-    l32 = _Lanes(f(c.A), f(c.B), f(c.C), f(c.phi_scale), f(c.lam), f(1.0), f(1.0e-9), f(0.0))
-    l64 = _Lanes(c.A, c.B, c.C, c.phi_scale, c.lam, 1.0, 1.0e-9, 0.0)
+    l32, l64 = _lanes(c)
     consensus = False
     penalised = False
     for sl in range(k_slots):
         b = nb + sl * stride
         if row[b + NBR_MASK] < 0.5:
             break
-        tj = _one_hot_type(row, b + NBR3_TYPE, S)
-        bonded = row[b + NBR3_TYPE + S] > 0.5
-        I = _interaction(pair, ti, tj, bonded, sat_i, row[b + NBR3_TYPE + S + 1] > 0.5)
-        pscale = pair[P_SCALE_BONDED if bonded else P_SCALE_NONBONDED, ti, tj]
-        code = pair[P_PENALTY_CODE, ti, tj]
+        tj, bonded, I, pscale, code = _slot(row, b + NBR3_TYPE, pair, ti, sat_i, S)
         vjx = vx + np.float64(row[b + NBR3_DVX])
         vjy = vy + np.float64(row[b + NBR3_DVY])
         vjz = vz + np.float64(row[b + NBR3_DVZ])
