@@ -85,6 +85,8 @@ def add_parsers(subparsers) -> None:
     p.add_argument("--preset", default=None,
                    help="charge table (water, methane, polyamines, oxocarbon; default: from "
                         "the species)")
+    p.add_argument("--dim", type=int, choices=(2, 3), default=2,
+                   help="2 (default), or 3: the swarm in a cube of the 3-D presets' density")
     p.add_argument("--out", "-o", type=Path, required=True, metavar="DIR",
                    help="output directory: cache.jsonl, result.json, history.csv")
     p.add_argument("--seed", "-S", type=int_arg(min=0), default=0,
@@ -108,7 +110,7 @@ def cmd_search(args: argparse.Namespace) -> int:
                      backend=args.backend, out=args.out, seed=args.seed,
                      early_stop=args.early_stop, progress=False if args.no_progress else None,
                      max_bond=args.max_bond, preset=args.preset, batch=args.batch,
-                     ray_address=args.ray_address)
+                     ray_address=args.ray_address, dim=args.dim)
     except KeyboardInterrupt:
         _err("interrupted; the episodes run so far are cached in --out, run the same command "
              "again to continue at no cost for them")
