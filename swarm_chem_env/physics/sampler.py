@@ -15,6 +15,10 @@ term) and Sec. III-C / Algorithm 2 (sampler), with the authors' code's constants
 * 100 proposals u = sat(v_i + 0.2·n), n ~ N(0, I), all centred on the current velocity; accept if
   ΔE < 0 or U < exp(−ΔE/T); the new velocity is sat(mean of chain states 60…100, v_max).
 
+In 3-D (``world.dim`` 3, :func:`_energies3`) every vector has a z component, each proposal
+takes three normals, and each sensed wall of the cube adds the disc of its points inside the
+sphere of radius 0.8·safezone (:func:`.arena._disc_energy`); the rules are the same.
+
 Because the proposals do not depend on the chain, the 101 energies are computed first, with the
 inner loop running over the proposals of one robot against one neighbour (SIMD-friendly), and
 the chain is run afterwards.
