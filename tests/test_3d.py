@@ -361,3 +361,47 @@ def test_three_d_results_script_compares_with_the_2d_summary(tmp_path):
         sum(f["census"].get("H2O", 0) for f in finals) / 2)
     assert row["ref_molecules_fraction"] == pytest.approx(59.92 / 60)
     assert "| water-3d | 2 |" in (tmp_path / "out" / "table.md").read_text()
+
+
+# ---- seeing it ------------------------------------------------------------------------------
+
+def test_view3d_projection_hand_built():
+    from swarm_chem_env.render.projection import View3D, cube_edges
+
+    xy, depth = View3D(0.0, 0.0).project(np.array([1.0, 2.0, 3.0]))
+    np.testing.assert_allclose(xy, [1.0, 3.0])  # seen from −y: x right, z up
+    assert depth == pytest.approx(-2.0)  # +y is away from the viewer
+    xy, depth = View3D(math.pi / 2, 0.0).project(np.array([1.0, 0.0, 0.0]))
+    np.testing.assert_allclose(xy, [0.0, 0.0], atol=1e-15)  # +x turned to point away
+    assert depth == pytest.approx(-1.0)
+    xy, depth = View3D(0.0, math.pi / 2).project(np.array([0.0, 1.0, 0.0]))
+    np.testing.assert_allclose(xy, [0.0, 1.0], atol=1e-15)  # from above: +y is up
+    assert depth == pytest.approx(0.0, abs=1e-15)
+    edges = cube_edges(2.0)
+    assert edges.shape == (12, 2, 3)
+    assert np.all(np.count_nonzero(edges[:, 0] != edges[:, 1], axis=1) == 1)
+    assert View3D.at(0) == View3D.at(3600) and View3D.at(1800).azimuth == pytest.approx(
+        View3D.at(0).azimuth + math.pi)
+
+
+def test_a_3d_frame_draws_the_near_robot_over_the_far_one_and_larger():
+    from swarm_chem_env.render import Scene
+    from swarm_chem_env.render.projection import View3D
+
+    scene = Scene.from_arrays(2.0, [0.2, 0.2], ["hydrogen", "oxygen"], dim=3)
+    bonds = -np.ones((2, 2, 1), np.int32)
+    counts = np.zeros((2, 2), np.int32)
+    # both robots on the line of sight through the frame's centre: 0 far (+y), 1 near (−y)
+    pos = np.array([[0.0, 1.5, 0.0], [0.0, -1.5, 0.0]])
+    frame = scene.frame(pos, np.array([0, 1]), bonds, counts, size=(200, 200),
+                        view=View3D(0.0, 0.0), legend=False)
+    px = frame[100, 100].astype(float)  # oxygen (near, faded a little) covers hydrogen
+    d = [np.abs(px - scene.colors[k]).sum() for k in (0, 1)]
+    assert d[1] < d[0] and px[0] > px[1] + 80
+    # drawn alone, the far robot is smaller and fainter than the near one
+    alone = [scene.frame(pos[[k]], np.array([k]), bonds[:1], counts[:1], size=(200, 200),
+                         view=View3D(0.0, 0.0), legend=False) for k in (0, 1)]
+    area = [int(np.any(a[20:180] != 255, axis=-1).sum()) for a in alone]
+    assert area[0] < area[1]
+    with pytest.raises(ValueError, match=r"positions: expected shape \(n, 3\)"):
+        scene.frame(pos[:, :2], np.array([0, 1]), bonds, counts)
