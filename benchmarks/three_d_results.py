@@ -12,7 +12,8 @@ C2H8N2), each as a fraction of the ideal count (every robot in one; 60, 36, 15),
 bonds and the velocity error, with the runs that made the ideal census, beside the 2-D
 preset's row of the reference summary (default ``docs/results/summary.csv``, the paper's
 100-run protocol). Writes ``table.md``, ``table.csv`` and ``results.json`` to ``--out`` and
-copies the store's ``fig_metrics.png`` / ``fig_snapshots.png`` there; the last line printed is
+copies the store's ``summary.md`` / ``summary.csv`` / ``fig_metrics.png`` /
+``fig_snapshots.png`` there (``swarm-chem summarize`` writes them); the last line printed is
 one JSON object.
 """
 
@@ -108,7 +109,7 @@ def main() -> None:
     if not args.reference.is_file():
         ap.error(f"--reference {args.reference}: no such file; expected the summary.csv of "
                  "`swarm-chem reproduce` on the 2-D presets")
-    names = sorted({name for name in TARGETS if list_runs(args.store, f"{name}-3d")})
+    names = [name for name in TARGETS if list_runs(args.store, f"{name}-3d")]
     if not names:
         ap.error(f"{args.store}: no stored runs of {[k + '-3d' for k in TARGETS]}")
     ref = reference_rows(args.reference)
@@ -141,7 +142,7 @@ def main() -> None:
     write_markdown(args.out / "table.md", cells, [Column(k) for k in cells[0]],
                    caption=f"3-D presets ({rows[0]['runs']} runs × {rows[0]['steps']} "
                            "iterations) against the 2-D presets", notes=notes)
-    for fig in ("fig_metrics.png", "fig_snapshots.png"):
+    for fig in ("fig_metrics.png", "fig_snapshots.png", "summary.md", "summary.csv"):
         if (args.store / fig).is_file():
             shutil.copyfile(args.store / fig, args.out / fig)
     res = {"store": portable(args.store), "reference": portable(args.reference),
