@@ -207,16 +207,25 @@ def visible_neighbours(kind, params, pos, start, index):
 def wall_features(kind, params, q, out, base):
     """Write the wall features of a robot at ``q`` (its D coordinates) into
     ``out[base:base + n_features]``."""
-    if kind == SQUARE:
+    if kind == SQUARE and q.shape[0] == 3:  # the cube: x=−W, x=+W, y=−W, y=+W, z=−W, z=+W
         hw = params[0]
         rng = params[1]
-        D = q.shape[0]
-        for a in range(D):  # walls x=−W, x=+W, y=−W, y=+W[, z=−W, z=+W]
+        for a in range(3):
             for side in range(2):
                 off = (-hw - q[a]) if side == 0 else (hw - q[a])
                 if abs(off) <= rng:
                     out[base + 2 * a + side] = off
-                    out[base + 2 * D + 2 * a + side] = 1.0
+                    out[base + 6 + 2 * a + side] = 1.0
+    elif kind == SQUARE:
+        hw = params[0]
+        rng = params[1]
+        x = q[0]
+        y = q[1]
+        offs = (-hw - x, hw - x, -hw - y, hw - y)
+        for w in range(4):
+            if abs(offs[w]) <= rng:
+                out[base + w] = offs[w]
+                out[base + 4 + w] = 1.0
     elif kind == POLYGON:
         x = q[0]
         y = q[1]

@@ -155,11 +155,14 @@ def build_observations(state, orbitals, part, sensed, walls, out):
     nb = own + n_wall
     stride = nbr_stride(S, D)
     t0 = 1 + 2 * D  # a slot's type one-hot
+    three = D == 3
     out[:, :] = 0.0
     for i in range(n):
         ti = species[i]
-        for a in range(D):
-            out[i, a] = vel[i, a]
+        out[i, 0] = vel[i, 0]
+        out[i, 1] = vel[i, 1]
+        if three:
+            out[i, 2] = vel[i, 2]
         out[i, D + ti] = 1.0
         for k in range(S):
             out[i, D + S + k] = counts[i, k]
@@ -171,10 +174,15 @@ def build_observations(state, orbitals, part, sensed, walls, out):
             j = nbr_index[nbr_start[i] + s]
             tj = species[j]
             b = nb + s * stride
-            out[i, b] = 1.0
-            for a in range(D):
-                out[i, b + 1 + a] = pos[j, a] - pos[i, a]
-                out[i, b + 1 + D + a] = vel[j, a] - vel[i, a]
+            out[i, b + NBR_MASK] = 1.0
+            out[i, b + NBR_DX] = pos[j, 0] - pos[i, 0]
+            out[i, b + NBR_DY] = pos[j, 1] - pos[i, 1]
+            if three:  # the 3-D slot: Δz after Δy, the velocities shifted by one
+                out[i, b + NBR3_DZ] = pos[j, 2] - pos[i, 2]
+            out[i, b + 1 + D] = vel[j, 0] - vel[i, 0]
+            out[i, b + 2 + D] = vel[j, 1] - vel[i, 1]
+            if three:
+                out[i, b + NBR3_DVZ] = vel[j, 2] - vel[i, 2]
             out[i, b + t0 + tj] = 1.0
             inpart = 0.0
             for y in range(counts[i, tj]):

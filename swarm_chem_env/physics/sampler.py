@@ -352,13 +352,45 @@ def _start(s, c, n1, m_i):
             s.udy32[k] = np.float32(s.udy[k])
             s.E32[k] = 0.0
             s.pen32[k] = 0.0
-    if c.dim == 3:
-        s.vrz[:] = 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _start3(s, c, n1, m_i):
+    """:func:`_start` and the z components (3-D)."""
+    _start(s, c, n1, m_i)
+    s.vrz[:] = 0.0
+    for k in range(n1):
+        s.udz[k] = s.uz[k] * c.dt
+    if c.single:
         for k in range(n1):
-            s.udz[k] = s.uz[k] * c.dt
-        if c.single:
-            for k in range(n1):
-                s.udz32[k] = np.float32(s.udz[k])
+            s.udz32[k] = np.float32(s.udz[k])
+
+
+@numba.njit(cache=True, inline="always")
+def _fold32(s, c, n1):
+    """Fold the float32 pair sums and penalty codes into ``s.E`` / ``s.pen``."""
+    if c.single:
+        for k in range(n1):
+            s.E[k] += np.float64(s.E32[k])
+            s.pen[k] = max(s.pen[k], np.float64(s.pen32[k]))
+
+
+@numba.njit(cache=True, inline="always")
+def _penalise(s, c, penalised, n1):
+    """Apply the penalty codes: pen[k] 0 none, 1 the out-of-range penalty, 2 the anchor
+    penalty."""
+    if penalised:
+        for k in range(n1):
+            if s.pen[k] > 1.5:
+                s.E[k] = c.anchor_penalty
+            elif s.pen[k] > 0.0:
+                s.E[k] = c.penalty
+
+
+@numba.njit(cache=True, inline="always")
+def _wall_term(c):
+    """The wall term's constants (:data:`.arena.WallTerm`) of the controller ``c``."""
+    return WallTerm(c.dt, c.wall_r, c.wall_step, c.A, c.B, c.C, c.wall_q * c.K, c.wall_scale)
 
 
 @numba.njit(cache=True, inline="always")
@@ -366,28 +398,22 @@ def _finish(row, s, c, sp, ti, consensus, penalised, n1):
     """Fold the float32 pair sums into ``s.E``, then add the kinetic term, apply the penalty
     codes and add the wall term (``sp``: the :data:`.records.Sampler` tables)."""
     mass = sp.mass
-    S = mass.shape[0]
-    E = s.E
-    if c.single:
-        for k in range(n1):
-            E[k] += np.float64(s.E32[k])
-            s.pen[k] = max(s.pen[k], np.float64(s.pen32[k]))
-    if c.dim == 3:
-        _kinetic_term3(s, c, consensus, mass[ti], n1)
-    else:
-        _kinetic_term(s, c, consensus, mass[ti], n1)
-    if penalised:  # pen[k]: 0 none, 1 the out-of-range penalty, 2 the anchor penalty
-        for k in range(n1):
-            if s.pen[k] > 1.5:
-                E[k] = c.anchor_penalty
-            elif s.pen[k] > 0.0:
-                E[k] = c.penalty
+    _fold32(s, c, n1)
+    _kinetic_term(s, c, consensus, mass[ti], n1)
+    _penalise(s, c, penalised, n1)
     # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
-    w = WallTerm(c.dt, c.wall_r, c.wall_step, c.A, c.B, c.C, c.wall_q * c.K, c.wall_scale)
-    if c.dim == 3:
-        wall_energy3(row, own_size(S, 3), s.ux, s.uy, s.uz, w, E)
-    else:
-        wall_energy(c.arena, sp.arena_params, row, own_size(S), s.ux, s.uy, w, E)
+    wall_energy(c.arena, sp.arena_params, row, own_size(mass.shape[0]), s.ux, s.uy,
+                _wall_term(c), s.E)
+
+
+@numba.njit(cache=True, inline="always")
+def _finish3(row, s, c, sp, ti, consensus, penalised, n1):
+    """:func:`_finish` in 3-D (the kinetic term of 3-D vectors, the cube's disc walls)."""
+    mass = sp.mass
+    _fold32(s, c, n1)
+    _kinetic_term3(s, c, consensus, mass[ti], n1)
+    _penalise(s, c, penalised, n1)
+    wall_energy3(row, own_size(mass.shape[0], 3), s.ux, s.uy, s.uz, _wall_term(c), s.E)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -586,7 +612,7 @@ def _energies3(row, s, c, sp):
     ti = _one_hot_type(row, OWN3_TYPE, S)
     sat_i = row[own - 1] > 0.5
     band_possible = c.safezone < c.lam
-    _start(s, c, n1, mass[ti])
+    _start3(s, c, n1, mass[ti])
     f = np.float32
     l32, l64 = _lanes(c)
     consensus = False
@@ -617,7 +643,7 @@ def _energies3(row, s, c, sp):
         elif band_possible and attracting:
             consensus = True
             _consensus3((cx, cy, cz), (vjx, vjy, vjz), mass[tj], pscale, True, s, c, n1)
-    _finish(row, s, c, sp, ti, consensus, penalised, n1)
+    _finish3(row, s, c, sp, ti, consensus, penalised, n1)
 
 
 @numba.njit(cache=True, inline="always")
@@ -667,6 +693,34 @@ def _chain3(s, thr, c, n1):
 
 
 
+@numba.njit(cache=True, inline="always")
+def _buffers(n1, D):
+    """The sampler's per-robot arrays for n1 chain states in D dimensions: the scratch (its
+    candidates padded to a multiple of 8, the extra ones copies of candidate 0, never used:
+    the SIMD loops then have no scalar remainder), the thresholds and their bits, the normals
+    and their bits."""
+    return (_scratch((n1 + 7) // 8 * 8), np.empty(n1), np.empty(n1), np.empty(n1, np.int64),
+            np.empty(D * (n1 - 1)), np.empty(D * (n1 - 1), np.uint64))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _gibbs3(obs, robot_ids, step, seed, sp):
+    """:func:`gibbs_velocities` of 3-D rows: velocities (n, 3)."""
+    c = controller_record(sp.fparams, sp.iparams)
+    n = obs.shape[0]
+    n1 = c.n_iter + 1
+    s, thr, fbits, expo, z, zbits = _buffers(n1, 3)
+    out = np.empty((n, 3))
+    for i in range(n):
+        row = obs[i]
+        key = robot_key(seed, STREAM_MH, step, robot_ids[i])
+        _proposals3(row, key, c, s, z, zbits, n1)
+        _energies3(row, s, c, sp)
+        fill_neg_log_uniforms(key, thr, fbits, expo)
+        out[i, 0], out[i, 1], out[i, 2] = _chain3(s, thr, c, n1)
+    return out
+
+
 @numba.njit(cache=True, error_model="numpy")
 def gibbs_velocities(obs, robot_ids, step, seed, sp):
     """New velocities (n, D) float64 from observation rows (n, obs_size) float32 (D: the
@@ -680,27 +734,15 @@ def gibbs_velocities(obs, robot_ids, step, seed, sp):
     velocity depends only on its own row, its id, the step and the seed.
     """
     c = controller_record(sp.fparams, sp.iparams)
+    if c.dim == 3:
+        return _gibbs3(obs, robot_ids, step, seed, sp)
     n = obs.shape[0]
     n1 = c.n_iter + 1
-    # energies are computed for a multiple of 8 candidates (the extra ones copy candidate 0 and
-    # are never used): the SIMD loops then have no scalar remainder
-    s = _scratch((n1 + 7) // 8 * 8)
-    thr = np.empty(n1)
-    fbits = np.empty(n1)
-    expo = np.empty(n1, np.int64)
-    D = c.dim
-    z = np.empty(D * (n1 - 1))
-    zbits = np.empty(D * (n1 - 1), np.uint64)
-    out = np.empty((n, D))
+    s, thr, fbits, expo, z, zbits = _buffers(n1, 2)
+    out = np.empty((n, 2))
     for i in range(n):
         row = obs[i]
         key = robot_key(seed, STREAM_MH, step, robot_ids[i])
-        if D == 3:
-            _proposals3(row, key, c, s, z, zbits, n1)
-            _energies3(row, s, c, sp)
-            fill_neg_log_uniforms(key, thr, fbits, expo)
-            out[i, 0], out[i, 1], out[i, 2] = _chain3(s, thr, c, n1)
-            continue
         _proposals(row, key, c, s, z, zbits, n1)
         _energies(row, s, c, sp)
         fill_neg_log_uniforms(key, thr, fbits, expo)
