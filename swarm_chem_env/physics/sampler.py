@@ -119,7 +119,6 @@ class Controller(NamedTuple):
     single: bool  # float32 pair terms
     arena: int  # arena kind (:mod:`.arena`)
     n_wall: int  # wall features in an observation row
-    dim: int  # the space's dimension (2 or 3)
 
 
 @numba.njit(cache=True)
@@ -132,14 +131,32 @@ def controller_record(fparams, iparams):
                       fparams[F_ANCHOR_PENALTY], fparams[F_LAMBDA], fparams[F_SAFEZONE],
                       iparams[I_ITER], iparams[I_BURN], iparams[I_KINETIC] == 1,
                       iparams[I_VBOUND] == 1, iparams[I_PRECISION] == 1, iparams[I_ARENA],
-                      iparams[I_NWALL], iparams[I_DIM])
+                      iparams[I_NWALL])
 
 
 class _Scratch(NamedTuple):
     """Per-candidate arrays of :func:`_energies`: the candidates (ux, uy), the energies and
     penalty codes, the consensus sums, the displacements u·dt, and float32 copies (``*32``)
-    for float32 pair terms; the z components (``uz``, ``vrz``, ``udz``, ``udz32``) are used
-    in 3-D only."""
+    for float32 pair terms (3-D: :class:`_Scratch3`)."""
+
+    ux: np.ndarray
+    uy: np.ndarray
+    E: np.ndarray
+    pen: np.ndarray
+    vrx: np.ndarray
+    vry: np.ndarray
+    msum: np.ndarray
+    udx: np.ndarray
+    udy: np.ndarray
+    udx32: np.ndarray
+    udy32: np.ndarray
+    E32: np.ndarray
+    pen32: np.ndarray
+
+
+class _Scratch3(NamedTuple):
+    """:class:`_Scratch` with the z components of 3-D candidates (a type of its own, so that
+    the 2-D kernels keep their smaller record)."""
 
     ux: np.ndarray
     uy: np.ndarray
@@ -165,8 +182,16 @@ def _scratch(m):
     """:class:`_Scratch` arrays for ``m`` candidates."""
     return _Scratch(np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m),
                     np.empty(m), np.empty(m), np.empty(m), np.empty(m, np.float32),
-                    np.empty(m, np.float32), np.empty(m, np.float32), np.empty(m, np.float32),
-                    np.empty(m), np.empty(m), np.empty(m), np.empty(m, np.float32))
+                    np.empty(m, np.float32), np.empty(m, np.float32), np.empty(m, np.float32))
+
+
+@numba.njit(cache=True)
+def _scratch3(m):
+    """:class:`_Scratch3` arrays for ``m`` candidates."""
+    s = _scratch(m)
+    return _Scratch3(s.ux, s.uy, s.E, s.pen, s.vrx, s.vry, s.msum, s.udx, s.udy, s.udx32,
+                     s.udy32, s.E32, s.pen32, np.empty(m), np.empty(m), np.empty(m),
+                     np.empty(m, np.float32))
 
 
 def controller_params(config) -> ControllerParams:
@@ -367,24 +392,25 @@ def _start3(s, c, n1, m_i):
 
 
 @numba.njit(cache=True, inline="always")
-def _fold32(s, c, n1):
-    """Fold the float32 pair sums and penalty codes into ``s.E`` / ``s.pen``."""
+def _fold32(E, s, c, n1):
+    """Fold the float32 pair sums and penalty codes into ``E`` (= ``s.E``, passed as an array:
+    the loop then runs as fast as on a local) and ``s.pen``."""
     if c.single:
         for k in range(n1):
-            s.E[k] += np.float64(s.E32[k])
+            E[k] += np.float64(s.E32[k])
             s.pen[k] = max(s.pen[k], np.float64(s.pen32[k]))
 
 
 @numba.njit(cache=True, inline="always")
-def _penalise(s, c, penalised, n1):
-    """Apply the penalty codes: pen[k] 0 none, 1 the out-of-range penalty, 2 the anchor
-    penalty."""
+def _penalise(E, s, c, penalised, n1):
+    """Apply the penalty codes to ``E`` (= ``s.E``): pen[k] 0 none, 1 the out-of-range
+    penalty, 2 the anchor penalty."""
     if penalised:
         for k in range(n1):
             if s.pen[k] > 1.5:
-                s.E[k] = c.anchor_penalty
+                E[k] = c.anchor_penalty
             elif s.pen[k] > 0.0:
-                s.E[k] = c.penalty
+                E[k] = c.penalty
 
 
 @numba.njit(cache=True, inline="always")
@@ -398,22 +424,24 @@ def _finish(row, s, c, sp, ti, consensus, penalised, n1):
     """Fold the float32 pair sums into ``s.E``, then add the kinetic term, apply the penalty
     codes and add the wall term (``sp``: the :data:`.records.Sampler` tables)."""
     mass = sp.mass
-    _fold32(s, c, n1)
+    E = s.E
+    _fold32(E, s, c, n1)
     _kinetic_term(s, c, consensus, mass[ti], n1)
-    _penalise(s, c, penalised, n1)
+    _penalise(E, s, c, penalised, n1)
     # wall term, added after the pair and kinetic sum (H = U_st + U_s; addition commutes)
     wall_energy(c.arena, sp.arena_params, row, own_size(mass.shape[0]), s.ux, s.uy,
-                _wall_term(c), s.E)
+                _wall_term(c), E)
 
 
 @numba.njit(cache=True, inline="always")
 def _finish3(row, s, c, sp, ti, consensus, penalised, n1):
     """:func:`_finish` in 3-D (the kinetic term of 3-D vectors, the cube's disc walls)."""
     mass = sp.mass
-    _fold32(s, c, n1)
+    E = s.E
+    _fold32(E, s, c, n1)
     _kinetic_term3(s, c, consensus, mass[ti], n1)
-    _penalise(s, c, penalised, n1)
-    wall_energy3(row, own_size(mass.shape[0], 3), s.ux, s.uy, s.uz, _wall_term(c), s.E)
+    _penalise(E, s, c, penalised, n1)
+    wall_energy3(row, own_size(mass.shape[0], 3), s.ux, s.uy, s.uz, _wall_term(c), E)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -695,12 +723,12 @@ def _chain3(s, thr, c, n1):
 
 @numba.njit(cache=True, inline="always")
 def _buffers(n1, D):
-    """The sampler's per-robot arrays for n1 chain states in D dimensions: the scratch (its
-    candidates padded to a multiple of 8, the extra ones copies of candidate 0, never used:
-    the SIMD loops then have no scalar remainder), the thresholds and their bits, the normals
-    and their bits."""
-    return (_scratch((n1 + 7) // 8 * 8), np.empty(n1), np.empty(n1), np.empty(n1, np.int64),
-            np.empty(D * (n1 - 1)), np.empty(D * (n1 - 1), np.uint64))
+    """The sampler's per-robot arrays for n1 chain states in D dimensions besides the scratch:
+    the thresholds and their bits, the normals and their bits; and the scratch's length, n1
+    padded to a multiple of 8 (the extra candidates copy candidate 0 and are never used: the
+    SIMD loops then have no scalar remainder)."""
+    return (np.empty(n1), np.empty(n1), np.empty(n1, np.int64), np.empty(D * (n1 - 1)),
+            np.empty(D * (n1 - 1), np.uint64), (n1 + 7) // 8 * 8)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -709,7 +737,8 @@ def _gibbs3(obs, robot_ids, step, seed, sp):
     c = controller_record(sp.fparams, sp.iparams)
     n = obs.shape[0]
     n1 = c.n_iter + 1
-    s, thr, fbits, expo, z, zbits = _buffers(n1, 3)
+    thr, fbits, expo, z, zbits, m = _buffers(n1, 3)
+    s = _scratch3(m)
     out = np.empty((n, 3))
     for i in range(n):
         row = obs[i]
@@ -733,12 +762,17 @@ def gibbs_velocities(obs, robot_ids, step, seed, sp):
     ``robot_ids`` and ``step`` key each robot's random draws (with ``seed``), so a robot's new
     velocity depends only on its own row, its id, the step and the seed.
     """
-    c = controller_record(sp.fparams, sp.iparams)
-    if c.dim == 3:
+    if sp.iparams[I_DIM] == 3:
         return _gibbs3(obs, robot_ids, step, seed, sp)
+    c = controller_record(sp.fparams, sp.iparams)
     n = obs.shape[0]
     n1 = c.n_iter + 1
-    s, thr, fbits, expo, z, zbits = _buffers(n1, 2)
+    s = _scratch((n1 + 7) // 8 * 8)
+    thr = np.empty(n1)
+    fbits = np.empty(n1)
+    expo = np.empty(n1, np.int64)
+    z = np.empty(2 * (n1 - 1))
+    zbits = np.empty(2 * (n1 - 1), np.uint64)
     out = np.empty((n, 2))
     for i in range(n):
         row = obs[i]
@@ -765,7 +799,7 @@ def proposal_energies(obs_row, velocities, config) -> np.ndarray:
     if u.ndim != 2 or u.shape[1] != D or u.shape[0] < 1:
         raise ValueError(f"proposal_energies: velocities must be (m, {D}), found {u.shape}; "
                          f"fix: pass one velocity row of {D} components per candidate")
-    s = _scratch(u.shape[0])
+    s = _scratch3(u.shape[0]) if D == 3 else _scratch(u.shape[0])
     s.ux[:] = u[:, 0]
     s.uy[:] = u[:, 1]
     c = controller_record(*controller_params(config))
