@@ -31,6 +31,7 @@ simulator's built-in controller and :class:`swarm_chem_env.agents.GibbsPolicy` a
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from typing import NamedTuple
 
 import numba
@@ -137,7 +138,7 @@ def controller_record(fparams, iparams):
 class _Scratch(NamedTuple):
     """Per-candidate arrays of :func:`_energies`: the candidates (ux, uy), the energies and
     penalty codes, the consensus sums, the displacements u·dt, and float32 copies (``*32``)
-    for float32 pair terms (3-D: :class:`_Scratch3`)."""
+    for float32 pair terms (3-D: :data:`_Scratch3`)."""
 
     ux: np.ndarray
     uy: np.ndarray
@@ -154,27 +155,9 @@ class _Scratch(NamedTuple):
     pen32: np.ndarray
 
 
-class _Scratch3(NamedTuple):
-    """:class:`_Scratch` with the z components of 3-D candidates (a type of its own, so that
-    the 2-D kernels keep their smaller record)."""
-
-    ux: np.ndarray
-    uy: np.ndarray
-    E: np.ndarray
-    pen: np.ndarray
-    vrx: np.ndarray
-    vry: np.ndarray
-    msum: np.ndarray
-    udx: np.ndarray
-    udy: np.ndarray
-    udx32: np.ndarray
-    udy32: np.ndarray
-    E32: np.ndarray
-    pen32: np.ndarray
-    uz: np.ndarray
-    vrz: np.ndarray
-    udz: np.ndarray
-    udz32: np.ndarray
+#: :class:`_Scratch` with the z components of 3-D candidates (``uz``, ``vrz``, ``udz``,
+#: ``udz32``): a type of its own, so that the 2-D kernels keep their smaller record.
+_Scratch3 = namedtuple("_Scratch3", _Scratch._fields + ("uz", "vrz", "udz", "udz32"))
 
 
 @numba.njit(cache=True)
@@ -187,7 +170,7 @@ def _scratch(m):
 
 @numba.njit(cache=True)
 def _scratch3(m):
-    """:class:`_Scratch3` arrays for ``m`` candidates."""
+    """:data:`_Scratch3` arrays for ``m`` candidates."""
     s = _scratch(m)
     return _Scratch3(s.ux, s.uy, s.E, s.pen, s.vrx, s.vry, s.msum, s.udx, s.udy, s.udx32,
                      s.udy32, s.E32, s.pen32, np.empty(m), np.empty(m), np.empty(m),
