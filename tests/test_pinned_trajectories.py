@@ -28,10 +28,12 @@ GOLDEN_1500 = {  # preset -> state hash after 1500 iterations with seed 1
     "oxocarbon": "6b997c00018ead0a730a856fc4a0b7047daa6979bda33d1ca3f09c3d13766fb7",
     "polyamines": "4694bdf44bbb52c682d70d42728ef6bd4cb132f90736cc16732b3492c1991079",
     "water": "fe6025bba158f06446a024bc973043c364b372d24bfa4165cdd4daddd36633b4",
-    # 3-D (world.dim 3, issue 30): pinned when added; the 2-D pins above did not move
-    "methane-3d": "2d29ba569d43d4df82d57cbbe19bfed59d0a1d9e2f50569062aa1a8898352d7c",
-    "polyamines-3d": "7411c76abbdc6b6ad8df36ce9988efdc7ad0ed7597d003d25f1cbdcfc9ee13b0",
-    "water-3d": "93870dad9c4d6c40b575279624f6092e94aaa7c22404b86b92bf4e751011ff1e",
+}
+STEPS_3D = 500  # a 3-D step costs 3x a 2-D one once the blobs form; 500 iterations cover them
+GOLDEN_3D_500 = {  # 3-D (world.dim 3, issue 30): pinned when added; the 2-D pins did not move
+    "methane-3d": "f1ec0e72279ec6199788c19cff36dcf20a2ce4d91d70694923af0e9d8ce5953f",
+    "polyamines-3d": "5c037f276f826526ca9f8214d73b7cb3e464f768879813af8c8c7b8a6fc6cd7c",
+    "water-3d": "0f89914344d5f72ddaf5c1849873893a656696f82e2dcc2c1b7eed91d72a0f8d",
 }
 WATER_20000 = {
     "hash": "84998bf0fd2b157489a8542b4c1d2eafd8269c05dd4fd3d3b98c5ad856ffb280",
@@ -62,6 +64,13 @@ def test_preset_state_after_1500_steps_is_pinned(preset):
     sim = Simulator(preset, seed=1)
     sim.run(STEPS)
     assert state_hash(sim.state) == GOLDEN_1500[preset]
+
+
+@pytest.mark.parametrize("preset", sorted(GOLDEN_3D_500))
+def test_3d_preset_state_after_500_steps_is_pinned(preset):
+    sim = Simulator(preset, seed=1)
+    sim.run(STEPS_3D)
+    assert state_hash(sim.state) == GOLDEN_3D_500[preset]
 
 
 @pytest.mark.heavy
