@@ -26,6 +26,7 @@ import shutil
 from pathlib import Path
 
 from swarm_chem_env import load_config
+from swarm_chem_env.chemistry import formula
 from swarm_chem_env.experiments import t_interval
 from swarm_chem_env.experiments.cache import portable
 from swarm_chem_env.experiments.tables import Column, fmt_ci, write_csv, write_markdown
@@ -50,10 +51,6 @@ def ideal(config, atoms: dict[str, int]) -> int:
     return min(have.get(sym, 0) // k for sym, k in atoms.items())
 
 
-def formula_text(atoms: dict[str, int]) -> str:
-    return "".join(s if k == 1 else f"{s}{k}" for s, k in atoms.items())
-
-
 def reference_rows(path: Path) -> dict[str, dict]:
     with open(path, newline="") as fh:
         return {r["experiment"]: r for r in csv.DictReader(fh)}
@@ -64,7 +61,7 @@ def experiment_row(store: Path, name: str, ref: dict[str, dict]) -> dict:
     e = load_experiment(store, name)
     cfg = load_config(name)
     full = ideal(cfg, atoms)
-    target = formula_text(atoms)
+    target = formula(atoms)
     finals = [f["final"] for f in e.finals]
     census = [f["census"].get(target, 0) for f in e.finals]
     mol = t_interval([f["molecules"] for f in finals], CONFIDENCE)

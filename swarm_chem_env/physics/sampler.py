@@ -703,7 +703,6 @@ def _chain3(s, thr, c, n1):
     return saturate3(sx / cnt, sy / cnt, sz / cnt, c.vmax, c.l2)
 
 
-
 @numba.njit(cache=True, inline="always")
 def _buffers(n1, D):
     """The sampler's per-robot arrays for n1 chain states in D dimensions besides the scratch:
@@ -750,12 +749,8 @@ def gibbs_velocities(obs, robot_ids, step, seed, sp):
     c = controller_record(sp.fparams, sp.iparams)
     n = obs.shape[0]
     n1 = c.n_iter + 1
-    s = _scratch((n1 + 7) // 8 * 8)
-    thr = np.empty(n1)
-    fbits = np.empty(n1)
-    expo = np.empty(n1, np.int64)
-    z = np.empty(2 * (n1 - 1))
-    zbits = np.empty(2 * (n1 - 1), np.uint64)
+    thr, fbits, expo, z, zbits, m = _buffers(n1, 2)
+    s = _scratch(m)
     out = np.empty((n, 2))
     for i in range(n):
         row = obs[i]

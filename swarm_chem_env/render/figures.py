@@ -114,7 +114,6 @@ def plot_scene_3d(ax, scene: Scene, positions, species, bonds, bond_counts, *, b
     spheres' markers of their species colour, saturated robots with a dark edge; matplotlib's
     depth shading fades the far ones. Seen from ``azimuth``/``elevation`` degrees. Returns
     ``ax``."""
-    from matplotlib.lines import Line2D
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     if getattr(ax, "name", "") != "3d":
@@ -142,10 +141,7 @@ def plot_scene_3d(ax, scene: Scene, positions, species, bonds, bond_counts, *, b
                c=rgb[s.species[finite]], edgecolors=edge[finite], linewidths=0.6,
                depthshade=True)
     if scene.names is not None:
-        handles = [Line2D([], [], marker="o", linestyle="", markerfacecolor=rgb[k],
-                          markeredgecolor=rgb[k] * 0.6, label=scene.names[k])
-                   for k in present_species(s.species)]
-        ax.legend(handles=handles, loc="upper right", fontsize="small", frameon=False)
+        _plot_legend(ax, scene, s.species)
     for set_lim in (ax.set_xlim, ax.set_ylim, ax.set_zlim):
         set_lim(-W, W)
     ax.set_box_aspect((1.0, 1.0, 1.0))

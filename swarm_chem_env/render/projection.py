@@ -27,8 +27,8 @@ from .raster import (
     MIN_RADIUS_PX,
     WALL_COLOR,
     FrameLayout,
-    draw_robots,
     bond_pairs,
+    draw_robots,
     draw_segments,
 )
 
@@ -100,24 +100,27 @@ def draw_swarm_3d(img, layout: FrameLayout, half_width: float, view: View3D, pos
     centre, its drawn radius)."""
     W = float(half_width)
     span = math.sqrt(3.0) * W  # depths lie within ±√3·W
-    edges = cube_edges(W)
-    exy, edepth = view.project(edges)
+
+    def layer_of(depth):  # 0 the farthest … LAYERS − 1 the nearest
+        near = np.clip((depth + span) / (2.0 * span), 0.0, 1.0)
+        return np.minimum((near * LAYERS).astype(np.int64), LAYERS - 1)
+
+    mid_k = (np.arange(LAYERS) + 0.5) / LAYERS
+    layer_scale = FAR_SCALE + (1.0 - FAR_SCALE) * mid_k
+    layer_fade = FAR_FADE * (1.0 - mid_k)
+    exy, edepth = view.project(cube_edges(W))
     er, ec = layout.rows_cols(exy)
-    mid = edepth.mean(axis=1)
+    edge_layer = layer_of(edepth.mean(axis=1))
     xy, depth = view.project(pos)
     rows, cols = layout.rows_cols(xy)
-    near = np.clip((depth + span) / (2.0 * span), 0.0, 1.0)  # 0 far … 1 near
-    layer = np.minimum((near * LAYERS).astype(np.int64), LAYERS - 1)
-    scale = FAR_SCALE + (1.0 - FAR_SCALE) * (layer + 0.5) / LAYERS
+    layer = layer_of(depth)
     base_px = np.maximum(radii * layout.scale, MIN_RADIUS_PX)
-    radius_px = np.maximum(base_px[spc] * scale, MIN_RADIUS_PX)
+    radius_px = np.maximum(base_px[spc] * layer_scale[layer], MIN_RADIUS_PX)
     pairs = bond_pairs(bnd, cnt)
     bond_layer = (np.minimum(layer[pairs[:, 0]], layer[pairs[:, 1]]) if pairs.size
                   else np.zeros(0, np.int64))
-    edge_near = np.clip((mid + span) / (2.0 * span), 0.0, 1.0)
-    edge_layer = np.minimum((edge_near * LAYERS).astype(np.int64), LAYERS - 1)
     for k in range(LAYERS):
-        fade = FAR_FADE * (1.0 - (k + 0.5) / LAYERS)
+        fade = layer_fade[k]
         e = edge_layer == k
         if np.any(e):
             draw_segments(img, er[e, 0], ec[e, 0], er[e, 1], ec[e, 1], _fade(WALL_COLOR, fade), 1)
@@ -127,9 +130,8 @@ def draw_swarm_3d(img, layout: FrameLayout, half_width: float, view: View3D, pos
                           _fade(BOND_COLOR, fade), _BOND_WIDTH)
         sel = np.nonzero(layer == k)[0]
         if sel.size:
-            r_k = np.maximum(base_px * (FAR_SCALE + (1.0 - FAR_SCALE) * (k + 0.5) / LAYERS),
-                             MIN_RADIUS_PX)
             faded = np.stack([_fade(c, fade) for c in colors])
-            draw_robots(img, rows[sel], cols[sel], spc[sel], r_k, faded,
-                         None if sat is None else sat[sel])
+            draw_robots(img, rows[sel], cols[sel], spc[sel],
+                        np.maximum(base_px * layer_scale[k], MIN_RADIUS_PX), faded,
+                        None if sat is None else sat[sel])
     return rows, cols, radius_px
